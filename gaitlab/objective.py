@@ -1,0 +1,236 @@
+"""The paper's objective (Section 4.1): fitness f1, f2, constraints S1-S9 and the score.
+
+``PaperObjective`` scores a whole population at once (a P x 11 array in, arrays of length P
+out), in the manner of pymoo's ``Problem._evaluate``. One gait cycle [t0, t6) sampled every
+``dt`` seconds is the evaluation window; the landing instants t2 and t5 are evaluated exactly
+(on top of the grid), so step length, strike velocity and landing height do not depend on dt.
+The sums of S1, S4, S5, S7 and S8 run over the grid samples, as printed, and therefore scale
+with 1/dt for an infeasible gait.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from gaitlab.generators.base import GaitTrajectories, Generator, RProfile
+from gaitlab.robot import Kinematics, PlanarBiped
+
+TERMS = ("f1", "f2", "S1", "S2", "S3", "S4", "S5", "S6", "S7", "S8", "S9")
+
+
+@dataclass
+class GaitSimulation:
+    """One cycle of a population: trajectories, kinematics and the support leg per sample.
+
+    The first ``grid`` samples are the regular time grid; the rest are the landing instants
+    t2 and t5, evaluated with the support leg of just before the landing.
+    """
+
+    trajectories: GaitTrajectories
+    kinematics: Kinematics
+    support_right: np.ndarray
+    grid: int
+
+
+def simulate(
+    robot: PlanarBiped,
+    generator: Generator,
+    X: np.ndarray,
+    t: np.ndarray,
+    support_right: np.ndarray,
+    R: np.ndarray | RProfile | None = None,
+) -> tuple[GaitTrajectories, Kinematics]:
+    """Trajectories and kinematics of a population at the samples ``t``.
+
+    ``support_right`` (T,) says which foot is on the ground at each sample; the other foot
+    is the swing foot.
+    """
+    traj = generator.trajectories(X, t, R)
+    right, left = traj.leg("right"), traj.leg("left")
+    support = type(right)(
+        **{k: np.where(support_right, getattr(right, k), getattr(left, k)) for k in vars(right)}
+    )
+    swing = type(right)(
+        **{k: np.where(support_right, getattr(left, k), getattr(right, k)) for k in vars(right)}
+    )
+    return traj, robot.kinematics(support, swing)
+
+
+class PaperObjective:
+    """Eqs. (13)-(24) over one gait cycle, batched over a population.
+
+    Parameters
+    ----------
+    robot, generator:
+        The biped model and the trajectory generator.
+    dt:
+        Sampling period of the evaluation grid (s); must divide the gait period.
+    desired_step_length:
+        Desired step length of S6 (m); 0.05 in Section 4.
+    swing_height_lower, swing_height_upper:
+        The band of the maximum swing-foot height of S7 (m); [0.01, 0.02] in Section 4,
+        Table 3's lower bounds for shorter steps.
+    swing_height_desired:
+        H_desired of eq. (21), which the paper leaves undefined (m); null takes the middle
+        of the band.
+    safety_factor:
+        Margin of S1 (eq. 15), m: 0.01 for the modified gait, 0 for the original (6.5).
+    foot_length:
+        Length of the foot sole (m); the support polygon is +-foot_length/2 (Section 6.3).
+    fitness_weights, constraint_weights:
+        omega_o and omega_p of eq. (24).
+    offset:
+        The constant of eq. (23), -1200.
+    feasibility_tolerance:
+        S1-S5, S7 and S8 at or below this count as zero.
+    landing_tolerance:
+        S6 and S9 (m) at or below this count as met (default 1 mm).
+    lower, upper:
+        The search box of every parameter ([-1, 1] in Section 4.3).
+    """
+
+    def __init__(
+        self,
+        robot: PlanarBiped,
+        generator: Generator,
+        dt: float = 0.01,
+        desired_step_length: float = 0.05,
+        swing_height_lower: float = 0.01,
+        swing_height_upper: float = 0.02,
+        swing_height_desired: float | None = None,
+        safety_factor: float = 0.01,
+        foot_length: float = 0.122,
+        fitness_weights: tuple[float, ...] = (1000.0, 500.0),
+        constraint_weights: tuple[float, ...] = (
+            2500.0, 285.0, 265.0, 100.0, 2200.0, 12000.0, 300.0, 960.0, 25000.0,
+        ),
+        offset: float = -1200.0,
+        feasibility_tolerance: float = 1e-9,
+        landing_tolerance: float = 1e-3,
+        lower: float = -1.0,
+        upper: float = 1.0,
+    ) -> None:
+        period = generator.period
+        if not (isinstance(dt, (int, float)) and np.isfinite(dt) and 0 < dt <= period / 4):
+            raise ValueError(f"dt must be a number in (0, {period / 4}] s, got {dt}")
+        steps = period / dt
+        if abs(steps - round(steps)) > 1e-6:
+            raise ValueError(f"dt must divide the gait period {period} s, got {dt}")
+        if len(fitness_weights) != 2 or len(constraint_weights) != 9:
+            raise ValueError("fitness_weights needs 2 values and constraint_weights 9 (eq. 24)")
+        if not 0 <= swing_height_lower <= swing_height_upper:
+            raise ValueError("swing height band needs 0 <= lower <= upper")
+        if safety_factor < 0 or foot_length <= 2 * safety_factor:
+            raise ValueError("safety_factor must be >= 0 and below half the foot length")
+        self.robot = robot
+        self.generator = generator
+        self.dt = float(dt)
+        self.desired_step_length = float(desired_step_length)
+        self.swing_height_lower = float(swing_height_lower)
+        self.swing_height_upper = float(swing_height_upper)
+        self.swing_height_desired = (
+            0.5 * (swing_height_lower + swing_height_upper)
+            if swing_height_desired is None
+            else float(swing_height_desired)
+        )
+        self.safety_factor = float(safety_factor)
+        self.foot_length = float(foot_length)
+        self.fitness_weights = np.asarray(fitness_weights, dtype=float)
+        self.constraint_weights = np.asarray(constraint_weights, dtype=float)
+        self.offset = float(offset)
+        self.feasibility_tolerance = float(feasibility_tolerance)
+        self.landing_tolerance = float(landing_tolerance)
+        self.lower = np.full(11, float(lower))
+        self.upper = np.full(11, float(upper))
+
+        n = int(round(steps))
+        self.grid_times = dt * np.arange(n)
+        landings = np.array([generator.t2, generator.t5])
+        self.times = np.concatenate([self.grid_times, landings])
+        support = generator.support_is_right(self.times)
+        support[n:] = [False, True]  # just before t2 the left foot supports, before t5 the right
+        self.support_right = support
+        self.first_half = self.grid_times <= generator.t3
+        self.n_grid = n
+
+    @property
+    def support_half_length(self) -> float:
+        """L_y of eq. (15): half the foot sole (m)."""
+        return 0.5 * self.foot_length
+
+    def simulate(self, X: np.ndarray, R: np.ndarray | None = None) -> GaitSimulation:
+        """Trajectories and kinematics of the population over the evaluation samples."""
+        traj, kin = simulate(self.robot, self.generator, X, self.times, self.support_right, R)
+        return GaitSimulation(traj, kin, self.support_right, self.n_grid)
+
+    def evaluate(self, X: np.ndarray, R: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """Every term of eqs. (13)-(24) for each candidate (rows of X), plus gait measures.
+
+        Returns arrays of length P: score, f1, f2, S1..S9, step_length, max_swing_height,
+        zmp_min, zmp_max, feasible.
+        """
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        sim = self.simulate(X, R)
+        return self.terms(X, sim)
+
+    def terms(self, X: np.ndarray, sim: GaitSimulation) -> dict[str, np.ndarray]:
+        """The objective's terms from a simulation of the population ``X``."""
+        kin, n = sim.kinematics, self.n_grid
+        zmp = kin.zmp_y[:, :n]
+        trunk_vy = kin.trunk_vy[:, :n]
+        height = kin.swing_z[:, :n]
+        land_y, land_z = kin.swing_y[:, n:], kin.swing_z[:, n:]
+        strike = np.hypot(kin.swing_vy[:, n:], kin.swing_vz[:, n:])
+        theta = sim.trajectories.theta[:, :, :n]
+        ch = X[:, 9:10]
+
+        f1 = trunk_vy.std(axis=1)  # eq. (13)
+        f2 = strike.mean(axis=1)  # eq. (14), the two landings averaged
+        limit = self.support_half_length - self.safety_factor
+        S1 = np.maximum(np.abs(zmp) - limit, 0).sum(axis=1)  # eq. (15)
+        S2 = np.maximum(-trunk_vy.mean(axis=1), 0)  # eq. (16)
+        S3 = np.maximum(-kin.swing_vy[:, :n].mean(axis=1), 0)
+        rhs, lhs = theta[0] - ch, theta[3] - ch
+        first = self.first_half
+        S4 = (  # eq. (17): each hip on its own side of ch in each half-cycle
+            np.where(first, np.maximum(rhs, 0) + np.maximum(-lhs, 0), 0).sum(axis=1)
+            + np.where(first, 0, np.maximum(lhs, 0) + np.maximum(-rhs, 0)).sum(axis=1)
+        )
+        S5 = np.maximum(-theta[4], 0).sum(axis=1)  # eq. (18)
+        step = land_y.mean(axis=1)
+        S6 = np.abs(self.desired_step_length - land_y).mean(axis=1)  # eq. (19)
+        max_height = height.max(axis=1)
+        in_band = (max_height >= self.swing_height_lower) & (
+            max_height <= self.swing_height_upper
+        )
+        S7 = np.where(  # eqs. (20)-(21)
+            in_band, 0.0, np.abs(self.swing_height_desired - height).sum(axis=1)
+        )
+        S8 = np.maximum(-height, 0).sum(axis=1)  # eq. (22): the support sole is at 0
+        S9 = np.abs(land_z).sum(axis=1)
+        S = np.stack([S1, S2, S3, S4, S5, S6, S7, S8, S9])
+        score = (  # eq. (23)
+            self.offset + self.fitness_weights @ np.stack([f1, f2]) + self.constraint_weights @ S
+        )
+        tol = self.feasibility_tolerance
+        feasible = (
+            (S[[0, 1, 2, 3, 4, 6, 7]] <= tol).all(axis=0)
+            & (S6 <= self.landing_tolerance)
+            & (S9 <= self.landing_tolerance)
+        )
+        out = {"score": score, "f1": f1, "f2": f2}
+        out.update({f"S{k + 1}": S[k] for k in range(9)})
+        out.update(
+            step_length=step,
+            max_swing_height=max_height,
+            zmp_min=zmp.min(axis=1),
+            zmp_max=zmp.max(axis=1),
+            feasible=feasible,
+        )
+        return out
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        """Scores of a population (P x 11 -> P), for the optimisers."""
+        return self.evaluate(X)["score"]

@@ -1,0 +1,62 @@
+"""Classic differential evolution, DE/rand/1/bin (Storn and Price 1997)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gaitlab.optim import operators as op
+from gaitlab.optim.base import Optimizer
+from gaitlab.registry import optimizers
+
+
+@optimizers.register("de")
+class DE(Optimizer):
+    """DE/rand/1/bin with a fixed scale factor and crossover rate.
+
+    Each generation every target x_i gets a mutant v_i = x_r1 + F (x_r2 - x_r3) with r1, r2,
+    r3 distinct and different from i, a binomial crossover with rate CR (one component always
+    from the mutant), and one-to-one selection (the trial replaces x_i if its score is <= x_i's).
+    Components outside the bounds are reset uniformly in the initialisation box (``repair``).
+
+    Parameters
+    ----------
+    F:
+        Scale factor, in (0, 2] (Storn and Price 1997).
+    CR:
+        Crossover rate, in [0, 1].
+    """
+
+    def __init__(
+        self,
+        F: float = 0.5,
+        CR: float = 0.9,
+        pop_size: int = 30,
+        generations: int = 200,
+        max_evaluations: int | None = None,
+        init_low: float | None = None,
+        init_high: float | None = None,
+    ) -> None:
+        if not 0 < F <= 2:
+            raise ValueError(f"F must be in (0, 2], got {F}")
+        if not 0 <= CR <= 1:
+            raise ValueError(f"CR must be in [0, 1], got {CR}")
+        super().__init__(
+            pop_size=pop_size,
+            generations=generations,
+            max_evaluations=max_evaluations,
+            init_low=init_low,
+            init_high=init_high,
+        )
+        self.F = float(F)
+        self.CR = float(CR)
+
+    def _ask(self) -> np.ndarray:
+        pop = self.population
+        rows = np.arange(self.pop_size)
+        r = op.distinct_indices(self.rng, self.pop_size, rows, 3)
+        mutants = op.rand_1(pop[r], self.F)
+        trials = op.binomial_crossover(self.rng, pop, mutants, self.CR)
+        return self.repair(trials)
+
+    def _tell(self, trials: np.ndarray, scores: np.ndarray) -> None:
+        op.greedy_selection(self.population, self.scores, trials, scores)

@@ -1,0 +1,87 @@
+"""jDE: DE/rand/1/bin with self-adapted F and CR per individual (Brest et al. 2006)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gaitlab.optim import operators as op
+from gaitlab.optim.base import Optimizer
+from gaitlab.registry import optimizers
+
+
+@optimizers.register("jde")
+class JDE(Optimizer):
+    """Self-adaptive DE of Brest, Greiner, Boskovic, Mernik and Zumer (2006).
+
+    Every individual carries its own F_i and CR_i (initially ``F_init`` and ``CR_init``). Before
+    its trial is made, each is regenerated with a small probability (eqs. 10-11 of Brest et al.)::
+
+        F_new  = F_l + rand1 * F_u   if rand2 < tau1, else F_i     (F_new in [F_l, F_l + F_u])
+        CR_new = rand3               if rand4 < tau2, else CR_i    (CR_new in [0, 1])
+
+    The trial is built with F_new and CR_new by DE/rand/1/bin; if it survives selection (score
+    <= the target's), it takes F_new and CR_new with it, otherwise the target keeps its old
+    values. Components outside the bounds are reset uniformly in the initialisation box.
+    """
+
+    def __init__(
+        self,
+        tau1: float = 0.1,
+        tau2: float = 0.1,
+        F_l: float = 0.1,
+        F_u: float = 0.9,
+        F_init: float = 0.5,
+        CR_init: float = 0.9,
+        pop_size: int = 30,
+        generations: int = 200,
+        max_evaluations: int | None = None,
+        init_low: float | None = None,
+        init_high: float | None = None,
+    ) -> None:
+        for name, value in (("tau1", tau1), ("tau2", tau2), ("CR_init", CR_init)):
+            if not 0 <= value <= 1:
+                raise ValueError(f"{name} must be in [0, 1], got {value}")
+        if not 0 < F_l <= 2:
+            raise ValueError(f"F_l must be in (0, 2], got {F_l}")
+        if not 0 <= F_u <= 2 - F_l:
+            raise ValueError(f"F_u must be in [0, 2 - F_l] = [0, {2 - F_l}], got {F_u}")
+        if not 0 < F_init <= 2:
+            raise ValueError(f"F_init must be in (0, 2], got {F_init}")
+        super().__init__(
+            pop_size=pop_size,
+            generations=generations,
+            max_evaluations=max_evaluations,
+            init_low=init_low,
+            init_high=init_high,
+        )
+        self.tau1 = float(tau1)
+        self.tau2 = float(tau2)
+        self.F_l = float(F_l)
+        self.F_u = float(F_u)
+        self.F_init = float(F_init)
+        self.CR_init = float(CR_init)
+
+    def _start(self) -> None:
+        self.F = np.full(self.pop_size, self.F_init)
+        self.CR = np.full(self.pop_size, self.CR_init)
+        self._trial_F = self.F
+        self._trial_CR = self.CR
+
+    def _ask(self) -> np.ndarray:
+        rng, n, pop = self.rng, self.pop_size, self.population
+        u = rng.random((4, n))
+        self._trial_F = np.where(u[1] < self.tau1, self.F_l + u[0] * self.F_u, self.F)
+        self._trial_CR = np.where(u[3] < self.tau2, u[2], self.CR)
+        r = op.distinct_indices(rng, n, np.arange(n), 3)
+        mutants = op.rand_1(pop[r], self._trial_F)
+        trials = op.binomial_crossover(rng, pop, mutants, self._trial_CR)
+        return self.repair(trials)
+
+    def _tell(self, trials: np.ndarray, scores: np.ndarray) -> None:
+        won = op.greedy_selection(self.population, self.scores, trials, scores)
+        self.F = np.where(won, self._trial_F, self.F)
+        self.CR = np.where(won, self._trial_CR, self.CR)
+
+    def record(self) -> dict[str, float]:
+        """Population means of the self-adapted parameters."""
+        return {"F_mean": float(self.F.mean()), "CR_mean": float(self.CR.mean())}

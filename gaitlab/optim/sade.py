@@ -1,0 +1,173 @@
+"""SaDE as Yu, Fung and Jing (2014) describe it in Sections 4.3-4.7.
+
+Four mutation strategies compete: each trial picks one with probability p_j, draws its own
+CR and F around that strategy's means, and the strategies' probabilities and means are
+re-estimated from their successes after every learning period. This follows the paper, which
+differs from the original SaDE of Qin, Huang and Suganthan (2009): there F ~ N(0.5, 0.3) is
+fixed, CR comes from the median of a sliding memory and the learning period is 50.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gaitlab.optim import operators as op
+from gaitlab.optim.base import Optimizer
+from gaitlab.registry import optimizers
+
+N_STRATEGIES = 4
+F_FLOOR = 0.01
+"""Smallest scale factor a trial may use; draws of F below it are raised to it."""
+
+
+@optimizers.register("sade")
+class SaDE(Optimizer):
+    """Self-adaptive differential evolution, Yu, Fung and Jing (2014), Sections 4.3-4.7.
+
+    Per generation and per target vector x_i (population of ``pop_size``, default 30):
+
+    1. Strategy j in {1, 2, 3, 4} is drawn with probabilities p_j (initially 0.25 each,
+       Section 4.3). The strategies are eqs. (27)-(30) in the printed order:
+
+       1. eq. (27): v = X_r1 + F (X_r2 - X_r3)                              (DE/rand/1)
+       2. eq. (28): v = X_r1 + F (X_r2 - X_r3) + F (X_r4 - X_r5)            (DE/rand/2)
+       3. eq. (29): v = X_i + F (X_best - X_i) + F (X_r1 - X_r2) + F (X_r3 - X_r4)
+       4. eq. (30): v = X_i + F (X_r1 - X_i) + F (X_r2 - X_r3)
+
+       with r1..r5 mutually distinct and different from i, X_best the best current target.
+       (The paper labels eq. 29 "rand-to-best/2" although it starts from X_i.)
+    2. CR ~ N(mean CR_j, sigma) and F ~ N(mean F_j, sigma), eq. (26), sigma = 0.1 and both
+       means 0.5 initially. CR is clipped to [0, 1]; F is raised to ``F_FLOOR`` = 0.01 if
+       the draw is below it (no upper clip). The clipped values are the ones used and stored.
+    3. Binomial crossover, eq. (31), with one guaranteed component q_rand from the mutant;
+       components outside the bounds are reset uniformly in the initialisation box
+       (``repair``; Section 4.5 uses rand() in [0, 1], here the box defaults to the bounds).
+    4. Selection, eq. (32): the trial replaces x_i if its score is <= x_i's. That counts as a
+       success ST_j of the trial's strategy (and its CR and F are stored), otherwise as a
+       failure FT_j.
+    5. At the end of every learning period (generations that are multiples of
+       ``learning_period``, default 5), eq. (33) with Qin et al.'s (2009) epsilon::
+
+           SR_j = ST_j / (ST_j + FT_j) + epsilon     (SR_j = epsilon if ST_j + FT_j = 0)
+           p_j  = SR_j / sum_k SR_k
+
+       so that a strategy never chosen or never successful keeps a small chance and the
+       probabilities stay defined when nothing succeeded. Mean CR_j and mean F_j become the
+       means of the stored successful values of strategy j (unchanged if it had none); then
+       the counts and stores are cleared.
+
+    ``record()`` reports p1..p4 and the means CR1..CR4, F1..F4 in force for the next
+    generation.
+    """
+
+    def __init__(
+        self,
+        pop_size: int = 30,
+        generations: int = 200,
+        learning_period: int = 5,
+        sigma: float = 0.1,
+        cr_init: float = 0.5,
+        f_init: float = 0.5,
+        epsilon: float = 0.01,
+        max_evaluations: int | None = None,
+        init_low: float | None = None,
+        init_high: float | None = None,
+    ) -> None:
+        if int(learning_period) != learning_period or learning_period < 1:
+            raise ValueError(f"learning_period must be an integer >= 1, got {learning_period}")
+        if not sigma >= 0:
+            raise ValueError(f"sigma must be >= 0, got {sigma}")
+        if not 0 <= cr_init <= 1:
+            raise ValueError(f"cr_init must be in [0, 1], got {cr_init}")
+        if not F_FLOOR <= f_init <= 2:
+            raise ValueError(f"f_init must be in [{F_FLOOR}, 2], got {f_init}")
+        if not epsilon > 0:
+            raise ValueError(f"epsilon must be > 0, got {epsilon}")
+        super().__init__(
+            pop_size=pop_size,
+            generations=generations,
+            max_evaluations=max_evaluations,
+            init_low=init_low,
+            init_high=init_high,
+        )
+        self.learning_period = int(learning_period)
+        self.sigma = float(sigma)
+        self.cr_init = float(cr_init)
+        self.f_init = float(f_init)
+        self.epsilon = float(epsilon)
+
+    @classmethod
+    def min_pop_size(cls) -> int:
+        """DE/rand/2 (eq. 28) needs five vectors besides the target."""
+        return 6
+
+    def _start(self) -> None:
+        self.p = np.full(N_STRATEGIES, 1.0 / N_STRATEGIES)
+        self.cr_mean = np.full(N_STRATEGIES, self.cr_init)
+        self.f_mean = np.full(N_STRATEGIES, self.f_init)
+        self._clear_period()
+
+    def _clear_period(self) -> None:
+        self.successes = np.zeros(N_STRATEGIES, dtype=np.int64)
+        self.failures = np.zeros(N_STRATEGIES, dtype=np.int64)
+        self._cr_sum = np.zeros(N_STRATEGIES)
+        self._f_sum = np.zeros(N_STRATEGIES)
+
+    def _ask(self) -> np.ndarray:
+        rng, n, pop = self.rng, self.pop_size, self.population
+        # strategy per trial with probabilities p_j (Step 5)
+        cum = np.cumsum(self.p)
+        strategy = np.searchsorted(cum / cum[-1], rng.random(n), side="right")
+        strategy = np.minimum(strategy, N_STRATEGIES - 1)
+        # CR and F per trial, eq. (26)
+        normal = rng.standard_normal((2, n)) * self.sigma
+        cr = np.clip(self.cr_mean[strategy] + normal[0], 0.0, 1.0)
+        f = np.maximum(self.f_mean[strategy] + normal[1], F_FLOOR)
+        # mutation, eqs. (27)-(30)
+        rows = np.arange(n)
+        xr = pop[op.distinct_indices(rng, n, rows, 5)]
+        best = pop[np.argmin(self.scores)]
+        # every strategy for every row costs less than masking at this size; row k keeps its own
+        candidates = np.stack(
+            [
+                op.rand_1(xr, f),
+                op.rand_2(xr, f),
+                op.current_to_best_2(pop, best, xr, f),
+                op.current_to_rand_2(pop, xr, f),
+            ]
+        )
+        mutants = candidates[strategy, rows]
+        # crossover, eq. (31), then reset of out-of-range components (Section 4.5)
+        trials = op.binomial_crossover(rng, pop, mutants, cr)
+        self._strategy, self._cr, self._f = strategy, cr, f
+        return self.repair(trials)
+
+    def _tell(self, trials: np.ndarray, scores: np.ndarray) -> None:
+        won = op.greedy_selection(self.population, self.scores, trials, scores)  # eq. (32)
+        s = self._strategy
+        self.successes += np.bincount(s[won], minlength=N_STRATEGIES)
+        self.failures += np.bincount(s[~won], minlength=N_STRATEGIES)
+        self._cr_sum += np.bincount(s[won], weights=self._cr[won], minlength=N_STRATEGIES)
+        self._f_sum += np.bincount(s[won], weights=self._f[won], minlength=N_STRATEGIES)
+        if (self.generation + 1) % self.learning_period == 0:  # this generation ends an LP
+            self._adapt()
+
+    def _adapt(self) -> None:
+        """End of a learning period: eq. (33) with epsilon, new means, cleared stores."""
+        tries = self.successes + self.failures
+        rate = np.divide(
+            self.successes, tries, out=np.zeros(N_STRATEGIES), where=tries > 0
+        )
+        rate += self.epsilon
+        self.p = rate / rate.sum()
+        had = self.successes > 0
+        self.cr_mean[had] = self._cr_sum[had] / self.successes[had]
+        self.f_mean[had] = self._f_sum[had] / self.successes[had]
+        self._clear_period()
+
+    def record(self) -> dict[str, float]:
+        """p1..p4, CR1..CR4 and F1..F4: the probabilities and means in force."""
+        row = {f"p{j + 1}": float(v) for j, v in enumerate(self.p)}
+        row.update({f"CR{j + 1}": float(v) for j, v in enumerate(self.cr_mean)})
+        row.update({f"F{j + 1}": float(v) for j, v in enumerate(self.f_mean)})
+        return row

@@ -1,0 +1,269 @@
+"""Sagittal-plane kinematics and ZMP of a biped with pitch joints at ankle, knee and hip.
+
+The robot of Section 2 (a modified Kondo KHR-3HV) moves only its pitch joints; roll and yaw
+joints stay at zero, so the links between them are rigid with the foot or the trunk. A leg
+is then a chain of four rigid *segments* from the sole upward -- ``foot`` (kept parallel to
+the ground by eq. 12), ``shank``, ``thigh`` and ``pelvis`` (kept upright) -- and the trunk
+sits on the pelvis. Each link of the robot's link table belongs to one segment.
+
+Every point of the robot, written relative to the support foot's sole (origin under the
+support ankle, y forward, z up), is a constant vertical offset plus a linear combination of
+the unit vectors u(psi) = (sin psi, cos psi) of four segment directions:
+support shank, support thigh, swing thigh and swing shank. The link table therefore reduces
+to a small coefficient matrix, and ZMP_y of eq. (1) to a few batched products.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from gaitlab.registry import robots
+
+SEGMENTS = ("foot", "shank", "thigh", "pelvis")
+# Order of the four varying directions used throughout this module.
+DIRECTIONS = ("support_shank", "support_thigh", "swing_thigh", "swing_shank")
+
+
+@dataclass(frozen=True)
+class Link:
+    """One link of the leg table (Table 2): its segment, length (m), mass (kg) and CoM.
+
+    ``com`` is the centre of mass as a fraction of the length, measured from the link's
+    lower end (the end nearer the sole).
+    """
+
+    name: str
+    segment: str
+    length: float
+    mass: float
+    com: float = 0.5
+
+
+@dataclass
+class LegAngles:
+    """Absolute thigh and shank angles of one leg with their first and second derivatives.
+
+    The thigh angle is the hip pitch angle theta_hs (the trunk is upright); the shank angle
+    is theta_hs + theta_ks. Positive angles turn a segment backward (its lower end moves to
+    -y). Each array has shape (P, T).
+    """
+
+    thigh: np.ndarray
+    thigh_d: np.ndarray
+    thigh_dd: np.ndarray
+    shank: np.ndarray
+    shank_d: np.ndarray
+    shank_dd: np.ndarray
+
+
+@dataclass
+class Kinematics:
+    """Sagittal quantities for a population over time, relative to the support sole.
+
+    Shapes are (P, T). ``zmp_y`` is eq. (1) measured from the support foot's centre (under
+    its ankle); ``trunk_vy`` the trunk's forward velocity; ``swing_*`` the swing sole's
+    position and velocity.
+    """
+
+    zmp_y: np.ndarray
+    trunk_vy: np.ndarray
+    swing_y: np.ndarray
+    swing_z: np.ndarray
+    swing_vy: np.ndarray
+    swing_vz: np.ndarray
+
+
+@robots.register("planar_biped")
+class PlanarBiped:
+    """A biped reduced to its sagittal plane: a link table per leg plus a trunk.
+
+    Parameters
+    ----------
+    name:
+        The robot's name, as reported in results.
+    leg:
+        The links of one leg from the sole upward (both legs are alike), each a mapping
+        with ``name``, ``segment`` (one of foot, shank, thigh, pelvis, in that order along
+        the leg), ``length``, ``mass`` and optionally ``com``.
+    trunk_length, trunk_mass, trunk_com:
+        The trunk above the pelvis (length in m, mass in kg, CoM fraction from below).
+    gravity:
+        Gravitational acceleration g of eq. (1), m/s^2.
+    """
+
+    def __init__(
+        self,
+        name: str,
+        leg: list,
+        trunk_length: float,
+        trunk_mass: float,
+        trunk_com: float = 0.5,
+        gravity: float = 9.81,
+    ) -> None:
+        self.name = name
+        self.links = tuple(Link(**dict(link)) for link in leg)
+        self.trunk_length = float(trunk_length)
+        self.trunk_mass = float(trunk_mass)
+        self.trunk_com = float(trunk_com)
+        self.gravity = float(gravity)
+        self._validate()
+        self._A, self._height, self._mass = self.point_coefficients()
+        self._W = (self._A.T * self._mass) @ self._A  # sum_i m_i a_i a_i^T
+        self._b = self._mass @ self._A  # sum_i m_i a_i
+        self._e = (self._mass * self._height) @ self._A  # sum_i m_i h_i a_i
+
+    def _validate(self) -> None:
+        order = [SEGMENTS.index(link.segment) if link.segment in SEGMENTS else -1
+                 for link in self.links]
+        if -1 in order:
+            bad = next(link for link in self.links if link.segment not in SEGMENTS)
+            raise ValueError(
+                f"link {bad.name!r} has segment {bad.segment!r}; allowed: {', '.join(SEGMENTS)}"
+            )
+        if order != sorted(order) or not {1, 2} <= set(order):
+            raise ValueError(
+                "leg links must run from the sole upward through foot, shank, thigh, pelvis "
+                "(shank and thigh required)"
+            )
+        for link in self.links:
+            if link.length < 0 or link.mass < 0 or not 0 <= link.com <= 1:
+                raise ValueError(
+                    f"link {link.name!r}: length and mass must be >= 0 and com in [0, 1]"
+                )
+        if self.trunk_length < 0 or self.trunk_mass < 0 or self.gravity <= 0:
+            raise ValueError("trunk length and mass must be >= 0 and gravity > 0")
+
+    # -- geometry --------------------------------------------------------------------------
+
+    def segment_length(self, segment: str) -> float:
+        """Total length (m) of the links on one segment."""
+        return sum(link.length for link in self.links if link.segment == segment)
+
+    @property
+    def ankle_height(self) -> float:
+        """Height of the ankle pitch joint above the sole (m)."""
+        return self.segment_length("foot")
+
+    @property
+    def total_mass(self) -> float:
+        """Mass of both legs and the trunk (kg)."""
+        return 2 * sum(link.mass for link in self.links) + self.trunk_mass
+
+    def point_coefficients(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every mass point as ``height + A @ u``, one row per link of both legs and the trunk.
+
+        Returns ``(A, height, mass)``: A has one column per entry of ``DIRECTIONS``; a point's
+        position relative to the support sole is ``(sum_k A_k sin psi_k,
+        height + sum_k A_k cos psi_k)``.
+        """
+        h_foot = self.ankle_height
+        l_shank = self.segment_length("shank")
+        l_thigh = self.segment_length("thigh")
+        rows, heights, masses = [], [], []
+
+        def add(coeffs: tuple[float, float, float, float], height: float, mass: float) -> None:
+            rows.append(coeffs)
+            heights.append(height)
+            masses.append(mass)
+
+        # The support leg, from its sole upward; then the swing leg, hanging from the hip.
+        below = dict.fromkeys(SEGMENTS, 0.0)
+        for link in self.links:
+            s = below[link.segment] + link.com * link.length
+            below[link.segment] += link.length
+            if link.segment == "foot":
+                add((0, 0, 0, 0), s, link.mass)
+                add((l_shank, l_thigh, -l_thigh, -l_shank), s, link.mass)
+            elif link.segment == "shank":
+                add((s, 0, 0, 0), h_foot, link.mass)
+                add((l_shank, l_thigh, -l_thigh, -(l_shank - s)), h_foot, link.mass)
+            elif link.segment == "thigh":
+                add((l_shank, s, 0, 0), h_foot, link.mass)
+                add((l_shank, l_thigh, -(l_thigh - s), 0), h_foot, link.mass)
+            else:  # pelvis: both legs' pelvis links coincide in the sagittal plane
+                add((l_shank, l_thigh, 0, 0), h_foot + s, 2 * link.mass)
+        trunk_base = h_foot + self.segment_length("pelvis")
+        add((l_shank, l_thigh, 0, 0), trunk_base + self.trunk_com * self.trunk_length,
+            self.trunk_mass)
+        return np.array(rows, dtype=float), np.array(heights), np.array(masses)
+
+    # -- kinematics and ZMP ----------------------------------------------------------------
+
+    def kinematics(self, support: LegAngles, swing: LegAngles) -> Kinematics:
+        """Positions, velocities and ZMP_y (eq. 1) for a batch, relative to the support sole.
+
+        Velocities and accelerations come in closed form from the joint angles' own
+        derivatives: for u = (sin psi, cos psi), u' = psi' (cos psi, -sin psi) and
+        u'' = psi'' (cos psi, -sin psi) - psi'^2 (sin psi, cos psi).
+        """
+        angles = np.stack([support.shank, support.thigh, swing.thigh, swing.shank])
+        rates = np.stack([support.shank_d, support.thigh_d, swing.thigh_d, swing.shank_d])
+        accels = np.stack([support.shank_dd, support.thigh_dd, swing.thigh_dd, swing.shank_dd])
+        sin, cos = np.sin(angles), np.cos(angles)
+        rate_sq = rates * rates
+        # Accelerations of the four unit vectors (y and z components).
+        acc_y = accels * cos - rate_sq * sin
+        acc_z = -(accels * sin + rate_sq * cos)
+
+        g, b, e = self.gravity, self._b, self._e
+        w_sin = np.tensordot(self._W, sin, axes=1)
+        w_cos = np.tensordot(self._W, cos, axes=1)
+        # Eq. (1): sum m (z'' + g) y - sum m y'' z, over sum m (z'' + g).
+        numerator = (
+            g * np.tensordot(b, sin, axes=1)
+            + np.einsum("kpt,kpt->pt", acc_z, w_sin)
+            - np.einsum("kpt,kpt->pt", acc_y, w_cos)
+            - np.tensordot(e, acc_y, axes=1)
+        )
+        denominator = g * self._mass.sum() + np.tensordot(b, acc_z, axes=1)
+
+        l_shank, l_thigh = self._A[-1, 0], self._A[-1, 1]
+        trunk_vy = l_shank * rates[0] * cos[0] + l_thigh * rates[1] * cos[1]
+        trunk_vz = -(l_shank * rates[0] * sin[0] + l_thigh * rates[1] * sin[1])
+        # Swing sole = hip - thigh - shank - foot (all relative to the support sole).
+        swing_y = l_shank * (sin[0] - sin[3]) + l_thigh * (sin[1] - sin[2])
+        swing_z = l_shank * (cos[0] - cos[3]) + l_thigh * (cos[1] - cos[2])
+        swing_vy = trunk_vy - l_thigh * rates[2] * cos[2] - l_shank * rates[3] * cos[3]
+        swing_vz = trunk_vz + l_thigh * rates[2] * sin[2] + l_shank * rates[3] * sin[3]
+        return Kinematics(
+            zmp_y=numerator / denominator,
+            trunk_vy=trunk_vy,
+            swing_y=swing_y,
+            swing_z=swing_z,
+            swing_vy=swing_vy,
+            swing_vz=swing_vz,
+        )
+
+    def link_positions(self, support: LegAngles, swing: LegAngles) -> dict[str, np.ndarray]:
+        """Joint positions (y, z) relative to the support sole, for drawing stick figures.
+
+        Returns arrays of shape (P, T, 2) for support sole/ankle/knee/hip, trunk top and
+        swing knee/ankle/sole.
+        """
+        h = self.ankle_height
+        l_shank = self.segment_length("shank")
+        l_thigh = self.segment_length("thigh")
+        top = self.segment_length("pelvis") + self.trunk_length
+
+        def unit(psi: np.ndarray) -> np.ndarray:
+            return np.stack([np.sin(psi), np.cos(psi)], axis=-1)
+
+        zero = np.zeros(support.thigh.shape + (2,))
+        sole = zero
+        ankle = zero + (0.0, h)
+        knee = ankle + l_shank * unit(support.shank)
+        hip = knee + l_thigh * unit(support.thigh)
+        swing_knee = hip - l_thigh * unit(swing.thigh)
+        swing_ankle = swing_knee - l_shank * unit(swing.shank)
+        return {
+            "support_sole": sole,
+            "support_ankle": ankle,
+            "support_knee": knee,
+            "hip": hip,
+            "trunk_top": hip + (0.0, top),
+            "swing_knee": swing_knee,
+            "swing_ankle": swing_ankle,
+            "swing_sole": swing_ankle - (0.0, h),
+        }
