@@ -1,11 +1,17 @@
 """The paper's objective (Section 4.1): fitness f1, f2, constraints S1-S9 and the score.
 
 ``PaperObjective`` scores a whole population at once (a P x 11 array in, arrays of length P
-out), in the manner of pymoo's ``Problem._evaluate``. One gait cycle [t0, t6) sampled every
-``dt`` seconds is the evaluation window; the landing instants t2 and t5 are evaluated exactly
-(on top of the grid), so step length, strike velocity and landing height do not depend on dt.
-The sums of S1, S4, S5, S7 and S8 run over the grid samples, as printed, and therefore scale
-with 1/dt for an infeasible gait.
+out), in the manner of pymoo's ``Problem._evaluate``. One gait cycle sampled every ``dt``
+seconds is the evaluation window, with the landing instants evaluated exactly, so step
+length, strike velocity and landing height do not depend on dt. The sums of S1, S4, S5, S7
+and S8 run over the samples, as printed, and so scale with 1/dt for an infeasible gait.
+
+The steady gait is symmetric: the left leg repeats the right one half a cycle later, and the
+second step of the cycle (left support) repeats the first (right support) with the legs'
+roles swapped. The objective therefore simulates the right-support step [t2, t5] alone --
+the right leg over the whole cycle provides both its support and, shifted by half a cycle,
+the left leg's swing -- and obtains each full-cycle sum as twice the step's. ``simulate``
+computes the whole cycle with both legs (for trajectories, plots and tests).
 """
 
 from __future__ import annotations
@@ -18,20 +24,16 @@ from gaitlab.generators.base import GaitTrajectories, Generator, RProfile
 from gaitlab.robot import Kinematics, PlanarBiped
 
 TERMS = ("f1", "f2", "S1", "S2", "S3", "S4", "S5", "S6", "S7", "S8", "S9")
+MEASURES = ("step_length", "max_swing_height", "zmp_min", "zmp_max", "feasible")
 
 
 @dataclass
-class GaitSimulation:
-    """One cycle of a population: trajectories, kinematics and the support leg per sample.
-
-    The first ``grid`` samples are the regular time grid; the rest are the landing instants
-    t2 and t5, evaluated with the support leg of just before the landing.
-    """
+class CycleSimulation:
+    """A whole cycle of a population: trajectories, kinematics and the support leg."""
 
     trajectories: GaitTrajectories
     kinematics: Kinematics
     support_right: np.ndarray
-    grid: int
 
 
 def simulate(
@@ -41,21 +43,23 @@ def simulate(
     t: np.ndarray,
     support_right: np.ndarray,
     R: np.ndarray | RProfile | None = None,
-) -> tuple[GaitTrajectories, Kinematics]:
-    """Trajectories and kinematics of a population at the samples ``t``.
+) -> CycleSimulation:
+    """Trajectories and kinematics of a population at the samples ``t`` (both legs).
 
     ``support_right`` (T,) says which foot is on the ground at each sample; the other foot
-    is the swing foot.
+    is the swing foot, and the kinematics are relative to the support sole.
     """
     traj = generator.trajectories(X, t, R)
     right, left = traj.leg("right"), traj.leg("left")
-    support = type(right)(
-        **{k: np.where(support_right, getattr(right, k), getattr(left, k)) for k in vars(right)}
-    )
-    swing = type(right)(
-        **{k: np.where(support_right, getattr(left, k), getattr(right, k)) for k in vars(right)}
-    )
-    return traj, robot.kinematics(support, swing)
+    pick = {
+        k: (np.where(support_right, getattr(right, k), getattr(left, k)),
+            np.where(support_right, getattr(left, k), getattr(right, k)))
+        for k in vars(right)
+    }
+    support = type(right)(**{k: v[0] for k, v in pick.items()})
+    swing = type(right)(**{k: v[1] for k, v in pick.items()})
+    return CycleSimulation(traj, robot.kinematics(*robot.directions(support, swing)),
+                           support_right)
 
 
 class PaperObjective:
@@ -76,7 +80,8 @@ class PaperObjective:
         H_desired of eq. (21), which the paper leaves undefined (m); null takes the middle
         of the band.
     safety_factor:
-        Margin of S1 (eq. 15), m: 0.01 for the modified gait, 0 for the original (6.5).
+        Margin of S1 (eq. 15), m; None takes the generator's ``paper_safety_factor``
+        (0.01 for the modified CPG, 0 for the original GAOFSF, Section 6.5).
     foot_length:
         Length of the foot sole (m); the support polygon is +-foot_length/2 (Section 6.3).
     fitness_weights, constraint_weights:
@@ -100,7 +105,7 @@ class PaperObjective:
         swing_height_lower: float = 0.01,
         swing_height_upper: float = 0.02,
         swing_height_desired: float | None = None,
-        safety_factor: float = 0.01,
+        safety_factor: float | None = None,
         foot_length: float = 0.122,
         fitness_weights: tuple[float, ...] = (1000.0, 500.0),
         constraint_weights: tuple[float, ...] = (
@@ -122,6 +127,8 @@ class PaperObjective:
             raise ValueError("fitness_weights needs 2 values and constraint_weights 9 (eq. 24)")
         if not 0 <= swing_height_lower <= swing_height_upper:
             raise ValueError("swing height band needs 0 <= lower <= upper")
+        if safety_factor is None:
+            safety_factor = generator.paper_safety_factor
         if safety_factor < 0 or foot_length <= 2 * safety_factor:
             raise ValueError("safety_factor must be >= 0 and below half the foot length")
         self.robot = robot
@@ -145,71 +152,92 @@ class PaperObjective:
         self.lower = np.full(11, float(lower))
         self.upper = np.full(11, float(upper))
 
-        n = int(round(steps))
-        self.grid_times = dt * np.arange(n)
-        landings = np.array([generator.t2, generator.t5])
-        self.times = np.concatenate([self.grid_times, landings])
-        support = generator.support_is_right(self.times)
-        support[n:] = [False, True]  # just before t2 the left foot supports, before t5 the right
-        self.support_right = support
-        self.first_half = self.grid_times <= generator.t3
-        self.n_grid = n
+        g = generator
+        if abs((g.t5 - g.t2) / dt - round((g.t5 - g.t2) / dt)) > 1e-6:
+            raise ValueError(f"dt must divide the step duration t5 - t2 = {g.t5 - g.t2} s")
+        n_step = int(round((g.t5 - g.t2) / dt))
+        # The right leg over [t2, t5] (support) and [t2, t5] + T/2 (the left leg's swing);
+        # the last sample of each half is the landing instant t5.
+        support_times = g.t2 + dt * np.arange(n_step + 1)
+        self.right_leg_times = np.concatenate([support_times, support_times + g.period / 2])
+        self.n_step = n_step
+        phase = np.mod(self.right_leg_times, g.period)
+        self._hip_first_half = phase <= g.t3
+        grid = np.ones(2 * (n_step + 1), dtype=bool)
+        grid[[n_step, 2 * n_step + 1]] = False  # the landing samples are not grid samples
+        self._grid = grid
 
     @property
     def support_half_length(self) -> float:
         """L_y of eq. (15): half the foot sole (m)."""
         return 0.5 * self.foot_length
 
-    def simulate(self, X: np.ndarray, R: np.ndarray | None = None) -> GaitSimulation:
-        """Trajectories and kinematics of the population over the evaluation samples."""
-        traj, kin = simulate(self.robot, self.generator, X, self.times, self.support_right, R)
-        return GaitSimulation(traj, kin, self.support_right, self.n_grid)
+    def cycle_times(self) -> np.ndarray:
+        """The regular samples of one whole cycle, [t0, t6) every dt."""
+        return self.dt * np.arange(int(round(self.generator.period / self.dt)))
+
+    def simulate(self, X: np.ndarray, R: np.ndarray | RProfile | None = None,
+                 t: np.ndarray | None = None) -> CycleSimulation:
+        """Both legs over the whole cycle (default ``cycle_times``), support switching at
+        t2 and t5."""
+        t = self.cycle_times() if t is None else np.asarray(t, dtype=float)
+        support = self.generator.support_is_right(t)
+        return simulate(self.robot, self.generator, X, t, support, R)
+
+    def step_kinematics(
+        self, X: np.ndarray, R: np.ndarray | None = None
+    ) -> tuple[np.ndarray, Kinematics]:
+        """The right leg over ``right_leg_times`` and the kinematics of the step [t2, t5].
+
+        Returns the right leg's (3, 2, P, 2 n_step + 2) hip/knee trajectory and the
+        kinematics at the n_step + 1 samples of the step (the last is the landing at t5).
+        """
+        leg = self.generator.leg_trajectory(X, self.right_leg_times, "right", R)
+        thigh, shank = leg[:, 0], leg[:, 0] + leg[:, 1]
+        m = self.n_step + 1
+        directions = np.stack(
+            [shank[..., :m], thigh[..., :m], thigh[..., m:], shank[..., m:]], axis=1
+        )  # (3, 4, P, m): support shank, support thigh, swing thigh, swing shank
+        return leg, self.robot.kinematics(*directions)
 
     def evaluate(self, X: np.ndarray, R: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """Every term of eqs. (13)-(24) for each candidate (rows of X), plus gait measures.
 
-        Returns arrays of length P: score, f1, f2, S1..S9, step_length, max_swing_height,
-        zmp_min, zmp_max, feasible.
+        ``R`` holds the four R factors (Table 4's order) for all candidates, shape (4,) or
+        (P, 4); None means all 1 (Section 4). Returns arrays of length P: score, f1, f2,
+        S1..S9, step_length, max_swing_height, zmp_min, zmp_max, feasible.
         """
         X = np.atleast_2d(np.asarray(X, dtype=float))
-        sim = self.simulate(X, R)
-        return self.terms(X, sim)
-
-    def terms(self, X: np.ndarray, sim: GaitSimulation) -> dict[str, np.ndarray]:
-        """The objective's terms from a simulation of the population ``X``."""
-        kin, n = sim.kinematics, self.n_grid
+        leg, kin = self.step_kinematics(X, R)
+        n = self.n_step
         zmp = kin.zmp_y[:, :n]
         trunk_vy = kin.trunk_vy[:, :n]
         height = kin.swing_z[:, :n]
-        land_y, land_z = kin.swing_y[:, n:], kin.swing_z[:, n:]
-        strike = np.hypot(kin.swing_vy[:, n:], kin.swing_vz[:, n:])
-        theta = sim.trajectories.theta[:, :, :n]
-        ch = X[:, 9:10]
+        land_y, land_z = kin.swing_y[:, n], kin.swing_z[:, n]
 
         f1 = trunk_vy.std(axis=1)  # eq. (13)
-        f2 = strike.mean(axis=1)  # eq. (14), the two landings averaged
+        f2 = np.hypot(kin.swing_vy[:, n], kin.swing_vz[:, n])  # eq. (14)
         limit = self.support_half_length - self.safety_factor
-        S1 = np.maximum(np.abs(zmp) - limit, 0).sum(axis=1)  # eq. (15)
+        S1 = 2 * np.maximum(np.abs(zmp) - limit, 0).sum(axis=1)  # eq. (15)
         S2 = np.maximum(-trunk_vy.mean(axis=1), 0)  # eq. (16)
         S3 = np.maximum(-kin.swing_vy[:, :n].mean(axis=1), 0)
-        rhs, lhs = theta[0] - ch, theta[3] - ch
-        first = self.first_half
-        S4 = (  # eq. (17): each hip on its own side of ch in each half-cycle
-            np.where(first, np.maximum(rhs, 0) + np.maximum(-lhs, 0), 0).sum(axis=1)
-            + np.where(first, 0, np.maximum(lhs, 0) + np.maximum(-rhs, 0)).sum(axis=1)
-        )
-        S5 = np.maximum(-theta[4], 0).sum(axis=1)  # eq. (18)
-        step = land_y.mean(axis=1)
-        S6 = np.abs(self.desired_step_length - land_y).mean(axis=1)  # eq. (19)
+        # Eq. (17): each hip on its own side of ch in each half-cycle. By symmetry the left
+        # hip's share equals the right hip's, so the right hip over the cycle counts twice.
+        hip = (leg[0, 0] - X[:, 9:10])[:, self._grid]
+        first = self._hip_first_half[self._grid]
+        S4 = 2 * np.where(first, np.maximum(hip, 0), np.maximum(-hip, 0)).sum(axis=1)
+        # Eq. (18): the left knee over the cycle is the right knee shifted by half a cycle.
+        S5 = np.maximum(-leg[0, 1][:, self._grid], 0).sum(axis=1)
+        S6 = np.abs(self.desired_step_length - land_y)  # eq. (19)
         max_height = height.max(axis=1)
         in_band = (max_height >= self.swing_height_lower) & (
             max_height <= self.swing_height_upper
         )
         S7 = np.where(  # eqs. (20)-(21)
-            in_band, 0.0, np.abs(self.swing_height_desired - height).sum(axis=1)
+            in_band, 0.0, 2 * np.abs(self.swing_height_desired - height).sum(axis=1)
         )
-        S8 = np.maximum(-height, 0).sum(axis=1)  # eq. (22): the support sole is at 0
-        S9 = np.abs(land_z).sum(axis=1)
+        S8 = 2 * np.maximum(-height, 0).sum(axis=1)  # eq. (22): the support sole is at 0
+        S9 = 2 * np.abs(land_z)  # both landings, t2 and t5
         S = np.stack([S1, S2, S3, S4, S5, S6, S7, S8, S9])
         score = (  # eq. (23)
             self.offset + self.fitness_weights @ np.stack([f1, f2]) + self.constraint_weights @ S
@@ -217,13 +245,13 @@ class PaperObjective:
         tol = self.feasibility_tolerance
         feasible = (
             (S[[0, 1, 2, 3, 4, 6, 7]] <= tol).all(axis=0)
-            & (S6 <= self.landing_tolerance)
-            & (S9 <= self.landing_tolerance)
+            & (self.landing_tolerance >= S6)
+            & (self.landing_tolerance >= S9)
         )
         out = {"score": score, "f1": f1, "f2": f2}
         out.update({f"S{k + 1}": S[k] for k in range(9)})
         out.update(
-            step_length=step,
+            step_length=land_y,
             max_swing_height=max_height,
             zmp_min=zmp.min(axis=1),
             zmp_max=zmp.max(axis=1),

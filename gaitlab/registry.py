@@ -85,6 +85,14 @@ class Registry(Generic[T]):
         for name in sorted(self._entries):
             yield self._entries[name]
 
+    def name_of(self, obj: object) -> str:
+        """The name under which ``obj`` (or the class of ``obj``) is registered."""
+        self._discover()
+        for entry in self._entries.values():
+            if entry.obj is obj or entry.obj is type(obj):
+                return entry.name
+        raise UnknownComponentError(f"{obj!r} is not a registered {self.kind}")
+
     def __contains__(self, name: object) -> bool:
         self._discover()
         return name in self._entries

@@ -191,33 +191,40 @@ class PlanarBiped:
 
     # -- kinematics and ZMP ----------------------------------------------------------------
 
-    def kinematics(self, support: LegAngles, swing: LegAngles) -> Kinematics:
+    def kinematics(self, angles: np.ndarray, rates: np.ndarray, accels: np.ndarray
+                   ) -> Kinematics:
         """Positions, velocities and ZMP_y (eq. 1) for a batch, relative to the support sole.
 
-        Velocities and accelerations come in closed form from the joint angles' own
-        derivatives: for u = (sin psi, cos psi), u' = psi' (cos psi, -sin psi) and
-        u'' = psi'' (cos psi, -sin psi) - psi'^2 (sin psi, cos psi).
+        ``angles``, ``rates`` and ``accels`` have shape (4, P, T): the absolute angles of the
+        four directions in ``DIRECTIONS`` order (support shank, support thigh, swing thigh,
+        swing shank) and their first and second time derivatives. Velocities and
+        accelerations come in closed form: for u = (sin psi, cos psi),
+        u' = psi' (cos psi, -sin psi) and u'' = psi'' (cos psi, -sin psi) - psi'^2 u.
         """
-        angles = np.stack([support.shank, support.thigh, swing.thigh, swing.shank])
-        rates = np.stack([support.shank_d, support.thigh_d, swing.thigh_d, swing.shank_d])
-        accels = np.stack([support.shank_dd, support.thigh_dd, swing.thigh_dd, swing.shank_dd])
+        shape = angles.shape[1:]
         sin, cos = np.sin(angles), np.cos(angles)
         rate_sq = rates * rates
-        # Accelerations of the four unit vectors (y and z components).
-        acc_y = accels * cos - rate_sq * sin
-        acc_z = -(accels * sin + rate_sq * cos)
+        # Accelerations of the four unit vectors: acc_y and -acc_z.
+        acc_y = accels * cos
+        acc_y -= rate_sq * sin
+        neg_acc_z = accels * sin
+        neg_acc_z += rate_sq * cos
 
-        g, b, e = self.gravity, self._b, self._e
-        w_sin = np.tensordot(self._W, sin, axes=1)
-        w_cos = np.tensordot(self._W, cos, axes=1)
-        # Eq. (1): sum m (z'' + g) y - sum m y'' z, over sum m (z'' + g).
+        flat = (len(DIRECTIONS), -1)
+        sin_f, cos_f = sin.reshape(flat), cos.reshape(flat)
+        acc_y_f, neg_acc_z_f = acc_y.reshape(flat), neg_acc_z.reshape(flat)
+        b = self._b
+        # Eq. (1): [sum m (z'' + g) y - sum m y'' z] / sum m (z'' + g), with y = A sin,
+        # z = h + A cos, so that sum m z'' y = acc_z . (W sin) and sum m y'' z =
+        # acc_y . (W cos) + e . acc_y.
         numerator = (
-            g * np.tensordot(b, sin, axes=1)
-            + np.einsum("kpt,kpt->pt", acc_z, w_sin)
-            - np.einsum("kpt,kpt->pt", acc_y, w_cos)
-            - np.tensordot(e, acc_y, axes=1)
+            self.gravity * (b @ sin_f)
+            - np.einsum("kn,kn->n", neg_acc_z_f, self._W @ sin_f)
+            - np.einsum("kn,kn->n", acc_y_f, self._W @ cos_f)
+            - self._e @ acc_y_f
         )
-        denominator = g * self._mass.sum() + np.tensordot(b, acc_z, axes=1)
+        denominator = self.gravity * self._mass.sum() - b @ neg_acc_z_f
+        zmp_y = (numerator / denominator).reshape(shape)
 
         l_shank, l_thigh = self._A[-1, 0], self._A[-1, 1]
         trunk_vy = l_shank * rates[0] * cos[0] + l_thigh * rates[1] * cos[1]
@@ -228,12 +235,21 @@ class PlanarBiped:
         swing_vy = trunk_vy - l_thigh * rates[2] * cos[2] - l_shank * rates[3] * cos[3]
         swing_vz = trunk_vz + l_thigh * rates[2] * sin[2] + l_shank * rates[3] * sin[3]
         return Kinematics(
-            zmp_y=numerator / denominator,
+            zmp_y=zmp_y,
             trunk_vy=trunk_vy,
             swing_y=swing_y,
             swing_z=swing_z,
             swing_vy=swing_vy,
             swing_vz=swing_vz,
+        )
+
+    def directions(self, support: LegAngles, swing: LegAngles
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Stack two legs' angles into the (4, P, T) direction arrays of ``kinematics``."""
+        return tuple(
+            np.stack([getattr(support, "shank" + d), getattr(support, "thigh" + d),
+                      getattr(swing, "thigh" + d), getattr(swing, "shank" + d)])
+            for d in ("", "_d", "_dd")
         )
 
     def link_positions(self, support: LegAngles, swing: LegAngles) -> dict[str, np.ndarray]:

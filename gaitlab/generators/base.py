@@ -33,8 +33,8 @@ SIDES = ("right", "left")
 class RProfile:
     """R factors over time for the four scaled joints, with first and second derivatives.
 
-    Each array has shape (4, P, T), rows in the order right hip, right knee, left hip,
-    left knee.
+    Each array has shape (2 L, P, T): rows (hip, knee) for each of L legs, in the order
+    right, left when both are given.
     """
 
     value: np.ndarray
@@ -75,6 +75,11 @@ class Generator(ABC):
     Right support is [t2, t5), left support [t5, t2 + t6).
     """
 
+    #: The parameter vector the paper publishes for this generator (eq. 25 order).
+    paper_params: tuple[float, ...] = ()
+    #: The S1 safety factor (m) the paper searched this generator with.
+    paper_safety_factor: float = 0.01
+
     def __init__(
         self,
         t2: float = 0.7,
@@ -91,7 +96,7 @@ class Generator(ABC):
             raise ValueError(f"transition must be in (0, t5 - t2], got {transition}")
         self.t2, self.t3, self.t5, self.t6 = float(t2), float(t3), float(t5), float(t6)
         self.transition = float(transition)
-        self._basis_cache: dict[bytes, tuple[np.ndarray, ...]] = {}
+        self._basis_cache: dict[tuple[str, bytes], tuple[np.ndarray, np.ndarray]] = {}
 
     @property
     def period(self) -> float:
@@ -128,28 +133,29 @@ class Generator(ABC):
         phase = np.mod(t, self.t6)
         return (phase >= self.t2) & (phase < self.t5)
 
-    def _bases(self, t: np.ndarray) -> tuple[np.ndarray, ...]:
-        key = t.tobytes()
+    def _bases(self, t: np.ndarray, side: str) -> tuple[np.ndarray, np.ndarray]:
+        """Hip and knee bases of one leg at ``t``, cached for the last few time grids."""
+        key = (side, t.tobytes())
         bases = self._basis_cache.get(key)
         if bases is None:
             if len(self._basis_cache) > 16:
                 self._basis_cache.clear()
-            bases = tuple(
-                basis(t, side) for side in SIDES for basis in (self.hip_basis, self.knee_basis)
-            )
+            bases = (self.hip_basis(t, side), self.knee_basis(t, side))
             self._basis_cache[key] = bases
         return bases
 
-    def steady_profile(self, R: np.ndarray, t: np.ndarray) -> RProfile:
-        """R over one steady cycle: each leg's R moves along the quintic at every role change.
+    def steady_profile(self, R: np.ndarray, t: np.ndarray, sides: tuple[str, ...] = SIDES
+                       ) -> RProfile:
+        """R over the steady gait: each leg's R moves along the quintic at every role change.
 
         ``R`` is (P, 4) in Table 4's order (hs_support, ks_support, hs_swing, ks_swing).
-        Each leg takes its swing values at toe-off and its support values at landing.
+        Each leg takes its swing values at toe-off and its support values at landing. The
+        profile has rows (hip, knee) for each of ``sides``.
         """
         R = np.atleast_2d(np.asarray(R, dtype=float))
         switches = np.array([self.t5 - self.t6, self.t2, self.t5])
         rows = []
-        for side in SIDES:
+        for side in sides:
             for support, swing in ((R[:, 0], R[:, 2]), (R[:, 1], R[:, 3])):
                 # Right: support until t5 - t6, swing, support from t2, swing from t5.
                 first, second = (support, swing) if side == "right" else (swing, support)
@@ -158,54 +164,57 @@ class Generator(ABC):
         value, d1, d2 = (np.stack([row[k] for row in rows]) for k in range(3))
         return RProfile(value, d1, d2)
 
-    def trajectories(
-        self, X: np.ndarray, t: np.ndarray, R: np.ndarray | RProfile | None = None
-    ) -> GaitTrajectories:
-        """Joint trajectories of a population over the time samples ``t``.
+    def leg_trajectory(
+        self, X: np.ndarray, t: np.ndarray, side: str, R: np.ndarray | RProfile | None = None
+    ) -> np.ndarray:
+        """Hip and knee angles of one leg with derivatives, shape (3, 2, P, T).
 
-        ``R`` is None (all factors 1, as in Section 4), a (P, 4) or (4,) array of R factors
-        for the steady gait (Table 4's order), or an explicit ``RProfile`` over ``t``.
+        Axis 0 is (angle, velocity, acceleration), axis 1 (hip, knee). ``R`` is None (all
+        factors 1, as in Section 4), a (P, 4) or (4,) array of R factors for the steady gait
+        (Table 4's order), or an ``RProfile`` over ``t`` with rows (hip, knee) of this leg.
         """
         X = np.atleast_2d(np.asarray(X, dtype=float))
         t = np.asarray(t, dtype=float)
-        hip_c = self.hip_coefficients(X)
-        knee_c = X[:, 6:9]
-        ch, ck = X[:, 9:10], X[:, 10:11]
-        constant: np.ndarray | None = None
-        profile: RProfile | None = None
-        if isinstance(R, RProfile):
-            profile = R
-        elif R is None:
-            constant = np.ones((X.shape[0], 2))
-        else:
+        hip_basis, knee_basis = self._bases(t, side)
+        fourier = np.stack(
+            [np.matmul(self.hip_coefficients(X), hip_basis), np.matmul(X[:, 6:9], knee_basis)],
+            axis=1,
+        )  # (3, 2, P, T): the Fourier parts F_h and F_k with their derivatives
+        offsets = X[:, 9:11].T[:, :, None]  # (2, P, 1): ch, ck
+        if R is not None and not isinstance(R, RProfile):
             R = np.broadcast_to(np.asarray(R, dtype=float), (X.shape[0], 4))
             if np.array_equal(R[:, :2], R[:, 2:]):
-                constant = R[:, :2]
+                fourier *= R[:, :2].T[None, :, :, None]  # the same R in every role
             else:
-                profile = self.steady_profile(R, t)
+                R = self.steady_profile(R, t, (side,))
+        if isinstance(R, RProfile):
+            f, f1, f2 = fourier
+            r, r1, r2 = R.value, R.d1, R.d2
+            fourier = np.stack([r * f, r1 * f + r * f1, r2 * f + 2.0 * r1 * f1 + r * f2])
+        fourier[0] += offsets
+        return fourier
 
-        bases = self._bases(t)
-        theta, omega, alpha = (np.empty((6, X.shape[0], t.size)) for _ in range(3))
-        for leg, side in enumerate(SIDES):
-            hip_b, knee_b = bases[2 * leg], bases[2 * leg + 1]
-            for joint, (coeffs, basis, offset) in enumerate(
-                ((hip_c, hip_b, ch), (knee_c, knee_b, ck))
-            ):
-                f, f1, f2 = np.einsum("pn,dnt->dpt", coeffs, basis)
-                row = 3 * leg + joint
-                if profile is None:
-                    r = constant[:, joint : joint + 1]
-                    theta[row], omega[row], alpha[row] = offset + r * f, r * f1, r * f2
-                else:
-                    k = 2 * leg + joint
-                    r, r1, r2 = profile.value[k], profile.d1[k], profile.d2[k]
-                    theta[row] = offset + r * f
-                    omega[row] = r1 * f + r * f1
-                    alpha[row] = r2 * f + 2.0 * r1 * f1 + r * f2
+    def trajectories(
+        self, X: np.ndarray, t: np.ndarray, R: np.ndarray | RProfile | None = None
+    ) -> GaitTrajectories:
+        """Joint trajectories of both legs over the time samples ``t``.
+
+        ``R`` as for ``leg_trajectory``; an ``RProfile`` has rows (right hip, right knee,
+        left hip, left knee).
+        """
+        legs = []
+        for k, side in enumerate(SIDES):
+            leg_R = R
+            if isinstance(R, RProfile):
+                rows = slice(2 * k, 2 * k + 2)
+                leg_R = RProfile(R.value[rows], R.d1[rows], R.d2[rows])
+            hip_knee = self.leg_trajectory(X, t, side, leg_R)
             # Eq. (12): the ankle keeps the foot parallel to the ground.
-            for arr in (theta, omega, alpha):
-                arr[3 * leg + 2] = -arr[3 * leg] - arr[3 * leg + 1]
-        return GaitTrajectories(t=t, theta=theta, omega=omega, alpha=alpha)
+            ankle = -hip_knee.sum(axis=1, keepdims=True)
+            legs.append(np.concatenate([hip_knee, ankle], axis=1))
+        theta, omega, alpha = np.concatenate(legs, axis=1)
+        return GaitTrajectories(t=np.asarray(t, dtype=float), theta=theta, omega=omega,
+                                alpha=alpha)
 
 
 def sine_basis(orders: int, omega: float, tau: np.ndarray) -> np.ndarray:

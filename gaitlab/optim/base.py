@@ -98,7 +98,7 @@ class Optimizer(ABC):
         self.generation = 0
         self._start()
 
-    def _start(self) -> None:
+    def _start(self) -> None:  # noqa: B027 (an optional hook, empty by default)
         """Create the optimiser's own state (called at the end of ``start``)."""
 
     def sample(self, shape: tuple[int, ...]) -> np.ndarray:

@@ -14,7 +14,7 @@ class JDE(Optimizer):
     """Self-adaptive DE of Brest, Greiner, Boskovic, Mernik and Zumer (2006).
 
     Every individual carries its own F_i and CR_i (initially ``F_init`` and ``CR_init``). Before
-    its trial is made, each is regenerated with a small probability (eqs. 10-11 of Brest et al.)::
+    its trial is made, each is regenerated with a small probability (Brest et al. 2006)::
 
         F_new  = F_l + rand1 * F_u   if rand2 < tau1, else F_i     (F_new in [F_l, F_l + F_u])
         CR_new = rand3               if rand4 < tau2, else CR_i    (CR_new in [0, 1])

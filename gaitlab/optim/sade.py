@@ -155,9 +155,7 @@ class SaDE(Optimizer):
     def _adapt(self) -> None:
         """End of a learning period: eq. (33) with epsilon, new means, cleared stores."""
         tries = self.successes + self.failures
-        rate = np.divide(
-            self.successes, tries, out=np.zeros(N_STRATEGIES), where=tries > 0
-        )
+        rate = np.divide(self.successes, tries, out=np.zeros(N_STRATEGIES), where=tries > 0)
         rate += self.epsilon
         self.p = rate / rate.sum()
         had = self.successes > 0

@@ -1,0 +1,36 @@
+# gaitlab's primary config. Every key can be overridden on the command line, e.g.
+#   gaitlab task=evaluate generator=original dt=0.001
+#   gaitlab optimizer=sade generator=modified -m seed=0-9
+defaults:
+  - gaitlab_schema          # the typed top-level schema (gaitlab/config.py)
+  - robot: kondo_khr3hv     # conf/robot/*.yaml
+  - generator: modified     # original | modified | any plugin generator
+  - objective: paper        # conf/objective/*.yaml
+  - optimizer: sade         # sade | de | jde | any plugin optimiser
+  - mapper: fis             # fis | lookup | any plugin mapper
+  - _self_
+
+# optimize (default) | evaluate | step_lengths | walk | analyze | report | list
+task: optimize
+seed: 0
+# Sampling period of the evaluation grid (s). 0.01 s gives 200 samples a cycle, the
+# resolution at which the paper's constraint sums are weighted; results change by < 0.1 %
+# at 0.001 s for feasible gaits (see README).
+dt: 0.01
+# The 11 gait parameters of eq. (25) for task=evaluate; null evaluates the generator's
+# published vector (Section 6.1 for modified, 6.5 for original).
+params: null
+# R factors in Table 4's order: hs_support, ks_support, hs_swing, ks_swing.
+R: [1.0, 1.0, 1.0, 1.0]
+plots: false
+progress: true
+progress_every: 10
+
+hydra:
+  run:
+    dir: outputs/${task}/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}
+  job:
+    chdir: false

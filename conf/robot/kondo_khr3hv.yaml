@@ -1,0 +1,19 @@
+# The modified Kondo KHR-3HV of Section 2 (Table 2), sagittal plane only.
+# Leg links from the sole upward; roll/yaw joints stay at zero, so the links between them
+# are rigid with the foot (below the ankle pitch joint) or the pelvis (above the hip pitch).
+# Masses: 1 kg of legs over 12 links (0.083 kg each) and a 0.4 kg trunk. CoM at mid-length.
+# Table 2 prints the support shank as 0.0645 m; 0.064 m for both legs makes the paper's
+# gait land exactly (see ../shared/PAPER-NOTES.md and README).
+_target_: gaitlab.robot.PlanarBiped
+name: kondo_khr3hv
+leg:
+  - {name: sole_to_ankle_roll, segment: foot, length: 0.026, mass: 0.08333333333333333}
+  - {name: ankle_roll_to_pitch, segment: foot, length: 0.04, mass: 0.08333333333333333}
+  - {name: shank, segment: shank, length: 0.064, mass: 0.08333333333333333}
+  - {name: thigh, segment: thigh, length: 0.0645, mass: 0.08333333333333333}
+  - {name: hip_pitch_to_roll, segment: pelvis, length: 0.0385, mass: 0.08333333333333333}
+  - {name: hip_roll_to_pelvis, segment: pelvis, length: 0.028, mass: 0.08333333333333333}
+trunk_length: 0.096
+trunk_mass: 0.4
+trunk_com: 0.5
+gravity: 9.81

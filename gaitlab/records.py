@@ -1,0 +1,80 @@
+"""The tables gaitlab writes, built from the numerics' arrays. Column names are kept stable.
+
+Every Parquet file and its columns (units in brackets):
+
+``evaluation.parquet`` (task=evaluate, one row)
+    generator, robot, dt [s], score, f1 [m/s], f2 [m/s], S1..S9, step_length [m],
+    max_swing_height [m], zmp_min [m], zmp_max [m], feasible, x1..x11 (eq. 25 order),
+    R_hs_support, R_ks_support, R_hs_swing, R_ks_swing.
+``trajectory.parquet`` / ``best_trajectory.parquet`` (one row per time sample of a cycle)
+    t [s]; theta_j [rad], omega_j [rad/s], alpha_j [rad/s^2] for j in rhs, rks, ras, lhs,
+    lks, las; zmp_y [m] (from the support foot's centre), swing_foot_y, swing_foot_z [m]
+    (from the support sole), trunk_vy [m/s], support ("right" or "left").
+``summary.parquet`` (task=optimize, one row per run; also ``results/`` of a sweep)
+    optimizer, generator, robot, seed, status ("complete"), one column per overridden
+    config value (its dotted key), config_hash, score and every term as in evaluation,
+    evaluations, generations, wall_s, evaluations_to_feasible (null if never), x1..x11.
+``history.parquet`` (one row per generation)
+    generation, evaluations, best, mean, std (of the population's scores),
+    best_feasible (the best score so far among feasible gaits, null before one), and the
+    optimiser's own columns: p1..p4, CR1..CR4, F1..F4 for SaDE (null for others),
+    F_mean, CR_mean for jDE.
+``step_lengths.parquet`` (task=step_lengths, Table 4)
+    desired_step_length [m], R_hs_support, R_ks_support, R_hs_swing, R_ks_swing,
+    step_length [m], max_swing_height [m], swing_height_lower [m], score, feasible, and
+    every term.
+``walk.parquet`` (task=walk): the trajectory columns plus step (index), commanded_step [m]
+    and achieved_step [m] of the step in progress.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from gaitlab.generators.base import JOINTS, R_FACTORS
+from gaitlab.objective import MEASURES, TERMS, CycleSimulation
+
+PARAM_COLUMNS = tuple(f"x{k}" for k in range(1, 12))
+R_COLUMNS = tuple(f"R_{name}" for name in R_FACTORS)
+TERM_COLUMNS = ("score", *TERMS, *MEASURES)
+SAdE_HISTORY = tuple(f"{k}{j}" for k in ("p", "CR", "F") for j in range(1, 5))
+
+
+def terms_row(terms: dict[str, np.ndarray], index: int = 0) -> dict[str, object]:
+    """One candidate's score, terms and measures as plain Python values."""
+    row: dict[str, object] = {}
+    for key in TERM_COLUMNS:
+        value = terms[key][index]
+        row[key] = bool(value) if key == "feasible" else float(value)
+    return row
+
+
+def vector_columns(names: tuple[str, ...], values: np.ndarray) -> dict[str, float]:
+    """Named columns for the entries of a vector."""
+    return {name: float(v) for name, v in zip(names, np.ravel(values), strict=True)}
+
+
+def trajectory_frame(sim: CycleSimulation, index: int = 0) -> pd.DataFrame:
+    """The time series of one candidate of a simulation (see the module docstring)."""
+    traj, kin = sim.trajectories, sim.kinematics
+    columns: dict[str, np.ndarray] = {"t": traj.t}
+    for j, joint in enumerate(JOINTS):
+        columns[f"theta_{joint}"] = traj.theta[j, index]
+        columns[f"omega_{joint}"] = traj.omega[j, index]
+        columns[f"alpha_{joint}"] = traj.alpha[j, index]
+    columns["zmp_y"] = kin.zmp_y[index]
+    columns["swing_foot_y"] = kin.swing_y[index]
+    columns["swing_foot_z"] = kin.swing_z[index]
+    columns["trunk_vy"] = kin.trunk_vy[index]
+    columns["support"] = np.where(sim.support_right, "right", "left")
+    return pd.DataFrame(columns)
+
+
+def history_frame(history: list[dict[str, object]]) -> pd.DataFrame:
+    """Per-generation records; SaDE's strategy columns are always present (null elsewhere)."""
+    frame = pd.DataFrame(history)
+    for column in SAdE_HISTORY:
+        if column not in frame:
+            frame[column] = np.nan
+    return frame

@@ -1,0 +1,107 @@
+"""What the tasks share: building components from a config and checking user input."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from hydra.errors import InstantiationException
+from hydra.utils import instantiate
+from omegaconf import DictConfig, OmegaConf
+
+from gaitlab.generators.base import PARAMETERS, R_FACTORS, Generator
+from gaitlab.objective import PaperObjective
+from gaitlab.registry import generators
+from gaitlab.robot import PlanarBiped
+
+
+class UserError(ValueError):
+    """Bad input from the user: reported as one line, with a non-zero exit."""
+
+
+def build(node: Any, **kwargs: Any) -> Any:
+    """``hydra.utils.instantiate`` that surfaces the component's own validation message."""
+    try:
+        return instantiate(node, _convert_="all", **kwargs)
+    except InstantiationException as exc:
+        cause = exc.__cause__
+        while isinstance(cause, InstantiationException) and cause.__cause__ is not None:
+            cause = cause.__cause__
+        if isinstance(cause, (ValueError, TypeError)):
+            raise UserError(str(cause).splitlines()[0]) from exc
+        raise UserError(str(exc).splitlines()[0]) from exc
+
+
+@dataclass
+class Components:
+    """The instantiated robot, generator and objective of one config."""
+
+    robot: PlanarBiped
+    generator: Generator
+    objective: PaperObjective
+    generator_name: str
+
+
+def build_components(cfg: DictConfig, **objective_overrides: Any) -> Components:
+    """Robot, generator and objective from the config (config -> instantiate)."""
+    robot = build(cfg.robot)
+    generator = build(cfg.generator)
+    objective = build(
+        cfg.objective, robot=robot, generator=generator, dt=float(cfg.dt), **objective_overrides
+    )
+    return Components(robot, generator, objective, generators.name_of(generator))
+
+
+def number_vector(value: Any, length: int, what: str, allowed: str) -> np.ndarray:
+    """A finite float vector of the given length from a config value, or a UserError."""
+    if value is None:
+        raise UserError(f"{what} is missing; allowed: {allowed}")
+    items = OmegaConf.to_container(value) if OmegaConf.is_config(value) else value
+    if not isinstance(items, (list, tuple)):
+        raise UserError(f"{what} must be a list; allowed: {allowed}")
+    if len(items) != length:
+        raise UserError(f"{what} has {len(items)} values; allowed: {allowed}")
+    numbers = []
+    for item in items:
+        if isinstance(item, bool) or not isinstance(item, (int, float)):
+            raise UserError(f"{what} holds {item!r}, not a number; allowed: {allowed}")
+        if not math.isfinite(item):
+            raise UserError(f"{what} holds {item}, not a finite number; allowed: {allowed}")
+        numbers.append(float(item))
+    return np.array(numbers)
+
+
+def gait_parameters(cfg: DictConfig, generator: Generator) -> np.ndarray:
+    """The ``params`` vector (eq. 25), defaulting to the generator's published one."""
+    if cfg.params is None:
+        return np.array(generator.paper_params, dtype=float)
+    return number_vector(
+        cfg.params, len(PARAMETERS), "params", f"11 finite numbers [{', '.join(PARAMETERS)}]"
+    )
+
+
+def r_factors(value: Any) -> np.ndarray:
+    """The four R factors in Table 4's order."""
+    return number_vector(value, 4, "R", f"4 finite numbers [{', '.join(R_FACTORS)}]")
+
+
+def check_dt(cfg: DictConfig) -> None:
+    """dt must be a positive number (the objective checks that it divides the period)."""
+    if not (isinstance(cfg.dt, (int, float)) and math.isfinite(cfg.dt) and cfg.dt > 0):
+        raise UserError(f"dt must be a positive number of seconds, got {cfg.dt}")
+
+
+def format_terms(row: dict[str, Any]) -> str:
+    """A readable two-column table of score, fitness, constraint and gait measures."""
+    units = {"f1": "m/s", "f2": "m/s", "S1": "m", "S2": "m/s", "S3": "m/s", "S4": "rad",
+             "S5": "rad", "S6": "m", "S7": "m", "S8": "m", "S9": "m", "step_length": "m",
+             "max_swing_height": "m", "zmp_min": "m", "zmp_max": "m"}
+    lines = []
+    for key in ("score", "f1", "f2", *(f"S{k}" for k in range(1, 10)), "step_length",
+                "max_swing_height", "zmp_min", "zmp_max", "feasible"):
+        value = row[key]
+        text = str(value) if isinstance(value, bool) else f"{value:.6g}"
+        lines.append(f"  {key:<17} {text:>12} {units.get(key, '')}")
+    return "\n".join(lines)

@@ -1,0 +1,472 @@
+"""Tests of the optimisers: SaDE, DE, jDE and the example PSO plugin.
+
+Benchmark targets (10-D, seed 0, ``TARGETS`` below). Each budget is pop_size x (generations + 1)
+evaluations. Every target lies above the worst result of seeds 0-19 at the same budget, so none
+is tuned to the seed used here.
+
+=========  ==========  ===  ====  =======  ==========================================
+optimiser  function    P    G     target   worst of seeds 0-19 (median) when written
+=========  ==========  ===  ====  =======  ==========================================
+sade       sphere      30   300   1e-6     6.3e-8 (1.2e-11)
+de         sphere      30   300   1e-10    2.0e-12 (1.5e-13)
+jde        sphere      30   300   1e-10    3.3e-13 (4.4e-14)
+pso        sphere      30   300   1e-10    7.6e-14 (2.5e-14)
+sade       rosenbrock  30   1000  10       8.4 (7.0)
+de         rosenbrock  100  1500  1e-10    1.2e-22 (5.2e-27)
+jde        rosenbrock  30   3000  1e-10    6.3e-19 (3.3e-23)
+sade       rastrigin   30   1000  3        1.99 (0)
+de         rastrigin   30   1000  10       8.8 (2.0)
+jde        rastrigin   30   1000  1e-8     0 (0)
+=========  ==========  ===  ====  =======  ==========================================
+
+Bounds: sphere and Rastrigin [-5.12, 5.12], Rosenbrock [-2.048, 2.048]. SaDE as the paper
+specifies it (means of CR and F set to the means of the successful values) loses F towards
+~0.1-0.2 and converges prematurely on Rosenbrock, at about 6-8 even with P = 100; with
+sigma = 0 (F = CR = 0.5 fixed) the same strategy mix reaches ~1e-4. DE/rand/1/bin with
+P = 30 also stagnates on Rosenbrock (about 6-7.6; scipy's differential_evolution with the same
+settings gives 4-7.6), hence P = 100 for DE there.
+"""
+
+from __future__ import annotations
+
+import ast
+import inspect
+import sys
+import types
+import typing
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import gaitlab.optim as optim
+from gaitlab.optim import DE, JDE, Optimizer, OptimizeResult, SaDE
+from gaitlab.optim import operators as op
+from gaitlab.registry import optimizers
+
+PLUGIN_DIR = Path(__file__).resolve().parents[1] / "plugins" / "gaitlab-pso"
+try:
+    import gaitlab_pso
+except ImportError:
+    sys.path.insert(0, str(PLUGIN_DIR))
+    import gaitlab_pso
+
+ParticleSwarm = gaitlab_pso.ParticleSwarm
+
+DIM = 10
+
+
+def sphere(x: np.ndarray) -> np.ndarray:
+    return (x**2).sum(axis=1)
+
+
+def rosenbrock(x: np.ndarray) -> np.ndarray:
+    return (100.0 * (x[:, 1:] - x[:, :-1] ** 2) ** 2 + (1.0 - x[:, :-1]) ** 2).sum(axis=1)
+
+
+def rastrigin(x: np.ndarray) -> np.ndarray:
+    return 10.0 * x.shape[1] + (x**2 - 10.0 * np.cos(2.0 * np.pi * x)).sum(axis=1)
+
+
+FUNCTIONS = {
+    "sphere": (sphere, 5.12),
+    "rosenbrock": (rosenbrock, 2.048),
+    "rastrigin": (rastrigin, 5.12),
+}
+CLASSES: dict[str, type[Optimizer]] = {"sade": SaDE, "de": DE, "jde": JDE, "pso": ParticleSwarm}
+
+# (optimiser, function): (pop_size, generations, target) -- see the module docstring
+TARGETS = {
+    ("sade", "sphere"): (30, 300, 1e-6),
+    ("de", "sphere"): (30, 300, 1e-10),
+    ("jde", "sphere"): (30, 300, 1e-10),
+    ("pso", "sphere"): (30, 300, 1e-10),
+    ("sade", "rosenbrock"): (30, 1000, 10.0),
+    ("de", "rosenbrock"): (100, 1500, 1e-10),
+    ("jde", "rosenbrock"): (30, 3000, 1e-10),
+    ("sade", "rastrigin"): (30, 1000, 3.0),
+    ("de", "rastrigin"): (30, 1000, 10.0),
+    ("jde", "rastrigin"): (30, 1000, 1e-8),
+}
+
+
+def box(half_width: float, dim: int = DIM) -> tuple[np.ndarray, np.ndarray]:
+    return -half_width * np.ones(dim), half_width * np.ones(dim)
+
+
+# -- benchmarks ---------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(("name", "function"), list(TARGETS))
+def test_reaches_target(name: str, function: str) -> None:
+    pop_size, generations, target = TARGETS[name, function]
+    fun, half = FUNCTIONS[function]
+    result = CLASSES[name](pop_size=pop_size, generations=generations).minimize(
+        fun, *box(half), seed=0
+    )
+    assert isinstance(result, OptimizeResult)
+    assert result.evaluations == pop_size * (generations + 1)
+    assert result.generations == generations
+    assert result.score < target
+    assert result.score == pytest.approx(float(fun(result.x[None])[0]), rel=1e-12, abs=1e-300)
+
+
+# -- SaDE's adaptation --------------------------------------------------------------------
+
+P_KEYS = ["p1", "p2", "p3", "p4"]
+
+
+def test_sade_record_keys() -> None:
+    result = SaDE(generations=3).minimize(sphere, *box(5.12), seed=0)
+    expected = {f"{k}{j}" for k in ("p", "CR", "F") for j in range(1, 5)}
+    for row in result.history:
+        assert expected <= set(row)
+        assert {k for k in row if k[0] in "pCF"} == expected
+
+
+def test_sade_probabilities_change_only_after_learning_periods() -> None:
+    result = SaDE(generations=60).minimize(rastrigin, *box(5.12), seed=1)
+    p = np.array([[row[k] for k in P_KEYS] for row in result.history])
+    means = np.array(
+        [[row[f"{k}{j}"] for k in ("CR", "F") for j in range(1, 5)] for row in result.history]
+    )
+    assert [row["generation"] for row in result.history] == list(range(61))
+    np.testing.assert_allclose(p.sum(axis=1), 1.0, rtol=0, atol=1e-12)
+    assert np.all(p > 0)
+    assert np.all(p[:5] == 0.25)  # generations 0..4: the initial probabilities
+    assert np.all(means[:5] == 0.5)
+    for g in range(1, 61):
+        if g % 5:
+            assert np.array_equal(p[g], p[g - 1]), g
+            assert np.array_equal(means[g], means[g - 1]), g
+    changed = [g for g in range(1, 61) if not np.array_equal(p[g], p[g - 1])]
+    assert changed and all(g % 5 == 0 for g in changed)
+
+
+class ForcedSaDE(SaDE):
+    """SaDE in which only trials made by strategy ``winner`` (0-based) can replace a target.
+
+    Trials of the other strategies get an infinite score, so they always fail (the targets
+    have finite scores); the winner's trials keep their real scores and succeed whenever
+    they are no worse than their target.
+    """
+
+    winner = 0
+
+    def _tell(self, trials: np.ndarray, scores: np.ndarray) -> None:
+        scores = np.where(self._strategy == self.winner, scores, np.inf)
+        self.log.append(
+            (self._strategy.copy(), self._cr.copy(), self._f.copy(), scores <= self.scores)
+        )
+        super()._tell(trials, scores)
+
+
+@pytest.mark.parametrize("winner", range(4))
+def test_sade_probability_grows_for_the_successful_strategy(winner: int) -> None:
+    opt = type("Forced", (ForcedSaDE,), {"winner": winner})(generations=10)
+    opt.log = []
+    result = opt.minimize(sphere, *box(5.12), seed=3)
+    after = result.history[5]  # the first learning period has ended
+    p = np.array([after[k] for k in P_KEYS])
+    others = np.delete(p, winner)
+    assert p[winner] > 0.25
+    assert np.all(p[winner] > others)
+    # the failing strategies all had SR = epsilon
+    np.testing.assert_allclose(others, others[0], rtol=0, atol=1e-15)
+    # means of CR and F: the means of the successful draws of the period; others unchanged
+    for period, row in ((slice(0, 5), result.history[5]), (slice(5, 10), result.history[10])):
+        strategy, cr, f, won = (
+            np.concatenate(parts) for parts in zip(*opt.log[period], strict=True)
+        )
+        hit = won & (strategy == winner)
+        assert hit.any()
+        assert row[f"CR{winner + 1}"] == pytest.approx(cr[hit].mean(), rel=1e-12)
+        assert row[f"F{winner + 1}"] == pytest.approx(f[hit].mean(), rel=1e-12)
+        for j in range(4):
+            if j != winner:
+                assert row[f"CR{j + 1}"] == 0.5
+                assert row[f"F{j + 1}"] == 0.5
+        assert not (won & (strategy != winner)).any()
+
+
+def test_sade_draws_are_clipped() -> None:
+    opt = SaDE(sigma=2.0)  # wide draws: many fall outside [0, 1] or below the F floor
+    opt.start(*box(1.0, 5), np.random.default_rng(0))
+    x = opt.ask()
+    opt.tell(x, sphere(x))
+    crs, fs = [], []
+    for _ in range(20):
+        t = opt.ask()
+        crs.append(opt._cr)
+        fs.append(opt._f)
+        opt.tell(t, sphere(t))
+    crs, fs = np.concatenate(crs), np.concatenate(fs)
+    assert crs.min() == 0.0 and crs.max() == 1.0
+    assert fs.min() == pytest.approx(0.01) and fs.max() > 1.0
+
+
+def test_sade_uses_all_four_strategies() -> None:
+    opt = SaDE(generations=5)
+    counts = np.zeros(4, dtype=int)
+    opt.start(*box(5.12), np.random.default_rng(0))
+    x = opt.ask()
+    opt.tell(x, sphere(x))
+    for _ in range(4):
+        t = opt.ask()
+        counts += np.bincount(opt._strategy, minlength=4)
+        opt.tell(t, sphere(t))
+    assert np.all(counts > 10)  # about 30 each of 120 trials
+
+
+# -- jDE ----------------------------------------------------------------------------------
+
+
+def test_jde_keeps_new_parameters_only_for_survivors() -> None:
+    opt = JDE(tau1=0.5, tau2=0.5)
+    opt.start(*box(5.12), np.random.default_rng(0))
+    x = opt.ask()
+    opt.tell(x, sphere(x))
+    for _ in range(30):
+        f_old, cr_old, target_scores = opt.F.copy(), opt.CR.copy(), opt.scores.copy()
+        trials = opt.ask()
+        scores = sphere(trials)
+        won = scores <= target_scores
+        opt.tell(trials, scores)
+        np.testing.assert_array_equal(opt.F, np.where(won, opt._trial_F, f_old))
+        np.testing.assert_array_equal(opt.CR, np.where(won, opt._trial_CR, cr_old))
+        assert np.all((opt._trial_F >= 0.1) & (opt._trial_F <= 1.0))
+        assert np.all((opt._trial_CR >= 0.0) & (opt._trial_CR <= 1.0))
+    row = opt.record()
+    assert set(row) == {"F_mean", "CR_mean"}
+    assert row["F_mean"] == pytest.approx(opt.F.mean())
+
+
+# -- shared behaviour ---------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", list(CLASSES))
+def test_same_seed_same_result_different_seed_differs(name: str) -> None:
+    def run(seed: int) -> OptimizeResult:
+        return CLASSES[name](generations=40).minimize(rastrigin, *box(5.12), seed=seed)
+
+    a, b, c = run(7), run(7), run(8)
+    assert np.array_equal(a.x, b.x) and a.score == b.score
+    assert a.history == b.history
+    assert not np.array_equal(a.x, c.x)
+    assert a.history != c.history
+
+
+@pytest.mark.parametrize("name", list(CLASSES))
+@pytest.mark.parametrize("cap", [30, 100, 150])
+def test_max_evaluations_caps_the_budget(name: str, cap: int) -> None:
+    calls: list[int] = []
+
+    def counted(x: np.ndarray) -> np.ndarray:
+        calls.append(len(x))
+        return sphere(x)
+
+    result = CLASSES[name](generations=200, max_evaluations=cap).minimize(
+        counted, *box(5.12), seed=0
+    )
+    assert sum(calls) == result.evaluations == 30 * (cap // 30)
+    assert result.generations == cap // 30 - 1
+    assert len(result.history) == cap // 30
+
+
+@pytest.mark.parametrize("name", list(CLASSES))
+@pytest.mark.parametrize("init", [None, (0.0, 1.0)])
+@pytest.mark.parametrize("pull", [3.0, -3.0])
+def test_every_asked_population_is_inside_the_bounds(
+    name: str, init: tuple | None, pull: float
+) -> None:
+    """The minimum lies outside the box, so trials keep leaving it and get repaired."""
+    lower, upper = np.array([-1.0, -1.0, -2.0, -0.5, -1.0]), np.array([1.0, 1.0, 2.0, 1.0, 1.5])
+    asked: list[np.ndarray] = []
+
+    def outside_minimum(x: np.ndarray) -> np.ndarray:
+        asked.append(x.copy())
+        return ((x - pull) ** 2).sum(axis=1)
+
+    low, high = init if init else (None, None)
+    opt = CLASSES[name](pop_size=12, generations=60, init_low=low, init_high=high)
+    result = opt.minimize(outside_minimum, lower, upper, seed=2)
+    assert len(asked) == 61
+    for x in asked:
+        assert x.shape == (12, 5)
+        assert np.all(x >= lower) and np.all(x <= upper)
+    if init:
+        assert np.all((asked[0] >= 0.0) & (asked[0] <= 1.0))
+    assert np.all(np.diff([row["best"] for row in result.history]) <= 0)
+
+
+@pytest.mark.parametrize(
+    ("cls", "kwargs"),
+    [
+        (SaDE, {"pop_size": 5}),  # DE/rand/2 needs five donors besides the target
+        (SaDE, {"pop_size": 0}),
+        (SaDE, {"pop_size": 30.5}),
+        (SaDE, {"generations": 0}),
+        (SaDE, {"generations": -3}),
+        (SaDE, {"learning_period": 0}),
+        (SaDE, {"sigma": -0.1}),
+        (SaDE, {"cr_init": 1.2}),
+        (SaDE, {"f_init": 0.0}),
+        (SaDE, {"epsilon": 0.0}),
+        (SaDE, {"max_evaluations": 10}),  # fewer than the initial population
+        (SaDE, {"init_low": 1.0, "init_high": 0.0}),
+        (DE, {"F": 0.0}),
+        (DE, {"F": 2.5}),
+        (DE, {"F": float("nan")}),
+        (DE, {"CR": -0.1}),
+        (DE, {"CR": 1.1}),
+        (DE, {"pop_size": 3}),
+        (DE, {"generations": 0}),
+        (JDE, {"tau1": 1.5}),
+        (JDE, {"tau2": -0.1}),
+        (JDE, {"F_l": 0.0}),
+        (JDE, {"F_u": 2.0}),
+        (JDE, {"CR_init": 2.0}),
+        (JDE, {"pop_size": 3}),
+        (ParticleSwarm, {"inertia": 1.0}),
+        (ParticleSwarm, {"v_max": 0.0}),
+        (ParticleSwarm, {"c1": -1.0}),
+    ],
+)
+def test_invalid_hyperparameters_raise(cls: type[Optimizer], kwargs: dict) -> None:
+    with pytest.raises(ValueError) as info:
+        cls(**kwargs)
+    message = str(info.value)
+    assert "\n" not in message
+    assert next(iter(kwargs)) in message
+
+
+def test_smallest_valid_populations_run() -> None:
+    for cls, size in ((SaDE, 6), (DE, 4), (JDE, 4)):
+        assert cls.min_pop_size() == size
+        result = cls(pop_size=size, generations=10).minimize(sphere, *box(1.0, 3), seed=0)
+        assert np.isfinite(result.score)
+
+
+def test_init_box_outside_the_bounds_is_rejected() -> None:
+    with pytest.raises(ValueError, match="initialisation box"):
+        SaDE(init_low=-2.0, init_high=2.0).minimize(sphere, *box(1.0, 3), seed=0)
+
+
+def test_nan_scores_lose() -> None:
+    def half_nan(x: np.ndarray) -> np.ndarray:
+        s = sphere(x)
+        s[x[:, 0] > 0] = np.nan
+        return s
+
+    for cls in CLASSES.values():
+        result = cls(generations=30).minimize(half_nan, *box(1.0, 4), seed=0)
+        assert np.isfinite(result.score) and result.x[0] <= 0
+
+
+HYDRA_TYPES = {int, float, bool, str}
+
+
+@pytest.mark.parametrize("name", list(CLASSES))
+def test_signature_is_hydra_friendly(name: str) -> None:
+    cls = CLASSES[name]
+    hints = typing.get_type_hints(cls.__init__)
+    for param in list(inspect.signature(cls.__init__).parameters.values())[1:]:
+        assert param.default is not inspect.Parameter.empty, param.name
+        hint = hints[param.name]
+        if isinstance(hint, types.UnionType):
+            args = set(typing.get_args(hint))
+            assert type(None) in args and len(args) == 2 and (args - {type(None)}) <= HYDRA_TYPES
+        else:
+            assert hint in HYDRA_TYPES, (param.name, hint)
+    defaults = cls()
+    assert defaults.pop_size == 30 and defaults.generations == 200
+
+
+def test_registry_and_package_exports() -> None:
+    names = optimizers.names()
+    assert {"sade", "de", "jde"} <= set(names)
+    assert optimizers.get("sade") is SaDE
+    assert optimizers.get("de") is DE
+    assert optimizers.get("jde") is JDE
+    assert set(optim.__all__) >= {"Optimizer", "OptimizeResult", "SaDE", "DE", "JDE"}
+
+
+# -- operators ----------------------------------------------------------------------------
+
+
+def test_distinct_indices() -> None:
+    rng = np.random.default_rng(0)
+    n = 7
+    targets = np.repeat(np.arange(n), 500)
+    r = op.distinct_indices(rng, n, targets, 5)
+    assert r.shape == (targets.size, 5)
+    assert np.all(r != targets[:, None])
+    assert np.all(np.sort(r, axis=1)[:, 1:] != np.sort(r, axis=1)[:, :-1])
+    assert r.min() == 0 and r.max() == n - 1
+    # each column is uniform over the n - 1 candidates: 500 draws per target, ~83 each
+    for k in range(5):
+        counts = np.bincount(r[targets == 3, k], minlength=n)
+        assert counts[3] == 0
+        assert np.all(np.delete(counts, 3) > 40)
+    with pytest.raises(ValueError):
+        op.distinct_indices(rng, 5, np.arange(5), 5)
+
+
+def test_binomial_crossover_takes_at_least_one_mutant_component() -> None:
+    rng = np.random.default_rng(0)
+    targets, mutants = np.zeros((200, 11)), np.ones((200, 11))
+    none = op.binomial_crossover(rng, targets, mutants, 0.0)
+    assert np.all(none.sum(axis=1) == 1)
+    every = op.binomial_crossover(rng, targets, mutants, 1.0)
+    assert np.all(every == 1)
+    half = op.binomial_crossover(rng, targets, mutants, np.full(200, 0.5))
+    assert 0.45 < half.mean() < 0.6
+
+
+def test_mutation_formulas() -> None:
+    pop = np.arange(6 * 2, dtype=float).reshape(6, 2) ** 1.5
+    r = np.array([[1, 2, 3, 4, 5]])
+    xr, x, best, f = pop[r], pop[:1], pop[5], np.array([0.3])
+    p = pop
+    np.testing.assert_allclose(op.rand_1(xr, f)[0], p[1] + 0.3 * (p[2] - p[3]))
+    np.testing.assert_allclose(
+        op.rand_2(xr, f)[0], p[1] + 0.3 * (p[2] - p[3]) + 0.3 * (p[4] - p[5])
+    )
+    np.testing.assert_allclose(
+        op.current_to_best_2(x, best, xr, f)[0],
+        p[0] + 0.3 * (best - p[0]) + 0.3 * (p[1] - p[2]) + 0.3 * (p[3] - p[4]),
+    )
+    np.testing.assert_allclose(
+        op.current_to_rand_2(x, xr, f)[0], p[0] + 0.3 * (p[1] - p[0]) + 0.3 * (p[2] - p[3])
+    )
+
+
+# -- the PSO plugin -----------------------------------------------------------------------
+
+
+def test_plugin_imports_only_the_public_optimizer() -> None:
+    source = (PLUGIN_DIR / "gaitlab_pso" / "__init__.py").read_text()
+    imported = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("gaitlab"):
+            imported += [(node.module, alias.name) for alias in node.names]
+        elif isinstance(node, ast.Import):
+            assert not any(a.name.startswith("gaitlab") for a in node.names)
+    assert imported == [("gaitlab.optim.base", "Optimizer")]
+    assert issubclass(ParticleSwarm, Optimizer)
+    pyproject = (PLUGIN_DIR / "pyproject.toml").read_text()
+    assert '[project.entry-points."gaitlab.optimizers"]' in pyproject
+    assert 'pso = "gaitlab_pso:ParticleSwarm"' in pyproject
+
+
+def test_plugin_population_holds_personal_bests() -> None:
+    opt = ParticleSwarm(pop_size=10)
+    opt.start(*box(5.12, 4), np.random.default_rng(0))
+    x = opt.ask()
+    opt.tell(x, sphere(x))
+    for _ in range(20):
+        before = opt.scores.copy()
+        moved = opt.ask()
+        opt.tell(moved, sphere(moved))
+        assert np.all(opt.scores <= before)
+        np.testing.assert_array_equal(opt.scores, sphere(opt.population))
