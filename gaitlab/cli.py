@@ -55,19 +55,25 @@ def expand_ranges(args: list[str]) -> list[str]:
     return out
 
 
-def _split(args: list[str]) -> tuple[list[str], bool]:
-    """Overrides (not Hydra flags) and whether this is a multirun."""
-    multirun = any(a in ("-m", "--multirun") for a in args)
-    overrides, skip = [], False
+FLAGS_WITH_VALUE = ("-cn", "--config-name", "-cp", "--config-path", "-cd", "--config-dir",
+                    "-c", "--cfg", "-p", "--package", "--info", "--experimental-rerun")
+
+
+def _split(args: list[str]) -> tuple[list[str], list[str]]:
+    """Hydra flags (with their values) and overrides, in their original orders."""
+    flags: list[str] = []
+    overrides: list[str] = []
+    expecting_value = False
     for arg in args:
-        if skip:
-            skip = False
+        if expecting_value:
+            flags.append(arg)
+            expecting_value = False
         elif arg.startswith("-"):
-            skip = arg in ("-cn", "--config-name", "-cp", "--config-path", "-cd", "--config-dir",
-                           "-c", "--cfg", "-p", "--package", "--info")
+            flags.append(arg)
+            expecting_value = arg in FLAGS_WITH_VALUE
         else:
             overrides.append(arg)
-    return overrides, multirun
+    return flags, overrides
 
 
 def _variants(overrides: list[str]) -> list[list[str]]:
@@ -190,7 +196,7 @@ def main(argv: list[str] | None = None) -> None:
     try:
         register_configs()
         args = expand_ranges(args)
-        overrides, _ = _split(args)
+        flags, overrides = _split(args)
         if overrides == ["task=list"]:
             print(list_components())
             return
@@ -199,7 +205,8 @@ def main(argv: list[str] | None = None) -> None:
     except (UserError, FileNotFoundError) as exc:
         print(f"gaitlab: error: {exc}", file=sys.stderr)
         raise SystemExit(2) from None
-    sys.argv = [sys.argv[0], *args]
+    # Flags first: argparse takes no overrides after ``-m`` otherwise.
+    sys.argv = [sys.argv[0], *flags, *overrides]
     _hydra_main()()
 
 

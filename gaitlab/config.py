@@ -20,6 +20,9 @@ from typing import Any, Optional
 from hydra.core.config_store import ConfigStore
 
 from gaitlab.registry import Registry, generators, mappers, optimizers
+from gaitlab.tasks.analyze import AnalyzeConfig
+from gaitlab.tasks.step_lengths import StepLengthsConfig
+from gaitlab.tasks.walk import WalkConfig
 
 GROUPS: dict[str, Registry] = {
     "generator": generators,
@@ -90,38 +93,6 @@ def group_options(group: str) -> list[str]:
 
 
 # -- the top-level schema ------------------------------------------------------------------
-
-
-@dataclasses.dataclass
-class StepLengthsConfig:
-    """``task=step_lengths``: R factors searched per desired step length (Section 5)."""
-
-    lengths: list[float] = dataclasses.field(default_factory=lambda: [0.04, 0.03, 0.02, 0.01])
-    base: Optional[str] = None  # noqa: UP045 - a summary.parquet; null: the paper's vector
-    lower: float = 0.0
-    upper: float = 1.0
-    pop_size: int = 30
-    generations: int = 200
-
-
-@dataclasses.dataclass
-class WalkConfig:
-    """``task=walk``: consecutive commanded steps from rest (Section 6.7)."""
-
-    steps: list[float] = dataclasses.field(
-        default_factory=lambda: [0.0, 0.05, 0.041, 0.033, 0.025, 0.017, 0.0]
-    )
-    mapper_file: Optional[str] = None  # noqa: UP045 - a fitted mapper; null: fit Table 4
-    animation: bool = True
-
-
-@dataclasses.dataclass
-class AnalyzeConfig:
-    """``task=analyze``: ablation tables and figures from sweep directories."""
-
-    sweeps: list[str] = dataclasses.field(default_factory=list)
-    by: list[str] = dataclasses.field(default_factory=lambda: ["optimizer", "generator"])
-    baseline: Optional[list[str]] = None  # noqa: UP045 - one value per `by`; null: first group
 
 
 @dataclasses.dataclass

@@ -2,13 +2,19 @@
 
 ``PaperObjective`` scores a whole population at once (a P x 11 array in, arrays of length P
 out), in the manner of pymoo's ``Problem._evaluate``. One gait cycle sampled every ``dt``
-seconds is the evaluation window, with the landing instants evaluated exactly, so step
-length, strike velocity and landing height do not depend on dt. The sums of S1, S4, S5, S7
-and S8 run over the samples, as printed, and so scale with 1/dt for an infeasible gait.
+seconds is the evaluation window; dt must divide the step duration t5 - t2, so the landing
+instants are samples and step length, strike velocity and landing height do not depend on
+dt. At a landing sample the landing foot is still the swing foot (as in S9 of eq. 22). The
+sums of S1, S4, S5, S7 and S8 run over the samples, as printed, and so scale with 1/dt for an
+infeasible gait.
+
+Feasibility: S1-S5 and S7 at most ``feasibility_tolerance``; S8 too, leaving out the landing
+samples, where a foot below the ground is a landing error judged (with S9) against
+``landing_tolerance``, like the step-length error S6.
 
 The steady gait is symmetric: the left leg repeats the right one half a cycle later, and the
 second step of the cycle (left support) repeats the first (right support) with the legs'
-roles swapped. The objective therefore simulates the right-support step [t2, t5] alone --
+roles swapped. The objective therefore simulates the right-support step (t2, t5] alone --
 the right leg over the whole cycle provides both its support and, shifted by half a cycle,
 the left leg's swing -- and obtains each full-cycle sum as twice the step's. ``simulate``
 computes the whole cycle with both legs (for trajectories, plots and tests).
@@ -156,16 +162,13 @@ class PaperObjective:
         if abs((g.t5 - g.t2) / dt - round((g.t5 - g.t2) / dt)) > 1e-6:
             raise ValueError(f"dt must divide the step duration t5 - t2 = {g.t5 - g.t2} s")
         n_step = int(round((g.t5 - g.t2) / dt))
-        # The right leg over [t2, t5] (support) and [t2, t5] + T/2 (the left leg's swing);
+        # The right leg over (t2, t5] (support) and (t2, t5] + T/2 (the left leg's swing);
         # the last sample of each half is the landing instant t5.
-        support_times = g.t2 + dt * np.arange(n_step + 1)
+        support_times = g.t2 + dt * np.arange(1, n_step + 1)
         self.right_leg_times = np.concatenate([support_times, support_times + g.period / 2])
         self.n_step = n_step
         phase = np.mod(self.right_leg_times, g.period)
         self._hip_first_half = phase <= g.t3
-        grid = np.ones(2 * (n_step + 1), dtype=bool)
-        grid[[n_step, 2 * n_step + 1]] = False  # the landing samples are not grid samples
-        self._grid = grid
 
     @property
     def support_half_length(self) -> float:
@@ -189,12 +192,12 @@ class PaperObjective:
     ) -> tuple[np.ndarray, Kinematics]:
         """The right leg over ``right_leg_times`` and the kinematics of the step [t2, t5].
 
-        Returns the right leg's (3, 2, P, 2 n_step + 2) hip/knee trajectory and the
-        kinematics at the n_step + 1 samples of the step (the last is the landing at t5).
+        Returns the right leg's (3, 2, P, 2 n_step) hip/knee trajectory and the kinematics
+        at the n_step samples of the step (the last is the landing at t5).
         """
         leg = self.generator.leg_trajectory(X, self.right_leg_times, "right", R)
         thigh, shank = leg[:, 0], leg[:, 0] + leg[:, 1]
-        m = self.n_step + 1
+        m = self.n_step
         directions = np.stack(
             [shank[..., :m], thigh[..., :m], thigh[..., m:], shank[..., m:]], axis=1
         )  # (3, 4, P, m): support shank, support thigh, swing thigh, swing shank
@@ -209,25 +212,22 @@ class PaperObjective:
         """
         X = np.atleast_2d(np.asarray(X, dtype=float))
         leg, kin = self.step_kinematics(X, R)
-        n = self.n_step
-        zmp = kin.zmp_y[:, :n]
-        trunk_vy = kin.trunk_vy[:, :n]
-        height = kin.swing_z[:, :n]
-        land_y, land_z = kin.swing_y[:, n], kin.swing_z[:, n]
+        zmp, trunk_vy, height = kin.zmp_y, kin.trunk_vy, kin.swing_z
+        land_y, land_z = kin.swing_y[:, -1], kin.swing_z[:, -1]
 
         f1 = trunk_vy.std(axis=1)  # eq. (13)
-        f2 = np.hypot(kin.swing_vy[:, n], kin.swing_vz[:, n])  # eq. (14)
+        f2 = np.hypot(kin.swing_vy[:, -1], kin.swing_vz[:, -1])  # eq. (14)
         limit = self.support_half_length - self.safety_factor
         S1 = 2 * np.maximum(np.abs(zmp) - limit, 0).sum(axis=1)  # eq. (15)
         S2 = np.maximum(-trunk_vy.mean(axis=1), 0)  # eq. (16)
-        S3 = np.maximum(-kin.swing_vy[:, :n].mean(axis=1), 0)
+        S3 = np.maximum(-kin.swing_vy.mean(axis=1), 0)
         # Eq. (17): each hip on its own side of ch in each half-cycle. By symmetry the left
         # hip's share equals the right hip's, so the right hip over the cycle counts twice.
-        hip = (leg[0, 0] - X[:, 9:10])[:, self._grid]
-        first = self._hip_first_half[self._grid]
+        hip = leg[0, 0] - X[:, 9:10]
+        first = self._hip_first_half
         S4 = 2 * np.where(first, np.maximum(hip, 0), np.maximum(-hip, 0)).sum(axis=1)
         # Eq. (18): the left knee over the cycle is the right knee shifted by half a cycle.
-        S5 = np.maximum(-leg[0, 1][:, self._grid], 0).sum(axis=1)
+        S5 = np.maximum(-leg[0, 1], 0).sum(axis=1)
         S6 = np.abs(self.desired_step_length - land_y)  # eq. (19)
         max_height = height.max(axis=1)
         in_band = (max_height >= self.swing_height_lower) & (
@@ -236,7 +236,8 @@ class PaperObjective:
         S7 = np.where(  # eqs. (20)-(21)
             in_band, 0.0, 2 * np.abs(self.swing_height_desired - height).sum(axis=1)
         )
-        S8 = 2 * np.maximum(-height, 0).sum(axis=1)  # eq. (22): the support sole is at 0
+        penetration = np.maximum(-height, 0)
+        S8 = 2 * penetration.sum(axis=1)  # eq. (22): the support sole is at 0
         S9 = 2 * np.abs(land_z)  # both landings, t2 and t5
         S = np.stack([S1, S2, S3, S4, S5, S6, S7, S8, S9])
         score = (  # eq. (23)
@@ -244,7 +245,8 @@ class PaperObjective:
         )
         tol = self.feasibility_tolerance
         feasible = (
-            (S[[0, 1, 2, 3, 4, 6, 7]] <= tol).all(axis=0)
+            (S[[0, 1, 2, 3, 4, 6]] <= tol).all(axis=0)
+            & (S8 - 2 * penetration[:, -1] <= tol)
             & (self.landing_tolerance >= S6)
             & (self.landing_tolerance >= S9)
         )

@@ -72,7 +72,7 @@ class Generator(ABC):
 
     Timing (s): one cycle runs from t0 = 0 to t6; the right foot lands at t2 and the left at
     t5; the hip switches between its theta- and theta+ pieces at t3 and t6 (t3 = t6 / 2).
-    Right support is [t2, t5), left support [t5, t2 + t6).
+    Right support is (t2, t5], left support (t5, t2 + t6].
     """
 
     #: The parameter vector the paper publishes for this generator (eq. 25 order).
@@ -129,9 +129,13 @@ class Generator(ABC):
         return np.mod(t - (self.t2 if side == "left" else self.t5), self.t6)
 
     def support_is_right(self, t: np.ndarray) -> np.ndarray:
-        """True where the right foot supports: t in [t2, t5) modulo the cycle."""
+        """True where the right foot supports: t in (t2, t5] modulo the cycle.
+
+        At a landing instant the landing foot is still the swing foot, as in eq. (22)'s
+        H_swing foot,t2 and H_swing foot,t5.
+        """
         phase = np.mod(t, self.t6)
-        return (phase >= self.t2) & (phase < self.t5)
+        return (phase > self.t2) & (phase <= self.t5)
 
     def _bases(self, t: np.ndarray, side: str) -> tuple[np.ndarray, np.ndarray]:
         """Hip and knee bases of one leg at ``t``, cached for the last few time grids."""

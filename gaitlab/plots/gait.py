@@ -1,0 +1,318 @@
+"""Figures of one gait cycle, after the paper's Figs 6 and 8-13 (modified CPG) and 16, 18-23
+(original GAOFSF).
+
+Input is a frame with the columns of ``trajectory.parquet`` (see ``gaitlab.records``): one row
+per time sample of a cycle. Figures are pyplot-free ``matplotlib.figure.Figure`` objects drawn
+by the Agg renderer, so no display and no interactive backend are involved; every file is
+written atomically through ``gaitlab.io.save_figure``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from matplotlib import cm, colors
+from matplotlib.figure import Figure
+
+from gaitlab.io import save_figure
+from gaitlab.robot import LegAngles, PlanarBiped
+
+SIDE_JOINTS = {"right": ("rhs", "rks", "ras"), "left": ("lhs", "lks", "las")}
+SIDE_STYLE = {"right": {"color": "tab:red", "ls": "-"}, "left": {"color": "tab:blue", "ls": "--"}}
+LANDING_STYLE = {"color": "0.35", "ls": ":", "lw": 1.0}
+
+
+def _figure(width: float = 7.0, height: float = 4.2) -> Figure:
+    return Figure(figsize=(width, height), layout="constrained")
+
+
+def landing_indices(trajectory: pd.DataFrame) -> np.ndarray:
+    """Indices of the first sample of each support phase after a support switch (landings)."""
+    support = trajectory["support"].to_numpy()
+    return np.flatnonzero(support[1:] != support[:-1]) + 1
+
+
+def _landing_times(trajectory: pd.DataFrame) -> np.ndarray:
+    return trajectory["t"].to_numpy()[landing_indices(trajectory)]
+
+
+def _mark_landings(ax, times: np.ndarray, label: bool = True) -> None:
+    for k, t in enumerate(times):
+        ax.axvline(t, **LANDING_STYLE, label="landing" if label and k == 0 else None)
+
+
+def leg_angles(trajectory: pd.DataFrame, side: str) -> LegAngles:
+    """Absolute thigh and shank angles of one leg, shape (1, T), from the joint columns."""
+    hip, knee, _ = SIDE_JOINTS[side]
+
+    def col(kind: str, joint: str) -> np.ndarray:
+        return trajectory[f"{kind}_{joint}"].to_numpy(dtype=float)[None, :]
+
+    return LegAngles(
+        thigh=col("theta", hip),
+        thigh_d=col("omega", hip),
+        thigh_dd=col("alpha", hip),
+        shank=col("theta", hip) + col("theta", knee),
+        shank_d=col("omega", hip) + col("omega", knee),
+        shank_dd=col("alpha", hip) + col("alpha", knee),
+    )
+
+
+def support_swing_angles(trajectory: pd.DataFrame) -> tuple[LegAngles, LegAngles]:
+    """The support and swing legs' angles at each sample, chosen by the ``support`` column."""
+    right, left = leg_angles(trajectory, "right"), leg_angles(trajectory, "left")
+    is_right = (trajectory["support"].to_numpy() == "right")[None, :]
+    fields = vars(right)
+    support = LegAngles(
+        **{k: np.where(is_right, getattr(right, k), getattr(left, k)) for k in fields}
+    )
+    swing = LegAngles(
+        **{k: np.where(is_right, getattr(left, k), getattr(right, k)) for k in fields}
+    )
+    return support, swing
+
+
+def world_positions(trajectory: pd.DataFrame, robot: PlanarBiped) -> dict[str, np.ndarray]:
+    """Joint positions (y, z) of both legs in a world frame, shape (T, 2) each.
+
+    The world origin is the first support sole. At each support switch the new support sole
+    is where the landing foot touched down: relative to it, the foot that was the support
+    foot is at ``swing_sole`` of the first sample of the new phase, so the origin moves
+    forward by minus that.
+    """
+    support, swing = support_swing_angles(trajectory)
+    rel = {k: v[0] for k, v in robot.link_positions(support, swing).items()}
+    shift = np.zeros(len(trajectory))
+    landings = landing_indices(trajectory)
+    shift[landings] = -rel["swing_sole"][landings, 0]
+    origin = np.cumsum(shift)[:, None] * np.array([1.0, 0.0])
+    world = {k: v + origin for k, v in rel.items()}
+    is_right = trajectory["support"].to_numpy() == "right"
+    out = {"hip": world["hip"], "trunk_top": world["trunk_top"]}
+    for side, is_support in (("right", is_right), ("left", ~is_right)):
+        for joint in ("sole", "ankle", "knee"):
+            out[f"{side}_{joint}"] = np.where(
+                is_support[:, None], world[f"support_{joint}"], world[f"swing_{joint}"]
+            )
+    return out
+
+
+def _snapshot_indices(t: np.ndarray, every: float) -> np.ndarray:
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else every
+    stride = max(1, int(round(every / dt)))
+    return np.arange(0, len(t), stride)
+
+
+def stick_figure(
+    trajectory: pd.DataFrame, robot: PlanarBiped, path: Path, every: float = 0.1,
+    half_foot: float = 0.061,
+) -> Path:
+    """Fig. 6 / 16: stick figures every ``every`` seconds over the cycle, in a world frame."""
+    t = trajectory["t"].to_numpy()
+    pos = world_positions(trajectory, robot)
+    shots = _snapshot_indices(t, every)
+    norm = colors.Normalize(t[0], t[-1])
+    cmap = cm.viridis
+    fig = _figure(8.0, 5.0)
+    ax = fig.add_subplot()
+    for k in shots:
+        c = cmap(norm(t[k]))
+        for side, style in (("right", {"ls": "-", "lw": 1.6}), ("left", {"ls": "--", "lw": 1.1})):
+            chain = np.array([pos[f"{side}_sole"][k], pos[f"{side}_ankle"][k],
+                              pos[f"{side}_knee"][k], pos["hip"][k]])
+            ax.plot(chain[:, 0], chain[:, 1], color=c, **style)
+            sole = pos[f"{side}_sole"][k]
+            ax.plot([sole[0] - half_foot, sole[0] + half_foot], [sole[1], sole[1]], color=c,
+                    **style)
+        trunk = np.array([pos["hip"][k], pos["trunk_top"][k]])
+        ax.plot(trunk[:, 0], trunk[:, 1], color=c, lw=2.4, solid_capstyle="round")
+        ax.plot(*pos["hip"][k], "o", color=c, ms=3)
+    hip = pos["hip"]
+    ax.plot(hip[:, 0], hip[:, 1], color="k", lw=0.8, label="hip path")
+    for side in ("right", "left"):
+        sole = pos[f"{side}_sole"]
+        ax.plot(sole[:, 0], sole[:, 1], color=SIDE_STYLE[side]["color"], lw=0.8,
+                label=f"{side} sole path")
+    ax.plot([], [], color="0.3", ls="-", lw=1.6, label="right leg")
+    ax.plot([], [], color="0.3", ls="--", lw=1.1, label="left leg")
+    y_all = np.concatenate([v[:, 0] for v in pos.values()])
+    ax.axhline(0.0, color="0.5", lw=0.8)
+    ax.set_xlim(y_all.min() - half_foot - 0.02, y_all.max() + half_foot + 0.02)
+    ax.set_ylim(-0.01, pos["trunk_top"][:, 1].max() + 0.02)
+    ax.set_aspect("equal")
+    ax.set_xlabel("forward position y (m)")
+    ax.set_ylabel("height z (m)")
+    ax.set_title(f"Walking gait, one cycle, every {every:g} s (cf. paper Fig. 6 / 16)")
+    ax.legend(loc="upper left", fontsize=8, ncols=2)
+    fig.colorbar(cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax, label="time t (s)",
+                 shrink=0.8)
+    return save_figure(fig, path)
+
+
+def _segments(trajectory: pd.DataFrame) -> list[tuple[str, slice]]:
+    """(support side, sample slice) per support phase; each slice also takes the next
+    phase's first sample, the landing, so that curves join up."""
+    starts = np.concatenate([[0], landing_indices(trajectory)])
+    ends = np.concatenate([starts[1:] + 1, [len(trajectory)]])
+    support = trajectory["support"].to_numpy()
+    return [(str(support[s]), slice(s, e)) for s, e in zip(starts, ends, strict=True)]
+
+
+def swing_foot_height(trajectory: pd.DataFrame, path: Path) -> Path:
+    """Fig. 8 / 18: height of the swing sole above the support sole over the cycle."""
+    t = trajectory["t"].to_numpy()
+    z = trajectory["swing_foot_z"].to_numpy()
+    fig = _figure()
+    ax = fig.add_subplot()
+    labelled = set()
+    for support, sl in _segments(trajectory):
+        swing = "left" if support == "right" else "right"
+        ax.plot(t[sl], z[sl], color=SIDE_STYLE[swing]["color"], lw=1.5,
+                label=None if swing in labelled else f"{swing} foot swinging")
+        labelled.add(swing)
+    times = _landing_times(trajectory)
+    _mark_landings(ax, times)
+    for tl in times:
+        ax.annotate(f"landing\n{tl:.2f} s", (tl, 0), xytext=(3, 12), textcoords="offset points",
+                    fontsize=8)
+    k = int(np.argmax(z))
+    ax.plot(t[k], z[k], "k^", ms=5, label=f"max {z[k]:.4f} m at {t[k]:.2f} s")
+    ax.axhline(0.0, color="0.5", lw=0.8)
+    ax.set_xlabel("time t (s)")
+    ax.set_ylabel("swing foot height (m)")
+    ax.set_title("Height of the swing foot (cf. paper Fig. 8 / 18)")
+    ax.set_xlim(t[0], t[-1])
+    ax.legend(fontsize=8, loc="upper right")
+    return save_figure(fig, path)
+
+
+def joint_trajectories(trajectory: pd.DataFrame, path: Path) -> Path:
+    """Fig. 9 / 19: all six joint angles over the cycle."""
+    t = trajectory["t"].to_numpy()
+    times = _landing_times(trajectory)
+    fig = _figure(7.5, 7.0)
+    axes = fig.subplots(3, 1, sharex=True)
+    names = ("hip pitch $\\theta_{hs}$", "knee pitch $\\theta_{ks}$", "ankle pitch $\\theta_{as}$")
+    for row, (ax, name) in enumerate(zip(axes, names, strict=True)):
+        for side, joints in SIDE_JOINTS.items():
+            ax.plot(t, trajectory[f"theta_{joints[row]}"], lw=1.5, **SIDE_STYLE[side],
+                    label=f"{side} ({joints[row]})")
+        _mark_landings(ax, times, label=row == 0)
+        ax.set_ylabel(f"{name} (rad)")
+        ax.legend(fontsize=8, loc="best")
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("time t (s)")
+    axes[-1].set_xlim(t[0], t[-1])
+    axes[0].set_title("Joint trajectories (cf. paper Fig. 9 / 19)")
+    return save_figure(fig, path)
+
+
+def _closed(values: np.ndarray) -> np.ndarray:
+    """The periodic cycle with its first sample appended, closing a phase portrait."""
+    return np.append(values, values[:1])
+
+
+def phase_portrait(trajectory: pd.DataFrame, path: Path, joint: str) -> Path:
+    """Fig. 10 / 20 (hips, ``joint="hs"``) or Fig. 11 / 21 (knees, ``"ks"``): omega vs theta."""
+    index = {"hs": 0, "ks": 1}[joint]
+    figure_no = {"hs": "10 / 20", "ks": "11 / 21"}[joint]
+    name = {"hs": "hip", "ks": "knee"}[joint]
+    fig = _figure(6.5, 5.0)
+    ax = fig.add_subplot()
+    for side, joints in SIDE_JOINTS.items():
+        j = joints[index]
+        theta = _closed(trajectory[f"theta_{j}"].to_numpy())
+        omega = _closed(trajectory[f"omega_{j}"].to_numpy())
+        style = SIDE_STYLE[side]
+        ax.plot(theta, omega, color=style["color"], ls=style["ls"],
+                lw=1.8 if side == "right" else 1.2, marker=".", ms=2.5, label=f"{side} ({j})")
+        ax.plot(theta[0], omega[0], "o", color=style["color"], ms=5, mfc="none")
+    ax.plot([], [], "o", color="0.3", mfc="none", label="t = 0")
+    ax.axhline(0.0, color="0.6", lw=0.6)
+    ax.set_xlabel(f"$\\theta_{{{joint}}}$ (rad)")
+    ax.set_ylabel(f"$\\dot\\theta_{{{joint}}}$ (rad/s)")
+    ax.set_title(f"{name.capitalize()} angular velocity vs angle (cf. paper Fig. {figure_no})")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return save_figure(fig, path)
+
+
+def trunk_velocity(trajectory: pd.DataFrame, path: Path) -> Path:
+    """Fig. 12 / 22: the trunk's forward velocity over the cycle."""
+    t = trajectory["t"].to_numpy()
+    v = trajectory["trunk_vy"].to_numpy()
+    fig = _figure()
+    ax = fig.add_subplot()
+    ax.plot(t, v, color="tab:green", lw=1.5,
+            label=f"$V_{{trunk,y}}$ (mean {v.mean():.4f} m/s, std {v.std():.4f} m/s)")
+    _mark_landings(ax, _landing_times(trajectory))
+    ax.set_xlabel("time t (s)")
+    ax.set_ylabel("$V_{trunk,y}$ (m/s)")
+    ax.set_title("Forward velocity of the trunk (cf. paper Fig. 12 / 22)")
+    ax.set_xlim(t[0], t[-1])
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="best")
+    return save_figure(fig, path)
+
+
+def zmp(trajectory: pd.DataFrame, path: Path, half_foot: float = 0.061,
+        safety_factor: float | None = None) -> Path:
+    """Fig. 13 / 23: ZMP_y from the support foot's centre, inside the support polygon."""
+    t = trajectory["t"].to_numpy()
+    y = trajectory["zmp_y"].to_numpy()
+    fig = _figure()
+    ax = fig.add_subplot()
+    ax.axhspan(-half_foot, half_foot, color="tab:green", alpha=0.12,
+               label=f"support polygon $\\pm${half_foot:g} m")
+    for s in (-1, 1):
+        ax.axhline(s * half_foot, color="tab:green", lw=1.0)
+    if safety_factor:
+        limit = half_foot - safety_factor
+        for s in (-1, 1):
+            ax.axhline(s * limit, color="tab:orange", ls="--", lw=1.0,
+                       label=f"S1 limit (safety factor {safety_factor:g} m)" if s > 0 else None)
+    margin = half_foot - np.abs(y).max()
+    ax.plot(t, y, color="k", lw=1.5, label=f"$ZMP_y$ (margin {margin:.4f} m)")
+    _mark_landings(ax, _landing_times(trajectory))
+    bound = max(1.25 * half_foot, 1.1 * np.abs(y).max())
+    ax.set_ylim(-bound, bound)
+    ax.set_xlim(t[0], t[-1])
+    ax.set_xlabel("time t (s)")
+    ax.set_ylabel("$ZMP_y$ (m)")
+    ax.set_title("ZMP$_y$ relative to the support foot (cf. paper Fig. 13 / 23)")
+    ax.legend(fontsize=8, loc="lower right", ncols=2)
+    return save_figure(fig, path)
+
+
+def gait_figures(
+    trajectory: pd.DataFrame,
+    robot: PlanarBiped,
+    out_dir: Path,
+    prefix: str = "",
+    half_foot: float = 0.061,
+    safety_factor: float | None = None,
+) -> list[Path]:
+    """Write the figures of one gait cycle into ``out_dir``; returns the written paths.
+
+    ``{prefix}stick_figure.png`` (Fig. 6/16), ``swing_foot_height.png`` (8/18),
+    ``joint_trajectories.png`` (9/19), ``hip_phase.png`` (10/20), ``knee_phase.png`` (11/21),
+    ``trunk_velocity.png`` (12/22) and ``zmp.png`` (13/23). ``half_foot`` is half the sole
+    length (the support polygon, m); ``safety_factor`` (m), if given, draws S1's limit.
+    """
+    out_dir = Path(out_dir)
+    trajectory = trajectory.reset_index(drop=True)
+
+    def name(stem: str) -> Path:
+        return out_dir / f"{prefix}{stem}.png"
+
+    return [
+        stick_figure(trajectory, robot, name("stick_figure"), half_foot=half_foot),
+        swing_foot_height(trajectory, name("swing_foot_height")),
+        joint_trajectories(trajectory, name("joint_trajectories")),
+        phase_portrait(trajectory, name("hip_phase"), "hs"),
+        phase_portrait(trajectory, name("knee_phase"), "ks"),
+        trunk_velocity(trajectory, name("trunk_velocity")),
+        zmp(trajectory, name("zmp"), half_foot=half_foot, safety_factor=safety_factor),
+    ]

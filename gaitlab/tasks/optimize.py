@@ -1,0 +1,270 @@
+"""task=optimize (the default): search a gait with a registered optimiser (Section 4).
+
+Writes, into the job's directory, ``history.parquet`` (one row per generation),
+``best_trajectory.parquet`` (the best gait's cycle) and ``summary.parquet`` (one row). In a
+multirun, the summary row also goes to ``<sweep dir>/results/<job key>.parquet`` and the
+history to ``<sweep dir>/history/<job key>.parquet``: one file per job, so parallel jobs
+never share a file, and ``pandas.read_parquet(sweep_dir / "results")`` reads the sweep whole.
+The results file is written last and atomically: its presence means the job is complete.
+A rerun into the same sweep directory skips every job whose results file exists for the
+same config (same ``config_hash``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from hydra.core.hydra_config import HydraConfig
+from hydra.types import RunMode
+from omegaconf import DictConfig, OmegaConf
+
+from gaitlab.io import write_atomic, write_parquet
+from gaitlab.objective import PaperObjective
+from gaitlab.optim.base import Optimizer
+from gaitlab.records import (
+    PARAM_COLUMNS,
+    history_frame,
+    terms_row,
+    trajectory_frame,
+    vector_columns,
+)
+from gaitlab.registry import optimizers
+from gaitlab.tasks.common import Components, UserError, build, build_components, check_dt
+
+#: Config keys that do not change a run's result (left out of its hash).
+PRESENTATION_KEYS = ("progress", "progress_every", "plots")
+
+
+@dataclass
+class OptimizePlan:
+    """A checked optimisation job."""
+
+    components: Components
+    optimizer: Optimizer
+    optimizer_name: str
+    seed: int
+    progress_every: int | None
+    plots: bool
+    config_hash: str
+    extra_columns: dict[str, Any] = field(default_factory=dict)
+
+
+def config_hash(cfg: DictConfig) -> str:
+    """A stable hash of everything in the config that can change the result."""
+    container = OmegaConf.to_container(cfg, resolve=True)
+    for key in ("hydra", *PRESENTATION_KEYS):
+        container.pop(key, None)
+    text = json.dumps(container, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def overridden_columns(cfg: DictConfig) -> dict[str, Any]:
+    """Each overridden config value (from the command line) as its own column."""
+    if not HydraConfig.initialized():
+        return {}
+    columns: dict[str, Any] = {}
+    for text in HydraConfig.get().overrides.task:
+        key = text.split("=", 1)[0].lstrip("+~")
+        if key.startswith("hydra") or key in PRESENTATION_KEYS:
+            continue
+        value = OmegaConf.select(cfg, key)
+        if OmegaConf.is_config(value):
+            continue  # a group choice; its name is recorded in its own column
+        if isinstance(value, (list, tuple)) or OmegaConf.is_list(value):
+            value = json.dumps(OmegaConf.to_container(value) if OmegaConf.is_config(value)
+                               else list(value))
+        columns[key] = value
+    return columns
+
+
+def prepare(cfg: DictConfig) -> OptimizePlan:
+    """Validate the config and build the components and the optimiser (no files touched)."""
+    check_dt(cfg)
+    if cfg.seed < 0:
+        raise UserError(f"seed must be a non-negative integer, got {cfg.seed}")
+    if cfg.progress_every <= 0:
+        raise UserError(f"progress_every must be a positive integer, got {cfg.progress_every}")
+    components = build_components(cfg)
+    optimizer = build(cfg.optimizer)
+    return OptimizePlan(
+        components=components,
+        optimizer=optimizer,
+        optimizer_name=optimizers.name_of(optimizer),
+        seed=int(cfg.seed),
+        progress_every=int(cfg.progress_every) if cfg.progress else None,
+        plots=bool(cfg.plots),
+        config_hash=config_hash(cfg),
+        extra_columns=overridden_columns(cfg),
+    )
+
+
+class FeasibilityTracker:
+    """Wraps the objective for an optimiser: scores, plus when the first feasible gait came."""
+
+    def __init__(self, objective: PaperObjective) -> None:
+        self.objective = objective
+        self.evaluations = 0
+        self.first_feasible: int | None = None
+        self.best_feasible = np.inf
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        terms = self.objective.evaluate(X)
+        feasible = terms["feasible"]
+        if feasible.any():
+            if self.first_feasible is None:
+                self.first_feasible = self.evaluations + int(np.argmax(feasible)) + 1
+            self.best_feasible = min(self.best_feasible, float(terms["score"][feasible].min()))
+        self.evaluations += len(X)
+        return terms["score"]
+
+
+@dataclass
+class OptimizeOutcome:
+    """What a search produced, before anything is written."""
+
+    x: np.ndarray
+    terms: dict[str, np.ndarray]
+    history: pd.DataFrame
+    evaluations: int
+    generations: int
+    evaluations_to_feasible: int | None
+    wall_s: float
+
+
+def search(plan: OptimizePlan, echo: bool = True) -> OptimizeOutcome:
+    """Run the optimiser on the objective (no files); progress lines every few generations."""
+    objective = plan.components.objective
+    tracker = FeasibilityTracker(objective)
+    total = plan.optimizer.generations
+
+    def report(row: dict[str, Any]) -> None:
+        row["best_feasible"] = tracker.best_feasible if np.isfinite(tracker.best_feasible) \
+            else np.nan
+        gen = row["generation"]
+        if echo and plan.progress_every and (gen % plan.progress_every == 0 or gen == total):
+            print(
+                f"gen {gen:>4}/{total}  evals {row['evaluations']:>6}  "
+                f"best {row['best']:.3f}  mean {row['mean']:.3f}",
+                flush=True,
+            )
+
+    start = time.perf_counter()
+    result = plan.optimizer.minimize(
+        tracker, objective.lower, objective.upper, seed=plan.seed, callback=report
+    )
+    wall = time.perf_counter() - start
+    return OptimizeOutcome(
+        x=result.x,
+        terms=objective.evaluate(result.x[None, :]),
+        history=history_frame(result.history),
+        evaluations=result.evaluations,
+        generations=result.generations,
+        evaluations_to_feasible=tracker.first_feasible,
+        wall_s=wall,
+    )
+
+
+def summary_row(plan: OptimizePlan, outcome: OptimizeOutcome) -> dict[str, Any]:
+    """The one row of summary.parquet (see gaitlab.records)."""
+    comp = plan.components
+    row: dict[str, Any] = {
+        "optimizer": plan.optimizer_name,
+        "generator": comp.generator_name,
+        "robot": comp.robot.name,
+        "seed": plan.seed,
+        "status": "complete",
+        "dt": comp.objective.dt,
+        "pop_size": plan.optimizer.pop_size,
+        "config_hash": plan.config_hash,
+    }
+    for key, value in plan.extra_columns.items():
+        row.setdefault(key, value)
+    row.update(terms_row(outcome.terms))
+    row.update(
+        evaluations=outcome.evaluations,
+        generations=outcome.generations,
+        wall_s=outcome.wall_s,
+        evaluations_to_feasible=outcome.evaluations_to_feasible,
+    )
+    row.update(vector_columns(PARAM_COLUMNS, outcome.x))
+    return row
+
+
+def sweep_paths(plan: OptimizePlan) -> tuple[Path, Path, Path] | None:
+    """results/, history/ and failed/ files of this job in its sweep, or None for a single run."""
+    if not HydraConfig.initialized() or HydraConfig.get().mode != RunMode.MULTIRUN:
+        return None
+    sweep = Path(HydraConfig.get().sweep.dir)
+    comp = plan.components
+    key = f"{plan.optimizer_name}-{comp.generator_name}-seed{plan.seed}-{plan.config_hash}"
+    return (sweep / "results" / f"{key}.parquet", sweep / "history" / f"{key}.parquet",
+            sweep / "failed" / f"{key}.json")
+
+
+def completed(results_file: Path, config_hash_: str) -> bool:
+    """True when a complete result for the same config is already there."""
+    if not results_file.is_file():
+        return False
+    try:
+        done = pd.read_parquet(results_file, columns=["status", "config_hash"])
+    except Exception:  # an unreadable file is not a result
+        return False
+    return bool(((done.status == "complete") & (done.config_hash == config_hash_)).any())
+
+
+def run(plan: OptimizePlan, out_dir: Path) -> list[Path]:
+    """Search, print the best gait and write the run's Parquet files."""
+    from gaitlab.tasks.common import format_terms
+
+    paths = sweep_paths(plan)
+    if paths is not None and completed(paths[0], plan.config_hash):
+        print(f"skipping {paths[0].stem}: a complete result for this config exists")
+        return [paths[0]]
+    comp = plan.components
+    print(
+        f"{plan.optimizer_name} on {comp.generator_name} ({comp.robot.name}), seed {plan.seed}, "
+        f"{plan.optimizer.pop_size} x {plan.optimizer.generations}, dt = {comp.objective.dt} s"
+    )
+    try:
+        outcome = search(plan)
+    except BaseException as exc:
+        if paths is not None:
+            message = json.dumps({"status": "failed", "error": f"{type(exc).__name__}: {exc}"})
+            write_atomic(paths[2], lambda tmp: tmp.write_text(message))
+        raise
+    row = summary_row(plan, outcome)
+    summary = pd.DataFrame([row])
+    sim = comp.objective.simulate(outcome.x[None, :])
+    trajectory = trajectory_frame(sim)
+    written = [
+        write_parquet(outcome.history, out_dir / "history.parquet"),
+        write_parquet(trajectory, out_dir / "best_trajectory.parquet"),
+    ]
+    if plan.plots:
+        from gaitlab.plots import gait_figures, optimization_figures
+
+        written += optimization_figures(outcome.history, out_dir)
+        written += gait_figures(trajectory, comp.robot, out_dir, prefix="best_")
+    written.append(write_parquet(summary, out_dir / "summary.parquet"))
+    if paths is not None:
+        history = outcome.history.assign(
+            optimizer=plan.optimizer_name, generator=comp.generator_name, seed=plan.seed,
+            config_hash=plan.config_hash,
+        )
+        written.append(write_parquet(history, paths[1]))
+        written.append(write_parquet(summary, paths[0]))  # last: marks the job complete
+        paths[2].unlink(missing_ok=True)
+    print(f"best gait after {outcome.evaluations} evaluations ({outcome.wall_s:.2f} s):")
+    print(format_terms(row))
+    print("x = [" + ", ".join(f"{v:.4f}" for v in outcome.x) + "]")
+    print(f"results in {out_dir}" + (f" and {paths[0]}" if paths is not None else ""))
+    sys.stdout.flush()
+    return written
