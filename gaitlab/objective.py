@@ -102,6 +102,9 @@ class PaperObjective:
         The search box of every parameter ([-1, 1] in Section 4.3).
     """
 
+    #: Candidates x samples per block of ``evaluate`` (keeps the arrays in cache).
+    BLOCK_SAMPLES = 4096
+
     def __init__(
         self,
         robot: PlanarBiped,
@@ -211,6 +214,19 @@ class PaperObjective:
         S1..S9, step_length, max_swing_height, zmp_min, zmp_max, feasible.
         """
         X = np.atleast_2d(np.asarray(X, dtype=float))
+        if R is not None:
+            R = np.broadcast_to(np.asarray(R, dtype=float), (X.shape[0], 4))
+        # Candidates go through in blocks small enough for the CPU cache.
+        block = max(1, self.BLOCK_SAMPLES // self.n_step)
+        if X.shape[0] <= block:
+            return self._evaluate_block(X, R)
+        parts = [
+            self._evaluate_block(X[i : i + block], None if R is None else R[i : i + block])
+            for i in range(0, X.shape[0], block)
+        ]
+        return {key: np.concatenate([part[key] for part in parts]) for key in parts[0]}
+
+    def _evaluate_block(self, X: np.ndarray, R: np.ndarray | None) -> dict[str, np.ndarray]:
         leg, kin = self.step_kinematics(X, R)
         zmp, trunk_vy, height = kin.zmp_y, kin.trunk_vy, kin.swing_z
         land_y, land_z = kin.swing_y[:, -1], kin.swing_z[:, -1]

@@ -28,14 +28,34 @@ def _figure(width: float = 7.0, height: float = 4.2) -> Figure:
     return Figure(figsize=(width, height), layout="constrained")
 
 
-def landing_indices(trajectory: pd.DataFrame) -> np.ndarray:
-    """Indices of the first sample of each support phase after a support switch (landings)."""
+def switch_indices(trajectory: pd.DataFrame) -> np.ndarray:
+    """Indices of the first sample of each support phase after a support switch."""
     support = trajectory["support"].to_numpy()
     return np.flatnonzero(support[1:] != support[:-1]) + 1
 
 
+def landing_indices(trajectory: pd.DataFrame) -> np.ndarray:
+    """The sample of each landing: of the two samples around a support switch, the one whose
+    swing sole is nearer the ground.
+
+    A sample at the landing instant itself may be listed under either support leg (the
+    generator counts it as the old support, but floating-point phases such as
+    0.7000000000000001 put it under the new one); the swing height, zero at a landing, tells.
+    """
+    switches = switch_indices(trajectory)
+    z = np.abs(trajectory["swing_foot_z"].to_numpy())
+    before = z[switches - 1] <= z[switches]
+    return np.where(before, switches - 1, switches)
+
+
 def _landing_times(trajectory: pd.DataFrame) -> np.ndarray:
     return trajectory["t"].to_numpy()[landing_indices(trajectory)]
+
+
+def _legend(fig: Figure, ax, ncols: int = 4) -> None:
+    """The axes' legend below the plot, outside it, so that no curve is hidden."""
+    fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncols=ncols,
+               fontsize=8, frameon=False)
 
 
 def _mark_landings(ax, times: np.ndarray, label: bool = True) -> None:
@@ -77,16 +97,19 @@ def support_swing_angles(trajectory: pd.DataFrame) -> tuple[LegAngles, LegAngles
 def world_positions(trajectory: pd.DataFrame, robot: PlanarBiped) -> dict[str, np.ndarray]:
     """Joint positions (y, z) of both legs in a world frame, shape (T, 2) each.
 
-    The world origin is the first support sole. At each support switch the new support sole
-    is where the landing foot touched down: relative to it, the foot that was the support
-    foot is at ``swing_sole`` of the first sample of the new phase, so the origin moves
-    forward by minus that.
+    The world origin is the first support sole. At each support switch the origin moves to
+    where the landing foot touched down: the swing sole's position relative to the old
+    support sole at the landing sample (see ``landing_indices``), or, if that sample already
+    belongs to the new phase, minus the old support sole's position relative to the new one.
     """
     support, swing = support_swing_angles(trajectory)
     rel = {k: v[0] for k, v in robot.link_positions(support, swing).items()}
+    swing_y = rel["swing_sole"][:, 0]
     shift = np.zeros(len(trajectory))
-    landings = landing_indices(trajectory)
-    shift[landings] = -rel["swing_sole"][landings, 0]
+    switches, landings = switch_indices(trajectory), landing_indices(trajectory)
+    # Landing sample before the switch: the landing foot, one step ahead of the old support
+    # sole, is at +swing_y there; at or after the switch the old support sole is at -swing_y.
+    shift[switches] = np.where(landings < switches, swing_y[landings], -swing_y[landings])
     origin = np.cumsum(shift)[:, None] * np.array([1.0, 0.0])
     world = {k: v + origin for k, v in rel.items()}
     is_right = trajectory["support"].to_numpy() == "right"
@@ -115,11 +138,11 @@ def stick_figure(
     shots = _snapshot_indices(t, every)
     norm = colors.Normalize(t[0], t[-1])
     cmap = cm.viridis
-    fig = _figure(8.0, 5.0)
+    fig = _figure(6.5, 6.5)
     ax = fig.add_subplot()
     for k in shots:
         c = cmap(norm(t[k]))
-        for side, style in (("right", {"ls": "-", "lw": 1.6}), ("left", {"ls": "--", "lw": 1.1})):
+        for side, style in (("right", {"ls": "-", "lw": 1.3}), ("left", {"ls": "--", "lw": 0.9})):
             chain = np.array([pos[f"{side}_sole"][k], pos[f"{side}_ankle"][k],
                               pos[f"{side}_knee"][k], pos["hip"][k]])
             ax.plot(chain[:, 0], chain[:, 1], color=c, **style)
@@ -127,7 +150,7 @@ def stick_figure(
             ax.plot([sole[0] - half_foot, sole[0] + half_foot], [sole[1], sole[1]], color=c,
                     **style)
         trunk = np.array([pos["hip"][k], pos["trunk_top"][k]])
-        ax.plot(trunk[:, 0], trunk[:, 1], color=c, lw=2.4, solid_capstyle="round")
+        ax.plot(trunk[:, 0], trunk[:, 1], color=c, lw=2.0, solid_capstyle="round")
         ax.plot(*pos["hip"][k], "o", color=c, ms=3)
     hip = pos["hip"]
     ax.plot(hip[:, 0], hip[:, 1], color="k", lw=0.8, label="hip path")
@@ -135,8 +158,8 @@ def stick_figure(
         sole = pos[f"{side}_sole"]
         ax.plot(sole[:, 0], sole[:, 1], color=SIDE_STYLE[side]["color"], lw=0.8,
                 label=f"{side} sole path")
-    ax.plot([], [], color="0.3", ls="-", lw=1.6, label="right leg")
-    ax.plot([], [], color="0.3", ls="--", lw=1.1, label="left leg")
+    ax.plot([], [], color="0.3", ls="-", lw=1.3, label="right leg")
+    ax.plot([], [], color="0.3", ls="--", lw=0.9, label="left leg")
     y_all = np.concatenate([v[:, 0] for v in pos.values()])
     ax.axhline(0.0, color="0.5", lw=0.8)
     ax.set_xlim(y_all.min() - half_foot - 0.02, y_all.max() + half_foot + 0.02)
@@ -144,8 +167,8 @@ def stick_figure(
     ax.set_aspect("equal")
     ax.set_xlabel("forward position y (m)")
     ax.set_ylabel("height z (m)")
-    ax.set_title(f"Walking gait, one cycle, every {every:g} s (cf. paper Fig. 6 / 16)")
-    ax.legend(loc="upper left", fontsize=8, ncols=2)
+    ax.set_title(f"Walking gait over one cycle, every {every:g} s\n(cf. paper Fig. 6 / 16)")
+    _legend(fig, ax, ncols=3)
     fig.colorbar(cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax, label="time t (s)",
                  shrink=0.8)
     return save_figure(fig, path)
@@ -153,8 +176,8 @@ def stick_figure(
 
 def _segments(trajectory: pd.DataFrame) -> list[tuple[str, slice]]:
     """(support side, sample slice) per support phase; each slice also takes the next
-    phase's first sample, the landing, so that curves join up."""
-    starts = np.concatenate([[0], landing_indices(trajectory)])
+    phase's first sample, so that curves join up across the landing."""
+    starts = np.concatenate([[0], switch_indices(trajectory)])
     ends = np.concatenate([starts[1:] + 1, [len(trajectory)]])
     support = trajectory["support"].to_numpy()
     return [(str(support[s]), slice(s, e)) for s, e in zip(starts, ends, strict=True)]
@@ -184,7 +207,7 @@ def swing_foot_height(trajectory: pd.DataFrame, path: Path) -> Path:
     ax.set_ylabel("swing foot height (m)")
     ax.set_title("Height of the swing foot (cf. paper Fig. 8 / 18)")
     ax.set_xlim(t[0], t[-1])
-    ax.legend(fontsize=8, loc="upper right")
+    _legend(fig, ax)
     return save_figure(fig, path)
 
 
@@ -198,11 +221,11 @@ def joint_trajectories(trajectory: pd.DataFrame, path: Path) -> Path:
     for row, (ax, name) in enumerate(zip(axes, names, strict=True)):
         for side, joints in SIDE_JOINTS.items():
             ax.plot(t, trajectory[f"theta_{joints[row]}"], lw=1.5, **SIDE_STYLE[side],
-                    label=f"{side} ({joints[row]})")
+                    label=f"{side} leg")
         _mark_landings(ax, times, label=row == 0)
         ax.set_ylabel(f"{name} (rad)")
-        ax.legend(fontsize=8, loc="best")
         ax.grid(alpha=0.3)
+    _legend(fig, axes[0])
     axes[-1].set_xlabel("time t (s)")
     axes[-1].set_xlim(t[0], t[-1])
     axes[0].set_title("Joint trajectories (cf. paper Fig. 9 / 19)")
@@ -253,7 +276,7 @@ def trunk_velocity(trajectory: pd.DataFrame, path: Path) -> Path:
     ax.set_title("Forward velocity of the trunk (cf. paper Fig. 12 / 22)")
     ax.set_xlim(t[0], t[-1])
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="best")
+    _legend(fig, ax)
     return save_figure(fig, path)
 
 
@@ -282,7 +305,7 @@ def zmp(trajectory: pd.DataFrame, path: Path, half_foot: float = 0.061,
     ax.set_xlabel("time t (s)")
     ax.set_ylabel("$ZMP_y$ (m)")
     ax.set_title("ZMP$_y$ relative to the support foot (cf. paper Fig. 13 / 23)")
-    ax.legend(fontsize=8, loc="lower right", ncols=2)
+    _legend(fig, ax, ncols=2)
     return save_figure(fig, path)
 
 

@@ -16,6 +16,7 @@ _MODULES = {
     "evaluate": "gaitlab.tasks.evaluate",
     "step_lengths": "gaitlab.tasks.step_lengths",
     "walk": "gaitlab.tasks.walk",
+    "mappers": "gaitlab.tasks.mappers",
     "analyze": "gaitlab.tasks.analyze",
     "report": "gaitlab.tasks.report",
 }

@@ -1,0 +1,178 @@
+"""Benchmarks behind the README's figures: ``nox -s bench`` or ``python -m gaitlab.bench``.
+
+Prints (1) objective evaluations per second, batched and one candidate at a time, at two
+sampling periods; (2) the wall time of a paper-scale SaDE run and the optimiser's own share
+of a generation; (3) the 60-job ablation grid through the CLI with the joblib launcher and
+its table, beside scipy.optimize.differential_evolution at the same budget; (4) the
+step_lengths task against one optimisation run; (5) task=analyze on the grid.
+Run with one BLAS thread (the nox session sets it) so that figures are per core.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from omegaconf import OmegaConf
+from scipy.optimize import differential_evolution
+
+from gaitlab.config import config_dir
+from gaitlab.generators import ModifiedCPG, OriginalGAOFSF
+from gaitlab.objective import PaperObjective
+from gaitlab.optim import SaDE
+from gaitlab.tasks.common import build
+
+
+def robot():
+    """The KHR-3HV from its YAML."""
+    return build(OmegaConf.load(config_dir() / "robot" / "kondo_khr3hv.yaml"))
+
+
+def rate(fn, min_time: float = 1.0) -> float:
+    """Calls per second of ``fn`` over at least ``min_time`` seconds (after one warm-up)."""
+    fn()
+    calls, start = 0, time.perf_counter()
+    while (elapsed := time.perf_counter() - start) < min_time:
+        fn()
+        calls += 1
+    return calls / elapsed
+
+
+def bench_objective() -> None:
+    """Evaluations per second for a population of 30, batched vs a per-candidate loop."""
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-0.5, 0.5, (30, 11))
+    print("## objective: evaluations/s, population of 30, modified generator")
+    print("| dt (s) | batched | one at a time | ratio |")
+    print("|---|---|---|---|")
+    for dt in (0.001, 0.01):
+        objective = PaperObjective(robot(), ModifiedCPG(), dt=dt)
+        batched = 30 * rate(lambda objective=objective: objective(X))
+        looped = 30 * rate(lambda objective=objective: [objective(x[None]) for x in X])
+        print(f"| {dt} | {batched:,.0f} | {looped:,.0f} | {batched / looped:.1f} |")
+
+
+def bench_sade() -> None:
+    """A paper-scale SaDE run (30 x 200) and the optimiser's overhead per generation."""
+    print("\n## SaDE, 30 x 200 on the modified generator")
+    print("| dt (s) | wall time of the run (s) | evaluation per generation (ms) "
+          "| optimiser per generation (ms) | optimiser share |")
+    print("|---|---|---|---|---|")
+    for dt in (0.01, 0.001):
+        objective = PaperObjective(robot(), ModifiedCPG(), dt=dt)
+        start = time.perf_counter()
+        SaDE().minimize(objective, objective.lower, objective.upper, seed=0)
+        wall = time.perf_counter() - start
+        X = np.random.default_rng(1).uniform(-1, 1, (30, 11))
+        eval_ms = 1e3 / rate(lambda objective=objective: objective(X))
+        opt = SaDE()
+        opt.start(objective.lower, objective.upper, np.random.default_rng(0))
+        scores = np.random.default_rng(2).normal(size=30)
+        opt.tell(opt.ask(), scores)
+
+        def generation(opt=opt, scores=scores) -> None:
+            opt.tell(opt.ask(), scores)
+            opt.record()
+
+        opt_ms = 1e3 / rate(generation)
+        share = opt_ms / (opt_ms + eval_ms)
+        print(f"| {dt} | {wall:.2f} | {eval_ms:.2f} | {opt_ms:.3f} | {share:.1%} |")
+
+
+def scipy_baseline(generator: str, seeds: range) -> pd.DataFrame:
+    """scipy's differential_evolution at the paper's budget (30 x 200), vectorised."""
+    rows = []
+    gen = {"modified": ModifiedCPG, "original": OriginalGAOFSF}[generator]()
+    objective = PaperObjective(robot(), gen, dt=0.01)
+    bounds = list(zip(objective.lower, objective.upper, strict=True))
+    for seed in seeds:
+        init = np.random.default_rng(seed).uniform(-1, 1, (30, 11))
+        start = time.perf_counter()
+        result = differential_evolution(
+            lambda x: objective(np.atleast_2d(x.T)), bounds, maxiter=200, init=init,
+            polish=False, seed=seed, vectorized=True, updating="deferred", tol=0,
+        )
+        terms = objective.evaluate(result.x[None])
+        rows.append({
+            "optimizer": "scipy_de", "generator": generator, "seed": seed,
+            "score": float(terms["score"][0]), "f1": float(terms["f1"][0]),
+            "f2": float(terms["f2"][0]), "feasible": bool(terms["feasible"][0]),
+            "evaluations": int(result.nfev), "wall_s": time.perf_counter() - start,
+        })
+    return pd.DataFrame(rows)
+
+
+def ablation_table(results: pd.DataFrame) -> str:
+    """Feasible count, median and IQR of the best score, median f1 and f2 per group."""
+    lines = ["| optimizer | generator | feasible | median score | IQR | median f1 | median f2 |",
+             "|---|---|---|---|---|---|---|"]
+    for (opt, gen), g in results.groupby(["optimizer", "generator"]):
+        q1, q3 = g.score.quantile([0.25, 0.75])
+        lines.append(
+            f"| {opt} | {gen} | {int(g.feasible.sum())}/{len(g)} | {g.score.median():.1f} "
+            f"| {q3 - q1:.1f} | {g.f1.median():.4f} | {g.f2.median():.4f} |"
+        )
+    return "\n".join(lines)
+
+
+def gaitlab_cli(*args: str, cwd: Path) -> float:
+    """Run the gaitlab CLI; return its wall time."""
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "gaitlab.cli", *args], cwd=cwd, check=True,
+                   stdout=subprocess.DEVNULL)
+    return time.perf_counter() - start
+
+
+def bench_grid(work: Path) -> Path:
+    """The 3 x 2 x 10 grid with the joblib launcher, its table and the scipy baseline."""
+    sweep = work / "grid"
+    wall = gaitlab_cli("-m", "optimizer=sade,de,jde", "generator=original,modified",
+                       "seed=0-9", "hydra/launcher=joblib", "progress=false",
+                       f"hydra.sweep.dir={sweep}", cwd=work)
+    print(f"\n## ablation grid: 60 jobs (30 x 200 each), joblib launcher, {os.cpu_count()} "
+          f"cores: {wall:.1f} s")
+    results = pd.read_parquet(sweep / "results")
+    baseline = pd.concat([scipy_baseline(g, range(10)) for g in ("original", "modified")])
+    print(ablation_table(pd.concat([results, baseline], ignore_index=True)))
+    return sweep
+
+
+def bench_step_lengths(work: Path) -> None:
+    """task=step_lengths at the paper's budget against one paper-scale optimisation."""
+    one = gaitlab_cli("progress=false", cwd=work)
+    lengths = gaitlab_cli("task=step_lengths", cwd=work)
+    print(f"\n## step_lengths (4 R searches, 30 x 200 each): {lengths:.1f} s; one optimisation "
+          f"run: {one:.1f} s (whole CLI process each); ratio {lengths / one:.1f}")
+
+
+def bench_analyze(work: Path, sweep: Path) -> None:
+    """task=analyze on the 60-job grid."""
+    wall = gaitlab_cli("task=analyze", f"analyze.sweeps=[{sweep}]", cwd=work)
+    print(f"\n## analyze on the 60-job grid: {wall:.1f} s (whole CLI process)")
+
+
+def main() -> None:
+    """Run the benchmarks (``--quick`` skips the CLI-driven ones)."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="objective and SaDE only")
+    args = parser.parse_args()
+    bench_objective()
+    bench_sade()
+    if args.quick:
+        return
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        sweep = bench_grid(work)
+        bench_step_lengths(work)
+        bench_analyze(work, sweep)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,28 @@
+"""Developer sessions: ``nox -s tests``, ``nox -s lint``, ``nox -s bench``."""
+
+import nox
+
+nox.options.sessions = ["tests", "lint"]
+
+
+@nox.session
+def tests(session: nox.Session) -> None:
+    """The test suite against an installed (non-editable) gaitlab."""
+    session.install(".[test]")
+    session.run("pytest", *session.posargs)
+
+
+@nox.session
+def lint(session: nox.Session) -> None:
+    """ruff, lint and format."""
+    session.install("ruff")
+    session.run("ruff", "check", "gaitlab", "tests", "plugins", "noxfile.py")
+    session.run("ruff", "format", "--check", "gaitlab", "tests", "plugins", "noxfile.py")
+
+
+@nox.session
+def bench(session: nox.Session) -> None:
+    """Benchmark figures for the README (one BLAS thread, so figures are per core)."""
+    session.install(".")
+    env = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+    session.run("python", "-m", "gaitlab.bench", *session.posargs, env=env)

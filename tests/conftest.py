@@ -1,0 +1,65 @@
+"""Shared fixtures: the paper's robot, its published gait vectors and a CLI runner."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hydra.utils import instantiate
+from omegaconf import OmegaConf
+
+from gaitlab.generators import ModifiedCPG, OriginalGAOFSF
+from gaitlab.robot import PlanarBiped
+
+ROOT = Path(__file__).resolve().parents[1]
+ROBOT_CONF = ROOT / "conf" / "robot"
+
+
+def load_robot_yaml(name: str) -> PlanarBiped:
+    """A robot straight from its YAML file (no Hydra defaults list)."""
+    return instantiate(OmegaConf.load(ROBOT_CONF / f"{name}.yaml"), _convert_="all")
+
+
+@pytest.fixture(scope="session")
+def robot() -> PlanarBiped:
+    """The modified Kondo KHR-3HV of Section 2, from conf/robot/kondo_khr3hv.yaml."""
+    return load_robot_yaml("kondo_khr3hv")
+
+
+@pytest.fixture(scope="session")
+def paper_modified() -> np.ndarray:
+    """Section 6.1's searched vector for the modified CPG (eq. 25 order)."""
+    return np.array(ModifiedCPG.paper_params, dtype=float)
+
+
+@pytest.fixture(scope="session")
+def paper_original() -> np.ndarray:
+    """Section 6.5's searched vector for the original GAOFSF (eq. 25 order)."""
+    return np.array(OriginalGAOFSF.paper_params, dtype=float)
+
+
+def _run_cli(tmp_path: Path, *args: str, timeout: float = 120.0) -> subprocess.CompletedProcess:
+    """``python -m gaitlab.cli ARGS`` with ``tmp_path`` as the working directory."""
+    env = dict(os.environ)
+    env.pop("HYDRA_FULL_ERROR", None)  # a full traceback would be the user's explicit choice
+    env.setdefault("MPLBACKEND", "Agg")
+    return subprocess.run(
+        [sys.executable, "-m", "gaitlab.cli", *args],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        check=False,
+    )
+
+
+@pytest.fixture(scope="session")
+def run_cli() -> Callable[..., subprocess.CompletedProcess]:
+    """``run_cli(tmp_path, *args) -> CompletedProcess`` (stdout/stderr captured as text)."""
+    return _run_cli
