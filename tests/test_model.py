@@ -23,7 +23,6 @@ import gaitlab.cli  # noqa: F401 - registers every built-in component (as the CL
 from gaitlab.config import config_dir, register_configs
 from gaitlab.generators import ModifiedCPG, OriginalGAOFSF
 from gaitlab.objective import TERMS, PaperObjective
-from gaitlab.objective import simulate as simulate_with_support
 
 T2, T3, T5, T6 = 0.7, 1.0, 1.7, 2.0
 TRANSITION = 0.4
@@ -301,7 +300,10 @@ def test_zmp_matches_per_link_eq1(robot, paper_modified, with_R):
     objective = PaperObjective(robot, generator, dt=0.01)
     X = np.vstack([paper_modified, 0.3 * random_population(31, 3)])
     R = random_R(32, len(X)) if with_R else None
-    t = RIGHT_SUPPORT_TIMES
+    # The modified gait is C2, not C3, at the hip switch t3 and at the end of an R
+    # transition: keep the second differences away from them.
+    t = _smooth_times(MODIFIED_BOUNDARIES, n=400, margin=1e-3)
+    t = t[(t > T2 + 0.02) & (t < T5 - 0.02)]
     kin = objective.simulate(X, R, t).kinematics
     expected = zmp_eq1(robot, generator, X, t, R)
     assert np.all(np.isfinite(expected))
@@ -317,22 +319,27 @@ def test_zmp_matches_per_link_eq1(robot, paper_modified, with_R):
 
 
 def full_cycle_terms(objective, X, R):
-    """Eqs. (13)-(24) over the whole cycle from PaperObjective.simulate (both legs)."""
-    g = objective.generator
+    """Eqs. (13)-(24) over the whole cycle from PaperObjective.simulate (both legs).
+
+    At a landing sample (t2, t5) the landing foot is still the swing foot, so each support
+    phase is (landing, next landing]: right support (t2, t5], left support (t5, t2 + t6].
+    """
     sim = objective.simulate(X, R)
     kin, theta, t = sim.kinematics, sim.trajectories.theta, sim.trajectories.t
     support = sim.support_right
-    # the first sample of each support phase is its landing instant
-    landings = np.flatnonzero(support != np.roll(support, 1))
+    landings = np.array([np.argmin(np.abs(t - T2)), np.argmin(np.abs(t - T5))])
     assert np.allclose(t[landings], [T2, T5])
+    expected_support = (t > T2 + 1e-9) & (t < T5 + 1e-9)
+    assert np.array_equal(support, expected_support), (
+        "support leg misclassified at t = "
+        f"{t[support != expected_support].tolist()} (support_right "
+        f"{support[support != expected_support].tolist()})"
+    )
     out = {}
     out["f1"] = kin.trunk_vy.std(axis=1)
-    # strike velocity: the landing foot relative to the old support foot at t2 and t5
-    strike = simulate_with_support(objective.robot, g, X, np.array([T2, T5]),
-                                   np.array([False, True]), R).kinematics
-    f2 = np.hypot(strike.swing_vy, strike.swing_vz)
-    np.testing.assert_allclose(f2[:, 0], f2[:, 1], rtol=1e-9, atol=1e-12)
-    out["f2"] = f2[:, 1]
+    strike = np.hypot(kin.swing_vy[:, landings], kin.swing_vz[:, landings])
+    np.testing.assert_allclose(strike[:, 0], strike[:, 1], rtol=1e-9, atol=1e-12)
+    out["f2"] = strike[:, 1]
     limit = objective.support_half_length - objective.safety_factor
     out["S1"] = np.maximum(np.abs(kin.zmp_y) - limit, 0).sum(axis=1)
     out["S2"] = np.maximum(-kin.trunk_vy.mean(axis=1), 0)
@@ -344,8 +351,8 @@ def full_cycle_terms(objective, X, R):
         first, np.maximum(rhs, 0) + np.maximum(-lhs, 0), np.maximum(lhs, 0) + np.maximum(-rhs, 0)
     ).sum(axis=1)
     out["S5"] = np.maximum(-theta[LKS], 0).sum(axis=1)
-    # both feet on the ground at a landing: the new swing foot is one step behind
-    steps = -kin.swing_y[:, landings]
+    # both landings give the same step: the landing foot's y from the support sole
+    steps = kin.swing_y[:, landings]
     np.testing.assert_allclose(steps[:, 0], steps[:, 1], rtol=1e-9, atol=1e-12)
     out["step_length"] = steps[:, 1]
     out["S6"] = np.abs(objective.desired_step_length - out["step_length"])

@@ -19,8 +19,15 @@ from gaitlab.records import SAdE_HISTORY, trajectory_frame
 
 ROBOT_YAML = Path(__file__).resolve().parents[1] / "conf" / "robot" / "kondo_khr3hv.yaml"
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
-GAIT_FILES = ("stick_figure", "swing_foot_height", "joint_trajectories", "hip_phase",
-              "knee_phase", "trunk_velocity", "zmp")
+GAIT_FILES = (
+    "stick_figure",
+    "swing_foot_height",
+    "joint_trajectories",
+    "hip_phase",
+    "knee_phase",
+    "trunk_velocity",
+    "zmp",
+)
 
 
 @pytest.fixture(scope="module")
@@ -41,9 +48,14 @@ def synthetic_history(generations: int = 40, sade: bool = True) -> pd.DataFrame:
     rng = np.random.default_rng(0)
     g = np.arange(generations)
     best = -1160 + 2e4 * np.exp(-g / 4.0)
-    rows = {"generation": g, "evaluations": 30 * (g + 1), "best": best,
-            "mean": best + 1e5 * np.exp(-g / 6.0) + 5.0, "std": np.exp(-g / 6.0) * 1e4,
-            "best_feasible": np.where(g >= 20, best, np.nan)}
+    rows = {
+        "generation": g,
+        "evaluations": 30 * (g + 1),
+        "best": best,
+        "mean": best + 1e5 * np.exp(-g / 6.0) + 5.0,
+        "std": np.exp(-g / 6.0) * 1e4,
+        "best_feasible": np.where(g >= 20, best, np.nan),
+    }
     frame = pd.DataFrame(rows)
     if sade:
         p = rng.dirichlet(np.ones(4), size=generations)
@@ -68,8 +80,9 @@ def assert_pngs(paths: list[Path], expected: list[Path]) -> None:
 
 
 def assert_no_temporaries(directory: Path) -> None:
-    leftovers = [p.name for p in directory.iterdir() if p.name.startswith(".")
-                 or p.suffix == ".tmp"]
+    leftovers = [
+        p.name for p in directory.iterdir() if p.name.startswith(".") or p.suffix == ".tmp"
+    ]
     assert leftovers == []
 
 
@@ -92,10 +105,12 @@ def test_world_frame_steps_forward(robot, trajectory):
     right, left = pos["right_sole"], pos["left_sole"]
     # Each foot stays at one place while it supports, one step (0.05 m) ahead of the other.
     on = trajectory["support"].to_numpy() == "right"
-    np.testing.assert_allclose(right[on], np.broadcast_to(right[on][0], right[on].shape),
-                               atol=1e-12)
-    np.testing.assert_allclose(left[~on & (t > 1)], np.broadcast_to(
-        [0.10, 0.0], left[~on & (t > 1)].shape), atol=1e-4)
+    np.testing.assert_allclose(
+        right[on], np.broadcast_to(right[on][0], right[on].shape), atol=1e-12
+    )
+    np.testing.assert_allclose(
+        left[~on & (t > 1)], np.broadcast_to([0.10, 0.0], left[~on & (t > 1)].shape), atol=1e-4
+    )
     np.testing.assert_allclose(right[on][0], [0.05, 0.0], atol=1e-4)
     np.testing.assert_allclose(left[0], [0.0, 0.0], atol=1e-12)
     hip_step = np.abs(np.diff(pos["hip"], axis=0)).max()

@@ -135,7 +135,7 @@ class Generator(ABC):
         H_swing foot,t2 and H_swing foot,t5.
         """
         phase = np.mod(t, self.t6)
-        return (phase > self.t2) & (phase <= self.t5)
+        return (phase > self.t2 + 1e-9) & (phase <= self.t5 + 1e-9)  # dt * k rounds off
 
     def _bases(self, t: np.ndarray, side: str) -> tuple[np.ndarray, np.ndarray]:
         """Hip and knee bases of one leg at ``t``, cached for the last few time grids."""

@@ -54,8 +54,13 @@ def _landing_times(trajectory: pd.DataFrame) -> np.ndarray:
 
 def _legend(fig: Figure, ax, ncols: int = 4) -> None:
     """The axes' legend below the plot, outside it, so that no curve is hidden."""
-    fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncols=ncols,
-               fontsize=8, frameon=False)
+    fig.legend(
+        *ax.get_legend_handles_labels(),
+        loc="outside lower center",
+        ncols=ncols,
+        fontsize=8,
+        frameon=False,
+    )
 
 
 def _mark_landings(ax, times: np.ndarray, label: bool = True) -> None:
@@ -129,7 +134,10 @@ def _snapshot_indices(t: np.ndarray, every: float) -> np.ndarray:
 
 
 def stick_figure(
-    trajectory: pd.DataFrame, robot: PlanarBiped, path: Path, every: float = 0.1,
+    trajectory: pd.DataFrame,
+    robot: PlanarBiped,
+    path: Path,
+    every: float = 0.1,
     half_foot: float = 0.061,
 ) -> Path:
     """Fig. 6 / 16: stick figures every ``every`` seconds over the cycle, in a world frame."""
@@ -143,12 +151,19 @@ def stick_figure(
     for k in shots:
         c = cmap(norm(t[k]))
         for side, style in (("right", {"ls": "-", "lw": 1.3}), ("left", {"ls": "--", "lw": 0.9})):
-            chain = np.array([pos[f"{side}_sole"][k], pos[f"{side}_ankle"][k],
-                              pos[f"{side}_knee"][k], pos["hip"][k]])
+            chain = np.array(
+                [
+                    pos[f"{side}_sole"][k],
+                    pos[f"{side}_ankle"][k],
+                    pos[f"{side}_knee"][k],
+                    pos["hip"][k],
+                ]
+            )
             ax.plot(chain[:, 0], chain[:, 1], color=c, **style)
             sole = pos[f"{side}_sole"][k]
-            ax.plot([sole[0] - half_foot, sole[0] + half_foot], [sole[1], sole[1]], color=c,
-                    **style)
+            ax.plot(
+                [sole[0] - half_foot, sole[0] + half_foot], [sole[1], sole[1]], color=c, **style
+            )
         trunk = np.array([pos["hip"][k], pos["trunk_top"][k]])
         ax.plot(trunk[:, 0], trunk[:, 1], color=c, lw=2.0, solid_capstyle="round")
         ax.plot(*pos["hip"][k], "o", color=c, ms=3)
@@ -156,8 +171,13 @@ def stick_figure(
     ax.plot(hip[:, 0], hip[:, 1], color="k", lw=0.8, label="hip path")
     for side in ("right", "left"):
         sole = pos[f"{side}_sole"]
-        ax.plot(sole[:, 0], sole[:, 1], color=SIDE_STYLE[side]["color"], lw=0.8,
-                label=f"{side} sole path")
+        ax.plot(
+            sole[:, 0],
+            sole[:, 1],
+            color=SIDE_STYLE[side]["color"],
+            lw=0.8,
+            label=f"{side} sole path",
+        )
     ax.plot([], [], color="0.3", ls="-", lw=1.3, label="right leg")
     ax.plot([], [], color="0.3", ls="--", lw=0.9, label="left leg")
     y_all = np.concatenate([v[:, 0] for v in pos.values()])
@@ -169,8 +189,7 @@ def stick_figure(
     ax.set_ylabel("height z (m)")
     ax.set_title(f"Walking gait over one cycle, every {every:g} s\n(cf. paper Fig. 6 / 16)")
     _legend(fig, ax, ncols=3)
-    fig.colorbar(cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax, label="time t (s)",
-                 shrink=0.8)
+    fig.colorbar(cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax, label="time t (s)", shrink=0.8)
     return save_figure(fig, path)
 
 
@@ -192,14 +211,20 @@ def swing_foot_height(trajectory: pd.DataFrame, path: Path) -> Path:
     labelled = set()
     for support, sl in _segments(trajectory):
         swing = "left" if support == "right" else "right"
-        ax.plot(t[sl], z[sl], color=SIDE_STYLE[swing]["color"], lw=1.5,
-                label=None if swing in labelled else f"{swing} foot swinging")
+        ax.plot(
+            t[sl],
+            z[sl],
+            color=SIDE_STYLE[swing]["color"],
+            lw=1.5,
+            label=None if swing in labelled else f"{swing} foot swinging",
+        )
         labelled.add(swing)
     times = _landing_times(trajectory)
     _mark_landings(ax, times)
     for tl in times:
-        ax.annotate(f"landing\n{tl:.2f} s", (tl, 0), xytext=(3, 12), textcoords="offset points",
-                    fontsize=8)
+        ax.annotate(
+            f"landing\n{tl:.2f} s", (tl, 0), xytext=(3, 12), textcoords="offset points", fontsize=8
+        )
     k = int(np.argmax(z))
     ax.plot(t[k], z[k], "k^", ms=5, label=f"max {z[k]:.4f} m at {t[k]:.2f} s")
     ax.axhline(0.0, color="0.5", lw=0.8)
@@ -220,8 +245,13 @@ def joint_trajectories(trajectory: pd.DataFrame, path: Path) -> Path:
     names = ("hip pitch $\\theta_{hs}$", "knee pitch $\\theta_{ks}$", "ankle pitch $\\theta_{as}$")
     for row, (ax, name) in enumerate(zip(axes, names, strict=True)):
         for side, joints in SIDE_JOINTS.items():
-            ax.plot(t, trajectory[f"theta_{joints[row]}"], lw=1.5, **SIDE_STYLE[side],
-                    label=f"{side} leg")
+            ax.plot(
+                t,
+                trajectory[f"theta_{joints[row]}"],
+                lw=1.5,
+                **SIDE_STYLE[side],
+                label=f"{side} leg",
+            )
         _mark_landings(ax, times, label=row == 0)
         ax.set_ylabel(f"{name} (rad)")
         ax.grid(alpha=0.3)
@@ -249,8 +279,16 @@ def phase_portrait(trajectory: pd.DataFrame, path: Path, joint: str) -> Path:
         theta = _closed(trajectory[f"theta_{j}"].to_numpy())
         omega = _closed(trajectory[f"omega_{j}"].to_numpy())
         style = SIDE_STYLE[side]
-        ax.plot(theta, omega, color=style["color"], ls=style["ls"],
-                lw=1.8 if side == "right" else 1.2, marker=".", ms=2.5, label=f"{side} ({j})")
+        ax.plot(
+            theta,
+            omega,
+            color=style["color"],
+            ls=style["ls"],
+            lw=1.8 if side == "right" else 1.2,
+            marker=".",
+            ms=2.5,
+            label=f"{side} ({j})",
+        )
         ax.plot(theta[0], omega[0], "o", color=style["color"], ms=5, mfc="none")
     ax.plot([], [], "o", color="0.3", mfc="none", label="t = 0")
     ax.axhline(0.0, color="0.6", lw=0.6)
@@ -268,8 +306,13 @@ def trunk_velocity(trajectory: pd.DataFrame, path: Path) -> Path:
     v = trajectory["trunk_vy"].to_numpy()
     fig = _figure()
     ax = fig.add_subplot()
-    ax.plot(t, v, color="tab:green", lw=1.5,
-            label=f"$V_{{trunk,y}}$ (mean {v.mean():.4f} m/s, std {v.std():.4f} m/s)")
+    ax.plot(
+        t,
+        v,
+        color="tab:green",
+        lw=1.5,
+        label=f"$V_{{trunk,y}}$ (mean {v.mean():.4f} m/s, std {v.std():.4f} m/s)",
+    )
     _mark_landings(ax, _landing_times(trajectory))
     ax.set_xlabel("time t (s)")
     ax.set_ylabel("$V_{trunk,y}$ (m/s)")
@@ -280,22 +323,36 @@ def trunk_velocity(trajectory: pd.DataFrame, path: Path) -> Path:
     return save_figure(fig, path)
 
 
-def zmp(trajectory: pd.DataFrame, path: Path, half_foot: float = 0.061,
-        safety_factor: float | None = None) -> Path:
+def zmp(
+    trajectory: pd.DataFrame,
+    path: Path,
+    half_foot: float = 0.061,
+    safety_factor: float | None = None,
+) -> Path:
     """Fig. 13 / 23: ZMP_y from the support foot's centre, inside the support polygon."""
     t = trajectory["t"].to_numpy()
     y = trajectory["zmp_y"].to_numpy()
     fig = _figure()
     ax = fig.add_subplot()
-    ax.axhspan(-half_foot, half_foot, color="tab:green", alpha=0.12,
-               label=f"support polygon $\\pm${half_foot:g} m")
+    ax.axhspan(
+        -half_foot,
+        half_foot,
+        color="tab:green",
+        alpha=0.12,
+        label=f"support polygon $\\pm${half_foot:g} m",
+    )
     for s in (-1, 1):
         ax.axhline(s * half_foot, color="tab:green", lw=1.0)
     if safety_factor:
         limit = half_foot - safety_factor
         for s in (-1, 1):
-            ax.axhline(s * limit, color="tab:orange", ls="--", lw=1.0,
-                       label=f"S1 limit (safety factor {safety_factor:g} m)" if s > 0 else None)
+            ax.axhline(
+                s * limit,
+                color="tab:orange",
+                ls="--",
+                lw=1.0,
+                label=f"S1 limit (safety factor {safety_factor:g} m)" if s > 0 else None,
+            )
     margin = half_foot - np.abs(y).max()
     ax.plot(t, y, color="k", lw=1.5, label=f"$ZMP_y$ (margin {margin:.4f} m)")
     _mark_landings(ax, _landing_times(trajectory))

@@ -30,8 +30,7 @@ def _score_lines(ax, history: pd.DataFrame) -> None:
     ax.plot(g, history["mean"], color="tab:blue", lw=1.4, label="mean score")
     ax.plot(g, history["best"], color="tab:red", lw=1.6, label="best score")
     if "best_feasible" in history and history["best_feasible"].notna().any():
-        ax.plot(g, history["best_feasible"], color="k", ls=":", lw=1.4,
-                label="best feasible score")
+        ax.plot(g, history["best_feasible"], color="k", ls=":", lw=1.4, label="best feasible score")
     ax.grid(alpha=0.3)
     ax.set_ylabel("score")
 
@@ -65,9 +64,14 @@ def convergence(history: pd.DataFrame, path: Path) -> Path:
         ax.set_ylim(late.min() - pad, late.max() + pad)
         ax.set_title(f"generations {g[len(g) // 4]}-{g[-1]} (linear scale)", fontsize=9)
         best = history["best"].iloc[-1]
-        ax.annotate(f"final best {best:.1f}", (g[-1], best), xytext=(-90, 15),
-                    textcoords="offset points", fontsize=8,
-                    arrowprops={"arrowstyle": "->", "lw": 0.8})
+        ax.annotate(
+            f"final best {best:.1f}",
+            (g[-1], best),
+            xytext=(-90, 15),
+            textcoords="offset points",
+            fontsize=8,
+            arrowprops={"arrowstyle": "->", "lw": 0.8},
+        )
     for k, ax in enumerate(axes):
         start = g[len(g) // 4] if k == 1 else g[0]
         ax.set_xlim(start, g[-1] if len(g) > 1 else g[0] + 1)

@@ -1,0 +1,445 @@
+"""Step-length adjustment (Section 5): Table 3, the R-factor search and walks from rest.
+
+Pure numerics: no Hydra, no files.
+
+* ``TABLE3`` and :func:`swing_height_lower` -- the lower bound of the maximum swing height per
+  desired step length (Table 3), linearly interpolated; the upper bound stays 0.02 m.
+* :class:`RFactorProblem` -- the batched objective of the R search (Section 5.1): the paper's
+  objective of the steady gait of a fixed base vector X, scaled by the population's R rows.
+* :func:`simulate_walk` -- consecutive commanded steps from rest (Sections 5.3 and 6.7), each
+  with its own R factors (from a step-length mapper or given rows), the R values moving along
+  the quintic of eqs. (34)-(35) at every landing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from gaitlab.generators.base import Generator, RProfile
+from gaitlab.objective import PaperObjective, simulate
+from gaitlab.robot import LegAngles, PlanarBiped
+from gaitlab.transitions import smooth_steps
+
+#: Table 3: (step length, lower bound of the maximum swing height), both in metres.
+TABLE3 = (
+    (0.01, 0.006),
+    (0.02, 0.007),
+    (0.03, 0.008),
+    (0.04, 0.009),
+    (0.05, 0.010),
+)
+#: The upper bound of the maximum swing height, the same for every step length (Section 5.2).
+SWING_HEIGHT_UPPER = 0.02
+#: Table 4's standing row: a 0 m step (R all 0) has no swing, so no lower bound. Between 0 and
+#: 0.01 m the bound is interpolated linearly between this point and Table 3's first row.
+STANDING = (0.0, 0.0)
+
+#: Swing-foot heights (m) at or below this count as on the ground, below its negative as
+#: through it (premature-landing test of ``simulate_walk``).
+CONTACT_TOLERANCE = 1e-9
+#: The swing foot has lifted off once its height exceeds this (m).
+LIFT_OFF_HEIGHT = 1e-6
+
+
+def swing_height_lower(step_length: Any) -> np.ndarray | float:
+    """Table 3's lower bound of the maximum swing height (m) for step lengths in [0, 0.05] m.
+
+    Linear interpolation of Table 3 (exactly 0.005 + 0.1 * step on [0.01, 0.05]), with the
+    standing row 0 m -> 0 m below 0.01 m. Returns a float for a scalar input. Raises
+    ValueError outside [0, 0.05] m.
+    """
+    x = np.asarray(step_length, dtype=float)
+    points = np.array((STANDING, *TABLE3))
+    lo, hi = points[0, 0], points[-1, 0]
+    if not np.all(np.isfinite(x)) or np.any((x < lo - 1e-12) | (x > hi + 1e-12)):
+        bad = x[~(np.isfinite(x) & (x >= lo - 1e-12) & (x <= hi + 1e-12))].ravel()[0]
+        raise ValueError(
+            f"step length {bad:.6g} m is outside Table 3's range [{lo:g}, {hi:g}] m"
+        )
+    out = np.interp(x, points[:, 0], points[:, 1])
+    return float(out) if out.ndim == 0 else out
+
+
+def step_objective_settings(step_length: float) -> dict[str, float]:
+    """Objective keyword arguments for a desired step length: S6's target and Table 3's band."""
+    return {
+        "desired_step_length": float(step_length),
+        "swing_height_lower": swing_height_lower(step_length),
+        "swing_height_upper": SWING_HEIGHT_UPPER,
+    }
+
+
+# -- the R search ---------------------------------------------------------------------------
+
+
+class RFactorProblem:
+    """The batched objective of the R search for one desired step length (Section 5.1).
+
+    ``objective`` is a ``PaperObjective`` built for the desired step length (S6) and its
+    swing-height band (S7; see ``step_objective_settings``). Calling the problem on a
+    population of R rows (P, 4), in Table 4's order (hs_support, ks_support, hs_swing,
+    ks_swing), returns the P scores of the steady gait of the base vector ``X`` with those
+    factors; rows whose support and swing values differ move along the quintic transitions
+    at each landing (``Generator.steady_profile``). ``lower`` and ``upper`` are the search box
+    of every R factor.
+    """
+
+    def __init__(
+        self, objective: PaperObjective, X: Any, lower: float = 0.0, upper: float = 1.0
+    ) -> None:
+        X = np.asarray(X, dtype=float)
+        if X.shape != (11,) or not np.all(np.isfinite(X)):
+            raise ValueError(f"X must hold 11 finite gait parameters, got shape {X.shape}")
+        if not (np.isfinite(lower) and np.isfinite(upper) and lower < upper):
+            raise ValueError(f"the R search box needs finite lower < upper, got [{lower}, {upper}]")
+        self.objective = objective
+        self.X = X
+        self.lower = np.full(4, float(lower))
+        self.upper = np.full(4, float(upper))
+        self.evaluations = 0
+        self.first_feasible: int | None = None
+
+    @property
+    def desired_step_length(self) -> float:
+        """S6's target (m)."""
+        return self.objective.desired_step_length
+
+    @property
+    def band(self) -> tuple[float, float]:
+        """S7's band of the maximum swing height (m)."""
+        return self.objective.swing_height_lower, self.objective.swing_height_upper
+
+    def evaluate(self, R: Any) -> dict[str, np.ndarray]:
+        """Every term of the objective for each R row (see ``PaperObjective.evaluate``)."""
+        R = np.atleast_2d(np.asarray(R, dtype=float))
+        if R.ndim != 2 or R.shape[1] != 4:
+            raise ValueError(f"R must have shape (P, 4), got {R.shape}")
+        X = np.broadcast_to(self.X, (R.shape[0], 11))
+        return self.objective.evaluate(X, R)
+
+    def __call__(self, R: np.ndarray) -> np.ndarray:
+        """Scores of a population of R rows (P x 4 -> P), for the optimisers."""
+        terms = self.evaluate(R)
+        feasible = terms["feasible"]
+        if self.first_feasible is None and feasible.any():
+            self.first_feasible = self.evaluations + int(np.argmax(feasible)) + 1
+        self.evaluations += len(feasible)
+        return terms["score"]
+
+
+# -- walks from rest ------------------------------------------------------------------------
+
+
+@dataclass
+class StepRecord:
+    """One step of a walk. Lengths in m, times in s.
+
+    ``start`` is the landing (or t0 = 0 for step 0) that begins the step, ``end`` the landing
+    that ends it. ``achieved`` is the swing foot's forward position relative to the support
+    sole at ``end``; ``landing_height`` its height there. ``max_swing_height`` and
+    ``min_clearance`` are the swing foot's highest and lowest heights at the samples strictly
+    between ``start`` and ``end`` (nan if there are none). ``lifted`` says whether the swing
+    foot rose above ``LIFT_OFF_HEIGHT``; ``premature_landing`` is defined in ``simulate_walk``.
+    """
+
+    step: int
+    support: str
+    start: float
+    end: float
+    commanded: float
+    R: np.ndarray
+    achieved: float
+    landing_height: float
+    max_swing_height: float
+    min_clearance: float
+    lifted: bool
+    premature_landing: bool
+    zmp_min: float
+    zmp_max: float
+
+    @property
+    def max_abs_zmp(self) -> float:
+        """The largest |ZMP_y| of the step (m, from the support foot's centre)."""
+        return max(abs(self.zmp_min), abs(self.zmp_max))
+
+    @property
+    def error(self) -> float:
+        """Achieved minus commanded step length (m)."""
+        return self.achieved - self.commanded
+
+
+@dataclass
+class WalkResult:
+    """A simulated walk: per-sample arrays (length T) and one ``StepRecord`` per step.
+
+    ``theta``, ``omega``, ``alpha`` have shape (6, T) (joints in ``JOINTS`` order); ``zmp_y``
+    is measured from the support foot's centre, ``swing_y`` / ``swing_z`` from the support
+    sole. World positions (y forward from the initial support foot's sole): ``support_world_y``
+    of the support sole, ``swing_world_y`` of the swing sole, ``zmp_world_y``, ``hip_world_y``.
+    ``support_right`` is True where the right foot supports; ``step`` the index of the step in
+    progress, ``commanded`` and ``achieved`` its commanded and achieved lengths. ``R`` holds
+    the R factors of the right hip, right knee, left hip and left knee (4, T).
+    """
+
+    t: np.ndarray
+    theta: np.ndarray
+    omega: np.ndarray
+    alpha: np.ndarray
+    R: np.ndarray
+    zmp_y: np.ndarray
+    swing_y: np.ndarray
+    swing_z: np.ndarray
+    trunk_vy: np.ndarray
+    support_right: np.ndarray
+    step: np.ndarray
+    commanded: np.ndarray
+    achieved: np.ndarray
+    support_world_y: np.ndarray
+    swing_world_y: np.ndarray
+    zmp_world_y: np.ndarray
+    hip_world_y: np.ndarray
+    steps: list[StepRecord]
+
+    @property
+    def achieved_steps(self) -> np.ndarray:
+        """Achieved step length of each step (m)."""
+        return np.array([s.achieved for s in self.steps])
+
+    @property
+    def max_swing_heights(self) -> np.ndarray:
+        """Maximum swing-foot height of each step (m)."""
+        return np.array([s.max_swing_height for s in self.steps])
+
+    @property
+    def min_clearances(self) -> np.ndarray:
+        """Minimum swing-foot height strictly inside each step (m)."""
+        return np.array([s.min_clearance for s in self.steps])
+
+    @property
+    def max_abs_zmp(self) -> float:
+        """The largest |ZMP_y| of the whole walk (m)."""
+        return float(np.abs(self.zmp_y).max())
+
+    @property
+    def premature_landing(self) -> bool:
+        """Whether any step lands prematurely."""
+        return any(s.premature_landing for s in self.steps)
+
+
+def _samples(duration: float, dt: float, what: str) -> int:
+    n = duration / dt
+    if abs(n - round(n)) > 1e-6 or round(n) < 1:
+        raise ValueError(f"dt = {dt} s must divide {what} ({duration} s)")
+    return int(round(n))
+
+
+def premature_landing(heights: np.ndarray, landing_height: float) -> tuple[bool, bool]:
+    """Whether a swing lands prematurely, and whether the foot lifted off at all.
+
+    ``heights`` are the swing foot's heights at the samples strictly between the step's
+    start and its landing instant; ``landing_height`` its height at the landing instant.
+
+    Premature landing: (a) at some sample the foot is below both the ground and its own
+    landing height, by more than ``CONTACT_TOLERANCE`` -- it goes through the ground before
+    the landing (a foot that lands up to the objective's landing tolerance below the ground
+    crosses the ground just before the landing instant; that is the landing error of S9,
+    not a premature landing); or (b) after lift-off (height above ``LIFT_OFF_HEIGHT``) the
+    foot comes back to the ground (height at or below ``CONTACT_TOLERANCE``) and then lifts
+    off again before the landing (a touch-and-go). A foot that never lifts (a 0 m step with
+    R all 0) does not land prematurely unless it goes through the ground.
+    """
+    heights = np.asarray(heights, dtype=float)
+    if heights.size == 0:
+        return False, False
+    lifted_at = np.flatnonzero(heights > LIFT_OFF_HEIGHT)
+    lifted = bool(lifted_at.size)
+    through = bool(heights.min() < min(0.0, landing_height) - CONTACT_TOLERANCE)
+    touch_and_go = False
+    if lifted:
+        after = heights[lifted_at[0] :]
+        down = np.flatnonzero(after <= CONTACT_TOLERANCE)
+        touch_and_go = bool(down.size and (after[down[0] :] > LIFT_OFF_HEIGHT).any())
+    return through or touch_and_go, lifted
+
+
+def walk_R_rows(mapper_or_R_rows: Any, steps: np.ndarray) -> np.ndarray:
+    """The R row (hs_support, ks_support, hs_swing, ks_swing) of each commanded step.
+
+    ``mapper_or_R_rows`` is a fitted step-length mapper (anything with ``predict``; its
+    ValueError for a step outside its range propagates) or an (n, 4) array of rows.
+    """
+    if hasattr(mapper_or_R_rows, "predict"):
+        rows = np.asarray(mapper_or_R_rows.predict(steps), dtype=float)
+    else:
+        rows = np.atleast_2d(np.asarray(mapper_or_R_rows, dtype=float))
+    if rows.shape != (steps.size, 4) or not np.all(np.isfinite(rows)):
+        raise ValueError(
+            f"need one finite R row of 4 values per step ({steps.size} x 4), got {rows.shape}"
+        )
+    return rows
+
+
+def walk_profile(generator: Generator, t: np.ndarray, R_rows: np.ndarray) -> RProfile:
+    """R(t) of right hip, right knee, left hip and left knee over a walk (shape (4, 1, T)).
+
+    Step j's support leg takes (R_hs_support, R_ks_support) of row j, its swing leg
+    (R_hs_swing, R_ks_swing); the right leg supports in odd steps. At the start of every step
+    j >= 1 (t2 + (j - 1) T/2) each leg moves along the quintic to its new values.
+    """
+    n = R_rows.shape[0]
+    odd = (np.arange(n) % 2 == 1)[:, None]
+    support, swing = R_rows[:, :2], R_rows[:, 2:]
+    right = np.where(odd, support, swing)  # (n, 2): hip, knee
+    left = np.where(odd, swing, support)
+    switches = generator.t2 + 0.5 * generator.period * np.arange(n - 1)
+    rows = [
+        smooth_steps(t, switches, leg[:, k][None, :], generator.transition)
+        for leg in (right, left)
+        for k in (0, 1)
+    ]
+    value, d1, d2 = (np.stack([row[k] for row in rows]) for k in range(3))
+    return RProfile(value, d1, d2)
+
+
+def simulate_walk(
+    robot: PlanarBiped,
+    generator: Generator,
+    X: Any,
+    steps: Any,
+    mapper_or_R_rows: Any,
+    dt: float = 0.01,
+) -> WalkResult:
+    """Consecutive commanded steps from rest, with the support foot accumulated in the world.
+
+    Timeline: ``steps[0]`` is the initial phase [0, t2] (left support; the right foot lands
+    at t2). ``steps[0] = 0`` starts at rest: R all 0, both legs at ch, ck, feet together.
+    Step j >= 1 spans (t2 + (j - 1) T/2, t2 + j T/2] and ends with a landing; the right leg
+    supports in odd steps, the left in even ones (as in the steady cycle). At the start of
+    step j each leg's R values move along the quintic (``generator.transition``, 0.4 s) to
+    step j's R row (``walk_R_rows``): the support leg to the support values, the swing leg
+    to the swing values. At a landing instant the landing foot is still the swing foot; after
+    it, it is the support foot, whose world position is the old support's plus the swing
+    foot's forward position at the landing.
+
+    Premature landing (per step, ``premature_landing``): at a sample strictly between the
+    step's start and its landing instant the swing foot goes through the ground (below both
+    0 and its landing height), or it touches down after lift-off and lifts off again. The
+    landing instant itself is judged by ``landing_height`` (the objective's S9). Samples are
+    every ``dt``, so a contact shorter than dt can go unseen; ``min_clearance`` reports the
+    margin.
+    """
+    X = np.asarray(X, dtype=float)
+    if X.shape != (11,):
+        raise ValueError(f"X must hold the 11 gait parameters, got shape {X.shape}")
+    steps = np.atleast_1d(np.asarray(steps, dtype=float))
+    if steps.ndim != 1 or steps.size == 0:
+        raise ValueError("the walk needs at least one commanded step")
+    if not np.all(np.isfinite(steps)):
+        raise ValueError("commanded step lengths must be finite")
+    R_rows = walk_R_rows(mapper_or_R_rows, steps)
+    n = steps.size
+    n0 = _samples(generator.t2, dt, "t2")
+    m = _samples(0.5 * generator.period, dt, "half the gait period")
+    n_samples = n0 + (n - 1) * m + 1
+    idx = np.arange(n_samples)
+    t = dt * idx
+    step = np.where(idx <= n0, 0, -((n0 - idx) // m))  # ceil((i - n0) / m) after t2
+    support_right = step % 2 == 1
+    ends = n0 + m * np.arange(n)  # the landing sample of each step
+    starts = np.concatenate([[0], ends[:-1]])
+
+    profile = walk_profile(generator, t, R_rows)
+    sim = simulate(robot, generator, X[None, :], t, support_right, profile)
+    traj, kin = sim.trajectories, sim.kinematics
+    zmp, swing_y, swing_z = kin.zmp_y[0], kin.swing_y[0], kin.swing_z[0]
+
+    achieved_steps = swing_y[ends]
+    support_y = np.concatenate([[0.0], np.cumsum(achieved_steps)[:-1]])  # per step
+    support_world_y = support_y[step]
+    # The hip relative to the support sole, from the support leg's shank and thigh.
+    hip_idx, knee_idx = np.where(support_right, 0, 3), np.where(support_right, 1, 4)
+    cols = np.arange(n_samples)
+    thigh = traj.theta[hip_idx, 0, cols]
+    shank = thigh + traj.theta[knee_idx, 0, cols]
+    hip_y = robot.segment_length("shank") * np.sin(shank) + robot.segment_length(
+        "thigh"
+    ) * np.sin(thigh)
+
+    records = []
+    for j in range(n):
+        inside = slice(starts[j] + 1, ends[j])  # strictly between the step's landings
+        heights = swing_z[inside]
+        window = slice(starts[j] if j == 0 else starts[j] + 1, ends[j] + 1)
+        landing_height = float(swing_z[ends[j]])
+        premature, lifted = premature_landing(heights, landing_height)
+        records.append(
+            StepRecord(
+                step=j,
+                support="right" if j % 2 == 1 else "left",
+                start=float(t[starts[j]]),
+                end=float(t[ends[j]]),
+                commanded=float(steps[j]),
+                R=R_rows[j].copy(),
+                achieved=float(achieved_steps[j]),
+                landing_height=landing_height,
+                max_swing_height=float(heights.max()) if heights.size else float("nan"),
+                min_clearance=float(heights.min()) if heights.size else float("nan"),
+                lifted=lifted,
+                premature_landing=premature,
+                zmp_min=float(zmp[window].min()),
+                zmp_max=float(zmp[window].max()),
+            )
+        )
+
+    return WalkResult(
+        t=t,
+        theta=traj.theta[:, 0],
+        omega=traj.omega[:, 0],
+        alpha=traj.alpha[:, 0],
+        R=profile.value[:, 0],
+        zmp_y=zmp,
+        swing_y=swing_y,
+        swing_z=swing_z,
+        trunk_vy=kin.trunk_vy[0],
+        support_right=support_right,
+        step=step,
+        commanded=steps[step],
+        achieved=achieved_steps[step],
+        support_world_y=support_world_y,
+        swing_world_y=support_world_y + swing_y,
+        zmp_world_y=support_world_y + zmp,
+        hip_world_y=support_world_y + hip_y,
+        steps=records,
+    )
+
+
+def world_link_positions(
+    robot: PlanarBiped, theta: np.ndarray, support_right: np.ndarray, support_world_y: Any
+) -> dict[str, np.ndarray]:
+    """Joint positions (y, z) in the world over a walk, shape (T, 2) each, for stick figures.
+
+    ``theta`` is (6, T) in ``JOINTS`` order; keys as ``PlanarBiped.link_positions``, shifted
+    forward by the support sole's world position.
+    """
+    theta = np.asarray(theta, dtype=float)
+    support_right = np.asarray(support_right, dtype=bool)
+
+    def leg(hip: int, knee: int) -> tuple[np.ndarray, np.ndarray]:
+        return theta[hip], theta[hip] + theta[knee]
+
+    (r_thigh, r_shank), (l_thigh, l_shank) = leg(0, 1), leg(3, 4)
+    zero = np.zeros((1, theta.shape[1]))
+
+    def angles(thigh: np.ndarray, shank: np.ndarray) -> LegAngles:
+        return LegAngles(thigh[None, :], zero, zero, shank[None, :], zero, zero)
+
+    support = angles(np.where(support_right, r_thigh, l_thigh),
+                     np.where(support_right, r_shank, l_shank))
+    swing = angles(np.where(support_right, l_thigh, r_thigh),
+                   np.where(support_right, l_shank, r_shank))
+    offset = np.stack([np.asarray(support_world_y, dtype=float),
+                       np.zeros(theta.shape[1])], axis=-1)
+    return {k: v[0] + offset for k, v in robot.link_positions(support, swing).items()}

@@ -1,0 +1,186 @@
+"""task=optimize through the CLI: the user's sweep command, Parquet datasets, resume, launchers.
+
+Budgets are cut down (``optimizer.generations``) except for the user's literal command.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pyarrow.dataset as ds
+import pytest
+
+from gaitlab.cli import expand_ranges
+
+ROOT = Path(__file__).resolve().parents[1]
+QUICK = ("optimizer.generations=15", "progress=false")
+
+
+def one_error_line(proc: subprocess.CompletedProcess) -> str:
+    """The single stderr line of a rejected command (and no traceback anywhere)."""
+    assert proc.returncode != 0
+    assert "Traceback" not in proc.stdout + proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith("gaitlab: error:")
+    return lines[0]
+
+
+def test_integer_ranges_expand_and_other_sweeps_stay() -> None:
+    assert expand_ranges(["seed=0-9"]) == ["seed=range(0,10)"]
+    assert expand_ranges(["-m", "seed=3-3", "x.y=1,2"]) == ["-m", "seed=range(3,4)", "x.y=1,2"]
+    assert expand_ranges(["seed=range(0,4)", "dt=0.01"]) == ["seed=range(0,4)", "dt=0.01"]
+
+
+def test_users_sweep_command_gives_one_dataset_of_ten_seeds(tmp_path, run_cli) -> None:
+    """`gaitlab optimizer=sade generator=modified -m seed=0-9`, exactly as written."""
+    proc = run_cli(tmp_path, "optimizer=sade", "generator=modified", "-m", "seed=0-9",
+                   timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    (sweep,) = (tmp_path / "outputs" / "multirun").iterdir()
+    results = pd.read_parquet(sweep / "results")
+    assert sorted(results.seed) == list(range(10))
+    assert set(results.optimizer) == {"sade"} and set(results.generator) == {"modified"}
+    assert (results.evaluations == 30 * 201).all() and (results.generations == 200).all()
+    # The paper's single run (-1163.5) is matched or beaten; most runs are feasible.
+    assert results.score.median() <= -1150
+    assert results.score.min() <= -1163.5
+    assert results.feasible.sum() >= 6
+    for job in range(10):
+        for name in ("summary.parquet", "history.parquet", "best_trajectory.parquet"):
+            assert (sweep / str(job) / name).is_file()
+    history = pd.read_parquet(sweep / "history")
+    assert len(history) == 10 * 201
+    probabilities = history[["p1", "p2", "p3", "p4"]].sum(axis=1)
+    assert ((probabilities - 1).abs() < 1e-9).all()
+    # pyarrow reads the same dataset in one call.
+    table = ds.dataset(sweep / "results", format="parquet").to_table()
+    assert table.num_rows == 10
+
+
+def test_summary_holds_overrides_and_the_terms(tmp_path, run_cli) -> None:
+    proc = run_cli(tmp_path, "optimizer=de", "optimizer.F=0.6", *QUICK)
+    assert proc.returncode == 0, proc.stderr
+    assert "best gait after" in proc.stdout
+    (run,) = (tmp_path / "outputs" / "optimize").iterdir()
+    summary = pd.read_parquet(run / "summary.parquet")
+    assert len(summary) == 1
+    row = summary.iloc[0]
+    assert row.optimizer == "de" and row["optimizer.F"] == 0.6
+    assert row["optimizer.generations"] == 15 and row.generations == 15
+    for column in ("score", "f1", "f2", *(f"S{k}" for k in range(1, 10)), "step_length",
+                   "feasible", "evaluations", "wall_s", *(f"x{k}" for k in range(1, 12))):
+        assert column in summary.columns
+    history = pd.read_parquet(run / "history.parquet")
+    assert list(history.generation) == list(range(16))
+    assert history.best.is_monotonic_decreasing
+    assert history.p1.isna().all()  # SaDE's columns are present but empty for DE
+
+
+def test_progress_lines_and_silence(tmp_path, run_cli) -> None:
+    loud = run_cli(tmp_path, "optimizer.generations=20", "progress_every=5")
+    assert loud.returncode == 0, loud.stderr
+    assert sum(line.startswith("gen ") for line in loud.stdout.splitlines()) == 5
+    quiet = run_cli(tmp_path, *QUICK)
+    assert not any(line.startswith("gen ") for line in quiet.stdout.splitlines())
+
+
+def test_resumed_sweep_skips_complete_jobs_without_duplicates(tmp_path, run_cli) -> None:
+    sweep = tmp_path / "sweep"
+    first = run_cli(tmp_path, "-m", "seed=0-1", *QUICK, f"hydra.sweep.dir={sweep}")
+    assert first.returncode == 0, first.stderr
+    second = run_cli(tmp_path, "-m", "seed=0-2", *QUICK, f"hydra.sweep.dir={sweep}")
+    assert second.returncode == 0, second.stderr
+    assert second.stdout.count("skipping") == 2
+    results = pd.read_parquet(sweep / "results")
+    assert sorted(results.seed) == [0, 1, 2]
+    # A different config is not "the same job": it runs.
+    third = run_cli(tmp_path, "-m", "seed=0", "optimizer.generations=16", "progress=false",
+                    f"hydra.sweep.dir={sweep}")
+    assert "skipping" not in third.stdout
+    assert len(pd.read_parquet(sweep / "results")) == 4
+
+
+def test_killed_job_leaves_no_result_and_reruns(tmp_path) -> None:
+    sweep = tmp_path / "sweep"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "gaitlab.cli", "-m", "seed=5", "optimizer.generations=200000",
+         "progress=false", f"hydra.sweep.dir={sweep}"],
+        cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )
+    deadline = time.monotonic() + 60
+    while not (sweep / "0" / ".hydra").exists() and time.monotonic() < deadline:
+        time.sleep(0.2)
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert not list(sweep.glob("results/*.parquet"))
+    assert not (sweep / "0" / "summary.parquet").exists()
+    rerun = subprocess.run(
+        [sys.executable, "-m", "gaitlab.cli", "-m", "seed=5", *QUICK, f"hydra.sweep.dir={sweep}"],
+        cwd=tmp_path, capture_output=True, text=True, check=False,
+    )
+    assert rerun.returncode == 0, rerun.stderr
+    assert len(pd.read_parquet(sweep / "results")) == 1
+
+
+def test_same_seed_same_score_with_joblib_launcher(tmp_path, run_cli) -> None:
+    basic = run_cli(tmp_path, "-m", "seed=3,4", *QUICK, f"hydra.sweep.dir={tmp_path / 'a'}")
+    joblib = run_cli(tmp_path, "-m", "seed=3,4", *QUICK, "hydra/launcher=joblib",
+                     "hydra.launcher.n_jobs=2", f"hydra.sweep.dir={tmp_path / 'b'}")
+    assert basic.returncode == 0 and joblib.returncode == 0, joblib.stderr
+    a = pd.read_parquet(tmp_path / "a" / "results").sort_values("seed")
+    b = pd.read_parquet(tmp_path / "b" / "results").sort_values("seed")
+    assert a.score.tolist() == b.score.tolist()  # bit-identical
+    assert a.x1.tolist() == b.x1.tolist()
+
+
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        (("optimizer=nope",), "available: de, jde"),
+        (("optimizer=sade", "optimizer.pop_size=4"), "pop_size"),
+        (("optimizer.generations=0",), "generations"),
+        (("optimizer=de", "optimizer.F=2.5"), "F"),
+        (("optimizer=jde", "optimizer.pop_size=2"), "pop_size"),
+        (("optimizer=de", "optimizer.CR=-0.1"), "CR"),
+        (("seed=abc",), "seed"),
+        (("-m", "seed=0,abc"), "seed"),
+    ],
+)
+def test_bad_optimizer_input_is_one_line(tmp_path, run_cli, args, expected) -> None:
+    line = one_error_line(run_cli(tmp_path, *args))
+    assert expected in line
+    assert not (tmp_path / "outputs").exists()
+    assert not list(tmp_path.rglob("*.parquet"))
+
+
+def test_example_plugin_installs_registers_and_runs(tmp_path, run_cli) -> None:
+    """plugins/gaitlab-pso, installed with pip, is found through its entry point alone."""
+    target = tmp_path / "site"
+    install = subprocess.run(
+        [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--target",
+         str(target), str(ROOT / "plugins" / "gaitlab-pso")],
+        capture_output=True, text=True, check=False,
+    )
+    assert install.returncode == 0, install.stderr
+    env = {**os.environ, "PYTHONPATH": str(target)}
+    listing = subprocess.run([sys.executable, "-m", "gaitlab.cli", "task=list"], cwd=tmp_path,
+                             env=env, capture_output=True, text=True, check=False)
+    assert "pso" in listing.stdout and "entry point gaitlab.optimizers" in listing.stdout
+    run = subprocess.run(
+        [sys.executable, "-m", "gaitlab.cli", "optimizer=pso", *QUICK], cwd=tmp_path, env=env,
+        capture_output=True, text=True, check=False,
+    )
+    assert run.returncode == 0, run.stderr
+    (out,) = (tmp_path / "outputs" / "optimize").iterdir()
+    assert pd.read_parquet(out / "summary.parquet").optimizer.item() == "pso"
+    unknown = subprocess.run([sys.executable, "-m", "gaitlab.cli", "optimizer=nope"],
+                             cwd=tmp_path, env=env, capture_output=True, text=True, check=False)
+    assert "pso" in one_error_line(unknown)
