@@ -40,10 +40,13 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from statistics import NormalDist
 from typing import Any
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 from scipy import stats
 
 #: Columns a results (or summary) Parquet file must have.
@@ -62,7 +65,7 @@ OUTCOME_COLUMNS = frozenset(
      "error", "job", "key", "status")
 )
 KEY = re.compile(r"^(?P<optimizer>.+)-(?P<generator>.+)-seed(?P<seed>\d+)-(?P<hash>[0-9a-f]+)$")
-Z95 = float(stats.norm.ppf(0.975))
+Z95 = NormalDist().inv_cdf(0.975)  # 1.959964
 
 
 class AnalysisInputError(ValueError):
@@ -103,21 +106,39 @@ def _first_line(exc: BaseException) -> str:
     return text[0] if text else type(exc).__name__
 
 
-def read_table(path: Path, required: Sequence[str]) -> pd.DataFrame:
-    """One Parquet file, or an AnalysisInputError naming it (unreadable, missing columns)."""
+def read_table(path: Path, required: Sequence[str],
+               columns: Sequence[str] | None = None) -> pa.Table:
+    """One Parquet file (optionally some columns), or an AnalysisInputError naming it
+    (truncated, corrupt, not Parquet, or missing a required column)."""
     try:
-        frame = pd.read_parquet(path)
+        handle = pq.ParquetFile(path)
+        names = handle.schema_arrow.names
+        missing = [c for c in required if c not in names]
+        if missing:
+            raise AnalysisInputError(
+                f"{path} lacks required column{'s' if len(missing) > 1 else ''} "
+                f"{', '.join(missing)}"
+            )
+        return handle.read(columns=list(columns) if columns is not None else None)
+    except AnalysisInputError:
+        raise
     except Exception as exc:  # truncated, corrupt or not Parquet at all
         raise AnalysisInputError(
             f"cannot read {path}: not a readable Parquet file ({_first_line(exc)})"
         ) from None
-    missing = [c for c in required if c not in frame.columns]
-    if missing:
-        raise AnalysisInputError(
-            f"{path} lacks required column{'s' if len(missing) > 1 else ''} "
-            f"{', '.join(missing)}"
-        )
-    return frame
+
+
+def _concat(tables: list[pa.Table]) -> pd.DataFrame:
+    """Tables with possibly different columns/types (a null column in one file, integers
+    in another) as one frame."""
+    if not tables:
+        return pd.DataFrame()
+    return pa.concat_tables(tables, promote_options="permissive").to_pandas()
+
+
+def _keys(frame: pd.DataFrame) -> list[str]:
+    return [run_key(*k) for k in zip(frame["optimizer"], frame["generator"], frame["seed"],
+                                     frame["config_hash"], strict=True)]
 
 
 def _yaml(path: Path) -> Any:
@@ -152,6 +173,9 @@ def _plain(value: Any) -> Any:
     return value
 
 
+IDENTITY = ("optimizer", "generator", "seed", "config_hash")
+
+
 @dataclass
 class _Job:
     """A launched job's directory, its config identity and what it left behind."""
@@ -159,21 +183,22 @@ class _Job:
     path: Path
     number: int
     key: str | None = None
-    summary: pd.DataFrame | None = None  # its own summary.parquet (belongs to this config)
+    has_summary: bool = False  # its summary.parquet belongs to this very config
     config: Any = None
     choices: dict[str, Any] = field(default_factory=dict)
 
 
 def _load_job_identity(job: _Job) -> None:
-    """The job's key: from a summary written after its config, else by hashing the config."""
+    """The job's key: from a summary.parquet written after its .hydra/config.yaml (so by
+    this config), else by hashing the config as task=optimize does (a summary left from an
+    earlier config in a reused directory then no longer matches)."""
     hydra_dir = job.path / ".hydra"
     summary_path = job.path / "summary.parquet"
     config_path = hydra_dir / "config.yaml"
     if summary_path.is_file() and summary_path.stat().st_mtime_ns > config_path.stat().st_mtime_ns:
-        summary = read_table(summary_path, RESULT_COLUMNS)
-        row = summary.iloc[0]
-        job.summary = summary
-        job.key = run_key(row.optimizer, row.generator, row.seed, row.config_hash)
+        row = read_table(summary_path, RESULT_COLUMNS, IDENTITY).to_pylist()[0]
+        job.key = run_key(*(row[c] for c in IDENTITY))
+        job.has_summary = True
         return
     from gaitlab.tasks.optimize import config_hash
 
@@ -189,10 +214,9 @@ def _load_job_identity(job: _Job) -> None:
     optimizer = job.choices.get("optimizer", "?")
     generator = job.choices.get("generator", "?")
     job.key = run_key(optimizer, generator, job.config.get("seed", 0), digest)
-    if summary_path.is_file():  # an older summary: kept only if it is this very config
-        summary = read_table(summary_path, RESULT_COLUMNS)
-        if str(summary["config_hash"].iloc[0]) == digest:
-            job.summary = summary
+    if summary_path.is_file():
+        row = read_table(summary_path, RESULT_COLUMNS, IDENTITY).to_pylist()[0]
+        job.has_summary = row["config_hash"] == digest
 
 
 def _failed_job_row(job: _Job, status: str, error: str | None) -> dict[str, Any]:
@@ -248,70 +272,87 @@ def load_sweep(sweep: str | Path) -> SweepData:
     result_files = sorted((sweep / "results").glob("*.parquet"))
     history_files = sorted((sweep / "history").glob("*.parquet"))
     failed_files = sorted((sweep / "failed").glob("*.json"))
-    jobs = [
-        _Job(path=p, number=int(p.name))
-        for p in sweep.iterdir()
-        if p.name.isdigit() and (p / ".hydra" / "config.yaml").is_file()
-    ]
+    jobs = sorted(
+        (_Job(path=p, number=int(p.name)) for p in sweep.iterdir()
+         if p.name.isdigit() and (p / ".hydra" / "config.yaml").is_file()),
+        key=lambda j: j.number,
+    )
     if not (result_files or failed_files or jobs):
         raise AnalysisInputError(
             f"{sweep} holds no sweep results: no results/*.parquet, failed/*.json or job "
-            "directories with .hydra/ (expected a 'gaitlab -m ...' sweep directory)"
+            "directories with .hydra/ (expected the directory of a 'gaitlab -m ...' sweep)"
         )
-    rows: dict[str, dict[str, Any]] = {}
-    for path in result_files:
-        for record in read_table(path, RESULT_COLUMNS).to_dict("records"):
-            key = run_key(record["optimizer"], record["generator"], record["seed"],
-                          record["config_hash"])
-            record.update(status="complete", error=None, source=str(path))
-            rows.setdefault(key, record)
+    tables = [read_table(p, RESULT_COLUMNS) for p in result_files]
+    sources = [str(p) for p, t in zip(result_files, tables, strict=True)
+               for _ in range(t.num_rows)]
     histories = [read_table(p, HISTORY_COLUMNS) for p in history_files]
+    results = _concat(tables)
+    if len(results):
+        results["source"] = sources
+        results["key"] = _keys(results)
+        results = results.drop_duplicates("key")
+    done = set(results["key"]) if len(results) else set()
     failures = {p.stem: p for p in failed_files}
+    job_numbers: dict[str, int] = {}
+    rescued: list[pa.Table] = []
+    rescued_sources: list[str] = []
     failed_rows: dict[str, dict[str, Any]] = {}
     notes: list[str] = []
-    for job in sorted(jobs, key=lambda j: j.number):
+    for job in jobs:
         _load_job_identity(job)
         if job.key is None:  # not an optimisation job
             continue
-        if job.key in rows:
-            rows[job.key]["job"] = job.number
+        job_numbers[job.key] = job.number
+        if job.key in done:
             continue
-        if job.summary is not None:  # completed, but killed before its results file
-            for record in job.summary.to_dict("records"):
-                record.update(status="complete", error=None, job=job.number,
-                              source=str(job.path / "summary.parquet"))
-                rows[job.key] = record
+        if job.has_summary:  # completed, but stopped before writing its results file
+            summary_path = job.path / "summary.parquet"
+            table = read_table(summary_path, RESULT_COLUMNS)
+            rescued.append(table)
+            rescued_sources += [str(summary_path)] * table.num_rows
             history_path = job.path / "history.parquet"
             if history_path.is_file():
-                row = job.summary.iloc[0]
-                histories.append(read_table(history_path, HISTORY_COLUMNS[:3]).assign(
-                    optimizer=row.optimizer, generator=row.generator, seed=row.seed,
-                    config_hash=row.config_hash))
-            notes.append(f"job {job.path} completed but has no results file; "
-                         "its summary.parquet was used")
+                row = table.select(list(IDENTITY)).to_pylist()[0]
+                history = read_table(history_path, HISTORY_COLUMNS[:3])
+                for name in IDENTITY:
+                    if name not in history.column_names:
+                        history = history.append_column(name, pa.array([row[name]] *
+                                                                       history.num_rows))
+                histories.append(history)
+            notes.append(f"job {job.path} completed but left no results file; its "
+                         "summary.parquet was used")
+            done.add(job.key)
             continue
         failure = failures.get(job.key)
         status = "failed" if failure is not None else "incomplete"
         error = _failure_message(failure) if failure is not None else None
         failed_rows[job.key] = _blank_outcomes(_failed_job_row(job, status, error))
     for key, path in failures.items():
-        if key in rows or key in failed_rows:
-            continue
+        if key in done or key in failed_rows:
+            continue  # a later rerun completed it, or its job directory was counted
         match = KEY.match(key)
-        record = {
+        failed_rows[key] = _blank_outcomes({
             "optimizer": match["optimizer"] if match else None,
             "generator": match["generator"] if match else None,
             "seed": int(match["seed"]) if match else None,
             "config_hash": match["hash"] if match else None,
             "status": "failed", "error": _failure_message(path), "source": str(path),
-        }
-        failed_rows[key] = _blank_outcomes(record)
-    records = [{**r, "key": k} for k, r in rows.items()]
-    records += [{**r, "key": k} for k, r in failed_rows.items()]
-    runs = pd.DataFrame.from_records(records)
+        })
+    frames = [results.assign(status="complete")] if len(results) else []
+    if rescued:
+        extra = _concat(rescued)
+        extra["source"] = rescued_sources
+        extra["key"] = _keys(extra)
+        frames.append(extra.assign(status="complete"))
+    if failed_rows:
+        frames.append(pd.DataFrame.from_records(
+            [{**row, "key": key} for key, row in failed_rows.items()]))
+    runs = pd.concat(frames, ignore_index=True) if len(frames) > 1 else frames[0]
+    runs["job"] = runs["key"].map(job_numbers).astype("Int64")
     runs["sweep"] = str(sweep)
-    history = (pd.concat(histories, ignore_index=True) if histories
-               else pd.DataFrame(columns=list(HISTORY_COLUMNS)))
+    if "error" not in runs:
+        runs["error"] = None
+    history = _concat(histories) if histories else pd.DataFrame(columns=list(HISTORY_COLUMNS))
     return SweepData(_tidy(runs), history.assign(sweep=str(sweep)), notes)
 
 
@@ -320,10 +361,7 @@ def _tidy(runs: pd.DataFrame) -> pd.DataFrame:
     for column in ("score", "f1", "f2", "evaluations", "wall_s", "evaluations_to_feasible"):
         runs[column] = pd.to_numeric(runs[column], errors="coerce").astype(float)
     runs["feasible"] = runs["feasible"].fillna(False).astype(bool)
-    if "job" not in runs:
-        runs["job"] = pd.NA
-    runs["job"] = runs["job"].astype("Int64")
-    return runs
+    return runs.reset_index(drop=True)
 
 
 def load_sweeps(sweeps: Sequence[str | Path]) -> SweepData:
@@ -344,9 +382,7 @@ def load_sweeps(sweeps: Sequence[str | Path]) -> SweepData:
         notes.append(f"{int(duplicated.sum())} run(s) appear in more than one sweep (same "
                      "config and seed); each is counted once, from the first sweep listed")
     runs = runs[~duplicated].drop(columns="complete_first").sort_index().reset_index(drop=True)
-    history["key"] = [run_key(*k) for k in zip(history["optimizer"], history["generator"],
-                                                 history["seed"], history["config_hash"],
-                                                 strict=True)]
+    history["key"] = _keys(history) if len(history) else []
     first_sweep = dict(zip(runs["key"], runs["sweep"], strict=True))
     history = history[history["sweep"] == history["key"].map(first_sweep)]
     return SweepData(runs, history.reset_index(drop=True), notes)

@@ -236,33 +236,40 @@ def _samples(duration: float, dt: float, what: str) -> int:
     return int(round(n))
 
 
-def premature_landing(heights: np.ndarray, landing_height: float) -> tuple[bool, bool]:
+def premature_landing(
+    heights: np.ndarray,
+    forward: np.ndarray,
+    toe_off_height: float,
+    landing_position: float,
+    landing_tolerance: float = 1e-3,
+) -> tuple[bool, bool]:
     """Whether a swing lands prematurely, and whether the foot lifted off at all.
 
-    ``heights`` are the swing foot's heights at the samples strictly between the step's
-    start and its landing instant; ``landing_height`` its height at the landing instant.
+    ``heights`` and ``forward`` are the swing foot's height and forward position (m, from
+    the support sole) at the samples strictly between the step's start and its landing
+    instant; ``toe_off_height`` its height when the step starts (minus the previous
+    landing's height error; 0 from rest), ``landing_position`` where it lands.
 
-    Premature landing: (a) at some sample the foot is below both the ground and its own
-    landing height, by more than ``CONTACT_TOLERANCE`` -- it goes through the ground before
-    the landing (a foot that lands up to the objective's landing tolerance below the ground
-    crosses the ground just before the landing instant; that is the landing error of S9,
-    not a premature landing); or (b) after lift-off (height above ``LIFT_OFF_HEIGHT``) the
-    foot comes back to the ground (height at or below ``CONTACT_TOLERANCE``) and then lifts
-    off again before the landing (a touch-and-go). A foot that never lifts (a 0 m step with
-    R all 0) does not land prematurely unless it goes through the ground.
+    Until lift-off (the first height above ``LIFT_OFF_HEIGHT``) the foot must not sink below
+    the ground and below its toe-off height (by more than ``CONTACT_TOLERANCE``); after
+    lift-off it must not be on the ground (height at or below ``CONTACT_TOLERANCE``) while it
+    is more than ``landing_tolerance`` short of (or past) its landing position. Either is a
+    premature landing. A foot that lands up to the landing tolerance below the ground crosses
+    the ground just before the landing instant, within a fraction of a millimetre of its
+    landing position: that is the landing error of S9, not a premature landing, and the
+    verdict does not depend on the sampling period there. A foot that never lifts (a 0 m
+    step, R all 0) lands prematurely only if it sinks into the ground.
     """
     heights = np.asarray(heights, dtype=float)
+    forward = np.asarray(forward, dtype=float)
     if heights.size == 0:
         return False, False
     lifted_at = np.flatnonzero(heights > LIFT_OFF_HEIGHT)
-    lifted = bool(lifted_at.size)
-    through = bool(heights.min() < min(0.0, landing_height) - CONTACT_TOLERANCE)
-    touch_and_go = False
-    if lifted:
-        after = heights[lifted_at[0] :]
-        down = np.flatnonzero(after <= CONTACT_TOLERANCE)
-        touch_and_go = bool(down.size and (after[down[0] :] > LIFT_OFF_HEIGHT).any())
-    return through or touch_and_go, lifted
+    first = int(lifted_at[0]) if lifted_at.size else heights.size
+    sinking = heights[:first] < min(0.0, toe_off_height) - CONTACT_TOLERANCE
+    short = np.abs(forward[first:] - landing_position) > landing_tolerance
+    contact = (heights[first:] <= CONTACT_TOLERANCE) & short
+    return bool(sinking.any() or contact.any()), bool(lifted_at.size)
 
 
 def walk_R_rows(mapper_or_R_rows: Any, steps: np.ndarray) -> np.ndarray:
@@ -311,6 +318,7 @@ def simulate_walk(
     steps: Any,
     mapper_or_R_rows: Any,
     dt: float = 0.01,
+    landing_tolerance: float = 1e-3,
 ) -> WalkResult:
     """Consecutive commanded steps from rest, with the support foot accumulated in the world.
 
@@ -324,12 +332,12 @@ def simulate_walk(
     it, it is the support foot, whose world position is the old support's plus the swing
     foot's forward position at the landing.
 
-    Premature landing (per step, ``premature_landing``): at a sample strictly between the
-    step's start and its landing instant the swing foot goes through the ground (below both
-    0 and its landing height), or it touches down after lift-off and lifts off again. The
-    landing instant itself is judged by ``landing_height`` (the objective's S9). Samples are
-    every ``dt``, so a contact shorter than dt can go unseen; ``min_clearance`` reports the
-    margin.
+    Premature landing (per step, see ``premature_landing``): before the landing instant the
+    swing foot sinks into the ground before lifting off, or is on the ground after lift-off
+    while more than ``landing_tolerance`` (the objective's S6/S9 tolerance, 1 mm) from its
+    landing position. The landing instant itself is judged by ``landing_height`` (S9).
+    Samples are every ``dt``, so a contact shorter than dt can go unseen;
+    ``min_clearance`` reports the margin.
     """
     X = np.asarray(X, dtype=float)
     if X.shape != (11,):
@@ -374,7 +382,10 @@ def simulate_walk(
         heights = swing_z[inside]
         window = slice(starts[j] if j == 0 else starts[j] + 1, ends[j] + 1)
         landing_height = float(swing_z[ends[j]])
-        premature, lifted = premature_landing(heights, landing_height)
+        toe_off = 0.0 if j == 0 else -float(swing_z[starts[j]])
+        premature, lifted = premature_landing(
+            heights, swing_y[inside], toe_off, float(achieved_steps[j]), landing_tolerance
+        )
         records.append(
             StepRecord(
                 step=j,
