@@ -47,7 +47,6 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
-from scipy import stats
 
 #: Columns a results (or summary) Parquet file must have.
 RESULT_COLUMNS = (
@@ -590,6 +589,8 @@ def comparisons(runs: pd.DataFrame, by: Sequence[str],
             continue
         scores = _scores(frame)
         if scores.size and base.size:
+            from scipy import stats  # imported here: input checks need no scipy
+
             test = stats.mannwhitneyu(scores, base, alternative="two-sided")
             u, p = float(test.statistic), float(test.pvalue)
         else:

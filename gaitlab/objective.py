@@ -151,6 +151,7 @@ class PaperObjective:
             if swing_height_desired is None
             else float(swing_height_desired)
         )
+        self._desired_height_is_band_middle = swing_height_desired is None
         self.safety_factor = float(safety_factor)
         self.foot_length = float(foot_length)
         self.fitness_weights = np.asarray(fitness_weights, dtype=float)
@@ -206,27 +207,69 @@ class PaperObjective:
         )  # (3, 4, P, m): support shank, support thigh, swing thigh, swing shank
         return leg, self.robot.kinematics(*directions)
 
-    def evaluate(self, X: np.ndarray, R: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    def evaluate(
+        self,
+        X: np.ndarray,
+        R: np.ndarray | None = None,
+        desired_step_length: float | np.ndarray | None = None,
+        swing_height_lower: float | np.ndarray | None = None,
+    ) -> dict[str, np.ndarray]:
         """Every term of eqs. (13)-(24) for each candidate (rows of X), plus gait measures.
 
         ``R`` holds the four R factors (Table 4's order) for all candidates, shape (4,) or
-        (P, 4); None means all 1 (Section 4). Returns arrays of length P: score, f1, f2,
-        S1..S9, step_length, max_swing_height, zmp_min, zmp_max, feasible.
+        (P, 4); None means all 1 (Section 4). ``desired_step_length`` (S6) and
+        ``swing_height_lower`` (S7) override the objective's own, per candidate (shape (P,))
+        or for all; H_desired then follows the band's middle unless it was set explicitly.
+        Returns arrays of length P: score, f1, f2, S1..S9, step_length, max_swing_height,
+        zmp_min, zmp_max, feasible.
         """
         X = np.atleast_2d(np.asarray(X, dtype=float))
         if R is not None:
             R = np.broadcast_to(np.asarray(R, dtype=float), (X.shape[0], 4))
+        targets = None
+        if desired_step_length is not None or swing_height_lower is not None:
+            targets = self._targets(X.shape[0], desired_step_length, swing_height_lower)
         # Candidates go through in blocks small enough for the CPU cache.
         block = max(1, self.BLOCK_SAMPLES // self.n_step)
         if X.shape[0] <= block:
-            return self._evaluate_block(X, R)
+            return self._evaluate_block(X, R, targets)
         parts = [
-            self._evaluate_block(X[i : i + block], None if R is None else R[i : i + block])
+            self._evaluate_block(
+                X[i : i + block],
+                None if R is None else R[i : i + block],
+                None if targets is None else targets[:, i : i + block],
+            )
             for i in range(0, X.shape[0], block)
         ]
         return {key: np.concatenate([part[key] for part in parts]) for key in parts[0]}
 
-    def _evaluate_block(self, X: np.ndarray, R: np.ndarray | None) -> dict[str, np.ndarray]:
+    def _targets(
+        self, P: int, desired_step_length: object, swing_height_lower: object
+    ) -> np.ndarray:
+        """Per-candidate (desired step, band lower bound, H_desired), shape (3, P)."""
+
+        def per_candidate(value: object, default: float) -> np.ndarray:
+            value = default if value is None else value
+            return np.broadcast_to(np.asarray(value, dtype=float), (P,))
+
+        step = per_candidate(desired_step_length, self.desired_step_length)
+        lower = per_candidate(swing_height_lower, self.swing_height_lower)
+        if not np.all((lower >= 0) & (lower <= self.swing_height_upper)):
+            raise ValueError("swing height band needs 0 <= lower <= upper")
+        if self._desired_height_is_band_middle:
+            desired = 0.5 * (lower + self.swing_height_upper)
+        else:
+            desired = np.full(P, self.swing_height_desired)
+        return np.stack([step, lower, desired])
+
+    def _evaluate_block(
+        self, X: np.ndarray, R: np.ndarray | None, targets: np.ndarray | None = None
+    ) -> dict[str, np.ndarray]:
+        if targets is None:
+            step, lower = self.desired_step_length, self.swing_height_lower
+            desired = self.swing_height_desired
+        else:
+            step, lower, desired = targets[0], targets[1], targets[2][:, None]
         leg, kin = self.step_kinematics(X, R)
         zmp, trunk_vy, height = kin.zmp_y, kin.trunk_vy, kin.swing_z
         land_y, land_z = kin.swing_y[:, -1], kin.swing_z[:, -1]
@@ -244,13 +287,11 @@ class PaperObjective:
         S4 = 2 * np.where(first, np.maximum(hip, 0), np.maximum(-hip, 0)).sum(axis=1)
         # Eq. (18): the left knee over the cycle is the right knee shifted by half a cycle.
         S5 = np.maximum(-leg[0, 1], 0).sum(axis=1)
-        S6 = np.abs(self.desired_step_length - land_y)  # eq. (19)
+        S6 = np.abs(step - land_y)  # eq. (19)
         max_height = height.max(axis=1)
-        in_band = (max_height >= self.swing_height_lower) & (
-            max_height <= self.swing_height_upper
-        )
+        in_band = (max_height >= lower) & (max_height <= self.swing_height_upper)
         S7 = np.where(  # eqs. (20)-(21)
-            in_band, 0.0, 2 * np.abs(self.swing_height_desired - height).sum(axis=1)
+            in_band, 0.0, 2 * np.abs(desired - height).sum(axis=1)
         )
         penetration = np.maximum(-height, 0)
         S8 = 2 * penetration.sum(axis=1)  # eq. (22): the support sole is at 0

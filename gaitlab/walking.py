@@ -64,11 +64,11 @@ def swing_height_lower(step_length: Any) -> np.ndarray | float:
 
 
 def step_objective_settings(step_length: float) -> dict[str, float]:
-    """Objective keyword arguments for a desired step length: S6's target and Table 3's band."""
+    """Objective keyword arguments for a desired step length: S6's target and Table 3's lower
+    bound of S7's band (the upper bound stays the objective's, 0.02 m in the paper)."""
     return {
         "desired_step_length": float(step_length),
         "swing_height_lower": swing_height_lower(step_length),
-        "swing_height_upper": SWING_HEIGHT_UPPER,
     }
 
 
@@ -142,7 +142,8 @@ class StepRecord:
     sole at ``end``; ``landing_height`` its height there. ``max_swing_height`` and
     ``min_clearance`` are the swing foot's highest and lowest heights at the samples strictly
     between ``start`` and ``end`` (nan if there are none). ``lifted`` says whether the swing
-    foot rose above ``LIFT_OFF_HEIGHT``; ``premature_landing`` is defined in ``simulate_walk``.
+    foot rose above ``LIFT_OFF_HEIGHT``; ``premature_landing`` is defined in the function of
+    that name.
     """
 
     step: int
@@ -232,8 +233,16 @@ class WalkResult:
 def _samples(duration: float, dt: float, what: str) -> int:
     n = duration / dt
     if abs(n - round(n)) > 1e-6 or round(n) < 1:
-        raise ValueError(f"dt = {dt} s must divide {what} ({duration} s)")
+        raise ValueError(f"dt = {dt} s must divide {what} ({duration:g} s)")
     return int(round(n))
+
+
+def walk_samples(generator: Generator, dt: float) -> tuple[int, int]:
+    """Samples of the initial phase [0, t2] and of one step; ValueError unless dt divides both."""
+    if not (np.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt must be a positive number of seconds, got {dt}")
+    return (_samples(generator.t2, dt, "t2"),
+            _samples(0.5 * generator.period, dt, "the step duration"))
 
 
 def premature_landing(
@@ -349,8 +358,7 @@ def simulate_walk(
         raise ValueError("commanded step lengths must be finite")
     R_rows = walk_R_rows(mapper_or_R_rows, steps)
     n = steps.size
-    n0 = _samples(generator.t2, dt, "t2")
-    m = _samples(0.5 * generator.period, dt, "half the gait period")
+    n0, m = walk_samples(generator, dt)
     n_samples = n0 + (n - 1) * m + 1
     idx = np.arange(n_samples)
     t = dt * idx

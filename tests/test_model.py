@@ -390,9 +390,10 @@ def test_half_cycle_shortcut_equals_full_cycle(robot, paper_modified, kind, with
 
 
 @pytest.mark.parametrize("kind", ["modified", "original"])
-def test_batched_equals_one_at_a_time(robot, paper_modified, kind):
+@pytest.mark.parametrize("dt", [0.01, 0.001])  # at 0.001 the population goes in blocks
+def test_batched_equals_one_at_a_time(robot, paper_modified, kind, dt):
     generator = ModifiedCPG() if kind == "modified" else OriginalGAOFSF()
-    objective = PaperObjective(robot, generator, dt=0.01)
+    objective = PaperObjective(robot, generator, dt=dt)
     X = np.vstack([paper_modified, random_population(51, 29)])
     assert X.shape == (30, 11)
     R = random_R(52, 30)

@@ -158,6 +158,8 @@ class Generator(ABC):
         """
         R = np.atleast_2d(np.asarray(R, dtype=float))
         switches = np.array([self.t5 - self.t6, self.t2, self.t5])
+        # The schedule below covers one period from t5 - t6; wrap other times into it.
+        t = np.mod(np.asarray(t, dtype=float) - switches[0], self.t6) + switches[0]
         rows = []
         for side in sides:
             for support, swing in ((R[:, 0], R[:, 2]), (R[:, 1], R[:, 3])):

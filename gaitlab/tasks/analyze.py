@@ -1,13 +1,265 @@
-"""task=analyze: ablation tables and figures from sweep directories."""
+"""task=analyze: ablation tables and figures from sweep directories.
+
+``gaitlab task=analyze analyze.sweeps=[DIR, ...] analyze.by=[optimizer, generator]`` reads
+every run of the sweeps (failed and killed jobs included, as failed runs; see
+``gaitlab.analysis``), groups them by the ``by`` columns and writes into the run directory:
+
+``ablation.parquet`` / ``ablation.csv``
+    one row per group: the ``by`` values, ``group`` (their label), n_runs, n_failed,
+    n_feasible, feasible_rate with its 95 % Wilson interval (feasible_ci_low/high),
+    score_median, score_q1, score_q3, score_iqr, f1_median, f2_median,
+    evals_to_feasible_median and n_found_feasible (runs that found a feasible gait),
+    wall_s_median [s], is_baseline, baseline (its label), and against the baseline:
+    median_difference (group - baseline), U, p (two-sided Mann-Whitney), p_holm, A12.
+``ablation.md``
+    the same as readable Markdown tables (groups, then comparisons), also printed.
+figures (``analyze.figures``)
+    convergence.png, strategy_probabilities.png (when SaDE ran), score_f1_boxes.png,
+    ecdf_evaluations_to_feasible.png (see ``gaitlab.plots.analysis``).
+"""
 
 from __future__ import annotations
 
 import dataclasses
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Optional
+
+from omegaconf import DictConfig, OmegaConf
+
+from gaitlab.tasks.common import UserError
+
+if TYPE_CHECKING:  # gaitlab.config imports this module: keep scipy/pyarrow out of its import
+    import pandas as pd
+
+    from gaitlab.analysis import SweepData
 
 
 @dataclasses.dataclass
 class AnalyzeConfig:
     """Settings of ``task=analyze`` (the ``analyze:`` config section)."""
 
+    # Sweep directories (made by ``gaitlab -m ...``), relative to the working directory.
     sweeps: list[str] = dataclasses.field(default_factory=list)
+    # Columns of the results to group the runs by (any run-describing column, e.g. a
+    # dotted override such as optimizer.generations).
     by: list[str] = dataclasses.field(default_factory=lambda: ["optimizer", "generator"])
+    # The group the others are compared with: one value per ``by`` column; null: the first
+    # group in sorted order.
+    baseline: Optional[list[str]] = None  # noqa: UP045 - OmegaConf needs typing.Optional
+    # Write the figures (convergence, strategy probabilities, box plots, ECDF).
+    figures: bool = True
+
+
+@dataclass
+class AnalyzePlan:
+    """Checked analysis input: the loaded runs, the grouping and the baseline group."""
+
+    data: SweepData
+    runs: pd.DataFrame
+    by: list[str]
+    baseline: tuple
+    figures: bool
+
+
+def _strings(value: Any, what: str) -> list[str] | None:
+    if value is None:
+        return None
+    items = OmegaConf.to_container(value) if OmegaConf.is_config(value) else value
+    if isinstance(items, str) or not isinstance(items, (list, tuple)):
+        raise UserError(f"{what} must be a list, e.g. {what}=[a, b]; got {items!r}")
+    return [str(item) for item in items]
+
+
+def _absolute(path: str) -> Path:
+    from hydra.utils import to_absolute_path
+
+    return Path(to_absolute_path(str(Path(path).expanduser())))
+
+
+def prepare(cfg: DictConfig) -> AnalyzePlan:
+    """Read the sweeps and check the grouping and baseline (no files written)."""
+    from gaitlab.analysis import (
+        AnalysisInputError,
+        check_by,
+        fill_group_values,
+        load_sweeps,
+        resolve_baseline,
+    )
+
+    section = cfg.analyze
+    sweeps = _strings(section.sweeps, "analyze.sweeps") or []
+    if not sweeps:
+        raise UserError("analyze.sweeps is empty; give one or more sweep directories, e.g. "
+                        "analyze.sweeps=[outputs/multirun/2024-01-01_12-00-00]")
+    by = _strings(section.by, "analyze.by") or []
+    baseline = _strings(section.baseline, "analyze.baseline")
+    try:
+        data = load_sweeps([_absolute(s) for s in sweeps])
+        by = check_by(data.runs, by)
+        runs = fill_group_values(data, by)
+        base = resolve_baseline(runs, by, baseline)
+    except AnalysisInputError as exc:
+        raise UserError(str(exc)) from None
+    return AnalyzePlan(data=data, runs=runs, by=by, baseline=base, figures=bool(section.figures))
+
+
+# -- Markdown ------------------------------------------------------------------------------
+
+
+def fmt(value: Any, digits: int = 4) -> str:
+    """A number for a table: about ``digits`` significant digits, no exponent between 1e-3
+    and 1e5, "-" for null."""
+    import numpy as np
+
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "-"
+    if isinstance(value, (bool, np.bool_)):
+        return "yes" if value else "no"
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if not isinstance(value, (float, np.floating)):
+        return str(value)
+    value = float(value)
+    if value == 0:
+        return "0"
+    if not 1e-3 <= abs(value) < 1e5:
+        return f"{value:.{digits - 1}e}"
+    decimals = max(0, digits - 1 - math.floor(math.log10(abs(value))))
+    return f"{value:.{decimals}f}"
+
+
+def fmt_p(p: float) -> str:
+    """A p-value: three significant digits, "< 1e-04" below that."""
+    if p is None or math.isnan(p):
+        return "-"
+    return "< 1e-04" if p < 1e-4 else f"{p:.3g}"
+
+
+def markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]],
+                   align: Sequence[str]) -> str:
+    """A GitHub-flavoured Markdown table; align holds "l" or "r" per column."""
+    widths = [max(len(h), *(len(r[k]) for r in rows)) if rows else len(h)
+              for k, h in enumerate(header)]
+
+    def line(cells: Sequence[str]) -> str:
+        padded = [c.ljust(w) if a == "l" else c.rjust(w)
+                  for c, w, a in zip(cells, widths, align, strict=True)]
+        return "| " + " | ".join(padded) + " |"
+
+    rule = "| " + " | ".join(("-" * (w - 1) + ":") if a == "r" else ("-" * w)
+                             for w, a in zip(widths, align, strict=True)) + " |"
+    return "\n".join([line(header), rule, *(line(r) for r in rows)])
+
+
+def ablation_markdown(table: pd.DataFrame, comp: pd.DataFrame, by: Sequence[str],
+                      baseline_label: str, notes: Sequence[str] = ()) -> str:
+    """The readable report: the group table, the comparisons table and their conventions."""
+    header = [*by, "runs", "failed", "feasible", "95 % CI", "score median",
+              "score IQR [Q1, Q3]", "f1 median", "f2 median", "evals to feasible (n)",
+              "wall s"]
+    rows = []
+    for r in table.to_dict("records"):
+        rows.append([
+            *(("<NA>" if _na(r[c]) else str(r[c])) + (" *" if r["is_baseline"] and k == 0
+                                                     else "") for k, c in enumerate(by)),
+            str(r["n_runs"]), str(r["n_failed"]),
+            f"{r['n_feasible']}/{r['n_runs']} ({r['feasible_rate']:.0%})",
+            f"[{r['feasible_ci_low']:.2f}, {r['feasible_ci_high']:.2f}]",
+            fmt(r["score_median"]),
+            f"{fmt(r['score_iqr'])} [{fmt(r['score_q1'])}, {fmt(r['score_q3'])}]",
+            fmt(r["f1_median"]), fmt(r["f2_median"]),
+            f"{fmt(r['evals_to_feasible_median'])} ({r['n_found_feasible']})",
+            fmt(r["wall_s_median"], 3),
+        ])
+    parts = [
+        "## Ablation by " + ", ".join(by),
+        "",
+        markdown_table(header, rows, ["l"] * len(by) + ["r"] * (len(header) - len(by))),
+        "",
+        f"\\* baseline group ({baseline_label}). Failed runs (jobs that raised or were "
+        "killed) count as infeasible; scores, f1, f2 and wall times are over completed "
+        "runs. Feasible: the run's best gait is feasible; CI: Wilson score interval. "
+        "Evals to feasible: median over the (n) runs that found a feasible gait. "
+        "Quartiles by linear interpolation.",
+        "",
+        f"## Best score against the baseline ({baseline_label})",
+        "",
+    ]
+    if len(comp):
+        comp_rows = [[
+            r["group"], f"{r['n']} vs {r['n_baseline']}", fmt(r["median_difference"]),
+            fmt(r["U"]), fmt_p(r["p"]), fmt_p(r["p_holm"]), fmt(r["A12"], 2)
+        ] for r in comp.to_dict("records")]
+        parts.append(markdown_table(
+            ["group", "n", "median diff", "U", "p", "p (Holm)", "A12"], comp_rows,
+            ["l", "r", "r", "r", "r", "r", "r"]))
+        parts += [
+            "",
+            "Two-sided Mann-Whitney U test of the best scores (U of the group), p-values "
+            "adjusted across these comparisons by Holm's method (Holm 1979). A12 "
+            "(Vargha-Delaney) = P(a run of the group scores lower, i.e. better, than a "
+            "baseline run) + 0.5 P(tie): above 0.5 the group tends to be better. Median "
+            "diff = group median - baseline median (negative: better).",
+        ]
+    else:
+        parts.append("(only one group: nothing to compare)")
+    if notes:
+        parts += ["", *(f"Note: {n}" for n in notes)]
+    return "\n".join(parts) + "\n"
+
+
+def _na(value: Any) -> bool:
+    import pandas as pd
+
+    try:
+        return bool(pd.isna(value))
+    except (TypeError, ValueError):
+        return False
+
+
+# -- run -----------------------------------------------------------------------------------
+
+
+def run(plan: AnalyzePlan, out_dir: Path) -> list[Path]:
+    """Write the ablation tables (and figures) and print the Markdown."""
+    from gaitlab.analysis import ablation_table, comparisons, group_label, history_with_groups
+    from gaitlab.io import write_atomic, write_parquet
+
+    by, runs = plan.by, plan.runs
+    baseline = list(plan.baseline)
+    table = ablation_table(runs, by, baseline)
+    comp = comparisons(runs, by, baseline)
+    label = group_label(plan.baseline)
+    table["baseline"] = label
+    text = ablation_markdown(table, comp, by, label, plan.data.notes)
+    out_dir = Path(out_dir)
+    written = []
+    if plan.figures:
+        from gaitlab.plots.analysis import analysis_figures
+
+        history = history_with_groups(plan.data, runs, by)
+        written += analysis_figures(runs, history, by, out_dir)
+    written += [
+        write_parquet(_parquet_safe(table), out_dir / "ablation.parquet"),
+        write_atomic(out_dir / "ablation.csv", lambda tmp: table.to_csv(tmp, index=False)),
+        write_atomic(out_dir / "ablation.md", lambda tmp: tmp.write_text(text)),
+    ]
+    n_runs, n_failed = len(runs), int((runs["status"] != "complete").sum())
+    print(f"{n_runs} runs ({n_failed} failed) from {runs['sweep'].nunique()} sweep(s)\n")
+    print(text, end="")
+    print(f"\nresults in {out_dir}", flush=True)
+    return written
+
+
+def _parquet_safe(table: pd.DataFrame) -> pd.DataFrame:
+    """Object columns of mixed types (a group value missing in some sweeps) as text."""
+    table = table.copy()
+    for column in table.columns:
+        if table[column].dtype == object:
+            kinds = {type(v) for v in table[column] if not _na(v)}
+            if len(kinds) > 1:
+                table[column] = table[column].map(lambda v: None if _na(v) else str(v))
+    return table
