@@ -24,7 +24,8 @@ Statistics (``group_statistics``, ``comparisons``):
 * median evaluations to the first feasible gait over the runs that found one, and their
   count;
 * against a baseline group: two-sided Mann-Whitney U test of the best scores
-  (``scipy.stats.mannwhitneyu``), p-values adjusted across the comparisons with Holm's
+  (``scipy.stats.mannwhitneyu``; exact p for untied samples of up to 100 runs, else the
+  normal approximation with tie correction), p-values adjusted across the comparisons with Holm's
   step-down method (Holm 1979, Scand. J. Statist. 6:65-70), and the Vargha-Delaney A12
   effect size (Vargha & Delaney 2000, J. Educ. Behav. Stat. 25:101-132) in the
   convention A12 = P(a run of the group scores LOWER, i.e. better, than a baseline run)
@@ -37,6 +38,7 @@ from __future__ import annotations
 import json
 import math
 import re
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -50,18 +52,53 @@ import pyarrow.parquet as pq
 
 #: Columns a results (or summary) Parquet file must have.
 RESULT_COLUMNS = (
-    "optimizer", "generator", "seed", "config_hash", "score", "f1", "f2", "feasible",
-    "evaluations", "wall_s", "evaluations_to_feasible",
+    "optimizer",
+    "generator",
+    "seed",
+    "config_hash",
+    "score",
+    "f1",
+    "f2",
+    "feasible",
+    "evaluations",
+    "wall_s",
+    "evaluations_to_feasible",
 )
+#: The columns naming a run (its key).
+IDENTITY = ("optimizer", "generator", "seed", "config_hash")
 #: Columns a history Parquet file must have.
-HISTORY_COLUMNS = ("generation", "evaluations", "best", "optimizer", "generator", "seed",
-                   "config_hash")
+HISTORY_COLUMNS = (
+    "generation",
+    "evaluations",
+    "best",
+    "optimizer",
+    "generator",
+    "seed",
+    "config_hash",
+)
 #: Outcome columns: not offered as grouping columns in error messages.
 OUTCOME_COLUMNS = frozenset(
-    ("score", "f1", "f2", *(f"S{k}" for k in range(1, 10)), "step_length",
-     "max_swing_height", "zmp_min", "zmp_max", "feasible", "evaluations", "generations",
-     "wall_s", "evaluations_to_feasible", *(f"x{k}" for k in range(1, 12)), "source",
-     "error", "job", "key", "status")
+    (
+        "score",
+        "f1",
+        "f2",
+        *(f"S{k}" for k in range(1, 10)),
+        "step_length",
+        "max_swing_height",
+        "zmp_min",
+        "zmp_max",
+        "feasible",
+        "evaluations",
+        "generations",
+        "wall_s",
+        "evaluations_to_feasible",
+        *(f"x{k}" for k in range(1, 12)),
+        "source",
+        "error",
+        "job",
+        "key",
+        "status",
+    )
 )
 KEY = re.compile(r"^(?P<optimizer>.+)-(?P<generator>.+)-seed(?P<seed>\d+)-(?P<hash>[0-9a-f]+)$")
 Z95 = NormalDist().inv_cdf(0.975)  # 1.959964
@@ -105,8 +142,9 @@ def _first_line(exc: BaseException) -> str:
     return text[0] if text else type(exc).__name__
 
 
-def read_table(path: Path, required: Sequence[str],
-               columns: Sequence[str] | None = None) -> pa.Table:
+def read_table(
+    path: Path, required: Sequence[str], columns: Sequence[str] | None = None
+) -> pa.Table:
     """One Parquet file (optionally some columns), or an AnalysisInputError naming it
     (truncated, corrupt, not Parquet, or missing a required column)."""
     try:
@@ -135,9 +173,26 @@ def _concat(tables: list[pa.Table]) -> pd.DataFrame:
     return pa.concat_tables(tables, promote_options="permissive").to_pandas()
 
 
+def _table_keys(path: Path, table: pa.Table) -> list[str]:
+    """The run key of each row of a results/history table; null identity values are an
+    AnalysisInputError naming the file."""
+    identity = table.select(list(IDENTITY))
+    if any(identity.column(name).null_count for name in IDENTITY):
+        raise AnalysisInputError(f"{path} has null values in {', '.join(IDENTITY)}")
+    try:
+        rows = identity.to_pylist()
+        return [run_key(*(row[c] for c in IDENTITY)) for row in rows]
+    except (TypeError, ValueError):
+        raise AnalysisInputError(f"{path} has a non-integer seed") from None
+
+
 def _keys(frame: pd.DataFrame) -> list[str]:
-    return [run_key(*k) for k in zip(frame["optimizer"], frame["generator"], frame["seed"],
-                                     frame["config_hash"], strict=True)]
+    return [
+        run_key(*k)
+        for k in zip(
+            frame["optimizer"], frame["generator"], frame["seed"], frame["config_hash"], strict=True
+        )
+    ]
 
 
 def _yaml(path: Path) -> Any:
@@ -151,12 +206,21 @@ def _yaml(path: Path) -> Any:
         raise AnalysisInputError(f"cannot read {path}: {_first_line(exc)}") from None
 
 
+_CONFIGS: dict[tuple[str, int, int], Any] = {}
+
+
 def _job_config(job_dir: Path) -> Any:
+    """A job's .hydra/config.yaml (read once per process while the file is unchanged: the
+    CLI prepares a task twice, before and inside Hydra)."""
     from omegaconf import OmegaConf
 
     path = job_dir / ".hydra" / "config.yaml"
     try:
-        return OmegaConf.load(path)
+        stat = path.stat()
+        signature = (str(path.resolve()), stat.st_mtime_ns, stat.st_size)
+        if signature not in _CONFIGS:
+            _CONFIGS[signature] = OmegaConf.load(path)
+        return _CONFIGS[signature]
     except Exception as exc:
         raise AnalysisInputError(f"cannot read {path}: {_first_line(exc)}") from None
 
@@ -170,9 +234,6 @@ def _plain(value: Any) -> Any:
     if isinstance(value, (list, tuple)):
         return json.dumps(list(value))
     return value
-
-
-IDENTITY = ("optimizer", "generator", "seed", "config_hash")
 
 
 @dataclass
@@ -257,8 +318,15 @@ def _failure_message(path: Path) -> str | None:
 
 
 def _blank_outcomes(row: dict[str, Any]) -> dict[str, Any]:
-    row.update(score=np.nan, f1=np.nan, f2=np.nan, feasible=False, evaluations=np.nan,
-               wall_s=np.nan, evaluations_to_feasible=np.nan)
+    row.update(
+        score=np.nan,
+        f1=np.nan,
+        f2=np.nan,
+        feasible=False,
+        evaluations=np.nan,
+        wall_s=np.nan,
+        evaluations_to_feasible=np.nan,
+    )
     return row
 
 
@@ -272,8 +340,11 @@ def load_sweep(sweep: str | Path) -> SweepData:
     history_files = sorted((sweep / "history").glob("*.parquet"))
     failed_files = sorted((sweep / "failed").glob("*.json"))
     jobs = sorted(
-        (_Job(path=p, number=int(p.name)) for p in sweep.iterdir()
-         if p.name.isdigit() and (p / ".hydra" / "config.yaml").is_file()),
+        (
+            _Job(path=p, number=int(p.name))
+            for p in sweep.iterdir()
+            if p.name.isdigit() and (p / ".hydra" / "config.yaml").is_file()
+        ),
         key=lambda j: j.number,
     )
     if not (result_files or failed_files or jobs):
@@ -282,13 +353,15 @@ def load_sweep(sweep: str | Path) -> SweepData:
             "directories with .hydra/ (expected the directory of a 'gaitlab -m ...' sweep)"
         )
     tables = [read_table(p, RESULT_COLUMNS) for p in result_files]
-    sources = [str(p) for p, t in zip(result_files, tables, strict=True)
-               for _ in range(t.num_rows)]
+    sources = [str(p) for p, t in zip(result_files, tables, strict=True) for _ in range(t.num_rows)]
+    keys = [k for p, t in zip(result_files, tables, strict=True) for k in _table_keys(p, t)]
     histories = [read_table(p, HISTORY_COLUMNS) for p in history_files]
+    for path, table in zip(history_files, histories, strict=True):
+        _table_keys(path, table)
     results = _concat(tables)
     if len(results):
         results["source"] = sources
-        results["key"] = _keys(results)
+        results["key"] = keys
         results = results.drop_duplicates("key")
     done = set(results["key"]) if len(results) else set()
     failures = {p.stem: p for p in failed_files}
@@ -315,11 +388,13 @@ def load_sweep(sweep: str | Path) -> SweepData:
                 history = read_table(history_path, HISTORY_COLUMNS[:3])
                 for name in IDENTITY:
                     if name not in history.column_names:
-                        history = history.append_column(name, pa.array([row[name]] *
-                                                                       history.num_rows))
+                        history = history.append_column(
+                            name, pa.array([row[name]] * history.num_rows)
+                        )
                 histories.append(history)
-            notes.append(f"job {job.path} completed but left no results file; its "
-                         "summary.parquet was used")
+            notes.append(
+                f"job {job.path} completed but left no results file; its summary.parquet was used"
+            )
             done.add(job.key)
             continue
         failure = failures.get(job.key)
@@ -330,13 +405,17 @@ def load_sweep(sweep: str | Path) -> SweepData:
         if key in done or key in failed_rows:
             continue  # a later rerun completed it, or its job directory was counted
         match = KEY.match(key)
-        failed_rows[key] = _blank_outcomes({
-            "optimizer": match["optimizer"] if match else None,
-            "generator": match["generator"] if match else None,
-            "seed": int(match["seed"]) if match else None,
-            "config_hash": match["hash"] if match else None,
-            "status": "failed", "error": _failure_message(path), "source": str(path),
-        })
+        failed_rows[key] = _blank_outcomes(
+            {
+                "optimizer": match["optimizer"] if match else None,
+                "generator": match["generator"] if match else None,
+                "seed": int(match["seed"]) if match else None,
+                "config_hash": match["hash"] if match else None,
+                "status": "failed",
+                "error": _failure_message(path),
+                "source": str(path),
+            }
+        )
     frames = [results.assign(status="complete")] if len(results) else []
     if rescued:
         extra = _concat(rescued)
@@ -344,8 +423,9 @@ def load_sweep(sweep: str | Path) -> SweepData:
         extra["key"] = _keys(extra)
         frames.append(extra.assign(status="complete"))
     if failed_rows:
-        frames.append(pd.DataFrame.from_records(
-            [{**row, "key": key} for key, row in failed_rows.items()]))
+        frames.append(
+            pd.DataFrame.from_records([{**row, "key": key} for key, row in failed_rows.items()])
+        )
     runs = pd.concat(frames, ignore_index=True) if len(frames) > 1 else frames[0]
     runs["job"] = runs["key"].map(job_numbers).astype("Int64")
     runs["sweep"] = str(sweep)
@@ -378,8 +458,10 @@ def load_sweeps(sweeps: Sequence[str | Path]) -> SweepData:
     runs = runs.sort_values("complete_first", kind="stable")
     duplicated = runs["key"].duplicated()
     if duplicated.any():
-        notes.append(f"{int(duplicated.sum())} run(s) appear in more than one sweep (same "
-                     "config and seed); each is counted once, from the first sweep listed")
+        notes.append(
+            f"{int(duplicated.sum())} run(s) appear in more than one sweep (same "
+            "config and seed); each is counted once, from the first sweep listed"
+        )
     runs = runs[~duplicated].drop(columns="complete_first").sort_index().reset_index(drop=True)
     history["key"] = _keys(history) if len(history) else []
     first_sweep = dict(zip(runs["key"], runs["sweep"], strict=True))
@@ -399,8 +481,9 @@ def check_by(runs: pd.DataFrame, by: Sequence[str]) -> list[str]:
     """``by`` as a list, or an AnalysisInputError naming the unknown column."""
     by = list(by)
     if not by:
-        raise AnalysisInputError("analyze.by is empty; name one or more columns, e.g. "
-                                 "[optimizer, generator]")
+        raise AnalysisInputError(
+            "analyze.by is empty; name one or more columns, e.g. [optimizer, generator]"
+        )
     if len(set(by)) != len(by):
         raise AnalysisInputError(f"analyze.by names a column twice: {by}")
     for column in by:
@@ -413,22 +496,32 @@ def check_by(runs: pd.DataFrame, by: Sequence[str]) -> list[str]:
 
 
 def fill_group_values(data: SweepData, by: Sequence[str]) -> pd.DataFrame:
-    """Runs whose ``by`` value is null (a sweep that did not override that key) get it
-    from their job's .hydra/config.yaml when that job's directory is there."""
+    """The runs, where a null ``by`` value (a sweep that did not override that key) is
+    taken from the job's .hydra/config.yaml when that job's directory is there; whole-number
+    float columns (integers mixed with nulls) become integers again."""
     runs = data.runs.copy()
     dotted = [c for c in by if "." in c and runs[c].isna().any()]
-    if not dotted:
-        return runs
-    from omegaconf import OmegaConf
+    if dotted:
+        from omegaconf import OmegaConf
 
-    for index in runs.index[runs[dotted].isna().any(axis=1) & runs["job"].notna()]:
-        job_dir = Path(runs.at[index, "sweep"]) / str(int(runs.at[index, "job"]))
-        cfg = _job_config(job_dir)
+        values = {c: runs[c].astype(object).tolist() for c in dotted}
+        missing = runs[dotted].isna().any(axis=1) & runs["job"].notna()
+        for position in np.flatnonzero(missing.to_numpy()):
+            row = runs.iloc[position]
+            cfg = _job_config(Path(row["sweep"]) / str(int(row["job"])))
+            for column in dotted:
+                if _isna(values[column][position]):
+                    value = OmegaConf.select(cfg, column, default=None)
+                    if value is not None and not OmegaConf.is_dict(value):
+                        values[column][position] = _plain(value)
         for column in dotted:
-            if pd.isna(runs.at[index, column]):
-                value = OmegaConf.select(cfg, column, default=None)
-                if value is not None and not OmegaConf.is_dict(value):
-                    runs.at[index, column] = _plain(value)
+            runs[column] = pd.Series(values[column], index=runs.index).infer_objects()
+    for column in by:
+        series = runs[column]
+        if pd.api.types.is_float_dtype(series) and series.notna().any():
+            finite = series.dropna()
+            if np.all(np.isfinite(finite)) and np.all(finite == np.round(finite)):
+                runs[column] = series.astype("Int64")
     return runs
 
 
@@ -511,28 +604,29 @@ def group_statistics(runs: pd.DataFrame, by: Sequence[str]) -> pd.DataFrame:
         feasible = int(frame["feasible"].sum())
         low, high = wilson_interval(feasible, n)
         scores = complete["score"].dropna().to_numpy(dtype=float)
-        q1, med, q3 = (np.quantile(scores, [0.25, 0.5, 0.75]) if scores.size
-                       else (math.nan,) * 3)
+        q1, med, q3 = np.quantile(scores, [0.25, 0.5, 0.75]) if scores.size else (math.nan,) * 3
         found = frame["evaluations_to_feasible"].dropna()
-        rows.append({
-            **dict(zip(by, values, strict=True)),
-            "group": group_label(values),
-            "n_runs": n,
-            "n_failed": int((frame["status"] != "complete").sum()),
-            "n_feasible": feasible,
-            "feasible_rate": feasible / n,
-            "feasible_ci_low": low,
-            "feasible_ci_high": high,
-            "score_median": float(med),
-            "score_q1": float(q1),
-            "score_q3": float(q3),
-            "score_iqr": float(q3 - q1),
-            "f1_median": _median(complete["f1"]),
-            "f2_median": _median(complete["f2"]),
-            "evals_to_feasible_median": _median(found),
-            "n_found_feasible": len(found),
-            "wall_s_median": _median(complete["wall_s"]),
-        })
+        rows.append(
+            {
+                **dict(zip(by, values, strict=True)),
+                "group": group_label(values),
+                "n_runs": n,
+                "n_failed": int((frame["status"] != "complete").sum()),
+                "n_feasible": feasible,
+                "feasible_rate": feasible / n,
+                "feasible_ci_low": low,
+                "feasible_ci_high": high,
+                "score_median": float(med),
+                "score_q1": float(q1),
+                "score_q3": float(q3),
+                "score_iqr": float(q3 - q1),
+                "f1_median": _median(complete["f1"]),
+                "f2_median": _median(complete["f2"]),
+                "evals_to_feasible_median": _median(found),
+                "n_found_feasible": len(found),
+                "wall_s_median": _median(complete["wall_s"]),
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -549,8 +643,9 @@ def _matches(value: Any, wanted: str) -> bool:
     return False
 
 
-def resolve_baseline(runs: pd.DataFrame, by: Sequence[str],
-                     baseline: Sequence[Any] | None) -> tuple:
+def resolve_baseline(
+    runs: pd.DataFrame, by: Sequence[str], baseline: Sequence[Any] | None
+) -> tuple:
     """The baseline group's values: the given ones (one per ``by`` column) or the first
     group in sorted order; an AnalysisInputError when they match no group."""
     keys = [values for values, _ in groups(runs, by)]
@@ -574,8 +669,9 @@ def resolve_baseline(runs: pd.DataFrame, by: Sequence[str],
     )
 
 
-def comparisons(runs: pd.DataFrame, by: Sequence[str],
-                baseline: Sequence[Any] | None = None) -> pd.DataFrame:
+def comparisons(
+    runs: pd.DataFrame, by: Sequence[str], baseline: Sequence[Any] | None = None
+) -> pd.DataFrame:
     """Each other group against the baseline on the best score of its completed runs:
     two-sided Mann-Whitney U, Holm-adjusted p across the comparisons, and A12 (lower is
     better: > 0.5 means the group tends to score better than the baseline)."""
@@ -591,26 +687,47 @@ def comparisons(runs: pd.DataFrame, by: Sequence[str],
         if scores.size and base.size:
             from scipy import stats  # imported here: input checks need no scipy
 
-            test = stats.mannwhitneyu(scores, base, alternative="two-sided")
+            test = stats.mannwhitneyu(
+                scores, base, alternative="two-sided", method=_mwu_method(scores, base)
+            )
             u, p = float(test.statistic), float(test.pvalue)
         else:
             u, p = math.nan, math.nan
-        rows.append({
-            **dict(zip(by, values, strict=True)),
-            "group": group_label(values),
-            "baseline": group_label(base_values),
-            "n": int(scores.size),
-            "n_baseline": int(base.size),
-            "median_difference": (float(np.median(scores) - np.median(base))
-                                  if scores.size and base.size else math.nan),
-            "U": u,
-            "p": p,
-            "A12": a12_lower_better(scores, base),
-        })
-    frame = pd.DataFrame(rows, columns=[*by, "group", "baseline", "n", "n_baseline",
-                                        "median_difference", "U", "p", "A12"])
+        rows.append(
+            {
+                **dict(zip(by, values, strict=True)),
+                "group": group_label(values),
+                "baseline": group_label(base_values),
+                "n": int(scores.size),
+                "n_baseline": int(base.size),
+                "median_difference": (
+                    float(np.median(scores) - np.median(base))
+                    if scores.size and base.size
+                    else math.nan
+                ),
+                "U": u,
+                "p": p,
+                "A12": a12_lower_better(scores, base),
+            }
+        )
+    frame = pd.DataFrame(
+        rows,
+        columns=[*by, "group", "baseline", "n", "n_baseline", "median_difference", "U", "p", "A12"],
+    )
     frame.insert(frame.columns.get_loc("p") + 1, "p_holm", holm(frame["p"].to_numpy(float)))
     return frame
+
+
+EXACT_LIMIT = 100
+"""Largest sample size for which the exact Mann-Whitney distribution is used."""
+
+
+def _mwu_method(a: np.ndarray, b: np.ndarray) -> str:
+    """The exact null distribution for untied samples of up to EXACT_LIMIT runs each (the
+    usual ten seeds), else the normal approximation with tie and continuity corrections."""
+    pooled = np.concatenate([a, b])
+    untied = np.unique(pooled).size == pooled.size
+    return "exact" if untied and max(a.size, b.size) <= EXACT_LIMIT else "asymptotic"
 
 
 def _same(a: tuple, b: tuple) -> bool:
@@ -621,8 +738,9 @@ def _scores(frame: pd.DataFrame) -> np.ndarray:
     return frame.loc[frame["status"] == "complete", "score"].dropna().to_numpy(dtype=float)
 
 
-def ablation_table(runs: pd.DataFrame, by: Sequence[str],
-                   baseline: Sequence[Any] | None = None) -> pd.DataFrame:
+def ablation_table(
+    runs: pd.DataFrame, by: Sequence[str], baseline: Sequence[Any] | None = None
+) -> pd.DataFrame:
     """Group statistics with each group's comparison against the baseline alongside."""
     table = group_statistics(runs, by)
     comp = comparisons(runs, by, baseline)
@@ -635,8 +753,9 @@ def ablation_table(runs: pd.DataFrame, by: Sequence[str],
 # -- curves for the figures ----------------------------------------------------------------
 
 
-def step_quantiles(curves: Sequence[tuple[np.ndarray, np.ndarray]],
-                   q: Sequence[float] = (0.25, 0.5, 0.75)) -> tuple[np.ndarray, np.ndarray]:
+def step_quantiles(
+    curves: Sequence[tuple[np.ndarray, np.ndarray]], q: Sequence[float] = (0.25, 0.5, 0.75)
+) -> tuple[np.ndarray, np.ndarray]:
     """Quantiles across runs of step curves y(x) (each the value of its last point at or
     before x) on the union of their x values; NaN where no run has started yet.
     Returns (x, array of shape (len(q), len(x)))."""
@@ -650,12 +769,9 @@ def step_quantiles(curves: Sequence[tuple[np.ndarray, np.ndarray]],
         x, y = x[order], y[order]
         index = np.searchsorted(x, grid, side="right") - 1
         values[k] = np.where(index >= 0, y[np.clip(index, 0, None)], np.nan)
-    with np.errstate(all="ignore"):
-        import warnings
-
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            quantiles = np.nanquantile(values, q, axis=0)
+    with warnings.catch_warnings():  # all-NaN columns (no run started yet) stay NaN
+        warnings.simplefilter("ignore", RuntimeWarning)
+        quantiles = np.nanquantile(values, q, axis=0)
     return grid, quantiles
 
 
@@ -663,10 +779,18 @@ def history_with_groups(data: SweepData, runs: pd.DataFrame, by: Sequence[str]) 
     """The history rows with their run's ``by`` values (joined on the run key)."""
     history = data.history
     if "key" not in history:
-        history = history.assign(key=[
-            run_key(*k) for k in zip(history["optimizer"], history["generator"],
-                                     history["seed"], history["config_hash"], strict=True)
-        ])
+        history = history.assign(
+            key=[
+                run_key(*k)
+                for k in zip(
+                    history["optimizer"],
+                    history["generator"],
+                    history["seed"],
+                    history["config_hash"],
+                    strict=True,
+                )
+            ]
+        )
     columns = [c for c in by if c not in ("optimizer", "generator", "seed", "config_hash")]
     lookup = runs[["key", *columns]].drop_duplicates("key")
     return history.merge(lookup, on="key", how="inner")

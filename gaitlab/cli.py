@@ -119,6 +119,8 @@ def _compose(overrides: list[str]) -> DictConfig:
     except (HydraException, OmegaConfBaseException) as exc:
         cause = exc.__cause__ or exc
         message = str(cause).splitlines()[0]
+        if "is not a ListConfig, list or tuple" in message:
+            message += " (write a list as [a, b, ...])"
         key = getattr(cause, "full_key", None)
         if key:
             message = f"invalid value for {key}: {message}"

@@ -27,8 +27,18 @@ from gaitlab.analysis import group_label, groups, step_quantiles
 from gaitlab.io import save_figure
 
 STRATEGIES = ("rand/1", "rand/2", "current-to-best/2", "current-to-rand/2")
-COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown",
-          "tab:pink", "tab:gray", "tab:olive", "tab:cyan")
+COLORS = (
+    "tab:blue",
+    "tab:orange",
+    "tab:green",
+    "tab:red",
+    "tab:purple",
+    "tab:brown",
+    "tab:pink",
+    "tab:gray",
+    "tab:olive",
+    "tab:cyan",
+)
 SYMLOG_RATIO = 20.0
 """Use a symmetric-log axis when the values' range exceeds this many times their IQR."""
 
@@ -68,8 +78,9 @@ def _empty(ax, text: str) -> None:
     ax.set_yticks([])
 
 
-def convergence(history: pd.DataFrame, by: Sequence[str], path: Path,
-                colors: dict[str, str] | None = None) -> Path:
+def convergence(
+    history: pd.DataFrame, by: Sequence[str], path: Path, colors: dict[str, str] | None = None
+) -> Path:
     """Best score against evaluations: per group, the median across its runs (line) and the
     inter-quartile range (band). The full run on a symmetric-log axis; below it, the second
     half of the evaluations on a linear axis, where the groups separate."""
@@ -104,8 +115,9 @@ def convergence(history: pd.DataFrame, by: Sequence[str], path: Path,
         top.set_ylabel("best score (symlog)")
     else:
         top.set_ylabel("best score")
-    top.set_title("Best score across seeds: median and inter-quartile range "
-                  "(cf. paper Figs 5 / 15)")
+    top.set_title(
+        "Best score across seeds: median and inter-quartile range (cf. paper Figs 5 / 15)"
+    )
     top.legend(fontsize=8)
     late = np.concatenate(late_values)
     late = late[np.isfinite(late)]
@@ -139,33 +151,46 @@ def strategy_probabilities(history: pd.DataFrame, by: Sequence[str], path: Path)
             ax.plot(grid, med, color=_color(j), lw=1.5, label=f"strategy {j + 1}: {name}")
         ax.set_ylim(0, 1)
         ax.set_ylabel("probability $p_j$")
-        ax.set_title(f"{group_label(values)}: median and IQR over {frame['key'].nunique()} "
-                     "runs (cf. paper Fig. 14)", fontsize=9)
+        ax.set_title(
+            f"{group_label(values)}: median and IQR over {frame['key'].nunique()} "
+            "runs (cf. paper Fig. 14)",
+            fontsize=9,
+        )
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="upper right")
     axes[-1].set_xlabel("generation")
     return save_figure(fig, path)
 
 
-def score_boxes(runs: pd.DataFrame, by: Sequence[str], path: Path,
-                colors: dict[str, str] | None = None) -> Path:
+def score_boxes(
+    runs: pd.DataFrame, by: Sequence[str], path: Path, colors: dict[str, str] | None = None
+) -> Path:
     """Best score and f1 of each group's completed runs: box plots with the runs overlaid
     (filled dots feasible, hollow infeasible). Failed runs have no score; their count is in
     the tick label."""
-    fig = Figure(figsize=(max(6.0, 1.4 * runs.groupby(list(by), dropna=False).ngroups + 2), 7.5),
-                 layout="constrained")
+    fig = Figure(
+        figsize=(max(6.0, 1.4 * runs.groupby(list(by), dropna=False).ngroups + 2), 7.5),
+        layout="constrained",
+    )
     axes = fig.subplots(2, 1, sharex=True)
     parts = groups(runs, by)
     rng = np.random.default_rng(0)
     labels = []
-    for column, ax, title in ((("score", axes[0], "best score (lower is better)")),
-                              ("f1", axes[1], "f1 [m/s]")):
+    for column, ax, title in (
+        (("score", axes[0], "best score (lower is better)")),
+        ("f1", axes[1], "f1 [m/s]"),
+    ):
         data = []
         for _, frame in parts:
             done = frame[frame["status"] == "complete"]
             data.append(done[column].dropna().to_numpy(float))
-        ax.boxplot(data, positions=np.arange(len(data)), widths=0.5, showfliers=False,
-                   medianprops={"color": "k"})
+        ax.boxplot(
+            data,
+            positions=np.arange(len(data)),
+            widths=0.5,
+            showfliers=False,
+            medianprops={"color": "k"},
+        )
         for k, (values, frame) in enumerate(parts):
             color = _group_color(colors, values, k)
             done = frame[(frame["status"] == "complete") & frame[column].notna()]
@@ -181,15 +206,17 @@ def score_boxes(runs: pd.DataFrame, by: Sequence[str], path: Path,
         ax.grid(alpha=0.3, axis="y")
     for values, frame in parts:
         failed = int((frame["status"] != "complete").sum())
-        labels.append(group_label(values).replace(" / ", "\n")
-                      + (f"\n({failed} failed)" if failed else ""))
+        labels.append(
+            group_label(values).replace(" / ", "\n") + (f"\n({failed} failed)" if failed else "")
+        )
     axes[1].set_xticks(np.arange(len(parts)), labels, fontsize=8)
     axes[0].set_title("Per-run results (filled: feasible, hollow: infeasible)")
     return save_figure(fig, path)
 
 
-def ecdf_evaluations_to_feasible(runs: pd.DataFrame, by: Sequence[str], path: Path,
-                                 colors: dict[str, str] | None = None) -> Path:
+def ecdf_evaluations_to_feasible(
+    runs: pd.DataFrame, by: Sequence[str], path: Path, colors: dict[str, str] | None = None
+) -> Path:
     """Per group, the fraction of its runs (all of them, failed ones included) that had
     found a feasible gait within x evaluations; the curve ends at the group's rate."""
     fig = Figure(figsize=(7.5, 4.5), layout="constrained")
@@ -204,8 +231,14 @@ def ecdf_evaluations_to_feasible(runs: pd.DataFrame, by: Sequence[str], path: Pa
         n = len(frame)
         x = np.concatenate([[0.0], found, [right]])
         y = np.concatenate([np.arange(found.size + 1) / n, [found.size / n]])
-        ax.step(x, y, where="post", color=_group_color(colors, values, k), lw=1.6,
-                label=f"{group_label(values)} ({found.size}/{n})")
+        ax.step(
+            x,
+            y,
+            where="post",
+            color=_group_color(colors, values, k),
+            lw=1.6,
+            label=f"{group_label(values)} ({found.size}/{n})",
+        )
     ax.set_xlim(0, right)
     ax.set_ylim(0, 1.02)
     ax.set_xlabel("evaluations to the first feasible gait")
@@ -216,8 +249,9 @@ def ecdf_evaluations_to_feasible(runs: pd.DataFrame, by: Sequence[str], path: Pa
     return save_figure(fig, path)
 
 
-def analysis_figures(runs: pd.DataFrame, history: pd.DataFrame, by: Sequence[str],
-                     out_dir: Path) -> list[Path]:
+def analysis_figures(
+    runs: pd.DataFrame, history: pd.DataFrame, by: Sequence[str], out_dir: Path
+) -> list[Path]:
     """Every figure above into ``out_dir``; returns the written paths."""
     out_dir = Path(out_dir)
     colors = palette(runs, by)
@@ -226,6 +260,7 @@ def analysis_figures(runs: pd.DataFrame, history: pd.DataFrame, by: Sequence[str
     if strategies is not None:
         written.append(strategies)
     written.append(score_boxes(runs, by, out_dir / "score_f1_boxes.png", colors))
-    written.append(ecdf_evaluations_to_feasible(
-        runs, by, out_dir / "ecdf_evaluations_to_feasible.png", colors))
+    written.append(
+        ecdf_evaluations_to_feasible(runs, by, out_dir / "ecdf_evaluations_to_feasible.png", colors)
+    )
     return written

@@ -92,8 +92,10 @@ def prepare(cfg: DictConfig) -> AnalyzePlan:
     section = cfg.analyze
     sweeps = _strings(section.sweeps, "analyze.sweeps") or []
     if not sweeps:
-        raise UserError("analyze.sweeps is empty; give one or more sweep directories, e.g. "
-                        "analyze.sweeps=[outputs/multirun/2024-01-01_12-00-00]")
+        raise UserError(
+            "analyze.sweeps is empty; give one or more sweep directories, e.g. "
+            "analyze.sweeps=[outputs/multirun/2024-01-01_12-00-00]"
+        )
     by = _strings(section.by, "analyze.by") or []
     baseline = _strings(section.baseline, "analyze.baseline")
     try:
@@ -131,6 +133,11 @@ def fmt(value: Any, digits: int = 4) -> str:
     return f"{value:.{decimals}f}"
 
 
+def fmt_count(value: float) -> str:
+    """A count or a median of counts (1994 or 1994.5), "-" for null."""
+    return "-" if value is None or math.isnan(value) else f"{value:.1f}".removesuffix(".0")
+
+
 def fmt_p(p: float) -> str:
     """A p-value: three significant digits, "< 1e-04" below that."""
     if p is None or math.isnan(p):
@@ -138,42 +145,74 @@ def fmt_p(p: float) -> str:
     return "< 1e-04" if p < 1e-4 else f"{p:.3g}"
 
 
-def markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]],
-                   align: Sequence[str]) -> str:
+def markdown_table(
+    header: Sequence[str], rows: Sequence[Sequence[str]], align: Sequence[str]
+) -> str:
     """A GitHub-flavoured Markdown table; align holds "l" or "r" per column."""
-    widths = [max(len(h), *(len(r[k]) for r in rows)) if rows else len(h)
-              for k, h in enumerate(header)]
+    widths = [
+        max(len(h), *(len(r[k]) for r in rows)) if rows else len(h) for k, h in enumerate(header)
+    ]
 
     def line(cells: Sequence[str]) -> str:
-        padded = [c.ljust(w) if a == "l" else c.rjust(w)
-                  for c, w, a in zip(cells, widths, align, strict=True)]
+        padded = [
+            c.ljust(w) if a == "l" else c.rjust(w)
+            for c, w, a in zip(cells, widths, align, strict=True)
+        ]
         return "| " + " | ".join(padded) + " |"
 
-    rule = "| " + " | ".join(("-" * (w - 1) + ":") if a == "r" else ("-" * w)
-                             for w, a in zip(widths, align, strict=True)) + " |"
+    rule = (
+        "| "
+        + " | ".join(
+            ("-" * (w - 1) + ":") if a == "r" else ("-" * w)
+            for w, a in zip(widths, align, strict=True)
+        )
+        + " |"
+    )
     return "\n".join([line(header), rule, *(line(r) for r in rows)])
 
 
-def ablation_markdown(table: pd.DataFrame, comp: pd.DataFrame, by: Sequence[str],
-                      baseline_label: str, notes: Sequence[str] = ()) -> str:
+def ablation_markdown(
+    table: pd.DataFrame,
+    comp: pd.DataFrame,
+    by: Sequence[str],
+    baseline_label: str,
+    notes: Sequence[str] = (),
+) -> str:
     """The readable report: the group table, the comparisons table and their conventions."""
-    header = [*by, "runs", "failed", "feasible", "95 % CI", "score median",
-              "score IQR [Q1, Q3]", "f1 median", "f2 median", "evals to feasible (n)",
-              "wall s"]
+    header = [
+        *by,
+        "runs",
+        "failed",
+        "feasible",
+        "95 % CI",
+        "score median",
+        "score IQR [Q1, Q3]",
+        "f1 median",
+        "f2 median",
+        "evals to feasible (n)",
+        "wall s",
+    ]
     rows = []
     for r in table.to_dict("records"):
-        rows.append([
-            *(("<NA>" if _na(r[c]) else str(r[c])) + (" *" if r["is_baseline"] and k == 0
-                                                     else "") for k, c in enumerate(by)),
-            str(r["n_runs"]), str(r["n_failed"]),
-            f"{r['n_feasible']}/{r['n_runs']} ({r['feasible_rate']:.0%})",
-            f"[{r['feasible_ci_low']:.2f}, {r['feasible_ci_high']:.2f}]",
-            fmt(r["score_median"]),
-            f"{fmt(r['score_iqr'])} [{fmt(r['score_q1'])}, {fmt(r['score_q3'])}]",
-            fmt(r["f1_median"]), fmt(r["f2_median"]),
-            f"{fmt(r['evals_to_feasible_median'])} ({r['n_found_feasible']})",
-            fmt(r["wall_s_median"], 3),
-        ])
+        rows.append(
+            [
+                *(
+                    ("<NA>" if _na(r[c]) else str(r[c]))
+                    + (" *" if r["is_baseline"] and k == 0 else "")
+                    for k, c in enumerate(by)
+                ),
+                str(r["n_runs"]),
+                str(r["n_failed"]),
+                f"{r['n_feasible']}/{r['n_runs']} ({r['feasible_rate']:.0%})",
+                f"[{r['feasible_ci_low']:.2f}, {r['feasible_ci_high']:.2f}]",
+                fmt(r["score_median"]),
+                f"{fmt(r['score_iqr'])} [{fmt(r['score_q1'])}, {fmt(r['score_q3'])}]",
+                fmt(r["f1_median"]),
+                fmt(r["f2_median"]),
+                f"{fmt_count(r['evals_to_feasible_median'])} ({r['n_found_feasible']})",
+                fmt(r["wall_s_median"], 3),
+            ]
+        )
     parts = [
         "## Ablation by " + ", ".join(by),
         "",
@@ -189,13 +228,25 @@ def ablation_markdown(table: pd.DataFrame, comp: pd.DataFrame, by: Sequence[str]
         "",
     ]
     if len(comp):
-        comp_rows = [[
-            r["group"], f"{r['n']} vs {r['n_baseline']}", fmt(r["median_difference"]),
-            fmt(r["U"]), fmt_p(r["p"]), fmt_p(r["p_holm"]), fmt(r["A12"], 2)
-        ] for r in comp.to_dict("records")]
-        parts.append(markdown_table(
-            ["group", "n", "median diff", "U", "p", "p (Holm)", "A12"], comp_rows,
-            ["l", "r", "r", "r", "r", "r", "r"]))
+        comp_rows = [
+            [
+                r["group"],
+                f"{r['n']} vs {r['n_baseline']}",
+                fmt(r["median_difference"]),
+                fmt_count(r["U"]),
+                fmt_p(r["p"]),
+                fmt_p(r["p_holm"]),
+                "-" if math.isnan(r["A12"]) else f"{r['A12']:.2f}",
+            ]
+            for r in comp.to_dict("records")
+        ]
+        parts.append(
+            markdown_table(
+                ["group", "n", "median diff", "U", "p", "p (Holm)", "A12"],
+                comp_rows,
+                ["l", "r", "r", "r", "r", "r", "r"],
+            )
+        )
         parts += [
             "",
             "Two-sided Mann-Whitney U test of the best scores (U of the group), p-values "

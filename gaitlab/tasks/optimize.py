@@ -241,7 +241,8 @@ def run(plan: OptimizePlan, out_dir: Path) -> list[Path]:
             write_atomic(paths[2], lambda tmp: tmp.write_text(message))
         raise
     row = summary_row(plan, outcome)
-    summary = pd.DataFrame([row])
+    # A nullable integer, so that files with and without a feasible gait share one schema.
+    summary = pd.DataFrame([row]).astype({"evaluations_to_feasible": "Int64"})
     sim = comp.objective.simulate(outcome.x[None, :])
     trajectory = trajectory_frame(sim)
     written = [

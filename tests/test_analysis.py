@@ -1,0 +1,506 @@
+"""task=analyze and gaitlab.analysis: hand-computed statistics on a synthetic sweep, failed
+runs counted, the CLI end to end on a real tiny sweep, and one-line errors on bad input."""
+
+from __future__ import annotations
+
+import math
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow.dataset as ds
+import pytest
+from omegaconf import OmegaConf
+from scipy import stats
+
+from gaitlab.analysis import (
+    AnalysisInputError,
+    a12_lower_better,
+    comparisons,
+    group_statistics,
+    holm,
+    load_sweeps,
+    resolve_baseline,
+    step_quantiles,
+    wilson_interval,
+)
+from gaitlab.tasks import analyze
+from gaitlab.tasks.optimize import config_hash
+
+BY = ["optimizer", "generator"]
+OPTIMIZERS = ("de", "jde", "sade")
+ABLATION_FILES = ("ablation.parquet", "ablation.csv", "ablation.md")
+
+# -- a synthetic sweep in the layout task=optimize writes ---------------------------------
+#
+# de/modified (the baseline: first in sorted order): 10 runs, scores 1..10, 7 feasible,
+#     f1 = 0.01 k, f2 = 0.02, wall_s = k, first feasible gait after 100, 200, ..., 700
+#     evaluations for the 7 feasible runs (null for the others).
+# jde/modified: 10 completed runs scoring -20..-11 (all better than every baseline run), all
+#     feasible, plus 2 failed jobs: one killed (a job directory with .hydra/ only) and one
+#     that raised (a job directory and its failed/*.json: one run, not two).
+# sade/modified: 10 completed runs with the baseline's scores (5 feasible), plus 1 failed
+#     job known only from its failed/*.json.
+
+
+def _result_row(
+    optimizer: str,
+    seed: int,
+    score: float,
+    feasible: bool,
+    f1: float,
+    wall: float,
+    to_feasible: int | None,
+) -> dict:
+    row = {
+        "optimizer": optimizer,
+        "generator": "modified",
+        "robot": "kondo_khr3hv",
+        "seed": seed,
+        "status": "complete",
+        "dt": 0.01,
+        "pop_size": 10,
+        "config_hash": f"{seed:08x}{OPTIMIZERS.index(optimizer):08x}",
+        "score": float(score),
+        "f1": f1,
+        "f2": 0.02,
+        **{f"S{k}": 0.0 for k in range(1, 10)},
+        "step_length": 0.05,
+        "max_swing_height": 0.015,
+        "zmp_min": -0.03,
+        "zmp_max": 0.03,
+        "feasible": feasible,
+        "evaluations": 40,
+        "generations": 3,
+        "wall_s": wall,
+        "evaluations_to_feasible": to_feasible,
+        **{f"x{k}": 0.0 for k in range(1, 12)},
+    }
+    return row
+
+
+def _key(row: dict) -> str:
+    return f"{row['optimizer']}-{row['generator']}-seed{row['seed']}-{row['config_hash']}"
+
+
+def _write_run(sweep: Path, row: dict) -> None:
+    key = _key(row)
+    (sweep / "results").mkdir(parents=True, exist_ok=True)
+    (sweep / "history").mkdir(parents=True, exist_ok=True)
+    pd.DataFrame([row]).to_parquet(sweep / "results" / f"{key}.parquet", index=False)
+    g = np.arange(4)
+    sade = row["optimizer"] == "sade"
+    history = pd.DataFrame(
+        {
+            "generation": g,
+            "evaluations": 10 * (g + 1),
+            "best": row["score"] + 10.0 * (3 - g),
+            "mean": row["score"] + 20.0 * (3 - g),
+            "std": 1.0,
+            "best_feasible": np.nan,
+            **{
+                f"{k}{j}": (0.25 if sade and k == "p" else np.nan)
+                for k in ("p", "CR", "F")
+                for j in range(1, 5)
+            },
+            "optimizer": row["optimizer"],
+            "generator": row["generator"],
+            "seed": row["seed"],
+            "config_hash": row["config_hash"],
+        }
+    )
+    history.to_parquet(sweep / "history" / f"{key}.parquet", index=False)
+
+
+def _write_job_dir(sweep: Path, number: int, optimizer: str, seed: int) -> str:
+    """A launched job's .hydra/ files (no summary): returns its key as optimize names it."""
+    hydra_dir = sweep / str(number) / ".hydra"
+    hydra_dir.mkdir(parents=True)
+    config = {
+        "task": "optimize",
+        "seed": seed,
+        "dt": 0.01,
+        "params": None,
+        "plots": False,
+        "progress": False,
+        "progress_every": 10,
+        "robot": {"name": "kondo_khr3hv"},
+        "generator": {"_target_": "gaitlab.generators.ModifiedCPG"},
+        "optimizer": {"_target_": f"gaitlab.optim.{optimizer}", "pop_size": 10, "generations": 3},
+    }
+    OmegaConf.save(OmegaConf.create(config), hydra_dir / "config.yaml")
+    OmegaConf.save(
+        OmegaConf.create(
+            {
+                "hydra": {
+                    "runtime": {
+                        "choices": {
+                            "optimizer": optimizer,
+                            "generator": "modified",
+                            "robot": "kondo_khr3hv",
+                        }
+                    }
+                }
+            }
+        ),
+        hydra_dir / "hydra.yaml",
+    )
+    overrides = [
+        f"optimizer={optimizer}",
+        "generator=modified",
+        f"seed={seed}",
+        "optimizer.generations=3",
+        "progress=false",
+    ]
+    OmegaConf.save(OmegaConf.create(overrides), hydra_dir / "overrides.yaml")
+    digest = config_hash(OmegaConf.load(hydra_dir / "config.yaml"))
+    return f"{optimizer}-modified-seed{seed}-{digest}"
+
+
+def make_synthetic_sweep(sweep: Path) -> Path:
+    for k in range(1, 11):
+        _write_run(
+            sweep, _result_row("de", k, k, k <= 7, 0.01 * k, float(k), 100 * k if k <= 7 else None)
+        )
+        _write_run(sweep, _result_row("jde", k, -21 + k, True, 0.03, 1.0, 50))
+        _write_run(
+            sweep, _result_row("sade", k, k, k % 2 == 0, 0.02, 2.0, 60 if k % 2 == 0 else None)
+        )
+    _write_job_dir(sweep, 30, "jde", 11)  # killed: no summary, no failed/*.json
+    raised = _write_job_dir(sweep, 31, "jde", 12)
+    (sweep / "failed").mkdir()
+    (sweep / "failed" / f"{raised}.json").write_text(
+        '{"status": "failed", "error": "RuntimeError: boom"}'
+    )
+    (sweep / "failed" / "sade-modified-seed13-00000000deadbeef.json").write_text(
+        '{"status": "failed", "error": "MemoryError: "}'
+    )
+    return sweep
+
+
+@pytest.fixture(scope="module")
+def synthetic(tmp_path_factory) -> Path:
+    return make_synthetic_sweep(tmp_path_factory.mktemp("synthetic") / "sweep")
+
+
+def _group(table: pd.DataFrame, optimizer: str) -> pd.Series:
+    return table.set_index("optimizer").loc[optimizer]
+
+
+# -- statistics ----------------------------------------------------------------------------
+
+
+def test_group_statistics_by_hand(synthetic):
+    table = group_statistics(load_sweeps([synthetic]).runs, BY)
+    assert list(table["optimizer"]) == ["de", "jde", "sade"]
+    de = _group(table, "de")
+    assert (de.n_runs, de.n_failed, de.n_feasible) == (10, 0, 7)
+    assert de.feasible_rate == pytest.approx(0.7)
+    # Wilson 95 % interval for 7/10: (0.3968, 0.8922); scipy's binomtest agrees.
+    assert (de.feasible_ci_low, de.feasible_ci_high) == pytest.approx((0.3968, 0.8922), abs=1e-4)
+    ci = stats.binomtest(7, 10).proportion_ci(0.95, method="wilson")
+    assert (de.feasible_ci_low, de.feasible_ci_high) == pytest.approx((ci.low, ci.high))
+    # scores 1..10: median 5.5; linear quartiles 1 + 0.25*9 = 3.25 and 1 + 0.75*9 = 7.75
+    assert (de.score_median, de.score_q1, de.score_q3, de.score_iqr) == pytest.approx(
+        (5.5, 3.25, 7.75, 4.5)
+    )
+    assert de.f1_median == pytest.approx(0.055)
+    assert de.f2_median == pytest.approx(0.02)
+    assert de.evals_to_feasible_median == pytest.approx(400.0)  # median of 100..700
+    assert de.n_found_feasible == 7
+    assert de.wall_s_median == pytest.approx(5.5)
+    jde = _group(table, "jde")  # 10 completed (all feasible) + 1 killed + 1 raised
+    assert (jde.n_runs, jde.n_failed, jde.n_feasible) == (12, 2, 10)
+    assert jde.feasible_rate == pytest.approx(10 / 12)
+    assert jde.score_median == pytest.approx(-15.5)
+    sade = _group(table, "sade")  # 10 completed (5 feasible) + 1 known from failed/ only
+    assert (sade.n_runs, sade.n_failed, sade.n_feasible) == (11, 1, 5)
+    assert sade.feasible_rate == pytest.approx(5 / 11)
+    assert (sade.feasible_ci_low, sade.feasible_ci_high) == pytest.approx(wilson_interval(5, 11))
+
+
+def test_comparisons_significant_and_not(synthetic):
+    runs = load_sweeps([synthetic]).runs
+    comp = comparisons(runs, BY).set_index("optimizer")
+    assert list(comp.index) == ["jde", "sade"]
+    assert set(comp["baseline"]) == {"de / modified"}
+    jde, sade = comp.loc["jde"], comp.loc["sade"]
+    # 10 vs 10 with no overlap: exact two-sided p = 2 / C(20, 10); Holm over 2 tests: x2
+    assert jde.p == pytest.approx(2 / math.comb(20, 10))
+    assert jde.p_holm == pytest.approx(2 * jde.p)
+    assert jde.p_holm < 0.01
+    assert jde.A12 == 1.0  # every jde run scores lower (better) than every baseline run
+    assert (jde.n, jde.n_baseline) == (10, 10)  # failed runs have no score
+    assert jde.median_difference == pytest.approx(-21.0)
+    assert sade.p > 0.5 and sade.p_holm > 0.5  # identical distributions
+    assert sade.A12 == 0.5
+
+
+def test_explicit_baseline(synthetic):
+    runs = load_sweeps([synthetic]).runs
+    assert resolve_baseline(runs, BY, ["sade", "modified"]) == ("sade", "modified")
+    comp = comparisons(runs, BY, ["jde", "modified"]).set_index("optimizer")
+    assert comp.loc["de"].A12 == 0.0  # the baseline (jde) always wins
+    with pytest.raises(AnalysisInputError, match="matches no group; available: "):
+        resolve_baseline(runs, BY, ["pso", "modified"])
+    with pytest.raises(AnalysisInputError, match="one value per column"):
+        resolve_baseline(runs, BY, ["de"])
+
+
+def test_holm_and_a12_by_hand():
+    # sorted 0.005, 0.01, 0.03, 0.04 -> x4, x3, x2, x1 = 0.02, 0.03, 0.06, 0.04 -> monotone
+    adjusted = holm([0.01, 0.04, 0.03, 0.005])
+    assert adjusted == pytest.approx([0.03, 0.06, 0.06, 0.02])
+    with_nan = holm([0.02, np.nan, 0.5])
+    assert with_nan[0] == pytest.approx(0.04) and np.isnan(with_nan[1])
+    assert with_nan[2] == pytest.approx(0.5)
+    assert holm([0.6, 0.7]) == pytest.approx([1.0, 1.0])  # capped at 1
+    # pairs (1,2) (1,3) (2,3) lower, (2,2) a tie: (3 + 0.5) / 4
+    assert a12_lower_better(np.array([1.0, 2.0]), np.array([2.0, 3.0])) == 0.875
+
+
+def test_step_quantiles_across_runs():
+    grid, (low, med, high) = step_quantiles(
+        [(np.array([10, 20]), np.array([5.0, 1.0])), (np.array([10, 30]), np.array([3.0, 2.0]))],
+        (0.0, 0.5, 1.0),
+    )
+    assert grid.tolist() == [10, 20, 30]
+    assert med.tolist() == [4.0, 2.0, 1.5]  # the value of each run's last point at or before x
+    assert low.tolist() == [3.0, 1.0, 1.0] and high.tolist() == [5.0, 3.0, 2.0]
+
+
+def test_failed_jobs_are_failed_runs(synthetic):
+    data = load_sweeps([synthetic])
+    failed = data.failed.set_index("seed").sort_index()
+    assert list(failed.index) == [11, 12, 13]
+    assert list(failed["status"]) == ["incomplete", "failed", "failed"]
+    assert list(failed["optimizer"]) == ["jde", "jde", "sade"]  # from .hydra / the file name
+    assert (failed["generator"] == "modified").all()
+    assert not failed["feasible"].any() and failed["score"].isna().all()
+    assert failed.loc[11, "job"] == 30 and failed.loc[12, "job"] == 31
+    assert failed.loc[12, "error"] == "RuntimeError: boom"
+    assert failed.loc[11, "optimizer.generations"] == 3  # an overridden value, recovered
+    assert len(data.runs) == 33 and data.runs["key"].is_unique
+
+
+def test_task_writes_tables_and_figures(synthetic, tmp_path, capsys):
+    cfg = OmegaConf.create(
+        {"analyze": {"sweeps": [str(synthetic)], "by": BY, "baseline": None, "figures": True}}
+    )
+    written = analyze.run(analyze.prepare(cfg), tmp_path)
+    names = {p.name for p in written}
+    assert set(ABLATION_FILES) <= names
+    assert {
+        "convergence.png",
+        "strategy_probabilities.png",
+        "score_f1_boxes.png",
+        "ecdf_evaluations_to_feasible.png",
+    } <= names
+    table = pd.read_parquet(tmp_path / "ablation.parquet")
+    assert pd.read_csv(tmp_path / "ablation.csv").shape == table.shape == (3, table.shape[1])
+    assert table["is_baseline"].tolist() == [True, False, False]
+    text = (tmp_path / "ablation.md").read_text()
+    assert "| de *" in text and "7/10 (70%)" in text and "[0.40, 0.89]" in text
+    assert "10/12 (83%)" in text and "4.500 [3.250, 7.750]" in text
+    assert "## Best score against the baseline (de / modified)" in text
+    assert text in capsys.readouterr().out
+
+
+def test_input_errors_in_process(synthetic, tmp_path):
+    with pytest.raises(AnalysisInputError, match="does not exist"):
+        load_sweeps([tmp_path / "missing"])
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(AnalysisInputError, match="holds no sweep results"):
+        load_sweeps([tmp_path / "empty"])
+    broken = tmp_path / "broken"
+    shutil.copytree(synthetic, broken)
+    victim = sorted((broken / "results").glob("*.parquet"))[0]
+    victim.write_bytes(victim.read_bytes()[: victim.stat().st_size // 2])
+    with pytest.raises(AnalysisInputError, match=f"cannot read {victim}"):
+        load_sweeps([broken])
+    pd.read_parquet(sorted((synthetic / "results").glob("*.parquet"))[0]).drop(
+        columns=["score", "f1"]
+    ).to_parquet(victim, index=False)
+    with pytest.raises(AnalysisInputError, match=f"{victim} lacks required columns score, f1"):
+        load_sweeps([broken])
+    cfg = OmegaConf.create(
+        {
+            "analyze": {
+                "sweeps": [str(synthetic)],
+                "by": ["optimiser"],
+                "baseline": None,
+                "figures": False,
+            }
+        }
+    )
+    with pytest.raises(
+        ValueError,
+        match="unknown analyze.by column 'optimiser'; available: optimizer, generator, robot, seed",
+    ):
+        analyze.prepare(cfg)
+
+
+def test_markdown_numbers():
+    assert [analyze.fmt(v) for v in (983.7291, -1180.28, 0.0123456, 14.7251, 0.0, 1234567.0)] == [
+        "983.7",
+        "-1180",
+        "0.01235",
+        "14.73",
+        "0",
+        "1.235e+06",
+    ]
+    assert analyze.fmt(float("nan")) == "-" and analyze.fmt(7) == "7"
+    assert analyze.fmt_p(2.2e-5) == "< 1e-04" and analyze.fmt_p(0.01726) == "0.0173"
+
+
+# -- the CLI on a real sweep ---------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def real_sweep(tmp_path_factory, run_cli) -> Path:
+    """2 optimisers x 2 seeds x 10 generations, by the gaitlab command."""
+    root = tmp_path_factory.mktemp("real")
+    result = run_cli(
+        root,
+        "-m",
+        "optimizer=sade,de",
+        "generator=modified",
+        "seed=0-1",
+        "optimizer.generations=10",
+        "optimizer.pop_size=10",
+        "progress=false",
+        "hydra.sweep.dir=sweep",
+    )
+    assert result.returncode == 0, result.stderr
+    return root / "sweep"
+
+
+def test_cli_end_to_end(real_sweep, tmp_path, run_cli):
+    result = run_cli(
+        tmp_path,
+        "task=analyze",
+        f"analyze.sweeps=[{real_sweep}]",
+        "analyze.by=[optimizer,generator]",
+        "hydra.run.dir=out",
+    )
+    assert result.returncode == 0, result.stderr
+    for name in ABLATION_FILES:
+        assert (tmp_path / "out" / name).is_file(), name
+    table = pd.read_parquet(tmp_path / "out" / "ablation.parquet")
+    assert table["group"].tolist() == ["de / modified", "sade / modified"]
+    assert table["n_runs"].tolist() == [2, 2]
+    assert "## Ablation by optimizer, generator" in result.stdout
+    assert "| de *" in result.stdout
+    assert (tmp_path / "out" / "convergence.png").is_file()
+    assert (tmp_path / "out" / "strategy_probabilities.png").is_file()
+
+
+def _rows(frame: pd.DataFrame) -> pd.DataFrame:
+    frame = frame.sort_values(["optimizer", "seed"]).reset_index(drop=True)
+    return frame.astype({"evaluations_to_feasible": float})
+
+
+def test_results_read_whole_by_other_readers(real_sweep):
+    by_pandas = _rows(pd.read_parquet(real_sweep / "results"))
+    by_arrow = _rows(ds.dataset(real_sweep / "results").to_table().to_pandas())
+    assert len(by_pandas) == 4
+    pd.testing.assert_frame_equal(by_pandas, by_arrow)
+    ours = load_sweeps([real_sweep]).runs
+    assert sorted(ours["config_hash"]) == sorted(by_pandas["config_hash"])
+
+
+def test_results_read_by_duckdb(real_sweep):
+    duckdb = pytest.importorskip("duckdb")
+    frame = duckdb.sql(f"select * from read_parquet('{real_sweep / 'results' / '*.parquet'}')").df()
+    assert sorted(frame["config_hash"]) == sorted(
+        pd.read_parquet(real_sweep / "results")["config_hash"]
+    )
+
+
+def test_results_read_by_polars(real_sweep):
+    polars = pytest.importorskip("polars")
+    frame = polars.read_parquet(real_sweep / "results" / "*.parquet").to_pandas()
+    assert sorted(frame["config_hash"]) == sorted(
+        pd.read_parquet(real_sweep / "results")["config_hash"]
+    )
+
+
+# -- bad input: one line, non-zero exit, nothing written -----------------------------------
+
+
+def _bad_sweep(root: Path, synthetic: Path, damage: str) -> Path:
+    sweep = root / "sweep"
+    shutil.copytree(synthetic, sweep)
+    victim = sorted((sweep / "results").glob("*.parquet"))[0]
+    if damage == "truncated":
+        victim.write_bytes(victim.read_bytes()[:100])
+    elif damage == "columns":
+        pd.read_parquet(victim).drop(columns=["feasible"]).to_parquet(victim, index=False)
+    return sweep
+
+
+BAD_INPUT = {
+    "missing directory": ("analyze.sweeps=[no_such_dir]", "does not exist"),
+    "empty directory": ("analyze.sweeps=[empty]", "holds no sweep results"),
+    "truncated parquet": ("analyze.sweeps=[sweep]", "not a readable Parquet file"),
+    "missing columns": ("analyze.sweeps=[sweep]", "lacks required column feasible"),
+    "unknown by column": (
+        "analyze.sweeps=[sweep] analyze.by=[optimizer,colour]",
+        "unknown analyze.by column 'colour'; available: optimizer",
+    ),
+    "unknown baseline": (
+        "analyze.sweeps=[sweep] analyze.baseline=[pso,modified]",
+        "matches no group",
+    ),
+    "no sweeps": ("analyze.sweeps=[]", "analyze.sweeps is empty"),
+}
+
+
+@pytest.fixture(scope="module")
+def bad_runs(synthetic, tmp_path_factory):
+    """Every bad-input case launched at once (each in its own working directory)."""
+    import os
+
+    env = dict(os.environ, MPLBACKEND="Agg")
+    env.pop("HYDRA_FULL_ERROR", None)
+    launched = {}
+    for name, (args, _) in BAD_INPUT.items():
+        root = tmp_path_factory.mktemp("bad")
+        if name == "empty directory":
+            (root / "empty").mkdir()
+        elif "sweep" in args:
+            _bad_sweep(
+                root,
+                synthetic,
+                {"truncated parquet": "truncated", "missing columns": "columns"}.get(name, ""),
+            )
+        process = subprocess.Popen(
+            [sys.executable, "-m", "gaitlab.cli", "task=analyze", *args.split()],
+            cwd=root,
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        launched[name] = (root, process)
+    done = {}
+    for name, (root, process) in launched.items():
+        stdout, stderr = process.communicate(timeout=120)
+        done[name] = (root, process.returncode, stdout, stderr)
+    return done
+
+
+@pytest.mark.parametrize("case", list(BAD_INPUT))
+def test_bad_input_is_one_line(bad_runs, case):
+    root, code, _, stderr = bad_runs[case]
+    lines = stderr.strip().splitlines()
+    assert code != 0
+    assert len(lines) == 1, stderr
+    assert lines[0].startswith("gaitlab: error: ")
+    assert BAD_INPUT[case][1] in lines[0]
+    assert "Traceback" not in stderr
+    assert not (root / "outputs").exists()
+    assert not [p for name in ABLATION_FILES for p in root.rglob(name)]
