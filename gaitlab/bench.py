@@ -62,8 +62,10 @@ def bench_objective() -> None:
 def bench_sade() -> None:
     """A paper-scale SaDE run (30 x 200) and the optimiser's overhead per generation."""
     print("\n## SaDE, 30 x 200 on the modified generator")
-    print("| dt (s) | wall time of the run (s) | evaluation per generation (ms) "
-          "| optimiser per generation (ms) | optimiser share |")
+    print(
+        "| dt (s) | wall time of the run (s) | evaluation per generation (ms) "
+        "| optimiser per generation (ms) | optimiser share |"
+    )
     print("|---|---|---|---|---|")
     for dt in (0.01, 0.001):
         objective = PaperObjective(robot(), ModifiedCPG(), dt=dt)
@@ -71,7 +73,7 @@ def bench_sade() -> None:
         SaDE().minimize(objective, objective.lower, objective.upper, seed=0)
         wall = time.perf_counter() - start
         X = np.random.default_rng(1).uniform(-1, 1, (30, 11))
-        eval_ms = 1e3 / rate(lambda objective=objective: objective(X))
+        eval_ms = 1e3 / rate(lambda objective=objective, X=X: objective(X))
         opt = SaDE()
         opt.start(objective.lower, objective.upper, np.random.default_rng(0))
         scores = np.random.default_rng(2).normal(size=30)
@@ -96,23 +98,39 @@ def scipy_baseline(generator: str, seeds: range) -> pd.DataFrame:
         init = np.random.default_rng(seed).uniform(-1, 1, (30, 11))
         start = time.perf_counter()
         result = differential_evolution(
-            lambda x: objective(np.atleast_2d(x.T)), bounds, maxiter=200, init=init,
-            polish=False, seed=seed, vectorized=True, updating="deferred", tol=0,
+            lambda x: objective(np.atleast_2d(x.T)),
+            bounds,
+            maxiter=200,
+            init=init,
+            polish=False,
+            seed=seed,
+            vectorized=True,
+            updating="deferred",
+            tol=0,
         )
         terms = objective.evaluate(result.x[None])
-        rows.append({
-            "optimizer": "scipy_de", "generator": generator, "seed": seed,
-            "score": float(terms["score"][0]), "f1": float(terms["f1"][0]),
-            "f2": float(terms["f2"][0]), "feasible": bool(terms["feasible"][0]),
-            "evaluations": int(result.nfev), "wall_s": time.perf_counter() - start,
-        })
+        rows.append(
+            {
+                "optimizer": "scipy_de",
+                "generator": generator,
+                "seed": seed,
+                "score": float(terms["score"][0]),
+                "f1": float(terms["f1"][0]),
+                "f2": float(terms["f2"][0]),
+                "feasible": bool(terms["feasible"][0]),
+                "evaluations": int(result.nfev),
+                "wall_s": time.perf_counter() - start,
+            }
+        )
     return pd.DataFrame(rows)
 
 
 def ablation_table(results: pd.DataFrame) -> str:
     """Feasible count, median and IQR of the best score, median f1 and f2 per group."""
-    lines = ["| optimizer | generator | feasible | median score | IQR | median f1 | median f2 |",
-             "|---|---|---|---|---|---|---|"]
+    lines = [
+        "| optimizer | generator | feasible | median score | IQR | median f1 | median f2 |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for (opt, gen), g in results.groupby(["optimizer", "generator"]):
         q1, q3 = g.score.quantile([0.25, 0.75])
         lines.append(
@@ -125,19 +143,29 @@ def ablation_table(results: pd.DataFrame) -> str:
 def gaitlab_cli(*args: str, cwd: Path) -> float:
     """Run the gaitlab CLI; return its wall time."""
     start = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "gaitlab.cli", *args], cwd=cwd, check=True,
-                   stdout=subprocess.DEVNULL)
+    subprocess.run(
+        [sys.executable, "-m", "gaitlab.cli", *args], cwd=cwd, check=True, stdout=subprocess.DEVNULL
+    )
     return time.perf_counter() - start
 
 
 def bench_grid(work: Path) -> Path:
     """The 3 x 2 x 10 grid with the joblib launcher, its table and the scipy baseline."""
     sweep = work / "grid"
-    wall = gaitlab_cli("-m", "optimizer=sade,de,jde", "generator=original,modified",
-                       "seed=0-9", "hydra/launcher=joblib", "progress=false",
-                       f"hydra.sweep.dir={sweep}", cwd=work)
-    print(f"\n## ablation grid: 60 jobs (30 x 200 each), joblib launcher, {os.cpu_count()} "
-          f"cores: {wall:.1f} s")
+    wall = gaitlab_cli(
+        "-m",
+        "optimizer=sade,de,jde",
+        "generator=original,modified",
+        "seed=0-9",
+        "hydra/launcher=joblib",
+        "progress=false",
+        f"hydra.sweep.dir={sweep}",
+        cwd=work,
+    )
+    print(
+        f"\n## ablation grid: 60 jobs (30 x 200 each), joblib launcher, {os.cpu_count()} "
+        f"cores: {wall:.1f} s"
+    )
     results = pd.read_parquet(sweep / "results")
     baseline = pd.concat([scipy_baseline(g, range(10)) for g in ("original", "modified")])
     print(ablation_table(pd.concat([results, baseline], ignore_index=True)))
@@ -148,8 +176,10 @@ def bench_step_lengths(work: Path) -> None:
     """task=step_lengths at the paper's budget against one paper-scale optimisation."""
     one = gaitlab_cli("progress=false", cwd=work)
     lengths = gaitlab_cli("task=step_lengths", cwd=work)
-    print(f"\n## step_lengths (4 R searches, 30 x 200 each): {lengths:.1f} s; one optimisation "
-          f"run: {one:.1f} s (whole CLI process each); ratio {lengths / one:.1f}")
+    print(
+        f"\n## step_lengths (4 R searches, 30 x 200 each): {lengths:.1f} s; one optimisation "
+        f"run: {one:.1f} s (whole CLI process each); ratio {lengths / one:.1f}"
+    )
 
 
 def bench_analyze(work: Path, sweep: Path) -> None:

@@ -55,8 +55,20 @@ def expand_ranges(args: list[str]) -> list[str]:
     return out
 
 
-FLAGS_WITH_VALUE = ("-cn", "--config-name", "-cp", "--config-path", "-cd", "--config-dir",
-                    "-c", "--cfg", "-p", "--package", "--info", "--experimental-rerun")
+FLAGS_WITH_VALUE = (
+    "-cn",
+    "--config-name",
+    "-cp",
+    "--config-path",
+    "-cd",
+    "--config-dir",
+    "-c",
+    "--cfg",
+    "-p",
+    "--package",
+    "--info",
+    "--experimental-rerun",
+)
 
 
 def _split(args: list[str]) -> tuple[list[str], list[str]]:

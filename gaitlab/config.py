@@ -21,6 +21,7 @@ from hydra.core.config_store import ConfigStore
 
 from gaitlab.registry import Registry, generators, mappers, optimizers
 from gaitlab.tasks.analyze import AnalyzeConfig
+from gaitlab.tasks.mappers import MappersConfig
 from gaitlab.tasks.step_lengths import StepLengthsConfig
 from gaitlab.tasks.walk import WalkConfig
 
@@ -114,4 +115,5 @@ class GaitlabConfig:
     mapper: Any = None
     step_lengths: StepLengthsConfig = dataclasses.field(default_factory=StepLengthsConfig)
     walk: WalkConfig = dataclasses.field(default_factory=WalkConfig)
+    mappers: MappersConfig = dataclasses.field(default_factory=MappersConfig)
     analyze: AnalyzeConfig = dataclasses.field(default_factory=AnalyzeConfig)

@@ -58,14 +58,15 @@ def simulate(
     traj = generator.trajectories(X, t, R)
     right, left = traj.leg("right"), traj.leg("left")
     pick = {
-        k: (np.where(support_right, getattr(right, k), getattr(left, k)),
-            np.where(support_right, getattr(left, k), getattr(right, k)))
+        k: (
+            np.where(support_right, getattr(right, k), getattr(left, k)),
+            np.where(support_right, getattr(left, k), getattr(right, k)),
+        )
         for k in vars(right)
     }
     support = type(right)(**{k: v[0] for k, v in pick.items()})
     swing = type(right)(**{k: v[1] for k, v in pick.items()})
-    return CycleSimulation(traj, robot.kinematics(*robot.directions(support, swing)),
-                           support_right)
+    return CycleSimulation(traj, robot.kinematics(*robot.directions(support, swing)), support_right)
 
 
 class PaperObjective:
@@ -118,7 +119,15 @@ class PaperObjective:
         foot_length: float = 0.122,
         fitness_weights: tuple[float, ...] = (1000.0, 500.0),
         constraint_weights: tuple[float, ...] = (
-            2500.0, 285.0, 265.0, 100.0, 2200.0, 12000.0, 300.0, 960.0, 25000.0,
+            2500.0,
+            285.0,
+            265.0,
+            100.0,
+            2200.0,
+            12000.0,
+            300.0,
+            960.0,
+            25000.0,
         ),
         offset: float = -1200.0,
         feasibility_tolerance: float = 1e-9,
@@ -183,8 +192,9 @@ class PaperObjective:
         """The regular samples of one whole cycle, [t0, t6) every dt."""
         return self.dt * np.arange(int(round(self.generator.period / self.dt)))
 
-    def simulate(self, X: np.ndarray, R: np.ndarray | RProfile | None = None,
-                 t: np.ndarray | None = None) -> CycleSimulation:
+    def simulate(
+        self, X: np.ndarray, R: np.ndarray | RProfile | None = None, t: np.ndarray | None = None
+    ) -> CycleSimulation:
         """Both legs over the whole cycle (default ``cycle_times``), support switching at
         t2 and t5."""
         t = self.cycle_times() if t is None else np.asarray(t, dtype=float)

@@ -19,12 +19,34 @@ Every Parquet file and its columns (units in brackets):
     best_feasible (the best score so far among feasible gaits, null before one), and the
     optimiser's own columns: p1..p4, CR1..CR4, F1..F4 for SaDE (null for others),
     F_mean, CR_mean for jDE.
-``step_lengths.parquet`` (task=step_lengths, Table 4)
-    desired_step_length [m], R_hs_support, R_ks_support, R_hs_swing, R_ks_swing,
-    step_length [m], max_swing_height [m], swing_height_lower [m], score, feasible, and
-    every term.
-``walk.parquet`` (task=walk): the trajectory columns plus step (index), commanded_step [m]
-    and achieved_step [m] of the step in progress.
+``step_lengths.parquet`` (task=step_lengths, Table 4: one row per desired step length,
+longest first, including the fixed rows 0.05 m -> R all 1 and 0 m -> R all 0)
+    desired_step_length [m], R_hs_support, R_ks_support, R_hs_swing, R_ks_swing, score and
+    every term as in evaluation (step_length [m] is the achieved step), swing_height_lower,
+    swing_height_upper [m] (S7's band: Table 3), searched (False for the fixed rows),
+    evaluations, evaluations_to_feasible (null if never or not searched), wall_s [s],
+    generator, optimizer (null for the fixed rows), seed, base (the base gait's source: a
+    file, "params" or "paper"), x1..x11 (the base gait). ``mapper.json`` beside it is the
+    configured mapper fitted on this table.
+``walk.parquet`` (task=walk, one row per time sample of the walk)
+    the trajectory columns (zmp_y from the current support foot's centre, swing_foot_y/z
+    from its sole), plus step (index of the step in progress; 0 is the initial phase
+    [0, t2]), commanded_step [m] and achieved_step [m] of that step, support_foot_world_y,
+    swing_foot_world_y, zmp_world_y, hip_world_y [m] (forward from the initial support
+    sole), R_rhs, R_rks, R_lhs, R_lks (the R factor of each scaled joint at that instant).
+``walk_steps.parquet`` (task=walk, one row per step)
+    step, support ("right"/"left"), start, end [s] (the landings around it), commanded_step
+    [m], R_hs_support, R_ks_support, R_hs_swing, R_ks_swing (the mapper's row), achieved_step,
+    step_error (achieved - commanded), landing_height (swing foot at the landing),
+    max_swing_height, min_clearance (lowest swing-foot height strictly inside the step),
+    swing_height_lower (Table 3; null outside 0..0.05 m) [m], lifted, premature_landing
+    (see gaitlab.walking.premature_landing), zmp_min, zmp_max, max_abs_zmp [m].
+``mappers.parquet`` (task=mappers, one row per mapper and commanded step)
+    mapper, commanded_step [m], R_hs_support, R_ks_support, R_hs_swing, R_ks_swing (its
+    prediction), score and every term as in evaluation (objective with S6's target = the
+    commanded step and Table 3's band), step_error [m] (achieved - commanded),
+    swing_height_lower, swing_height_upper [m], in_band, landing_height [m] (|height| of the
+    swing foot at the landing).
 """
 
 from __future__ import annotations
@@ -38,7 +60,13 @@ from gaitlab.objective import MEASURES, TERMS, CycleSimulation
 PARAM_COLUMNS = tuple(f"x{k}" for k in range(1, 12))
 R_COLUMNS = tuple(f"R_{name}" for name in R_FACTORS)
 TERM_COLUMNS = ("score", *TERMS, *MEASURES)
-SAdE_HISTORY = tuple(f"{k}{j}" for k in ("p", "CR", "F") for j in range(1, 5))
+#: Optimiser-specific history columns, present (null where unused) in every history file so
+#: that a sweep's history/ directory reads as one dataset.
+OPTIMIZER_HISTORY = (
+    *(f"{k}{j}" for k in ("p", "CR", "F") for j in range(1, 5)),
+    "F_mean",
+    "CR_mean",
+)
 
 
 def terms_row(terms: dict[str, np.ndarray], index: int = 0) -> dict[str, object]:
@@ -72,9 +100,9 @@ def trajectory_frame(sim: CycleSimulation, index: int = 0) -> pd.DataFrame:
 
 
 def history_frame(history: list[dict[str, object]]) -> pd.DataFrame:
-    """Per-generation records; SaDE's strategy columns are always present (null elsewhere)."""
+    """Per-generation records; the optimisers' own columns are always present (null elsewhere)."""
     frame = pd.DataFrame(history)
-    for column in SAdE_HISTORY:
+    for column in OPTIMIZER_HISTORY:
         if column not in frame:
             frame[column] = np.nan
     return frame

@@ -115,8 +115,9 @@ class PlanarBiped:
         self._e = (self._mass * self._height) @ self._A  # sum_i m_i h_i a_i
 
     def _validate(self) -> None:
-        order = [SEGMENTS.index(link.segment) if link.segment in SEGMENTS else -1
-                 for link in self.links]
+        order = [
+            SEGMENTS.index(link.segment) if link.segment in SEGMENTS else -1 for link in self.links
+        ]
         if -1 in order:
             bad = next(link for link in self.links if link.segment not in SEGMENTS)
             raise ValueError(
@@ -185,14 +186,16 @@ class PlanarBiped:
             else:  # pelvis: both legs' pelvis links coincide in the sagittal plane
                 add((l_shank, l_thigh, 0, 0), h_foot + s, 2 * link.mass)
         trunk_base = h_foot + self.segment_length("pelvis")
-        add((l_shank, l_thigh, 0, 0), trunk_base + self.trunk_com * self.trunk_length,
-            self.trunk_mass)
+        add(
+            (l_shank, l_thigh, 0, 0),
+            trunk_base + self.trunk_com * self.trunk_length,
+            self.trunk_mass,
+        )
         return np.array(rows, dtype=float), np.array(heights), np.array(masses)
 
     # -- kinematics and ZMP ----------------------------------------------------------------
 
-    def kinematics(self, angles: np.ndarray, rates: np.ndarray, accels: np.ndarray
-                   ) -> Kinematics:
+    def kinematics(self, angles: np.ndarray, rates: np.ndarray, accels: np.ndarray) -> Kinematics:
         """Positions, velocities and ZMP_y (eq. 1) for a batch, relative to the support sole.
 
         ``angles``, ``rates`` and ``accels`` have shape (4, P, T): the absolute angles of the
@@ -243,12 +246,19 @@ class PlanarBiped:
             swing_vz=swing_vz,
         )
 
-    def directions(self, support: LegAngles, swing: LegAngles
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def directions(
+        self, support: LegAngles, swing: LegAngles
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Stack two legs' angles into the (4, P, T) direction arrays of ``kinematics``."""
         return tuple(
-            np.stack([getattr(support, "shank" + d), getattr(support, "thigh" + d),
-                      getattr(swing, "thigh" + d), getattr(swing, "shank" + d)])
+            np.stack(
+                [
+                    getattr(support, "shank" + d),
+                    getattr(support, "thigh" + d),
+                    getattr(swing, "thigh" + d),
+                    getattr(swing, "shank" + d),
+                ]
+            )
             for d in ("", "_d", "_dd")
         )
 

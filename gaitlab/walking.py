@@ -56,9 +56,7 @@ def swing_height_lower(step_length: Any) -> np.ndarray | float:
     lo, hi = points[0, 0], points[-1, 0]
     if not np.all(np.isfinite(x)) or np.any((x < lo - 1e-12) | (x > hi + 1e-12)):
         bad = x[~(np.isfinite(x) & (x >= lo - 1e-12) & (x <= hi + 1e-12))].ravel()[0]
-        raise ValueError(
-            f"step length {bad:.6g} m is outside Table 3's range [{lo:g}, {hi:g}] m"
-        )
+        raise ValueError(f"step length {bad:.6g} m is outside Table 3's range [{lo:g}, {hi:g}] m")
     out = np.interp(x, points[:, 0], points[:, 1])
     return float(out) if out.ndim == 0 else out
 
@@ -241,8 +239,10 @@ def walk_samples(generator: Generator, dt: float) -> tuple[int, int]:
     """Samples of the initial phase [0, t2] and of one step; ValueError unless dt divides both."""
     if not (np.isfinite(dt) and dt > 0):
         raise ValueError(f"dt must be a positive number of seconds, got {dt}")
-    return (_samples(generator.t2, dt, "t2"),
-            _samples(0.5 * generator.period, dt, "the step duration"))
+    return (
+        _samples(generator.t2, dt, "t2"),
+        _samples(0.5 * generator.period, dt, "the step duration"),
+    )
 
 
 def premature_landing(
@@ -380,9 +380,9 @@ def simulate_walk(
     cols = np.arange(n_samples)
     thigh = traj.theta[hip_idx, 0, cols]
     shank = thigh + traj.theta[knee_idx, 0, cols]
-    hip_y = robot.segment_length("shank") * np.sin(shank) + robot.segment_length(
-        "thigh"
-    ) * np.sin(thigh)
+    hip_y = robot.segment_length("shank") * np.sin(shank) + robot.segment_length("thigh") * np.sin(
+        thigh
+    )
 
     records = []
     for j in range(n):
@@ -455,10 +455,11 @@ def world_link_positions(
     def angles(thigh: np.ndarray, shank: np.ndarray) -> LegAngles:
         return LegAngles(thigh[None, :], zero, zero, shank[None, :], zero, zero)
 
-    support = angles(np.where(support_right, r_thigh, l_thigh),
-                     np.where(support_right, r_shank, l_shank))
-    swing = angles(np.where(support_right, l_thigh, r_thigh),
-                   np.where(support_right, l_shank, r_shank))
-    offset = np.stack([np.asarray(support_world_y, dtype=float),
-                       np.zeros(theta.shape[1])], axis=-1)
+    support = angles(
+        np.where(support_right, r_thigh, l_thigh), np.where(support_right, r_shank, l_shank)
+    )
+    swing = angles(
+        np.where(support_right, l_thigh, r_thigh), np.where(support_right, l_shank, r_shank)
+    )
+    offset = np.stack([np.asarray(support_world_y, dtype=float), np.zeros(theta.shape[1])], axis=-1)
     return {k: v[0] + offset for k, v in robot.link_positions(support, swing).items()}

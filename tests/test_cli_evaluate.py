@@ -14,14 +14,32 @@ from gaitlab.generators import ModifiedCPG
 
 JOINTS = ("rhs", "rks", "ras", "lhs", "lks", "las")
 EVALUATION_COLUMNS = [
-    "generator", "robot", "dt", "score", "f1", "f2", *(f"S{k}" for k in range(1, 10)),
-    "step_length", "max_swing_height", "zmp_min", "zmp_max", "feasible",
+    "generator",
+    "robot",
+    "dt",
+    "score",
+    "f1",
+    "f2",
+    *(f"S{k}" for k in range(1, 10)),
+    "step_length",
+    "max_swing_height",
+    "zmp_min",
+    "zmp_max",
+    "feasible",
     *(f"x{k}" for k in range(1, 12)),
-    "R_hs_support", "R_ks_support", "R_hs_swing", "R_ks_swing",
+    "R_hs_support",
+    "R_ks_support",
+    "R_hs_swing",
+    "R_ks_swing",
 ]
 TRAJECTORY_COLUMNS = [
-    "t", *(f"{q}_{j}" for j in JOINTS for q in ("theta", "omega", "alpha")),
-    "zmp_y", "swing_foot_y", "swing_foot_z", "trunk_vy", "support",
+    "t",
+    *(f"{q}_{j}" for j in JOINTS for q in ("theta", "omega", "alpha")),
+    "zmp_y",
+    "swing_foot_y",
+    "swing_foot_z",
+    "trunk_vy",
+    "support",
 ]
 PAPER_VECTOR = "[" + ",".join(repr(v) for v in ModifiedCPG.paper_params) + "]"
 
@@ -30,8 +48,10 @@ def outputs(cwd: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
     """evaluation.parquet and trajectory.parquet of the single run in ``cwd``."""
     runs = sorted((cwd / "outputs" / "evaluate").iterdir())
     assert len(runs) == 1, runs
-    return (pd.read_parquet(runs[0] / "evaluation.parquet"),
-            pd.read_parquet(runs[0] / "trajectory.parquet"))
+    return (
+        pd.read_parquet(runs[0] / "evaluation.parquet"),
+        pd.read_parquet(runs[0] / "trajectory.parquet"),
+    )
 
 
 def succeed(run_cli, cwd: Path, *args: str):
@@ -62,11 +82,13 @@ def check_run(run, dt: float) -> None:
     assert row["score"] == pytest.approx(-1163.5, abs=2.0)
     assert row["step_length"] == pytest.approx(0.050, abs=0.001)
     assert bool(row["feasible"])
-    np.testing.assert_array_equal(row[[f"x{k}" for k in range(1, 12)]].to_numpy(float),
-                                  ModifiedCPG.paper_params)
+    np.testing.assert_array_equal(
+        row[[f"x{k}" for k in range(1, 12)]].to_numpy(float), ModifiedCPG.paper_params
+    )
     np.testing.assert_array_equal(
         row[["R_hs_support", "R_ks_support", "R_hs_swing", "R_ks_swing"]].to_numpy(float),
-        [1.0, 1.0, 1.0, 1.0])
+        [1.0, 1.0, 1.0, 1.0],
+    )
     # the printed table carries the score
     match = re.search(r"^\s*score\s+(\S+)", proc.stdout, re.MULTILINE)
     assert match, proc.stdout
@@ -106,16 +128,14 @@ def test_evaluate_original(run_cli, tmp_path, default_run):
 
 
 def test_explicit_paper_vector_equals_default(run_cli, tmp_path, default_run):
-    _, evaluation, trajectory = succeed(run_cli, tmp_path, f"params={PAPER_VECTOR}",
-                                        "R=[1,1,1,1]")
+    _, evaluation, trajectory = succeed(run_cli, tmp_path, f"params={PAPER_VECTOR}", "R=[1,1,1,1]")
     pd.testing.assert_frame_equal(evaluation, default_run[1])
     pd.testing.assert_frame_equal(trajectory, default_run[2])
 
 
 BAD_INPUTS = {
     "params_length": (["params=[0.1,0.2,0.3]"], ["params", "3"]),
-    "params_not_a_number": (["params=" + PAPER_VECTOR.replace("0.0619", "abc")],
-                            ["params", "abc"]),
+    "params_not_a_number": (["params=" + PAPER_VECTOR.replace("0.0619", "abc")], ["params", "abc"]),
     "params_nan": (["params=" + PAPER_VECTOR.replace("0.0619", "nan")], ["params", "nan"]),
     "unknown_generator": (["generator=nosuchgen"], ["generator", "nosuchgen", "modified"]),
     "unknown_robot": (["robot=nosuchrobot"], ["robot", "nosuchrobot", "kondo_khr3hv"]),
@@ -136,8 +156,9 @@ def test_bad_input_is_one_line_error(run_cli, tmp_path, case):
     for word in words:
         assert word in lines[0], (word, lines[0])
     out = tmp_path / "outputs"
-    assert not out.exists() or not [p for p in out.rglob("*") if p.is_file()], \
-        sorted(out.rglob("*"))
+    assert not out.exists() or not [p for p in out.rglob("*") if p.is_file()], sorted(
+        out.rglob("*")
+    )
 
 
 def test_list(run_cli, tmp_path):

@@ -31,8 +31,7 @@ RHS, RKS, RAS, LHS, LKS, LAS = range(6)
 
 # Piece boundaries of the modified generator: hip switches, landings (knee phase wrap and
 # start of each R transition) and the ends of the R transitions.
-MODIFIED_BOUNDARIES = (T3, T6, 0.0, T2, T5, T2 + TRANSITION, T5 + TRANSITION,
-                       T5 - T6 + TRANSITION)
+MODIFIED_BOUNDARIES = (T3, T6, 0.0, T2, T5, T2 + TRANSITION, T5 + TRANSITION, T5 - T6 + TRANSITION)
 # Where the original generator's pieces meet: hip switches and both ends of each knee lock.
 ORIGINAL_BOUNDARIES = (0.0, T1, T2, T3, T4, T5, T6)
 
@@ -96,8 +95,9 @@ def _sides(generator, X, t, R=None, eps=1e-9):
 def _scales(generator, X, R=None):
     """Per joint and candidate: max |theta|, |omega|, |alpha| over a cycle, shape (3, 6, P, 1)."""
     traj = generator.trajectories(X, np.linspace(0.0, 2.0, 4001), R)
-    return np.stack([np.abs(q).max(axis=-1, keepdims=True)
-                     for q in (traj.theta, traj.omega, traj.alpha)])
+    return np.stack(
+        [np.abs(q).max(axis=-1, keepdims=True) for q in (traj.theta, traj.omega, traj.alpha)]
+    )
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -162,10 +162,8 @@ def test_original_velocity_jumps_where_the_paper_says(seed):
         assert np.all(jump[LKS, :, at[b]] <= 1e-6 * (1 + scales[1, LKS]))
     # the knee is locked at ck: constant, zero velocity, inside its lock phase
     inside = generator.trajectories(X, np.array([0.3, 0.5, 1.3, 1.5]))
-    np.testing.assert_allclose(inside.theta[LKS, :, :2], np.repeat(X[:, 10:11], 2, 1),
-                               atol=1e-12)
-    np.testing.assert_allclose(inside.theta[RKS, :, 2:], np.repeat(X[:, 10:11], 2, 1),
-                               atol=1e-12)
+    np.testing.assert_allclose(inside.theta[LKS, :, :2], np.repeat(X[:, 10:11], 2, 1), atol=1e-12)
+    np.testing.assert_allclose(inside.theta[RKS, :, 2:], np.repeat(X[:, 10:11], 2, 1), atol=1e-12)
     assert np.all(inside.omega[LKS, :, :2] == 0) and np.all(inside.omega[RKS, :, 2:] == 0)
 
 
@@ -175,9 +173,7 @@ def test_original_velocity_jumps_where_the_paper_says(seed):
 def _smooth_times(boundaries, n=400, margin=1e-4):
     """Times over a cycle that stay ``margin`` away from every boundary (mod the period)."""
     t = np.linspace(0.0, 2.0, n, endpoint=False) + 0.001234
-    dist = np.min(
-        [np.abs((t - b + 1.0) % 2.0 - 1.0) for b in boundaries], axis=0
-    )
+    dist = np.min([np.abs((t - b + 1.0) % 2.0 - 1.0) for b in boundaries], axis=0)
     return t[dist > margin]
 
 
@@ -195,8 +191,10 @@ def test_closed_form_derivatives_match_finite_differences(kind, with_R):
     scales = _scales(generator, X, R)
     d_theta = (plus.theta - minus.theta) / (2 * h)
     d_omega = (plus.omega - minus.omega) / (2 * h)
-    for name, fd, exact, scale in (("omega", d_theta, mid.omega, scales[1]),
-                                   ("alpha", d_omega, mid.alpha, scales[2])):
+    for name, fd, exact, scale in (
+        ("omega", d_theta, mid.omega, scales[1]),
+        ("alpha", d_omega, mid.alpha, scales[2]),
+    ):
         error = np.abs(fd - exact)
         assert np.all(error <= 1e-6 * (1 + scale)), (
             f"{name}: finite difference off by {error.max():.3g} (scale {scale.max():.3g})"
@@ -216,23 +214,29 @@ def link_masses_positions(robot, sup_thigh, sup_shank, sw_thigh, sw_shank):
     lengths = defaultdict(float)
     for link in robot.links:
         lengths[link.segment] += link.length
-    h_foot, l_shank, l_thigh, l_pelvis = (lengths[s] for s in ("foot", "shank", "thigh",
-                                                                "pelvis"))
+    h_foot, l_shank, l_thigh, l_pelvis = (lengths[s] for s in ("foot", "shank", "thigh", "pelvis"))
     zero = np.zeros_like(sup_thigh)
     # Positive angles turn a segment backward: going up it points along (sin psi, cos psi).
     ankle = (zero, zero + h_foot)
     knee = (ankle[0] + l_shank * np.sin(sup_shank), ankle[1] + l_shank * np.cos(sup_shank))
     hip = (knee[0] + l_thigh * np.sin(sup_thigh), knee[1] + l_thigh * np.cos(sup_thigh))
     sw_knee = (hip[0] - l_thigh * np.sin(sw_thigh), hip[1] - l_thigh * np.cos(sw_thigh))
-    sw_ankle = (sw_knee[0] - l_shank * np.sin(sw_shank),
-                sw_knee[1] - l_shank * np.cos(sw_shank))
+    sw_ankle = (sw_knee[0] - l_shank * np.sin(sw_shank), sw_knee[1] - l_shank * np.cos(sw_shank))
     sw_sole = (sw_ankle[0], sw_ankle[1] - h_foot)
     # Each segment's lower end and direction; foot and pelvis stay vertical.
     legs = (
-        {"foot": ((zero, zero), zero), "shank": (ankle, sup_shank),
-         "thigh": (knee, sup_thigh), "pelvis": (hip, zero)},
-        {"foot": (sw_sole, zero), "shank": (sw_ankle, sw_shank),
-         "thigh": (sw_knee, sw_thigh), "pelvis": (hip, zero)},
+        {
+            "foot": ((zero, zero), zero),
+            "shank": (ankle, sup_shank),
+            "thigh": (knee, sup_thigh),
+            "pelvis": (hip, zero),
+        },
+        {
+            "foot": (sw_sole, zero),
+            "shank": (sw_ankle, sw_shank),
+            "thigh": (sw_knee, sw_thigh),
+            "pelvis": (hip, zero),
+        },
     )
     masses, ys, zs = [], [], []
     for segments in legs:
@@ -289,8 +293,10 @@ def test_kinematics_velocities_match_finite_differences(robot, paper_modified, w
     _, _, _, pts = link_masses_positions(robot, *right_support_angles(generator, X, t, R))
     np.testing.assert_allclose(kin.swing_y, pts["swing_sole"][0], atol=1e-12)
     np.testing.assert_allclose(kin.swing_z, pts["swing_sole"][1], atol=1e-12)
-    hip_y = [link_masses_positions(robot, *right_support_angles(generator, X, s, R))[3]["hip"][0]
-             for s in (t + h, t - h)]
+    hip_y = [
+        link_masses_positions(robot, *right_support_angles(generator, X, s, R))[3]["hip"][0]
+        for s in (t + h, t - h)
+    ]
     np.testing.assert_allclose((hip_y[0] - hip_y[1]) / (2 * h), kin.trunk_vy, atol=1e-7)
 
 
@@ -359,16 +365,19 @@ def full_cycle_terms(objective, X, R):
     height = kin.swing_z
     max_height = height.max(axis=1)
     in_band = (max_height >= objective.swing_height_lower) & (
-        max_height <= objective.swing_height_upper)
-    out["S7"] = np.where(in_band, 0.0,
-                         np.abs(objective.swing_height_desired - height).sum(axis=1))
+        max_height <= objective.swing_height_upper
+    )
+    out["S7"] = np.where(in_band, 0.0, np.abs(objective.swing_height_desired - height).sum(axis=1))
     out["S8"] = np.maximum(0.0 - height, 0).sum(axis=1)
     out["S9"] = np.abs(height[:, landings]).sum(axis=1)
     out["max_swing_height"] = max_height
     out["zmp_min"], out["zmp_max"] = kin.zmp_y.min(axis=1), kin.zmp_y.max(axis=1)
     S = np.stack([out[f"S{k}"] for k in range(1, 10)])
-    out["score"] = (objective.offset + objective.fitness_weights @ np.stack([out["f1"], out["f2"]])
-                    + objective.constraint_weights @ S)
+    out["score"] = (
+        objective.offset
+        + objective.fitness_weights @ np.stack([out["f1"], out["f2"]])
+        + objective.constraint_weights @ S
+    )
     return out
 
 
@@ -402,11 +411,23 @@ def test_batched_equals_one_at_a_time(robot, paper_modified, kind, dt):
         batch = objective.evaluate(X, R_arg)
         for i in range(len(X)):
             one = objective.evaluate(X[i], None if R_arg is None else R_arg[i])
-            for key in ("score", *TERMS, "step_length", "max_swing_height", "zmp_min",
-                        "zmp_max", "feasible"):
+            for key in (
+                "score",
+                *TERMS,
+                "step_length",
+                "max_swing_height",
+                "zmp_min",
+                "zmp_max",
+                "feasible",
+            ):
                 assert one[key].shape == (1,)
-                np.testing.assert_allclose(batch[key][i], one[key][0], rtol=1e-12, atol=1e-14,
-                                           err_msg=f"{key}, candidate {i}")
+                np.testing.assert_allclose(
+                    batch[key][i],
+                    one[key][0],
+                    rtol=1e-12,
+                    atol=1e-14,
+                    err_msg=f"{key}, candidate {i}",
+                )
     np.testing.assert_array_equal(objective(X), objective.evaluate(X)["score"])
 
 
@@ -443,16 +464,17 @@ def test_long_shank_robot_takes_the_step_geometry_predicts(robot, paper_modified
     l_shank, l_thigh = 0.064 * 1.2, 0.0645
     sup_thigh, sup_shank = theta[RHS], theta[RHS] + theta[RKS]
     sw_thigh, sw_shank = theta[LHS], theta[LHS] + theta[LKS]
-    step = (l_shank * (np.sin(sup_shank) - np.sin(sw_shank))
-            + l_thigh * (np.sin(sup_thigh) - np.sin(sw_thigh)))
-    land_z = (l_shank * (np.cos(sup_shank) - np.cos(sw_shank))
-              + l_thigh * (np.cos(sup_thigh) - np.cos(sw_thigh)))
+    step = l_shank * (np.sin(sup_shank) - np.sin(sw_shank)) + l_thigh * (
+        np.sin(sup_thigh) - np.sin(sw_thigh)
+    )
+    land_z = l_shank * (np.cos(sup_shank) - np.cos(sw_shank)) + l_thigh * (
+        np.cos(sup_thigh) - np.cos(sw_thigh)
+    )
     # The support shank leans forward and the swing shank back at landing, so a longer
     # shank lengthens the step by 0.2 * 0.064 m * (sin(sup shank) - sin(swing shank)).
     assert np.sin(sup_shank) - np.sin(sw_shank) > 0
     assert float(terms["step_length"][0]) == pytest.approx(step, abs=1e-9)
     assert float(terms["S9"][0]) == pytest.approx(2 * abs(land_z), abs=1e-9)
     extra = 0.2 * 0.064 * (np.sin(sup_shank) - np.sin(sw_shank))
-    assert float(terms["step_length"][0] - base["step_length"][0]) == pytest.approx(extra,
-                                                                                    abs=1e-6)
+    assert float(terms["step_length"][0] - base["step_length"][0]) == pytest.approx(extra, abs=1e-6)
     assert float(base["step_length"][0]) < float(terms["step_length"][0]) < 0.07

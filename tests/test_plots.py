@@ -15,7 +15,7 @@ from gaitlab.generators.modified import ModifiedCPG
 from gaitlab.objective import PaperObjective
 from gaitlab.plots import gait_figures, optimization_figures
 from gaitlab.plots.gait import landing_indices, world_positions
-from gaitlab.records import SAdE_HISTORY, trajectory_frame
+from gaitlab.records import OPTIMIZER_HISTORY, trajectory_frame
 
 ROBOT_YAML = Path(__file__).resolve().parents[1] / "conf" / "robot" / "kondo_khr3hv.yaml"
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -64,7 +64,7 @@ def synthetic_history(generations: int = 40, sade: bool = True) -> pd.DataFrame:
             frame[f"CR{j + 1}"] = rng.uniform(0, 1, generations)
             frame[f"F{j + 1}"] = rng.uniform(0, 1, generations)
     else:
-        for column in SAdE_HISTORY:
+        for column in OPTIMIZER_HISTORY:
             frame[column] = np.nan
     return frame
 

@@ -40,8 +40,7 @@ def test_integer_ranges_expand_and_other_sweeps_stay() -> None:
 
 def test_users_sweep_command_gives_one_dataset_of_ten_seeds(tmp_path, run_cli) -> None:
     """`gaitlab optimizer=sade generator=modified -m seed=0-9`, exactly as written."""
-    proc = run_cli(tmp_path, "optimizer=sade", "generator=modified", "-m", "seed=0-9",
-                   timeout=300)
+    proc = run_cli(tmp_path, "optimizer=sade", "generator=modified", "-m", "seed=0-9", timeout=300)
     assert proc.returncode == 0, proc.stderr
     (sweep,) = (tmp_path / "outputs" / "multirun").iterdir()
     results = pd.read_parquet(sweep / "results")
@@ -74,8 +73,17 @@ def test_summary_holds_overrides_and_the_terms(tmp_path, run_cli) -> None:
     row = summary.iloc[0]
     assert row.optimizer == "de" and row["optimizer.F"] == 0.6
     assert row["optimizer.generations"] == 15 and row.generations == 15
-    for column in ("score", "f1", "f2", *(f"S{k}" for k in range(1, 10)), "step_length",
-                   "feasible", "evaluations", "wall_s", *(f"x{k}" for k in range(1, 12))):
+    for column in (
+        "score",
+        "f1",
+        "f2",
+        *(f"S{k}" for k in range(1, 10)),
+        "step_length",
+        "feasible",
+        "evaluations",
+        "wall_s",
+        *(f"x{k}" for k in range(1, 12)),
+    ):
         assert column in summary.columns
     history = pd.read_parquet(run / "history.parquet")
     assert list(history.generation) == list(range(16))
@@ -101,8 +109,14 @@ def test_resumed_sweep_skips_complete_jobs_without_duplicates(tmp_path, run_cli)
     results = pd.read_parquet(sweep / "results")
     assert sorted(results.seed) == [0, 1, 2]
     # A different config is not "the same job": it runs.
-    third = run_cli(tmp_path, "-m", "seed=0", "optimizer.generations=16", "progress=false",
-                    f"hydra.sweep.dir={sweep}")
+    third = run_cli(
+        tmp_path,
+        "-m",
+        "seed=0",
+        "optimizer.generations=16",
+        "progress=false",
+        f"hydra.sweep.dir={sweep}",
+    )
     assert "skipping" not in third.stdout
     assert len(pd.read_parquet(sweep / "results")) == 4
 
@@ -110,9 +124,19 @@ def test_resumed_sweep_skips_complete_jobs_without_duplicates(tmp_path, run_cli)
 def test_killed_job_leaves_no_result_and_reruns(tmp_path) -> None:
     sweep = tmp_path / "sweep"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "gaitlab.cli", "-m", "seed=5", "optimizer.generations=200000",
-         "progress=false", f"hydra.sweep.dir={sweep}"],
-        cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        [
+            sys.executable,
+            "-m",
+            "gaitlab.cli",
+            "-m",
+            "seed=5",
+            "optimizer.generations=200000",
+            "progress=false",
+            f"hydra.sweep.dir={sweep}",
+        ],
+        cwd=tmp_path,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
     )
     deadline = time.monotonic() + 60
     while not (sweep / "0" / ".hydra").exists() and time.monotonic() < deadline:
@@ -124,7 +148,10 @@ def test_killed_job_leaves_no_result_and_reruns(tmp_path) -> None:
     assert not (sweep / "0" / "summary.parquet").exists()
     rerun = subprocess.run(
         [sys.executable, "-m", "gaitlab.cli", "-m", "seed=5", *QUICK, f"hydra.sweep.dir={sweep}"],
-        cwd=tmp_path, capture_output=True, text=True, check=False,
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        check=False,
     )
     assert rerun.returncode == 0, rerun.stderr
     assert len(pd.read_parquet(sweep / "results")) == 1
@@ -132,8 +159,15 @@ def test_killed_job_leaves_no_result_and_reruns(tmp_path) -> None:
 
 def test_same_seed_same_score_with_joblib_launcher(tmp_path, run_cli) -> None:
     basic = run_cli(tmp_path, "-m", "seed=3,4", *QUICK, f"hydra.sweep.dir={tmp_path / 'a'}")
-    joblib = run_cli(tmp_path, "-m", "seed=3,4", *QUICK, "hydra/launcher=joblib",
-                     "hydra.launcher.n_jobs=2", f"hydra.sweep.dir={tmp_path / 'b'}")
+    joblib = run_cli(
+        tmp_path,
+        "-m",
+        "seed=3,4",
+        *QUICK,
+        "hydra/launcher=joblib",
+        "hydra.launcher.n_jobs=2",
+        f"hydra.sweep.dir={tmp_path / 'b'}",
+    )
     assert basic.returncode == 0 and joblib.returncode == 0, joblib.stderr
     a = pd.read_parquet(tmp_path / "a" / "results").sort_values("seed")
     b = pd.read_parquet(tmp_path / "b" / "results").sort_values("seed")
@@ -165,22 +199,49 @@ def test_example_plugin_installs_registers_and_runs(tmp_path, run_cli) -> None:
     """plugins/gaitlab-pso, installed with pip, is found through its entry point alone."""
     target = tmp_path / "site"
     install = subprocess.run(
-        [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--target",
-         str(target), str(ROOT / "plugins" / "gaitlab-pso")],
-        capture_output=True, text=True, check=False,
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "install",
+            "--quiet",
+            "--no-deps",
+            "--target",
+            str(target),
+            str(ROOT / "plugins" / "gaitlab-pso"),
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
     )
     assert install.returncode == 0, install.stderr
     env = {**os.environ, "PYTHONPATH": str(target)}
-    listing = subprocess.run([sys.executable, "-m", "gaitlab.cli", "task=list"], cwd=tmp_path,
-                             env=env, capture_output=True, text=True, check=False)
+    listing = subprocess.run(
+        [sys.executable, "-m", "gaitlab.cli", "task=list"],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     assert "pso" in listing.stdout and "entry point gaitlab.optimizers" in listing.stdout
     run = subprocess.run(
-        [sys.executable, "-m", "gaitlab.cli", "optimizer=pso", *QUICK], cwd=tmp_path, env=env,
-        capture_output=True, text=True, check=False,
+        [sys.executable, "-m", "gaitlab.cli", "optimizer=pso", *QUICK],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        check=False,
     )
     assert run.returncode == 0, run.stderr
     (out,) = (tmp_path / "outputs" / "optimize").iterdir()
     assert pd.read_parquet(out / "summary.parquet").optimizer.item() == "pso"
-    unknown = subprocess.run([sys.executable, "-m", "gaitlab.cli", "optimizer=nope"],
-                             cwd=tmp_path, env=env, capture_output=True, text=True, check=False)
+    unknown = subprocess.run(
+        [sys.executable, "-m", "gaitlab.cli", "optimizer=nope"],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     assert "pso" in one_error_line(unknown)

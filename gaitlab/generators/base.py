@@ -148,8 +148,9 @@ class Generator(ABC):
             self._basis_cache[key] = bases
         return bases
 
-    def steady_profile(self, R: np.ndarray, t: np.ndarray, sides: tuple[str, ...] = SIDES
-                       ) -> RProfile:
+    def steady_profile(
+        self, R: np.ndarray, t: np.ndarray, sides: tuple[str, ...] = SIDES
+    ) -> RProfile:
         """R over the steady gait: each leg's R moves along the quintic at every role change.
 
         ``R`` is (P, 4) in Table 4's order (hs_support, ks_support, hs_swing, ks_swing).
@@ -219,8 +220,7 @@ class Generator(ABC):
             ankle = -hip_knee.sum(axis=1, keepdims=True)
             legs.append(np.concatenate([hip_knee, ankle], axis=1))
         theta, omega, alpha = np.concatenate(legs, axis=1)
-        return GaitTrajectories(t=np.asarray(t, dtype=float), theta=theta, omega=omega,
-                                alpha=alpha)
+        return GaitTrajectories(t=np.asarray(t, dtype=float), theta=theta, omega=omega, alpha=alpha)
 
 
 def sine_basis(orders: int, omega: float, tau: np.ndarray) -> np.ndarray:

@@ -24,8 +24,19 @@ class OriginalGAOFSF(Generator):
     """Yang et al.'s generator: 3rd-order hip pieces and a knee with a lock phase."""
 
     #: Section 6.5's searched parameters (score -1105.9).
-    paper_params = (0.0519, 0.0012, 0.0070, -0.5237, -0.0053, -0.0068, 0.3579, 0.1459, 0.0025,
-                    0.0891, 0.1736)
+    paper_params = (
+        0.0519,
+        0.0012,
+        0.0070,
+        -0.5237,
+        -0.0053,
+        -0.0068,
+        0.3579,
+        0.1459,
+        0.0025,
+        0.0891,
+        0.1736,
+    )
     #: Section 6.5: the original gait was searched with no S1 safety factor.
     paper_safety_factor = 0.0
 

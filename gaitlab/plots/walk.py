@@ -44,8 +44,9 @@ def _figure(width: float = 7.0, height: float = 4.2) -> Figure:
 def _legend(fig: Figure, ax, ncols: int = 4) -> None:
     handles, labels = ax.get_legend_handles_labels()
     if handles:
-        fig.legend(handles, labels, loc="outside lower center", ncols=ncols, fontsize=8,
-                   frameon=False)
+        fig.legend(
+            handles, labels, loc="outside lower center", ncols=ncols, fontsize=8, frameon=False
+        )
 
 
 def _landing_times(steps: pd.DataFrame) -> np.ndarray:
@@ -78,8 +79,15 @@ def r_factors_figure(table: pd.DataFrame, path: Path, mapper: Any = None) -> Pat
         colour = R_COLOURS[name]
         y = table[f"R_{name}"].to_numpy(dtype=float)
         ax.plot(x[order], y[order], "o", color=colour, ms=6, label=f"{R_LABELS[name]} gaitlab")
-        ax.plot(PAPER_TABLE4.step_lengths * 100, PAPER_TABLE4.R[:, j], "s", mfc="none",
-                color=colour, ms=8, label=f"{R_LABELS[name]} paper")
+        ax.plot(
+            PAPER_TABLE4.step_lengths * 100,
+            PAPER_TABLE4.R[:, j],
+            "s",
+            mfc="none",
+            color=colour,
+            ms=8,
+            label=f"{R_LABELS[name]} paper",
+        )
         if grid is not None:
             ax.plot(grid * 100, curves[:, j], "-", color=colour, lw=1.0, alpha=0.8)
     if grid is not None:
@@ -101,13 +109,24 @@ def achieved_steps_figure(walk: pd.DataFrame, steps: pd.DataFrame, path: Path) -
     fig = _figure(7.5, 5.2)
     top, bottom = fig.subplots(2, 1, height_ratios=(2.2, 1), sharex=True)
     t = walk["t"].to_numpy()
-    top.plot(t, walk["swing_foot_y"].to_numpy() * 100, color="k", lw=1.2,
-             label="swing foot y (from the support sole)")
+    top.plot(
+        t,
+        walk["swing_foot_y"].to_numpy() * 100,
+        color="k",
+        lw=1.2,
+        label="swing foot y (from the support sole)",
+    )
     ends = _landing_times(steps)
-    top.plot(ends, steps["commanded_step"] * 100, "o", mfc="none", color="tab:blue", ms=8,
-             label="commanded step")
-    top.plot(ends, steps["achieved_step"] * 100, "x", color="tab:red", ms=7,
-             label="achieved step")
+    top.plot(
+        ends,
+        steps["commanded_step"] * 100,
+        "o",
+        mfc="none",
+        color="tab:blue",
+        ms=8,
+        label="commanded step",
+    )
+    top.plot(ends, steps["achieved_step"] * 100, "x", color="tab:red", ms=7, label="achieved step")
     for k, (a, b) in enumerate(zip(steps["start"], steps["end"], strict=True)):
         cmd = steps["commanded_step"].iloc[k] * 100
         top.plot([a, b], [cmd, cmd], color="tab:blue", lw=0.8, alpha=0.5)
@@ -129,8 +148,13 @@ def achieved_steps_figure(walk: pd.DataFrame, steps: pd.DataFrame, path: Path) -
     return save_figure(fig, path)
 
 
-def swing_height_figure(walk: pd.DataFrame, steps: pd.DataFrame, path: Path,
-                        lower_bounds: np.ndarray | None = None, upper: float = 0.02) -> Path:
+def swing_height_figure(
+    walk: pd.DataFrame,
+    steps: pd.DataFrame,
+    path: Path,
+    lower_bounds: np.ndarray | None = None,
+    upper: float = 0.02,
+) -> Path:
     """Figs 25 / 29: swing-foot height over the walk, with each step's swing-height band
     (``lower_bounds`` per step, Table 3) and premature landings marked."""
     fig = _figure()
@@ -142,13 +166,19 @@ def swing_height_figure(walk: pd.DataFrame, steps: pd.DataFrame, path: Path,
     if lower_bounds is not None:
         for k, (a, b) in enumerate(zip(steps["start"], steps["end"], strict=True)):
             lo = lower_bounds[k] * 1000
-            ax.fill_between([a, b], [lo, lo], [upper * 1000] * 2, color="tab:green", alpha=0.1,
-                            label="Table 3 band" if k == 0 else None, lw=0)
+            ax.fill_between(
+                [a, b],
+                [lo, lo],
+                [upper * 1000] * 2,
+                color="tab:green",
+                alpha=0.1,
+                label="Table 3 band" if k == 0 else None,
+                lw=0,
+            )
     bad = steps.index[steps["premature_landing"].to_numpy(dtype=bool)]
     for n, k in enumerate(bad):
         a, b = steps.loc[k, "start"], steps.loc[k, "end"]
-        ax.axvspan(a, b, color="tab:red", alpha=0.08,
-                   label="premature landing" if n == 0 else None)
+        ax.axvspan(a, b, color="tab:red", alpha=0.08, label="premature landing" if n == 0 else None)
     _mark_landings(ax, _landing_times(steps))
     ax.set_xlim(t[0], t[-1])
     ax.set_ylim(min(-1.0, z.min() * 1.2), max(upper * 1000 * 1.05, z.max() * 1.1))
@@ -161,18 +191,33 @@ def swing_height_figure(walk: pd.DataFrame, steps: pd.DataFrame, path: Path,
 
 
 def _support_polygon(ax, half_foot: float, safety_factor: float | None = None) -> None:
-    ax.axhspan(-half_foot, half_foot, color="tab:green", alpha=0.12,
-               label=f"support polygon $\\pm${half_foot:g} m")
+    ax.axhspan(
+        -half_foot,
+        half_foot,
+        color="tab:green",
+        alpha=0.12,
+        label=f"support polygon $\\pm${half_foot:g} m",
+    )
     for s in (-1, 1):
         ax.axhline(s * half_foot, color="tab:green", lw=1.0)
     if safety_factor:
         for s in (-1, 1):
-            ax.axhline(s * (half_foot - safety_factor), color="tab:orange", ls="--", lw=0.9,
-                       label=f"S1 limit ({safety_factor:g} m margin)" if s > 0 else None)
+            ax.axhline(
+                s * (half_foot - safety_factor),
+                color="tab:orange",
+                ls="--",
+                lw=0.9,
+                label=f"S1 limit ({safety_factor:g} m margin)" if s > 0 else None,
+            )
 
 
-def zmp_walk_figure(walk: pd.DataFrame, steps: pd.DataFrame, path: Path,
-                    half_foot: float = 0.061, safety_factor: float | None = None) -> Path:
+def zmp_walk_figure(
+    walk: pd.DataFrame,
+    steps: pd.DataFrame,
+    path: Path,
+    half_foot: float = 0.061,
+    safety_factor: float | None = None,
+) -> Path:
     """Fig 26: ZMP_y from the support foot's centre over the walk, in the support polygon."""
     fig = _figure()
     ax = fig.add_subplot()
@@ -192,8 +237,12 @@ def zmp_walk_figure(walk: pd.DataFrame, steps: pd.DataFrame, path: Path,
     return save_figure(fig, path)
 
 
-def zmp_step_changes_figure(walks: Mapping[str, pd.DataFrame], path: Path,
-                            half_foot: float = 0.061, change_time: float = 0.7) -> Path:
+def zmp_step_changes_figure(
+    walks: Mapping[str, pd.DataFrame],
+    path: Path,
+    half_foot: float = 0.061,
+    change_time: float = 0.7,
+) -> Path:
     """Fig 27: ZMP_y of walks from rest whose step changes at ``change_time`` (t2), one curve
     per walk (``walks`` maps a label such as "0 -> 5 cm" to a walk.parquet frame)."""
     fig = _figure()
@@ -204,8 +253,13 @@ def zmp_step_changes_figure(walks: Mapping[str, pd.DataFrame], path: Path,
     for k, (label, walk) in enumerate(walks.items()):
         y = walk["zmp_y"].to_numpy()
         peak = max(peak, float(np.abs(y).max()))
-        ax.plot(walk["t"], y, color=cmap[k % 10], lw=1.2,
-                label=f"{label} (max |ZMP| {np.abs(y).max():.4f} m)")
+        ax.plot(
+            walk["t"],
+            y,
+            color=cmap[k % 10],
+            lw=1.2,
+            label=f"{label} (max |ZMP| {np.abs(y).max():.4f} m)",
+        )
     ax.axvline(change_time, **LANDING_STYLE, label=f"step change at t2 = {change_time:g} s")
     bound = max(1.25 * half_foot, 1.1 * peak)
     ax.set_ylim(-bound, bound)
@@ -225,8 +279,12 @@ class _GifWriter(PillowWriter):
 
     def finish(self) -> None:
         self._frames[0].save(
-            self.outfile, format="GIF", save_all=True, append_images=self._frames[1:],
-            duration=int(1000 / self.fps), loop=0,
+            self.outfile,
+            format="GIF",
+            save_all=True,
+            append_images=self._frames[1:],
+            duration=int(1000 / self.fps),
+            loop=0,
         )
 
 
@@ -235,12 +293,22 @@ def walk_world_positions(walk: pd.DataFrame, robot: PlanarBiped) -> dict[str, np
     from gaitlab.walking import world_link_positions
 
     theta = np.stack([walk[f"theta_{j}"].to_numpy(dtype=float) for j in JOINTS])
-    return world_link_positions(robot, theta, walk["support"].to_numpy() == "right",
-                                walk["support_foot_world_y"].to_numpy(dtype=float))
+    return world_link_positions(
+        robot,
+        theta,
+        walk["support"].to_numpy() == "right",
+        walk["support_foot_world_y"].to_numpy(dtype=float),
+    )
 
 
-def walk_animation(walk: pd.DataFrame, robot: PlanarBiped, path: Path, fps: float = 10.0,
-                   half_foot: float = 0.061, dpi: int = 60) -> Path:
+def walk_animation(
+    walk: pd.DataFrame,
+    robot: PlanarBiped,
+    path: Path,
+    fps: float = 10.0,
+    half_foot: float = 0.061,
+    dpi: int = 80,
+) -> Path:
     """An animated GIF of the stick figure walking, one frame every 1 / fps s of the walk
     (played in real time), drawn with matplotlib.animation's PillowWriter."""
     t = walk["t"].to_numpy()
@@ -248,11 +316,16 @@ def walk_animation(walk: pd.DataFrame, robot: PlanarBiped, path: Path, fps: floa
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0 / fps
     frames = np.arange(0, len(t), max(1, int(round(1.0 / (fps * dt)))))
     right = walk["support"].to_numpy() == "right"
-    fig = Figure(figsize=(5.0, 2.8))
-    ax = fig.add_axes((0.08, 0.16, 0.9, 0.74))
     y_all = np.concatenate([v[:, 0] for v in pos.values()])
-    ax.set_xlim(y_all.min() - half_foot - 0.01, y_all.max() + half_foot + 0.01)
-    ax.set_ylim(-0.01, pos["trunk_top"][:, 1].max() + 0.02)
+    xlim = (y_all.min() - half_foot - 0.01, y_all.max() + half_foot + 0.01)
+    ylim = (-0.01, pos["trunk_top"][:, 1].max() + 0.02)
+    # Size the figure to the scene (equal axes), about 4.5 inches on its longer side.
+    aspect = (ylim[1] - ylim[0]) / (xlim[1] - xlim[0])
+    width = 4.5 if aspect <= 1 else max(2.5, 4.5 / aspect)
+    fig = Figure(figsize=(width, min(4.5, width * aspect) + 0.7))
+    ax = fig.add_axes((0.12, 0.12, 0.84, 0.8))
+    ax.set_xlim(*xlim)
+    ax.set_ylim(*ylim)
     ax.set_aspect("equal")
     ax.axhline(0.0, color="0.5", lw=0.8)
     ax.set_xlabel("forward position y (m)", fontsize=8)
@@ -272,21 +345,30 @@ def walk_animation(walk: pd.DataFrame, robot: PlanarBiped, path: Path, fps: floa
         sup_colour = SIDE_COLOURS["right" if right[k] else "left"]
         sw_colour = SIDE_COLOURS["left" if right[k] else "right"]
         for role, colour in (("support", sup_colour), ("swing", sw_colour)):
-            chain = np.array([pos[f"{role}_sole"][k], pos[f"{role}_ankle"][k],
-                              pos[f"{role}_knee"][k], pos["hip"][k]])
+            chain = np.array(
+                [
+                    pos[f"{role}_sole"][k],
+                    pos[f"{role}_ankle"][k],
+                    pos[f"{role}_knee"][k],
+                    pos["hip"][k],
+                ]
+            )
             lines[role].set_data(chain[:, 0], chain[:, 1])
             lines[role].set_color(colour)
             sole = pos[f"{role}_sole"][k]
-            lines[f"{role}_foot"].set_data([sole[0] - half_foot, sole[0] + half_foot],
-                                           [sole[1], sole[1]])
+            lines[f"{role}_foot"].set_data(
+                [sole[0] - half_foot, sole[0] + half_foot], [sole[1], sole[1]]
+            )
             lines[f"{role}_foot"].set_color(colour)
         trunk = np.array([pos["hip"][k], pos["trunk_top"][k]])
         lines["trunk"].set_data(trunk[:, 0], trunk[:, 1])
         if zmp_y is not None:
             lines["zmp"].set_data([zmp_y[k]], [0.0])
         step = int(walk["step"].iloc[k])
-        title.set_text(f"t = {t[k]:.1f} s   step {step}: commanded "
-                       f"{walk['commanded_step'].iloc[k] * 100:.1f} cm")
+        title.set_text(
+            f"t = {t[k]:.1f} s   step {step}: commanded "
+            f"{walk['commanded_step'].iloc[k] * 100:.1f} cm"
+        )
 
     def write(tmp: Path) -> None:
         writer = _GifWriter(fps=fps)
@@ -336,15 +418,34 @@ def mapper_comparison_figure(frame: pd.DataFrame, path: Path, upper: float = 0.0
         err_ax.plot(x, group["step_error"] * 1000, ls, color=f"C{k}", label=name)
         h_ax.plot(x, group["max_swing_height"] * 1000, ls, color=f"C{k}", label=name)
         bad = ~group["feasible"].to_numpy(dtype=bool)
-        h_ax.plot(x[bad], group["max_swing_height"].to_numpy()[bad] * 1000, "x",
-                  color=f"C{k}", ms=5, label=f"{name}: infeasible")
+        h_ax.plot(
+            x[bad],
+            group["max_swing_height"].to_numpy()[bad] * 1000,
+            "x",
+            color=f"C{k}",
+            ms=5,
+            label=f"{name}: infeasible",
+        )
         for name_r in R_FACTORS:
-            r_ax.plot(x, group[f"R_{name_r}"], ls, color=R_COLOURS[name_r],
-                      label=f"{R_LABELS[name_r]}" if k == 0 else None)
+            r_ax.plot(
+                x,
+                group[f"R_{name_r}"],
+                ls,
+                color=R_COLOURS[name_r],
+                label=f"{R_LABELS[name_r]}" if k == 0 else None,
+            )
+    for k, name in enumerate(frame["mapper"].unique()):
+        r_ax.plot([], [], styles[k % len(styles)], color="0.3", label=name)
     first = frame[frame["mapper"] == frame["mapper"].iloc[0]]
     x = first["commanded_step"].to_numpy() * 100
-    h_ax.fill_between(x, first["swing_height_lower"] * 1000, upper * 1000, color="tab:green",
-                      alpha=0.12, label="Table 3 band")
+    h_ax.fill_between(
+        x,
+        first["swing_height_lower"] * 1000,
+        upper * 1000,
+        color="tab:green",
+        alpha=0.12,
+        label="Table 3 band",
+    )
     err_ax.axhline(0, color="0.4", lw=0.8)
     for s in (-1, 1):
         err_ax.axhline(s, color="tab:orange", ls="--", lw=0.8)

@@ -95,12 +95,35 @@ def check_dt(cfg: DictConfig) -> None:
 
 def format_terms(row: dict[str, Any]) -> str:
     """A readable two-column table of score, fitness, constraint and gait measures."""
-    units = {"f1": "m/s", "f2": "m/s", "S1": "m", "S2": "m/s", "S3": "m/s", "S4": "rad",
-             "S5": "rad", "S6": "m", "S7": "m", "S8": "m", "S9": "m", "step_length": "m",
-             "max_swing_height": "m", "zmp_min": "m", "zmp_max": "m"}
+    units = {
+        "f1": "m/s",
+        "f2": "m/s",
+        "S1": "m",
+        "S2": "m/s",
+        "S3": "m/s",
+        "S4": "rad",
+        "S5": "rad",
+        "S6": "m",
+        "S7": "m",
+        "S8": "m",
+        "S9": "m",
+        "step_length": "m",
+        "max_swing_height": "m",
+        "zmp_min": "m",
+        "zmp_max": "m",
+    }
     lines = []
-    for key in ("score", "f1", "f2", *(f"S{k}" for k in range(1, 10)), "step_length",
-                "max_swing_height", "zmp_min", "zmp_max", "feasible"):
+    for key in (
+        "score",
+        "f1",
+        "f2",
+        *(f"S{k}" for k in range(1, 10)),
+        "step_length",
+        "max_swing_height",
+        "zmp_min",
+        "zmp_max",
+        "feasible",
+    ):
         value = row[key]
         text = str(value) if isinstance(value, bool) else f"{value:.6g}"
         lines.append(f"  {key:<17} {text:>12} {units.get(key, '')}")

@@ -79,8 +79,9 @@ def overridden_columns(cfg: DictConfig) -> dict[str, Any]:
         if OmegaConf.is_config(value):
             continue  # a group choice; its name is recorded in its own column
         if isinstance(value, (list, tuple)) or OmegaConf.is_list(value):
-            value = json.dumps(OmegaConf.to_container(value) if OmegaConf.is_config(value)
-                               else list(value))
+            value = json.dumps(
+                OmegaConf.to_container(value) if OmegaConf.is_config(value) else list(value)
+            )
         columns[key] = value
     return columns
 
@@ -146,8 +147,9 @@ def search(plan: OptimizePlan, echo: bool = True) -> OptimizeOutcome:
     total = plan.optimizer.generations
 
     def report(row: dict[str, Any]) -> None:
-        row["best_feasible"] = tracker.best_feasible if np.isfinite(tracker.best_feasible) \
-            else np.nan
+        row["best_feasible"] = (
+            tracker.best_feasible if np.isfinite(tracker.best_feasible) else np.nan
+        )
         gen = row["generation"]
         if echo and plan.progress_every and (gen % plan.progress_every == 0 or gen == total):
             print(
@@ -205,8 +207,11 @@ def sweep_paths(plan: OptimizePlan) -> tuple[Path, Path, Path] | None:
     sweep = Path(HydraConfig.get().sweep.dir)
     comp = plan.components
     key = f"{plan.optimizer_name}-{comp.generator_name}-seed{plan.seed}-{plan.config_hash}"
-    return (sweep / "results" / f"{key}.parquet", sweep / "history" / f"{key}.parquet",
-            sweep / "failed" / f"{key}.json")
+    return (
+        sweep / "results" / f"{key}.parquet",
+        sweep / "history" / f"{key}.parquet",
+        sweep / "failed" / f"{key}.json",
+    )
 
 
 def completed(results_file: Path, config_hash_: str) -> bool:
@@ -257,7 +262,9 @@ def run(plan: OptimizePlan, out_dir: Path) -> list[Path]:
     written.append(write_parquet(summary, out_dir / "summary.parquet"))
     if paths is not None:
         history = outcome.history.assign(
-            optimizer=plan.optimizer_name, generator=comp.generator_name, seed=plan.seed,
+            optimizer=plan.optimizer_name,
+            generator=comp.generator_name,
+            seed=plan.seed,
             config_hash=plan.config_hash,
         )
         written.append(write_parquet(history, paths[1]))

@@ -138,7 +138,6 @@ class StepLengthsPlan:
     lower: float
     upper: float
     seed: int
-    plots: bool = True
 
 
 def _lengths(values: Any, full: float) -> list[float]:
@@ -209,9 +208,9 @@ def prepare(cfg: DictConfig) -> StepLengthsPlan:
     return StepLengthsPlan(
         components=components,
         X=X,
-        base=str(section.base) if section.base is not None else (
-            "params" if cfg.params is not None else "paper"
-        ),
+        base=str(section.base)
+        if section.base is not None
+        else ("params" if cfg.params is not None else "paper"),
         searches=searches,
         fixed=fixed,
         optimizer=optimizer,
@@ -221,7 +220,6 @@ def prepare(cfg: DictConfig) -> StepLengthsPlan:
         lower=lower,
         upper=upper,
         seed=int(cfg.seed),
-        plots=True,
     )
 
 
@@ -272,9 +270,16 @@ def search_lengths(plan: StepLengthsPlan, echo: bool = True) -> pd.DataFrame:
         )
         wall = time.perf_counter() - start
         row = table_row(
-            plan, search.step_length, result.x, search.objective, True,
-            {"evaluations": result.evaluations,
-             "evaluations_to_feasible": problem.first_feasible, "wall_s": wall},
+            plan,
+            search.step_length,
+            result.x,
+            search.objective,
+            True,
+            {
+                "evaluations": result.evaluations,
+                "evaluations_to_feasible": problem.first_feasible,
+                "wall_s": wall,
+            },
         )
         rows.append(row)
         if echo:

@@ -113,8 +113,9 @@ def prepare(cfg: DictConfig) -> WalkPlan:
         R_rows = np.asarray(mapper.predict(steps), dtype=float)
     except ValueError as exc:
         raise UserError(f"walk.steps: {exc}") from None
-    return WalkPlan(components, X, steps, R_rows, mapper, source, float(cfg.dt),
-                    bool(section.animation))
+    return WalkPlan(
+        components, X, steps, R_rows, mapper, source, float(cfg.dt), bool(section.animation)
+    )
 
 
 def walk_frame(result: Any) -> pd.DataFrame:
@@ -211,8 +212,15 @@ def step_change_walks(plan: WalkPlan) -> dict[str, pd.DataFrame]:
     for L in STEP_CHANGES:
         if not lo <= L <= hi:
             continue
-        result = simulate_walk(comp.robot, comp.generator, plan.X, [0.0, L, L], plan.mapper,
-                               plan.dt, comp.objective.landing_tolerance)
+        result = simulate_walk(
+            comp.robot,
+            comp.generator,
+            plan.X,
+            [0.0, L, L],
+            plan.mapper,
+            plan.dt,
+            comp.objective.landing_tolerance,
+        )
         walks[f"0 -> {L * 100:g} cm"] = walk_frame(result)
     return walks
 
@@ -224,28 +232,49 @@ def run(plan: WalkPlan, out_dir: Path) -> list[Path]:
 
     comp = plan.components
     objective = comp.objective
-    print(f"walk of {len(plan.steps)} steps with the {plan.mapper_source}; "
-          f"{comp.generator_name} gait on {comp.robot.name}, dt = {plan.dt} s")
-    result = simulate_walk(comp.robot, comp.generator, plan.X, plan.steps, plan.R_rows,
-                           plan.dt, objective.landing_tolerance)
+    print(
+        f"walk of {len(plan.steps)} step(s) with the {plan.mapper_source}; "
+        f"{comp.generator_name} gait on {comp.robot.name}, dt = {plan.dt} s"
+    )
+    result = simulate_walk(
+        comp.robot,
+        comp.generator,
+        plan.X,
+        plan.steps,
+        plan.R_rows,
+        plan.dt,
+        objective.landing_tolerance,
+    )
     walk = walk_frame(result)
     lower = _lower_bounds(plan.steps)
     steps = steps_frame(result, lower)
     print(format_steps(steps))
     half_foot = objective.support_half_length
-    print(f"max |ZMP_y| {result.max_abs_zmp:.4f} m (support polygon +-{half_foot:g} m); "
-          f"premature landing: {'yes' if result.premature_landing else 'no'}")
+    print(
+        f"max |ZMP_y| {result.max_abs_zmp:.4f} m (support polygon +-{half_foot:g} m); "
+        f"premature landing: {'yes' if result.premature_landing else 'no'}"
+    )
     written = [
         write_parquet(walk, out_dir / "walk.parquet"),
         write_parquet(steps, out_dir / "walk_steps.parquet"),
     ]
-    written += walk_figures(walk, steps, comp.robot, out_dir, half_foot=half_foot,
-                            safety_factor=objective.safety_factor, lower_bounds=lower,
-                            animation=plan.animation)
+    written += walk_figures(
+        walk,
+        steps,
+        comp.robot,
+        out_dir,
+        half_foot=half_foot,
+        safety_factor=objective.safety_factor,
+        lower_bounds=lower,
+        animation=plan.animation,
+    )
     changes = step_change_walks(plan)
     if changes:
-        written.append(zmp_step_changes_figure(changes, out_dir / "zmp_step_changes.png",
-                                               half_foot, comp.generator.t2))
+        written.append(
+            zmp_step_changes_figure(
+                changes, out_dir / "zmp_step_changes.png", half_foot, comp.generator.t2
+            )
+        )
         peaks = ", ".join(f"{k}: {np.abs(v['zmp_y']).max():.4f} m" for k, v in changes.items())
         print(f"Fig 27, max |ZMP_y| when the step changes from rest: {peaks}")
     print(f"results in {out_dir}")
