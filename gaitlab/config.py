@@ -22,6 +22,7 @@ from hydra.core.config_store import ConfigStore
 from gaitlab.registry import Registry, generators, mappers, optimizers
 from gaitlab.tasks.analyze import AnalyzeConfig
 from gaitlab.tasks.mappers import MappersConfig
+from gaitlab.tasks.report import ReportConfig
 from gaitlab.tasks.step_lengths import StepLengthsConfig
 from gaitlab.tasks.walk import WalkConfig
 
@@ -116,4 +117,5 @@ class GaitlabConfig:
     step_lengths: StepLengthsConfig = dataclasses.field(default_factory=StepLengthsConfig)
     walk: WalkConfig = dataclasses.field(default_factory=WalkConfig)
     mappers: MappersConfig = dataclasses.field(default_factory=MappersConfig)
+    report: ReportConfig = dataclasses.field(default_factory=ReportConfig)
     analyze: AnalyzeConfig = dataclasses.field(default_factory=AnalyzeConfig)

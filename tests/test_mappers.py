@@ -7,6 +7,7 @@ import pytest
 
 from gaitlab.mappers import (
     PAPER_TABLE4,
+    PAPER_TABLE5,
     FuzzyMapper,
     LookupTableMapper,
     MapperFileError,
@@ -17,21 +18,6 @@ from gaitlab.mappers import (
 from gaitlab.registry import mappers
 
 X, Y = PAPER_TABLE4.step_lengths, PAPER_TABLE4.R
-
-# Table 5 as printed: consequents (k_m1, k_m2) of rules m = 1..5, outputs in Table 4's order.
-# Its (k_41, k_42) of FLS_hs,support repeat k_31 = 7.3103 and are taken to be a misprint.
-PAPER_TABLE5 = np.array(
-    [
-        [[6.6435, 25.6113], [-15.4254, -17.4962], [7.3103, 22.3738], [7.3103, 7.3103],
-         [-8.2392, 13.8564]],
-        [[4.3824, 24.6557], [-9.6047, -14.8921], [2.6114, 15.1129], [3.7569, -9.1219],
-         [-5.5025, 7.3744]],
-        [[-2.7274, -9.6848], [5.7349, 7.1272], [-1.2563, -7.2583], [-0.6222, 5.9490],
-         [3.6331, -3.4074]],
-        [[7.1051, 32.6818], [-16.0968, -21.0042], [6.2666, 24.1201], [4.0344, -17.0796],
-         [-9.0802, 13.2950]],
-    ]
-)  # fmt: skip
 
 
 def fitted(kind: str, **params) -> StepLengthMapper:

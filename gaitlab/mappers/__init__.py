@@ -31,6 +31,7 @@ __all__ = [
     "FORMAT_VERSION",
     "OUTPUT_NAMES",
     "PAPER_TABLE4",
+    "PAPER_TABLE5",
     "FuzzyMapper",
     "LookupTableMapper",
     "MapperFileError",
@@ -124,3 +125,19 @@ def load_mapper(path: str | os.PathLike[str]) -> StepLengthMapper:
         return cls.from_state(state["params"], state["fitted"])
     except ValueError as exc:
         raise MapperFileError(f"mapper file {path}: {exc}") from None
+
+
+#: Table 5 as printed: consequents (k_m1, k_m2) of rules m = 1..5 (shape (4, 5, 2)), outputs
+#: in Table 4's order. Its (k_41, k_42) of FLS_hs,support repeat k_31 = 7.3103: a misprint.
+PAPER_TABLE5 = _frozen(
+    [
+        [[6.6435, 25.6113], [-15.4254, -17.4962], [7.3103, 22.3738], [7.3103, 7.3103],
+         [-8.2392, 13.8564]],
+        [[4.3824, 24.6557], [-9.6047, -14.8921], [2.6114, 15.1129], [3.7569, -9.1219],
+         [-5.5025, 7.3744]],
+        [[-2.7274, -9.6848], [5.7349, 7.1272], [-1.2563, -7.2583], [-0.6222, 5.9490],
+         [3.6331, -3.4074]],
+        [[7.1051, 32.6818], [-16.0968, -21.0042], [6.2666, 24.1201], [4.0344, -17.0796],
+         [-9.0802, 13.2950]],
+    ]
+)  # fmt: skip
