@@ -50,6 +50,8 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from gaitlab.records import PARAM_COLUMNS, TERM_COLUMNS
+
 #: Columns a results (or summary) Parquet file must have.
 RESULT_COLUMNS = (
     "optimizer",
@@ -79,20 +81,12 @@ HISTORY_COLUMNS = (
 #: Outcome columns: not offered as grouping columns in error messages.
 OUTCOME_COLUMNS = frozenset(
     (
-        "score",
-        "f1",
-        "f2",
-        *(f"S{k}" for k in range(1, 10)),
-        "step_length",
-        "max_swing_height",
-        "zmp_min",
-        "zmp_max",
-        "feasible",
+        *TERM_COLUMNS,
         "evaluations",
         "generations",
         "wall_s",
         "evaluations_to_feasible",
-        *(f"x{k}" for k in range(1, 12)),
+        *PARAM_COLUMNS,
         "source",
         "error",
         "job",

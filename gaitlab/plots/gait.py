@@ -14,18 +14,18 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 from matplotlib import cm, colors
-from matplotlib.figure import Figure
 
 from gaitlab.io import save_figure
+from gaitlab.plots.common import (
+    legend_below,
+    mark_landings,
+    new_figure,
+    support_polygon,
+)
 from gaitlab.robot import LegAngles, PlanarBiped
 
 SIDE_JOINTS = {"right": ("rhs", "rks", "ras"), "left": ("lhs", "lks", "las")}
 SIDE_STYLE = {"right": {"color": "tab:red", "ls": "-"}, "left": {"color": "tab:blue", "ls": "--"}}
-LANDING_STYLE = {"color": "0.35", "ls": ":", "lw": 1.0}
-
-
-def _figure(width: float = 7.0, height: float = 4.2) -> Figure:
-    return Figure(figsize=(width, height), layout="constrained")
 
 
 def switch_indices(trajectory: pd.DataFrame) -> np.ndarray:
@@ -50,22 +50,6 @@ def landing_indices(trajectory: pd.DataFrame) -> np.ndarray:
 
 def _landing_times(trajectory: pd.DataFrame) -> np.ndarray:
     return trajectory["t"].to_numpy()[landing_indices(trajectory)]
-
-
-def _legend(fig: Figure, ax, ncols: int = 4) -> None:
-    """The axes' legend below the plot, outside it, so that no curve is hidden."""
-    fig.legend(
-        *ax.get_legend_handles_labels(),
-        loc="outside lower center",
-        ncols=ncols,
-        fontsize=8,
-        frameon=False,
-    )
-
-
-def _mark_landings(ax, times: np.ndarray, label: bool = True) -> None:
-    for k, t in enumerate(times):
-        ax.axvline(t, **LANDING_STYLE, label="landing" if label and k == 0 else None)
 
 
 def leg_angles(trajectory: pd.DataFrame, side: str) -> LegAngles:
@@ -146,7 +130,7 @@ def stick_figure(
     shots = _snapshot_indices(t, every)
     norm = colors.Normalize(t[0], t[-1])
     cmap = cm.viridis
-    fig = _figure(6.5, 6.5)
+    fig = new_figure(6.5, 6.5)
     ax = fig.add_subplot()
     for k in shots:
         c = cmap(norm(t[k]))
@@ -188,7 +172,7 @@ def stick_figure(
     ax.set_xlabel("forward position y (m)")
     ax.set_ylabel("height z (m)")
     ax.set_title(f"Walking gait over one cycle, every {every:g} s\n(cf. paper Fig. 6 / 16)")
-    _legend(fig, ax, ncols=3)
+    legend_below(fig, ax, ncols=3)
     fig.colorbar(cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax, label="time t (s)", shrink=0.8)
     return save_figure(fig, path)
 
@@ -206,7 +190,7 @@ def swing_foot_height(trajectory: pd.DataFrame, path: Path) -> Path:
     """Fig. 8 / 18: height of the swing sole above the support sole over the cycle."""
     t = trajectory["t"].to_numpy()
     z = trajectory["swing_foot_z"].to_numpy()
-    fig = _figure()
+    fig = new_figure()
     ax = fig.add_subplot()
     labelled = set()
     for support, sl in _segments(trajectory):
@@ -220,7 +204,7 @@ def swing_foot_height(trajectory: pd.DataFrame, path: Path) -> Path:
         )
         labelled.add(swing)
     times = _landing_times(trajectory)
-    _mark_landings(ax, times)
+    mark_landings(ax, times)
     for tl in times:
         ax.annotate(
             f"landing\n{tl:.2f} s", (tl, 0), xytext=(3, 12), textcoords="offset points", fontsize=8
@@ -232,7 +216,7 @@ def swing_foot_height(trajectory: pd.DataFrame, path: Path) -> Path:
     ax.set_ylabel("swing foot height (m)")
     ax.set_title("Height of the swing foot (cf. paper Fig. 8 / 18)")
     ax.set_xlim(t[0], t[-1])
-    _legend(fig, ax)
+    legend_below(fig, ax)
     return save_figure(fig, path)
 
 
@@ -240,7 +224,7 @@ def joint_trajectories(trajectory: pd.DataFrame, path: Path) -> Path:
     """Fig. 9 / 19: all six joint angles over the cycle."""
     t = trajectory["t"].to_numpy()
     times = _landing_times(trajectory)
-    fig = _figure(7.5, 7.0)
+    fig = new_figure(7.5, 7.0)
     axes = fig.subplots(3, 1, sharex=True)
     names = ("hip pitch $\\theta_{hs}$", "knee pitch $\\theta_{ks}$", "ankle pitch $\\theta_{as}$")
     for row, (ax, name) in enumerate(zip(axes, names, strict=True)):
@@ -252,10 +236,10 @@ def joint_trajectories(trajectory: pd.DataFrame, path: Path) -> Path:
                 **SIDE_STYLE[side],
                 label=f"{side} leg",
             )
-        _mark_landings(ax, times, label=row == 0)
+        mark_landings(ax, times, label=row == 0)
         ax.set_ylabel(f"{name} (rad)")
         ax.grid(alpha=0.3)
-    _legend(fig, axes[0])
+    legend_below(fig, axes[0])
     axes[-1].set_xlabel("time t (s)")
     axes[-1].set_xlim(t[0], t[-1])
     axes[0].set_title("Joint trajectories (cf. paper Fig. 9 / 19)")
@@ -272,7 +256,7 @@ def phase_portrait(trajectory: pd.DataFrame, path: Path, joint: str) -> Path:
     index = {"hs": 0, "ks": 1}[joint]
     figure_no = {"hs": "10 / 20", "ks": "11 / 21"}[joint]
     name = {"hs": "hip", "ks": "knee"}[joint]
-    fig = _figure(6.5, 5.0)
+    fig = new_figure(6.5, 5.0)
     ax = fig.add_subplot()
     for side, joints in SIDE_JOINTS.items():
         j = joints[index]
@@ -304,7 +288,7 @@ def trunk_velocity(trajectory: pd.DataFrame, path: Path) -> Path:
     """Fig. 12 / 22: the trunk's forward velocity over the cycle."""
     t = trajectory["t"].to_numpy()
     v = trajectory["trunk_vy"].to_numpy()
-    fig = _figure()
+    fig = new_figure()
     ax = fig.add_subplot()
     ax.plot(
         t,
@@ -313,13 +297,13 @@ def trunk_velocity(trajectory: pd.DataFrame, path: Path) -> Path:
         lw=1.5,
         label=f"$V_{{trunk,y}}$ (mean {v.mean():.4f} m/s, std {v.std():.4f} m/s)",
     )
-    _mark_landings(ax, _landing_times(trajectory))
+    mark_landings(ax, _landing_times(trajectory))
     ax.set_xlabel("time t (s)")
     ax.set_ylabel("$V_{trunk,y}$ (m/s)")
     ax.set_title("Forward velocity of the trunk (cf. paper Fig. 12 / 22)")
     ax.set_xlim(t[0], t[-1])
     ax.grid(alpha=0.3)
-    _legend(fig, ax)
+    legend_below(fig, ax)
     return save_figure(fig, path)
 
 
@@ -332,37 +316,19 @@ def zmp(
     """Fig. 13 / 23: ZMP_y from the support foot's centre, inside the support polygon."""
     t = trajectory["t"].to_numpy()
     y = trajectory["zmp_y"].to_numpy()
-    fig = _figure()
+    fig = new_figure()
     ax = fig.add_subplot()
-    ax.axhspan(
-        -half_foot,
-        half_foot,
-        color="tab:green",
-        alpha=0.12,
-        label=f"support polygon $\\pm${half_foot:g} m",
-    )
-    for s in (-1, 1):
-        ax.axhline(s * half_foot, color="tab:green", lw=1.0)
-    if safety_factor:
-        limit = half_foot - safety_factor
-        for s in (-1, 1):
-            ax.axhline(
-                s * limit,
-                color="tab:orange",
-                ls="--",
-                lw=1.0,
-                label=f"S1 limit (safety factor {safety_factor:g} m)" if s > 0 else None,
-            )
+    support_polygon(ax, half_foot, safety_factor)
     margin = half_foot - np.abs(y).max()
     ax.plot(t, y, color="k", lw=1.5, label=f"$ZMP_y$ (margin {margin:.4f} m)")
-    _mark_landings(ax, _landing_times(trajectory))
+    mark_landings(ax, _landing_times(trajectory))
     bound = max(1.25 * half_foot, 1.1 * np.abs(y).max())
     ax.set_ylim(-bound, bound)
     ax.set_xlim(t[0], t[-1])
     ax.set_xlabel("time t (s)")
     ax.set_ylabel("$ZMP_y$ (m)")
     ax.set_title("ZMP$_y$ relative to the support foot (cf. paper Fig. 13 / 23)")
-    _legend(fig, ax, ncols=2)
+    legend_below(fig, ax, ncols=2)
     return save_figure(fig, path)
 
 

@@ -24,6 +24,13 @@ from matplotlib.figure import Figure
 
 from gaitlab.generators.base import JOINTS, R_FACTORS
 from gaitlab.io import save_figure, write_atomic
+from gaitlab.plots.common import (
+    LANDING_STYLE,
+    legend_below,
+    mark_landings,
+    new_figure,
+    support_polygon,
+)
 from gaitlab.robot import PlanarBiped
 
 R_LABELS = {
@@ -34,28 +41,10 @@ R_LABELS = {
 }
 R_COLOURS = dict(zip(R_FACTORS, ("tab:blue", "tab:orange", "tab:green", "tab:red"), strict=True))
 SIDE_COLOURS = {"right": "tab:red", "left": "tab:blue"}
-LANDING_STYLE = {"color": "0.35", "ls": ":", "lw": 0.9}
-
-
-def _figure(width: float = 7.0, height: float = 4.2) -> Figure:
-    return Figure(figsize=(width, height), layout="constrained")
-
-
-def _legend(fig: Figure, ax, ncols: int = 4) -> None:
-    handles, labels = ax.get_legend_handles_labels()
-    if handles:
-        fig.legend(
-            handles, labels, loc="outside lower center", ncols=ncols, fontsize=8, frameon=False
-        )
 
 
 def _landing_times(steps: pd.DataFrame) -> np.ndarray:
     return steps["end"].to_numpy(dtype=float)
-
-
-def _mark_landings(ax, times: np.ndarray) -> None:
-    for k, t in enumerate(times):
-        ax.axvline(t, **LANDING_STYLE, label="landing" if k == 0 else None)
 
 
 # -- Table 4 ----------------------------------------------------------------------------------
@@ -66,7 +55,7 @@ def r_factors_figure(table: pd.DataFrame, path: Path, mapper: Any = None) -> Pat
     given, the fitted mapper's curves over the table's range."""
     from gaitlab.mappers import PAPER_TABLE4
 
-    fig = _figure(7.0, 4.6)
+    fig = new_figure(7.0, 4.6)
     ax = fig.add_subplot()
     x = table["desired_step_length"].to_numpy(dtype=float) * 100
     order = np.argsort(x)
@@ -96,7 +85,7 @@ def r_factors_figure(table: pd.DataFrame, path: Path, mapper: Any = None) -> Pat
     ax.set_ylabel("R factor")
     ax.set_title("R factors by desired step length (cf. paper Table 4)")
     ax.grid(alpha=0.3)
-    _legend(fig, ax, ncols=3)
+    legend_below(fig, ax, ncols=3)
     return save_figure(fig, path)
 
 
@@ -106,7 +95,7 @@ def r_factors_figure(table: pd.DataFrame, path: Path, mapper: Any = None) -> Pat
 def achieved_steps_figure(walk: pd.DataFrame, steps: pd.DataFrame, path: Path) -> Path:
     """Figs 24 / 28: the swing foot's forward position over the walk, the commanded steps and
     the achieved ones at each landing, and the error per step."""
-    fig = _figure(7.5, 5.2)
+    fig = new_figure(7.5, 5.2)
     top, bottom = fig.subplots(2, 1, height_ratios=(2.2, 1), sharex=True)
     t = walk["t"].to_numpy()
     top.plot(
@@ -130,7 +119,7 @@ def achieved_steps_figure(walk: pd.DataFrame, steps: pd.DataFrame, path: Path) -
     for k, (a, b) in enumerate(zip(steps["start"], steps["end"], strict=True)):
         cmd = steps["commanded_step"].iloc[k] * 100
         top.plot([a, b], [cmd, cmd], color="tab:blue", lw=0.8, alpha=0.5)
-    _mark_landings(top, ends)
+    mark_landings(top, ends)
     top.set_ylabel("forward position (cm)")
     top.set_title("Commanded and achieved step lengths (cf. paper Figs 24 / 28)")
     top.grid(alpha=0.3)
@@ -144,7 +133,7 @@ def achieved_steps_figure(walk: pd.DataFrame, steps: pd.DataFrame, path: Path) -
     bottom.set_ylim(-1.5, 1.5)
     bottom.grid(alpha=0.3)
     bottom.set_xlim(t[0], t[-1])
-    _legend(fig, top, ncols=2)
+    legend_below(fig, top, ncols=2)
     return save_figure(fig, path)
 
 
@@ -157,7 +146,7 @@ def swing_height_figure(
 ) -> Path:
     """Figs 25 / 29: swing-foot height over the walk, with each step's swing-height band
     (``lower_bounds`` per step, Table 3) and premature landings marked."""
-    fig = _figure()
+    fig = new_figure()
     ax = fig.add_subplot()
     t = walk["t"].to_numpy()
     z = walk["swing_foot_z"].to_numpy() * 1000
@@ -179,36 +168,15 @@ def swing_height_figure(
     for n, k in enumerate(bad):
         a, b = steps.loc[k, "start"], steps.loc[k, "end"]
         ax.axvspan(a, b, color="tab:red", alpha=0.08, label="premature landing" if n == 0 else None)
-    _mark_landings(ax, _landing_times(steps))
+    mark_landings(ax, _landing_times(steps))
     ax.set_xlim(t[0], t[-1])
     ax.set_ylim(min(-1.0, z.min() * 1.2), max(upper * 1000 * 1.05, z.max() * 1.1))
     ax.set_xlabel("time t (s)")
     ax.set_ylabel("height (mm)")
     ax.set_title("Swing-foot height over the walk (cf. paper Figs 25 / 29)")
     ax.grid(alpha=0.3)
-    _legend(fig, ax, ncols=4)
+    legend_below(fig, ax, ncols=4)
     return save_figure(fig, path)
-
-
-def _support_polygon(ax, half_foot: float, safety_factor: float | None = None) -> None:
-    ax.axhspan(
-        -half_foot,
-        half_foot,
-        color="tab:green",
-        alpha=0.12,
-        label=f"support polygon $\\pm${half_foot:g} m",
-    )
-    for s in (-1, 1):
-        ax.axhline(s * half_foot, color="tab:green", lw=1.0)
-    if safety_factor:
-        for s in (-1, 1):
-            ax.axhline(
-                s * (half_foot - safety_factor),
-                color="tab:orange",
-                ls="--",
-                lw=0.9,
-                label=f"S1 limit ({safety_factor:g} m margin)" if s > 0 else None,
-            )
 
 
 def zmp_walk_figure(
@@ -219,13 +187,13 @@ def zmp_walk_figure(
     safety_factor: float | None = None,
 ) -> Path:
     """Fig 26: ZMP_y from the support foot's centre over the walk, in the support polygon."""
-    fig = _figure()
+    fig = new_figure()
     ax = fig.add_subplot()
     t = walk["t"].to_numpy()
     y = walk["zmp_y"].to_numpy()
-    _support_polygon(ax, half_foot, safety_factor)
+    support_polygon(ax, half_foot, safety_factor)
     ax.plot(t, y, color="k", lw=1.3, label=f"$ZMP_y$ (max |ZMP| {np.abs(y).max():.4f} m)")
-    _mark_landings(ax, _landing_times(steps))
+    mark_landings(ax, _landing_times(steps))
     bound = max(1.25 * half_foot, 1.1 * np.abs(y).max())
     ax.set_ylim(-bound, bound)
     ax.set_xlim(t[0], t[-1])
@@ -233,7 +201,7 @@ def zmp_walk_figure(
     ax.set_ylabel("$ZMP_y$ (m)")
     ax.set_title("ZMP$_y$ over the walk (cf. paper Fig. 26)")
     ax.grid(alpha=0.3)
-    _legend(fig, ax, ncols=2)
+    legend_below(fig, ax, ncols=2)
     return save_figure(fig, path)
 
 
@@ -245,9 +213,9 @@ def zmp_step_changes_figure(
 ) -> Path:
     """Fig 27: ZMP_y of walks from rest whose step changes at ``change_time`` (t2), one curve
     per walk (``walks`` maps a label such as "0 -> 5 cm" to a walk.parquet frame)."""
-    fig = _figure()
+    fig = new_figure()
     ax = fig.add_subplot()
-    _support_polygon(ax, half_foot)
+    support_polygon(ax, half_foot)
     peak = 0.0
     cmap = [f"C{k}" for k in range(10)]
     for k, (label, walk) in enumerate(walks.items()):
@@ -267,7 +235,7 @@ def zmp_step_changes_figure(
     ax.set_ylabel("$ZMP_y$ (m)")
     ax.set_title("ZMP$_y$ when the step changes from rest (cf. paper Fig. 27)")
     ax.grid(alpha=0.3)
-    _legend(fig, ax, ncols=2)
+    legend_below(fig, ax, ncols=2)
     return save_figure(fig, path)
 
 
@@ -409,7 +377,7 @@ def walk_figures(
 def mapper_comparison_figure(frame: pd.DataFrame, path: Path, upper: float = 0.02) -> Path:
     """Step error, maximum swing height (with Table 3's band) and R factors by commanded step,
     one line style per mapper (``mappers.parquet``)."""
-    fig = _figure(7.5, 8.0)
+    fig = new_figure(7.5, 8.0)
     err_ax, h_ax, r_ax = fig.subplots(3, 1, sharex=True)
     styles = ["-", "--", ":", "-."]
     for k, (name, group) in enumerate(frame.groupby("mapper", sort=False)):

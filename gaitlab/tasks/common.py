@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -93,6 +94,29 @@ def check_dt(cfg: DictConfig) -> None:
         raise UserError(f"dt must be a positive number of seconds, got {cfg.dt}")
 
 
+def read_input_table(path: Any, where: str, needed: list[str], allowed: str) -> Any:
+    """A user-given Parquet file with the ``needed`` columns, or a one-line UserError.
+
+    ``where`` names the config key and ``allowed`` says what the file should be.
+    """
+    import pandas as pd
+
+    file = Path(str(path)).expanduser()
+    if not file.is_file():
+        raise UserError(f"{where} {file}: no such file; allowed: {allowed}")
+    try:
+        frame = pd.read_parquet(file)
+    except Exception as exc:  # pyarrow raises several types for a corrupt file
+        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise UserError(f"{where} {file}: not a readable Parquet file ({first})") from None
+    missing = [c for c in needed if c not in frame.columns]
+    if missing:
+        raise UserError(
+            f"{where} {file}: column(s) {', '.join(missing)} missing; allowed: {allowed}"
+        )
+    return frame
+
+
 def format_terms(row: dict[str, Any]) -> str:
     """A readable two-column table of score, fitness, constraint and gait measures."""
     units = {
@@ -112,18 +136,10 @@ def format_terms(row: dict[str, Any]) -> str:
         "zmp_min": "m",
         "zmp_max": "m",
     }
+    from gaitlab.records import TERM_COLUMNS
+
     lines = []
-    for key in (
-        "score",
-        "f1",
-        "f2",
-        *(f"S{k}" for k in range(1, 10)),
-        "step_length",
-        "max_swing_height",
-        "zmp_min",
-        "zmp_max",
-        "feasible",
-    ):
+    for key in TERM_COLUMNS:
         value = row[key]
         text = str(value) if isinstance(value, bool) else f"{value:.6g}"
         lines.append(f"  {key:<17} {text:>12} {units.get(key, '')}")

@@ -28,7 +28,14 @@ from omegaconf import DictConfig
 
 from gaitlab.io import write_atomic, write_parquet
 from gaitlab.records import R_COLUMNS, TERM_COLUMNS
-from gaitlab.tasks.common import Components, UserError, build, build_components, check_dt
+from gaitlab.tasks.common import (
+    Components,
+    UserError,
+    build,
+    build_components,
+    check_dt,
+    read_input_table,
+)
 
 #: The commanded range (m): Table 3's, with the standing row at 0.
 RANGE = (0.0, 0.05)
@@ -64,20 +71,12 @@ def training_table(path: Any) -> tuple[np.ndarray, np.ndarray, str]:
     if path is None:
         return PAPER_TABLE4.step_lengths, PAPER_TABLE4.R, "the paper's Table 4"
     file = Path(str(path)).expanduser()
-    if not file.is_file():
-        raise UserError(f"mappers.table {file}: no such file; allowed: a step_lengths.parquet")
-    try:
-        frame = pd.read_parquet(file)
-    except Exception as exc:  # pyarrow raises several types for a corrupt file
-        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise UserError(f"mappers.table {file}: not a readable Parquet file ({first})") from None
-    needed = ["desired_step_length", *R_COLUMNS]
-    missing = [c for c in needed if c not in frame.columns]
-    if missing:
-        raise UserError(
-            f"mappers.table {file}: column(s) {', '.join(missing)} missing; allowed: a "
-            "step_lengths.parquet (desired_step_length, R_hs_support, ..., R_ks_swing)"
-        )
+    frame = read_input_table(
+        file,
+        "mappers.table",
+        ["desired_step_length", *R_COLUMNS],
+        "a step_lengths.parquet (desired_step_length, R_hs_support, ..., R_ks_swing)",
+    )
     try:
         x = frame["desired_step_length"].to_numpy(dtype=float)
         y = frame[list(R_COLUMNS)].to_numpy(dtype=float)

@@ -45,6 +45,7 @@ from gaitlab.tasks.common import (
     build_components,
     check_dt,
     gait_parameters,
+    read_input_table,
 )
 
 #: Table 3 covers step lengths up to this (m); searched lengths lie in (0, MAX_STEP].
@@ -72,20 +73,12 @@ def load_base(path: Any, generator_name: str, key: str) -> np.ndarray:
     """
     file = Path(str(path)).expanduser()
     where = f"{key} {file}"
-    if not file.is_file():
-        raise UserError(f"{where}: no such file; allowed: an earlier run's summary.parquet")
-    try:
-        frame = pd.read_parquet(file)
-    except Exception as exc:  # pyarrow raises several types for a corrupt file
-        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise UserError(f"{where}: not a readable Parquet file ({first})") from None
-    needed = ["generator", *PARAM_COLUMNS]
-    missing = [c for c in needed if c not in frame.columns]
-    if missing:
-        raise UserError(
-            f"{where}: column(s) {', '.join(missing)} missing; allowed: a summary.parquet "
-            "with generator and x1..x11"
-        )
+    frame = read_input_table(
+        file,
+        key,
+        ["generator", *PARAM_COLUMNS],
+        "an earlier run's summary.parquet with generator and x1..x11",
+    )
     generators_found = sorted(set(map(str, frame["generator"])))
     if generators_found != [generator_name]:
         raise UserError(

@@ -1,0 +1,50 @@
+"""Figure helpers shared by the gait, walk and analysis figures."""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.figure import Figure
+
+LANDING_STYLE = {"color": "0.35", "ls": ":", "lw": 1.0}
+
+
+def new_figure(width: float = 7.0, height: float = 4.2) -> Figure:
+    """A pyplot-free figure (it never touches the user's pyplot backend)."""
+    return Figure(figsize=(width, height), layout="constrained")
+
+
+def legend_below(fig: Figure, ax, ncols: int = 4) -> None:
+    """The axes' legend below the plot, outside it, so that no curve is hidden."""
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        fig.legend(
+            handles, labels, loc="outside lower center", ncols=ncols, fontsize=8, frameon=False
+        )
+
+
+def mark_landings(ax, times: np.ndarray, label: bool = True) -> None:
+    """Dotted vertical lines at the landing instants."""
+    for k, t in enumerate(times):
+        ax.axvline(t, **LANDING_STYLE, label="landing" if label and k == 0 else None)
+
+
+def support_polygon(ax, half_foot: float, safety_factor: float | None = None) -> None:
+    """The support polygon +-half_foot (shaded) and, if given, S1's limit (eq. 15)."""
+    ax.axhspan(
+        -half_foot,
+        half_foot,
+        color="tab:green",
+        alpha=0.12,
+        label=f"support polygon $\\pm${half_foot:g} m",
+    )
+    for s in (-1, 1):
+        ax.axhline(s * half_foot, color="tab:green", lw=1.0)
+    if safety_factor:
+        for s in (-1, 1):
+            ax.axhline(
+                s * (half_foot - safety_factor),
+                color="tab:orange",
+                ls="--",
+                lw=0.9,
+                label=f"S1 limit (safety factor {safety_factor:g} m)" if s > 0 else None,
+            )
