@@ -33,4 +33,12 @@ hydra:
     dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${hydra.job.num}
   job:
+    name: gaitlab
     chdir: false
+  help:
+    header: |
+      gaitlab: evolutionary biped gait optimisation after Yu, Fung and Jing (2014).
+      Tasks (task=...): optimize (default), evaluate, step_lengths, walk, mappers, analyze,
+      report, list. Examples:
+        gaitlab task=evaluate generator=original plots=true
+        gaitlab optimizer=sade generator=modified -m seed=0-9
