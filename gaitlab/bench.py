@@ -20,29 +20,38 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from omegaconf import OmegaConf
 from scipy.optimize import differential_evolution
 
-from gaitlab.config import config_dir
 from gaitlab.generators import ModifiedCPG, OriginalGAOFSF
 from gaitlab.objective import PaperObjective
 from gaitlab.optim import SaDE
-from gaitlab.tasks.common import build
+from gaitlab.tasks.common import load_robot
 
 
 def robot():
     """The KHR-3HV from its YAML."""
-    return build(OmegaConf.load(config_dir() / "robot" / "kondo_khr3hv.yaml"))
+    return load_robot()
 
 
-def rate(fn, min_time: float = 1.0) -> float:
-    """Calls per second of ``fn`` over at least ``min_time`` seconds (after one warm-up)."""
+def rate(fn, repeats: int = 5, min_time: float = 0.4) -> float:
+    """Calls per second of ``fn``: the best of ``repeats`` runs of at least ``min_time`` s.
+
+    The best run, as ``timeit`` advises, since other load on a shared machine only slows
+    a run down; the spread over the runs is printed by ``bench_objective``.
+    """
+    return max(_rates(fn, repeats, min_time))
+
+
+def _rates(fn, repeats: int, min_time: float) -> list[float]:
     fn()
-    calls, start = 0, time.perf_counter()
-    while (elapsed := time.perf_counter() - start) < min_time:
-        fn()
-        calls += 1
-    return calls / elapsed
+    rates = []
+    for _ in range(repeats):
+        calls, start = 0, time.perf_counter()
+        while (elapsed := time.perf_counter() - start) < min_time:
+            fn()
+            calls += 1
+        rates.append(calls / elapsed)
+    return rates
 
 
 def bench_objective() -> None:
@@ -50,13 +59,21 @@ def bench_objective() -> None:
     rng = np.random.default_rng(0)
     X = rng.uniform(-0.5, 0.5, (30, 11))
     print("## objective: evaluations/s, population of 30, modified generator")
+    print("(best of 5 runs of 0.4 s; the range over the runs in brackets)")
     print("| dt (s) | batched | one at a time | ratio |")
     print("|---|---|---|---|")
     for dt in (0.001, 0.01):
         objective = PaperObjective(robot(), ModifiedCPG(), dt=dt)
-        batched = 30 * rate(lambda objective=objective: objective(X))
-        looped = 30 * rate(lambda objective=objective: [objective(x[None]) for x in X])
-        print(f"| {dt} | {batched:,.0f} | {looped:,.0f} | {batched / looped:.1f} |")
+        batched = [30 * r for r in _rates(lambda objective=objective: objective(X), 5, 0.4)]
+        looped = [
+            30 * r
+            for r in _rates(lambda objective=objective: [objective(x[None]) for x in X], 5, 0.4)
+        ]
+        print(
+            f"| {dt} | {max(batched):,.0f} [{min(batched):,.0f}-{max(batched):,.0f}] "
+            f"| {max(looped):,.0f} [{min(looped):,.0f}-{max(looped):,.0f}] "
+            f"| {max(batched) / max(looped):.1f} |"
+        )
 
 
 def bench_sade() -> None:

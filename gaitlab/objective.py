@@ -181,7 +181,8 @@ class PaperObjective:
         self.right_leg_times = np.concatenate([support_times, support_times + g.period / 2])
         self.n_step = n_step
         phase = np.mod(self.right_leg_times, g.period)
-        self._hip_first_half = phase <= g.t3
+        # Eq. (17): on [t0, t3] the right hip must stay at or below ch, above it afterwards.
+        self._hip_side = np.where(phase <= g.t3, 1.0, -1.0)
 
     @property
     def support_half_length(self) -> float:
@@ -210,11 +211,14 @@ class PaperObjective:
         at the n_step samples of the step (the last is the landing at t5).
         """
         leg = self.generator.leg_trajectory(X, self.right_leg_times, "right", R)
-        thigh, shank = leg[:, 0], leg[:, 0] + leg[:, 1]
         m = self.n_step
-        directions = np.stack(
-            [shank[..., :m], thigh[..., :m], thigh[..., m:], shank[..., m:]], axis=1
-        )  # (3, 4, P, m): support shank, support thigh, swing thigh, swing shank
+        support, swing = leg[..., :m], leg[..., m:]
+        directions = np.empty((3, 4, *support.shape[2:]))
+        # Support shank, support thigh, swing thigh, swing shank (shank = hip + knee).
+        np.add(support[:, 0], support[:, 1], out=directions[:, 0])
+        directions[:, 1] = support[:, 0]
+        directions[:, 2] = swing[:, 0]
+        np.add(swing[:, 0], swing[:, 1], out=directions[:, 3])
         return leg, self.robot.kinematics(*directions)
 
     def evaluate(
@@ -292,9 +296,8 @@ class PaperObjective:
         S3 = np.maximum(-kin.swing_vy.mean(axis=1), 0)
         # Eq. (17): each hip on its own side of ch in each half-cycle. By symmetry the left
         # hip's share equals the right hip's, so the right hip over the cycle counts twice.
-        hip = leg[0, 0] - X[:, 9:10]
-        first = self._hip_first_half
-        S4 = 2 * np.where(first, np.maximum(hip, 0), np.maximum(-hip, 0)).sum(axis=1)
+        hip = (leg[0, 0] - X[:, 9:10]) * self._hip_side  # > 0 where the hip is on the wrong side
+        S4 = 2 * np.maximum(hip, 0).sum(axis=1)
         # Eq. (18): the left knee over the cycle is the right knee shifted by half a cycle.
         S5 = np.maximum(-leg[0, 1], 0).sum(axis=1)
         S6 = np.abs(step - land_y)  # eq. (19)

@@ -8,8 +8,6 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from hydra.utils import instantiate
-from omegaconf import OmegaConf
 
 from gaitlab.generators.modified import ModifiedCPG
 from gaitlab.objective import PaperObjective
@@ -17,7 +15,6 @@ from gaitlab.plots import gait_figures, optimization_figures
 from gaitlab.plots.gait import landing_indices, world_positions
 from gaitlab.records import OPTIMIZER_HISTORY, trajectory_frame
 
-ROBOT_YAML = Path(__file__).resolve().parents[1] / "conf" / "robot" / "kondo_khr3hv.yaml"
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 GAIT_FILES = (
     "stick_figure",
@@ -28,11 +25,6 @@ GAIT_FILES = (
     "trunk_velocity",
     "zmp",
 )
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return instantiate(OmegaConf.load(ROBOT_YAML), _convert_="all")
 
 
 @pytest.fixture(scope="module")

@@ -35,6 +35,13 @@ def build(node: Any, **kwargs: Any) -> Any:
         raise UserError(str(exc).splitlines()[0]) from exc
 
 
+def load_robot(name: str = "kondo_khr3hv") -> PlanarBiped:
+    """A robot straight from its YAML in conf/robot (no Hydra composition)."""
+    from gaitlab.config import config_dir
+
+    return build(OmegaConf.load(config_dir() / "robot" / f"{name}.yaml"))
+
+
 @dataclass
 class Components:
     """The instantiated robot, generator and objective of one config."""

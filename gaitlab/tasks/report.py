@@ -21,7 +21,7 @@ import pandas as pd
 from omegaconf import DictConfig
 
 from gaitlab.io import write_atomic
-from gaitlab.tasks.common import UserError
+from gaitlab.tasks.common import UserError, load_robot
 
 #: The paper's printed results (Sections 6.1 and 6.5): score, f1, f2 and S1..S9.
 PAPER_RESULTS = {
@@ -145,11 +145,7 @@ def best_run(results: pd.DataFrame, sweep: Path, optimizer: str, generator: str)
 
 def gait_section(plan: ReportPlan, generator: str, evaluation: Path, sweep: Path) -> str:
     """Sections 6.1-6.5 for one generator: the paper's vector and gaitlab's search."""
-    from omegaconf import OmegaConf
-
-    from gaitlab.config import config_dir
     from gaitlab.plots import gait_figures, optimization_figures
-    from gaitlab.tasks.common import build
 
     root = plan.root
     ev = pd.read_parquet(evaluation / "evaluation.parquet").iloc[0]
@@ -176,7 +172,7 @@ def gait_section(plan: ReportPlan, generator: str, evaluation: Path, sweep: Path
     figures = root / "figures"
     history = pd.read_parquet(job / "history.parquet")
     optimization_figures(history, figures, prefix=f"{generator}_best_")
-    robot = build(OmegaConf.load(config_dir() / "robot" / "kondo_khr3hv.yaml"))
+    robot = load_robot()
     gait_figures(
         pd.read_parquet(job / "best_trajectory.parquet"),
         robot,
@@ -408,15 +404,11 @@ def table5_section(plan: ReportPlan, walk_fis: Path, mappers: Path) -> str:
 
 def paper_table4_steps() -> np.ndarray:
     """Steps that the paper's Table 4 rows achieve in gaitlab's model (the paper's gait)."""
-    from omegaconf import OmegaConf
-
-    from gaitlab.config import config_dir
     from gaitlab.generators import ModifiedCPG
     from gaitlab.mappers import PAPER_TABLE4
     from gaitlab.objective import PaperObjective
-    from gaitlab.tasks.common import build
 
-    robot = build(OmegaConf.load(config_dir() / "robot" / "kondo_khr3hv.yaml"))
+    robot = load_robot()
     objective = PaperObjective(robot, ModifiedCPG())
     X = np.tile(ModifiedCPG.paper_params, (len(PAPER_TABLE4.R), 1))
     return objective.evaluate(X, np.asarray(PAPER_TABLE4.R))["step_length"]
