@@ -12,19 +12,11 @@ import pytest
 from gaitlab.generators.modified import ModifiedCPG
 from gaitlab.objective import PaperObjective
 from gaitlab.plots import gait_figures, optimization_figures
-from gaitlab.plots.gait import landing_indices, world_positions
+from gaitlab.plots.gait import GAIT_FIGURES, landing_indices, world_positions
 from gaitlab.records import OPTIMIZER_HISTORY, trajectory_frame
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
-GAIT_FILES = (
-    "stick_figure",
-    "swing_foot_height",
-    "joint_trajectories",
-    "hip_phase",
-    "knee_phase",
-    "trunk_velocity",
-    "zmp",
-)
+GAIT_FILES = tuple(GAIT_FIGURES)
 
 
 @pytest.fixture(scope="module")

@@ -332,6 +332,19 @@ def zmp(
     return save_figure(fig, path)
 
 
+#: The figures of ``gait_figures``, in order, with the paper's figure numbers (modified,
+#: original).
+GAIT_FIGURES = {
+    "stick_figure": (6, 16),
+    "swing_foot_height": (8, 18),
+    "joint_trajectories": (9, 19),
+    "hip_phase": (10, 20),
+    "knee_phase": (11, 21),
+    "trunk_velocity": (12, 22),
+    "zmp": (13, 23),
+}
+
+
 def gait_figures(
     trajectory: pd.DataFrame,
     robot: PlanarBiped,

@@ -146,6 +146,7 @@ def best_run(results: pd.DataFrame, sweep: Path, optimizer: str, generator: str)
 def gait_section(plan: ReportPlan, generator: str, evaluation: Path, sweep: Path) -> str:
     """Sections 6.1-6.5 for one generator: the paper's vector and gaitlab's search."""
     from gaitlab.plots import gait_figures, optimization_figures
+    from gaitlab.plots.gait import GAIT_FIGURES
 
     root = plan.root
     ev = pd.read_parquet(evaluation / "evaluation.parquet").iloc[0]
@@ -179,29 +180,36 @@ def gait_section(plan: ReportPlan, generator: str, evaluation: Path, sweep: Path
         figures,
         prefix=f"{generator}_best_",
     )
-    numbers = {
-        "modified": ("5", "6", "8", "9", "10", "11", "12", "13", "14"),
-        "original": ("15", "16", "18", "19", "20", "21", "22", "23", "-"),
-    }[generator]
-    names = (
-        "convergence",
-        "stick_figure",
-        "swing_foot_height",
-        "joint_trajectories",
-        "hip_phase",
-        "knee_phase",
-        "trunk_velocity",
-        "zmp",
-        "strategy_probabilities",
-    )
-    paper_figs = []
-    for number, name in zip(numbers, names, strict=True):
-        if number == "-":
-            continue
-        source = figures / f"{generator}_best_{name}.png"
-        if name not in ("convergence", "strategy_probabilities"):
-            source = evaluation / f"{name}.png"
-        paper_figs.append(figure(source, root, f"Fig. {number}: {name.replace('_', ' ')}"))
+    column = GENERATORS.index(generator)  # the paper's figure numbers differ per generator
+    best_figures = figures / f"{generator}_best_"
+    paper_figs = [
+        figure(
+            Path(f"{best_figures}convergence.png"),
+            root,
+            f"Fig. {(5, 15)[column]}: convergence of the best SaDE run",
+        )
+    ]
+    paper_figs += [
+        figure(
+            evaluation / f"{name}.png", root, f"Fig. {numbers[column]}: {name.replace('_', ' ')}"
+        )
+        for name, numbers in GAIT_FIGURES.items()
+    ]
+    if generator == "modified":
+        paper_figs.append(
+            figure(
+                Path(f"{best_figures}strategy_probabilities.png"),
+                root,
+                "Fig. 14: strategy probabilities of the best SaDE run",
+            )
+        )
+    paper_figs += [
+        figure(Path(f"{best_figures}{name}.png"), root, f"gaitlab's best SaDE gait: {title}")
+        for name, title in (
+            ("stick_figure", "stick figure (cf. Figs 6-7, 16-17)"),
+            ("zmp", "ZMP_y"),
+        )
+    ]
     section = "6.1-6.4" if generator == "modified" else "6.5"
     text = [
         f"## Section {section}: the {generator} generator\n",
