@@ -28,9 +28,9 @@ progress_every: 10
 
 hydra:
   run:
-    dir: outputs/${task}/${now:%Y-%m-%d_%H-%M-%S}
+    dir: outputs/${task}/${now:%Y-%m-%d_%H-%M-%S-%f}
   sweep:
-    dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}
+    dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S-%f}
     subdir: ${hydra.job.num}
   job:
     name: gaitlab
