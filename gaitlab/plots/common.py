@@ -48,3 +48,29 @@ def support_polygon(ax, half_foot: float, safety_factor: float | None = None) ->
                 lw=0.9,
                 label=f"S1 limit (safety factor {safety_factor:g} m)" if s > 0 else None,
             )
+
+
+def zmp_figure(
+    t: np.ndarray,
+    zmp_y: np.ndarray,
+    landings: np.ndarray,
+    half_foot: float,
+    safety_factor: float | None,
+    label: str,
+    title: str,
+) -> Figure:
+    """ZMP_y over time inside the support polygon, with the landings marked."""
+    fig = new_figure()
+    ax = fig.add_subplot()
+    support_polygon(ax, half_foot, safety_factor)
+    ax.plot(t, zmp_y, color="k", lw=1.4, label=label)
+    mark_landings(ax, landings)
+    bound = max(1.25 * half_foot, 1.1 * np.abs(zmp_y).max())
+    ax.set_ylim(-bound, bound)
+    ax.set_xlim(t[0], t[-1])
+    ax.set_xlabel("time t (s)")
+    ax.set_ylabel("$ZMP_y$ (m)")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    legend_below(fig, ax, ncols=2)
+    return fig

@@ -20,7 +20,7 @@ from gaitlab.plots.common import (
     legend_below,
     mark_landings,
     new_figure,
-    support_polygon,
+    zmp_figure,
 )
 from gaitlab.robot import LegAngles, PlanarBiped
 
@@ -316,19 +316,16 @@ def zmp(
     """Fig. 13 / 23: ZMP_y from the support foot's centre, inside the support polygon."""
     t = trajectory["t"].to_numpy()
     y = trajectory["zmp_y"].to_numpy()
-    fig = new_figure()
-    ax = fig.add_subplot()
-    support_polygon(ax, half_foot, safety_factor)
     margin = half_foot - np.abs(y).max()
-    ax.plot(t, y, color="k", lw=1.5, label=f"$ZMP_y$ (margin {margin:.4f} m)")
-    mark_landings(ax, _landing_times(trajectory))
-    bound = max(1.25 * half_foot, 1.1 * np.abs(y).max())
-    ax.set_ylim(-bound, bound)
-    ax.set_xlim(t[0], t[-1])
-    ax.set_xlabel("time t (s)")
-    ax.set_ylabel("$ZMP_y$ (m)")
-    ax.set_title("ZMP$_y$ relative to the support foot (cf. paper Fig. 13 / 23)")
-    legend_below(fig, ax, ncols=2)
+    fig = zmp_figure(
+        t,
+        y,
+        _landing_times(trajectory),
+        half_foot,
+        safety_factor,
+        f"$ZMP_y$ (margin {margin:.4f} m)",
+        "ZMP$_y$ relative to the support foot (cf. paper Fig. 13 / 23)",
+    )
     return save_figure(fig, path)
 
 

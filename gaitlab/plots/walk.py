@@ -30,6 +30,7 @@ from gaitlab.plots.common import (
     mark_landings,
     new_figure,
     support_polygon,
+    zmp_figure,
 )
 from gaitlab.robot import PlanarBiped
 
@@ -187,21 +188,17 @@ def zmp_walk_figure(
     safety_factor: float | None = None,
 ) -> Path:
     """Fig 26: ZMP_y from the support foot's centre over the walk, in the support polygon."""
-    fig = new_figure()
-    ax = fig.add_subplot()
     t = walk["t"].to_numpy()
     y = walk["zmp_y"].to_numpy()
-    support_polygon(ax, half_foot, safety_factor)
-    ax.plot(t, y, color="k", lw=1.3, label=f"$ZMP_y$ (max |ZMP| {np.abs(y).max():.4f} m)")
-    mark_landings(ax, _landing_times(steps))
-    bound = max(1.25 * half_foot, 1.1 * np.abs(y).max())
-    ax.set_ylim(-bound, bound)
-    ax.set_xlim(t[0], t[-1])
-    ax.set_xlabel("time t (s)")
-    ax.set_ylabel("$ZMP_y$ (m)")
-    ax.set_title("ZMP$_y$ over the walk (cf. paper Fig. 26)")
-    ax.grid(alpha=0.3)
-    legend_below(fig, ax, ncols=2)
+    fig = zmp_figure(
+        t,
+        y,
+        _landing_times(steps),
+        half_foot,
+        safety_factor,
+        f"$ZMP_y$ (max |ZMP| {np.abs(y).max():.4f} m)",
+        "ZMP$_y$ over the walk (cf. paper Fig. 26)",
+    )
     return save_figure(fig, path)
 
 
