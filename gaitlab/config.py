@@ -19,12 +19,11 @@ from typing import Any, Optional
 
 from hydra.core.config_store import ConfigStore
 
+import gaitlab.generators  # noqa: F401 - registers the built-in generators
+import gaitlab.mappers  # noqa: F401 - registers the built-in mappers
+import gaitlab.optim  # noqa: F401 - registers the built-in optimisers
 from gaitlab.registry import Registry, generators, mappers, optimizers
-from gaitlab.tasks.analyze import AnalyzeConfig
-from gaitlab.tasks.mappers import MappersConfig
-from gaitlab.tasks.report import ReportConfig
-from gaitlab.tasks.step_lengths import StepLengthsConfig
-from gaitlab.tasks.walk import WalkConfig
+from gaitlab.schema import GaitlabConfig
 
 GROUPS: dict[str, Registry] = {
     "generator": generators,
@@ -92,30 +91,3 @@ def group_options(group: str) -> list[str]:
     if group in GROUPS:
         names.update(GROUPS[group].names())
     return sorted(names)
-
-
-# -- the top-level schema ------------------------------------------------------------------
-
-
-@dataclasses.dataclass
-class GaitlabConfig:
-    """Top-level keys shared by the tasks (component groups are typed by their own schemas)."""
-
-    task: str = "optimize"
-    seed: int = 0
-    dt: float = 0.01
-    params: Optional[list[float]] = None  # noqa: UP045 - null: the generator's published vector
-    R: list[float] = dataclasses.field(default_factory=lambda: [1.0, 1.0, 1.0, 1.0])
-    plots: bool = False
-    progress: bool = True
-    progress_every: int = 10
-    robot: Any = None
-    generator: Any = None
-    objective: Any = None
-    optimizer: Any = None
-    mapper: Any = None
-    step_lengths: StepLengthsConfig = dataclasses.field(default_factory=StepLengthsConfig)
-    walk: WalkConfig = dataclasses.field(default_factory=WalkConfig)
-    mappers: MappersConfig = dataclasses.field(default_factory=MappersConfig)
-    report: ReportConfig = dataclasses.field(default_factory=ReportConfig)
-    analyze: AnalyzeConfig = dataclasses.field(default_factory=AnalyzeConfig)

@@ -325,7 +325,7 @@ def test_bad_input_fails_cleanly(run_cli, tmp_path):
 
 def _mappers_config(tmp_path: Path):
     from gaitlab.config import config_dir, register_configs
-    from gaitlab.tasks.mappers import MappersConfig
+    from gaitlab.schema import MappersConfig
 
     register_configs()
     GlobalHydra.instance().clear()

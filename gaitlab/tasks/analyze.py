@@ -20,12 +20,11 @@ figures (``analyze.figures``)
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Optional
+from typing import TYPE_CHECKING, Any
 
 from omegaconf import DictConfig, OmegaConf
 
@@ -35,22 +34,6 @@ if TYPE_CHECKING:  # gaitlab.config imports this module: keep scipy/pyarrow out 
     import pandas as pd
 
     from gaitlab.analysis import SweepData
-
-
-@dataclasses.dataclass
-class AnalyzeConfig:
-    """Settings of ``task=analyze`` (the ``analyze:`` config section)."""
-
-    # Sweep directories (made by ``gaitlab -m ...``), relative to the working directory.
-    sweeps: list[str] = dataclasses.field(default_factory=list)
-    # Columns of the results to group the runs by (any run-describing column, e.g. a
-    # dotted override such as optimizer.generations).
-    by: list[str] = dataclasses.field(default_factory=lambda: ["optimizer", "generator"])
-    # The group the others are compared with: one value per ``by`` column; null: the first
-    # group in sorted order.
-    baseline: Optional[list[str]] = None  # noqa: UP045 - OmegaConf needs typing.Optional
-    # Write the figures (convergence, strategy probabilities, box plots, ECDF).
-    figures: bool = True
 
 
 @dataclass

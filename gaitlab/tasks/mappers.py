@@ -16,11 +16,10 @@ per mapper and a per-centimetre table) and ``mappers.png``.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -39,17 +38,6 @@ from gaitlab.tasks.common import (
 
 #: The commanded range (m): Table 3's, with the standing row at 0.
 RANGE = (0.0, 0.05)
-
-
-@dataclasses.dataclass
-class MappersConfig:
-    """Settings of ``task=mappers`` (the ``mappers:`` config section)."""
-
-    names: list[str] = dataclasses.field(default_factory=lambda: ["fis", "lookup"])
-    mapper_file: Optional[str] = None  # noqa: UP045 - a saved mapper, compared as well
-    table: Optional[str] = None  # noqa: UP045 - a step_lengths.parquet; null: paper's Table 4
-    base: Optional[str] = None  # noqa: UP045 - a summary.parquet; null: ``params`` / paper's
-    step: float = 0.001  # spacing of the commanded step lengths (m)
 
 
 @dataclass
@@ -144,7 +132,7 @@ def prepare(cfg: DictConfig) -> MappersPlan:
     if "mappers" not in cfg:
         raise UserError(
             "the mappers: config section is missing; GaitlabConfig needs "
-            "mappers: MappersConfig (gaitlab.tasks.mappers)"
+            "mappers: MappersConfig (gaitlab.schema)"
         )
     section = cfg.mappers
     commanded = commanded_grid(section.step)

@@ -9,7 +9,6 @@ with the difference, and prints its total time.
 
 from __future__ import annotations
 
-import dataclasses
 import subprocess
 import sys
 import time
@@ -30,15 +29,6 @@ PAPER_RESULTS = {
 }
 GENERATORS = ("modified", "original")
 OPTIMIZERS = ("sade", "de", "jde")
-
-
-@dataclasses.dataclass
-class ReportConfig:
-    """Settings of ``task=report`` (the ``report:`` config section)."""
-
-    dir: str = "outputs/paper-report"
-    seeds: int = 10
-    launcher: str = "joblib"  # the Hydra launcher of the optimisation grid
 
 
 @dataclass

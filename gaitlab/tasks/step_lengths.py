@@ -21,12 +21,11 @@ x1..x11 and a ``generator`` column naming the configured generator); null takes 
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -50,16 +49,6 @@ from gaitlab.tasks.common import (
 
 #: Table 3 covers step lengths up to this (m); searched lengths lie in (0, MAX_STEP].
 MAX_STEP = 0.05
-
-
-@dataclasses.dataclass
-class StepLengthsConfig:
-    """Settings of ``task=step_lengths`` (the ``step_lengths:`` config section)."""
-
-    lengths: list[float] = dataclasses.field(default_factory=lambda: [0.04, 0.03, 0.02, 0.01])
-    base: Optional[str] = None  # noqa: UP045 - a summary.parquet; null: ``params`` / paper's
-    lower: float = 0.0  # search box of every R factor (Table 4 lies in [0, 1])
-    upper: float = 1.0
 
 
 # -- the base gait (shared with task=walk) ---------------------------------------------------

@@ -16,11 +16,10 @@ mapper) and, with ``walk.animation``, ``walk.gif``.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -33,18 +32,6 @@ from gaitlab.tasks.common import Components, UserError, build, build_components,
 
 #: Fig 27's step changes from rest (m).
 STEP_CHANGES = (0.01, 0.02, 0.03, 0.04, 0.05)
-
-
-@dataclasses.dataclass
-class WalkConfig:
-    """Settings of ``task=walk`` (the ``walk:`` config section)."""
-
-    steps: list[float] = dataclasses.field(
-        default_factory=lambda: [0.0, 0.05, 0.041, 0.033, 0.025, 0.017, 0.0]
-    )
-    mapper_file: Optional[str] = None  # noqa: UP045 - a fitted mapper; null: fit Table 4
-    base: Optional[str] = None  # noqa: UP045 - a summary.parquet; null: ``params`` / paper's
-    animation: bool = True  # write walk.gif
 
 
 @dataclass
