@@ -12,14 +12,11 @@ from hydra.errors import InstantiationException
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
+from gaitlab.errors import UserError
 from gaitlab.generators.base import PARAMETERS, R_FACTORS, Generator
 from gaitlab.objective import PaperObjective
 from gaitlab.registry import generators
 from gaitlab.robot import PlanarBiped
-
-
-class UserError(ValueError):
-    """Bad input from the user: reported as one line, with a non-zero exit."""
 
 
 def build(node: Any, **kwargs: Any) -> Any:
