@@ -8,6 +8,8 @@ defaults:
   - objective: paper        # conf/objective/*.yaml
   - optimizer: sade         # sade | de | jde | any plugin optimiser
   - mapper: fis             # fis | lookup | any plugin mapper
+  - override hydra/sweeper: gaitlab        # integer ranges a-b, job counts (hydra_plugins/)
+  - override hydra/job_logging: gaitlab    # conf/hydra/job_logging/gaitlab.yaml
   - _self_
 
 # optimize (default) | evaluate | step_lengths | walk | analyze | report | list
@@ -31,7 +33,13 @@ hydra:
     dir: outputs/${task}/${now:%Y-%m-%d_%H-%M-%S-%f}
   sweep:
     dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S-%f}
-    subdir: ${hydra.job.num}
+    # One directory per job, named by its key (optimizer-generator-seed<k>-<config hash>),
+    # so a rerun finds its own job again and a different job never reuses it
+    # (gaitlab/layout.py).
+    subdir: ${gaitlab_job_key:}
+  callbacks:
+    gaitlab:   # checks the command line before any directory exists (gaitlab/tasks/validation.py)
+      _target_: gaitlab.tasks.validation.Validation
   job:
     name: gaitlab
     chdir: false

@@ -1,171 +1,48 @@
-"""The ``gaitlab`` command: Hydra's CLI with one-line errors and integer-range sweeps.
+"""The ``gaitlab`` command: Hydra's own CLI, with gaitlab's task as the Hydra job.
 
-Before Hydra runs, the command line is checked: integer ranges ``key=a-b`` become
-``key=range(a,b+1)`` (so ``-m seed=0-9`` is ten jobs), every override is composed and every
-component built once (for each value of every sweep), so that bad input stops with one line
-naming the problem and what is allowed -- before any output directory exists.
+Hydra parses the command line, composes the config from gaitlab's ``conf/`` and any
+``--config-dir``/``--config-path``/``hydra.searchpath``, and runs the sweeper and launcher
+chosen in the config (``hydra/sweeper=gaitlab`` by default). Input is checked inside Hydra:
+types by the structured configs, ranges by their ``__post_init__`` and the components'
+constructors, and the whole command line by the ``gaitlab`` callback
+(``gaitlab.tasks.validation``) before any directory exists. This module only turns what
+reaches it into one line on stderr and an exit code:
+
+* bad input: ``gaitlab: error: ...``, exit 2;
+* a sweep with failed jobs: the count, exit 2 (bad input) or 1;
+* SIGINT/SIGTERM: ``gaitlab: interrupted; k of n jobs complete, ...``, exit 130/143;
+* an OSError (unwritable or full disk): one line naming the path, exit 1.
+
+``HYDRA_FULL_ERROR=1`` set by the user shows Hydra's full traceback instead.
 """
 
 from __future__ import annotations
 
-import re
+import json
+import logging
+import os
 import shutil
+import signal
 import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import hydra
-from hydra import compose, initialize_config_dir
-from hydra.core.global_hydra import GlobalHydra
 from hydra.core.hydra_config import HydraConfig
-from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.errors import HydraException
+from hydra.types import RunMode
 from omegaconf import DictConfig
 from omegaconf.errors import OmegaConfBaseException
 
-import gaitlab.generators  # noqa: F401 - registers the built-in generators
-import gaitlab.mappers  # noqa: F401 - registers the built-in mappers
-import gaitlab.optim  # noqa: F401 - registers the built-in optimisers
-from gaitlab.config import config_dir, group_options, register_configs
-from gaitlab.registry import ALL
-from gaitlab.tasks.common import UserError
+import gaitlab
+from gaitlab.config import config_dir, register_configs
+from gaitlab.errors import Interrupted, SweepIncomplete, UserError
+from gaitlab.io import write_atomic
+from gaitlab.layout import SweepPaths, config_job_key
+from gaitlab.tasks.validation import composition_message, prepare, task_module
 
-RANGE = re.compile(r"^(?P<key>[A-Za-z_][\w.]*)=(?P<a>-?\d+)-(?P<b>-?\d+)$")
-GROUPS = ("robot", "generator", "objective", "optimizer", "mapper")
-
-
-def _tasks() -> dict[str, Any]:
-    from gaitlab.tasks import TASKS
-
-    return TASKS
-
-
-def expand_ranges(args: list[str]) -> list[str]:
-    """Rewrite integer ranges ``key=a-b`` (inclusive) as Hydra's ``key=range(a,b+1)``."""
-    out = []
-    for arg in args:
-        match = RANGE.match(arg)
-        if match:
-            a, b = int(match["a"]), int(match["b"])
-            if b < a:
-                raise UserError(f"empty range in {arg!r}: write a-b with a <= b")
-            arg = f"{match['key']}=range({a},{b + 1})"
-        out.append(arg)
-    return out
-
-
-FLAGS_WITH_VALUE = (
-    "-cn",
-    "--config-name",
-    "-cp",
-    "--config-path",
-    "-cd",
-    "--config-dir",
-    "-c",
-    "--cfg",
-    "-p",
-    "--package",
-    "--info",
-    "--experimental-rerun",
-)
-
-
-def _split(args: list[str]) -> tuple[list[str], list[str]]:
-    """Hydra flags (with their values) and overrides, in their original orders."""
-    flags: list[str] = []
-    overrides: list[str] = []
-    expecting_value = False
-    for arg in args:
-        if expecting_value:
-            flags.append(arg)
-            expecting_value = False
-        elif arg.startswith("-"):
-            flags.append(arg)
-            expecting_value = arg in FLAGS_WITH_VALUE
-        else:
-            overrides.append(arg)
-    return flags, overrides
-
-
-def _variants(overrides: list[str]) -> list[list[str]]:
-    """Override lists that together try every value of every sweep once."""
-    parser = OverridesParser.create()
-    try:
-        parsed = parser.parse_overrides(overrides)
-    except HydraException as exc:
-        raise UserError(str(exc).splitlines()[0]) from None
-    fixed, sweeps = [], []
-    for text, override in zip(overrides, parsed, strict=True):
-        if override.key_or_group.startswith("hydra"):
-            continue
-        if override.is_sweep_override():
-            values = list(override.sweep_string_iterator())
-            sweeps.append((override.get_key_element(), values))
-        else:
-            fixed.append(text)
-    firsts = [f"{key}={values[0]}" for key, values in sweeps]
-    variants = [fixed + firsts]
-    for k, (key, values) in enumerate(sweeps):
-        for value in values[1:]:
-            variants.append(fixed + firsts[:k] + [f"{key}={value}"] + firsts[k + 1 :])
-    return variants
-
-
-def _check_groups(overrides: list[str]) -> None:
-    """Unknown group choices (``optimizer=foo``) are named with the available ones."""
-    for text in overrides:
-        key, _, value = text.partition("=")
-        key = key.lstrip("+~")
-        if key in GROUPS:
-            for choice in value.split(","):
-                choice = choice.strip()
-                options = group_options(key)
-                if choice not in options:
-                    raise UserError(f"unknown {key} {choice!r}; available: {', '.join(options)}")
-
-
-def _compose(overrides: list[str]) -> DictConfig:
-    try:
-        return compose(config_name="config", overrides=overrides)
-    except (HydraException, OmegaConfBaseException) as exc:
-        cause = exc.__cause__ or exc
-        message = str(cause).splitlines()[0]
-        if "is not a ListConfig, list or tuple" in message:
-            message += " (write a list as [a, b, ...])"
-        key = getattr(cause, "full_key", None)
-        if key:
-            message = f"invalid value for {key}: {message}"
-        raise UserError(message) from None
-
-
-def preflight(overrides: list[str]) -> None:
-    """Compose and prepare every variant of the command line; raise UserError on bad input."""
-    _check_groups(overrides)
-    tasks = _tasks()
-    GlobalHydra.instance().clear()
-    with initialize_config_dir(config_dir=str(config_dir()), version_base="1.3"):
-        for variant in _variants(overrides):
-            cfg = _compose(variant)
-            if cfg.task not in tasks:
-                raise UserError(f"unknown task {cfg.task!r}; available: {', '.join(tasks)}")
-            tasks[cfg.task].prepare(cfg)
-    GlobalHydra.instance().clear()
-
-
-def list_components() -> str:
-    """What each registry holds and where each entry came from, and the config groups."""
-    lines = []
-    for kind, registry in ALL.items():
-        lines.append(f"{kind} (entry-point group {registry.group}):")
-        for entry in registry.entries():
-            target = f"{entry.obj.__module__}.{entry.obj.__qualname__}"
-            lines.append(f"  {entry.name:<14} {target:<44} from {entry.origin}")
-    lines.append("config groups (conf/ and registries):")
-    for group in GROUPS:
-        lines.append(f"  {group:<10} {', '.join(group_options(group))}")
-    lines.append(f"tasks: {', '.join(_tasks())}")
-    return "\n".join(lines)
+log = logging.getLogger("gaitlab")
 
 
 def _clean_failed_run(out_dir: Path, before: set[Path]) -> None:
@@ -181,47 +58,103 @@ def _clean_failed_run(out_dir: Path, before: set[Path]) -> None:
             path.unlink()
 
 
-def run_job(cfg: DictConfig) -> Any:
-    """The Hydra job: run the configured task in Hydra's output directory."""
-    out_dir = Path(HydraConfig.get().runtime.output_dir)
-    before = set(out_dir.iterdir()) if out_dir.exists() else set()
-    task = _tasks()[cfg.task]
+def job_label(cfg: DictConfig) -> str:
+    """optimizer/generator/seed of an optimisation job, else the task's name."""
+    if cfg.task != "optimize" or not HydraConfig.initialized():
+        return str(cfg.task)
+    choices = HydraConfig.get().runtime.choices
+    return f"{choices.get('optimizer')}/{choices.get('generator')}/seed{cfg.seed}"
+
+
+def _record_failure(cfg: DictConfig, exc: BaseException) -> None:
+    """A sweep job's ``failed/<key>.json``, whatever phase it failed in."""
+    hydra_cfg = HydraConfig.get()
+    if hydra_cfg.mode != RunMode.MULTIRUN or cfg.task != "optimize":
+        return
+    key = config_job_key(cfg, dict(hydra_cfg.runtime.choices))
+    error = "interrupted" if isinstance(exc, KeyboardInterrupt) else f"{type(exc).__name__}: {exc}"
+    record = json.dumps({"status": "failed", "key": key, "error": error})
     try:
-        plan = task.prepare(cfg)
-        return task.run(plan, out_dir)
-    except (UserError, FileNotFoundError) as exc:
+        write_atomic(SweepPaths.of(Path(hydra_cfg.sweep.dir), key).failed, record_writer(record))
+    except OSError:
+        pass  # the failure being recorded may be this very file system's
+
+
+def record_writer(text: str) -> Callable[[Path], None]:
+    """A writer for ``write_atomic`` that puts ``text`` into the file."""
+    return lambda tmp: tmp.write_text(text)
+
+
+def job(cfg: DictConfig) -> Any:
+    """The Hydra job: prepare and run the configured task in Hydra's output directory.
+
+    Returns what the task's ``run`` returns (task=optimize: the best score, for Hydra's
+    sweepers). A failure removes the job's partial files and, in a sweep, leaves a
+    ``failed/`` record and one line on stderr before the error goes back to the sweeper.
+    """
+    hydra_cfg = HydraConfig.get()
+    out_dir = Path(hydra_cfg.runtime.output_dir)
+    before = set(out_dir.iterdir()) if out_dir.exists() else set()
+    try:
+        plan = prepare(cfg)
+        return task_module(cfg).run(plan, out_dir)
+    except BaseException as exc:
         _clean_failed_run(out_dir, before)
-        print(f"gaitlab: error: {exc}", file=sys.stderr)
-        raise SystemExit(2) from None
-    except BaseException:
-        _clean_failed_run(out_dir, before)
+        _record_failure(cfg, exc)
+        if hydra_cfg.mode == RunMode.MULTIRUN and isinstance(exc, (UserError, OSError)):
+            line = f"gaitlab: error: {job_label(cfg)}: {exc}"
+            log.debug(line)  # into the job's gaitlab.log
+            print(line, file=sys.stderr, flush=True)
         raise
 
 
-def _hydra_main() -> Callable[[], Any]:
-    return hydra.main(config_path=str(config_dir()), config_name="config", version_base="1.3")(
-        run_job
-    )
+def _raise_interrupted(signum: int, frame: Any) -> None:
+    raise Interrupted(signum)
+
+
+def _version() -> str:
+    return f"gaitlab {gaitlab.__version__} (Hydra {hydra.__version__})"
+
+
+def _fail(message: str, code: int) -> None:
+    print(f"gaitlab: {message}", file=sys.stderr, flush=True)
+    raise SystemExit(code)
 
 
 def main(argv: list[str] | None = None) -> None:
     """Entry point of the ``gaitlab`` console script."""
-    args = list(sys.argv[1:] if argv is None else argv)
+    if argv is not None:
+        sys.argv = [sys.argv[0], *argv]
+    if "--version" in sys.argv[1:]:
+        print(_version())
+        return
+    user_traceback = os.environ.get("HYDRA_FULL_ERROR") == "1"
+    os.environ["HYDRA_FULL_ERROR"] = "1"  # let errors reach this function, which words them
+    register_configs()
+    signal.signal(signal.SIGTERM, _raise_interrupted)
+    entry = hydra.main(config_path=str(config_dir()), config_name="config", version_base="1.3")
     try:
-        register_configs()
-        args = expand_ranges(args)
-        flags, overrides = _split(args)
-        if overrides == ["task=list"]:
-            print(list_components())
-            return
-        if not any(a in ("--help", "-h", "--hydra-help", "--info", "-c", "--cfg") for a in args):
-            preflight(overrides)
+        entry(job)()
+    except KeyboardInterrupt as exc:
+        signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
+        done = getattr(exc, "done", None)
+        total = getattr(exc, "total", None)
+        counts = f"{done or 0} of {total} jobs" if total is not None else "0 of 1 jobs"
+        _fail(f"interrupted; {counts} complete, rerun the same command to resume", 128 + signum)
+    except SweepIncomplete as exc:
+        _fail(f"error: {exc}", 2 if exc.bad_input else 1)
     except (UserError, FileNotFoundError) as exc:
-        print(f"gaitlab: error: {exc}", file=sys.stderr)
-        raise SystemExit(2) from None
-    # Flags first: argparse takes no overrides after ``-m`` otherwise.
-    sys.argv = [sys.argv[0], *flags, *overrides]
-    _hydra_main()()
+        if user_traceback:
+            raise
+        _fail(f"error: {exc}", 2)
+    except (HydraException, OmegaConfBaseException) as exc:
+        if user_traceback:
+            raise
+        _fail(f"error: {composition_message(exc)}", 2)
+    except OSError as exc:
+        if user_traceback:
+            raise
+        _fail(f"error: {exc.filename or ''}: {exc.strerror or exc}".replace("error: : ", ""), 1)
 
 
 if __name__ == "__main__":

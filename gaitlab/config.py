@@ -12,24 +12,33 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
+import re
 import types
 import typing
 from pathlib import Path
 from typing import Any, Optional
 
 from hydra.core.config_store import ConfigStore
+from hydra.core.override_parser.overrides_parser import OverridesParser
+from omegaconf import DictConfig, OmegaConf
 
 import gaitlab.generators  # noqa: F401 - registers the built-in generators
 import gaitlab.mappers  # noqa: F401 - registers the built-in mappers
 import gaitlab.optim  # noqa: F401 - registers the built-in optimisers
-from gaitlab.registry import Registry, generators, mappers, optimizers
+from gaitlab.errors import UserError
+from gaitlab.registry import Registry, generators, mappers, optimizers, robots
 from gaitlab.schema import GaitlabConfig
 
 GROUPS: dict[str, Registry] = {
+    "robot": robots,
     "generator": generators,
     "optimizer": optimizers,
     "mapper": mappers,
 }
+#: Config groups holding components (instantiated through their ``_target_``).
+COMPONENT_GROUPS = ("robot", "generator", "objective", "optimizer", "mapper")
+#: An integer range ``a-b`` (inclusive), as in ``-m seed=0-9``.
+INTEGER_RANGE = re.compile(r"^(-?\d+)-(-?\d+)$")
 
 
 def config_dir() -> Path:
@@ -76,18 +85,65 @@ def structured_config(cls: type) -> type:
     return dataclasses.make_dataclass(f"{cls.__name__}Config", fields)
 
 
+def _has_defaults(obj: Any) -> bool:
+    """True when every ``__init__`` parameter of ``obj`` has a default (a config preset)."""
+    parameters = list(inspect.signature(obj).parameters.values())
+    return all(
+        p.default is not inspect.Parameter.empty or p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD)
+        for p in parameters
+    )
+
+
 def register_configs() -> None:
-    """Store a structured config for every registered component (idempotent)."""
+    """Store a structured config for every registered component (idempotent).
+
+    Robot models need their link table, so only those whose every parameter has a default
+    (a plug-in's ready-made robot) become ``robot=<name>`` choices; the YAML robots in
+    ``conf/robot`` (and in any ``--config-dir``) are choices by themselves.
+    """
     store = ConfigStore.instance()
     for group, registry in GROUPS.items():
         for entry in registry.entries():
+            if group == "robot" and not _has_defaults(entry.obj):
+                continue
             store.store(group=group, name=entry.name, node=structured_config(entry.obj))
     store.store(name="gaitlab_schema", node=GaitlabConfig)
 
 
-def group_options(group: str) -> list[str]:
-    """The choices of one config group: YAML files in conf/ and registry entries."""
-    names = {p.stem for p in (config_dir() / group).glob("*.yaml")}
-    if group in GROUPS:
-        names.update(GROUPS[group].names())
-    return sorted(names)
+def expand_integer_ranges(overrides: list[str]) -> list[str]:
+    """Overrides with every integer range ``key=a-b`` written as ``key=range(a,b+1)``.
+
+    This is the sweep grammar of gaitlab's sweeper (``hydra/sweeper=gaitlab``) on top of
+    Hydra's: ``-m seed=0-9`` is ten jobs. Other overrides are returned unchanged.
+    """
+    parser = OverridesParser.create()
+    out = []
+    for text in overrides:
+        override = parser.parse_override(text)
+        value = override.value()
+        match = INTEGER_RANGE.match(value) if isinstance(value, str) else None
+        if match and not override.is_sweep_override() and not override.is_hydra_override():
+            a, b = int(match[1]), int(match[2])
+            if b < a:
+                raise UserError(f"empty range {text!r}; allowed: a-b with a <= b")
+            text = f"{override.get_key_element()}=range({a},{b + 1})"
+        out.append(text)
+    return out
+
+
+def check_schema(cfg: DictConfig) -> None:
+    """Run the schema's ``__post_init__`` checks on the config's values (a UserError).
+
+    OmegaConf checks types when a value is set; the range checks of ``gaitlab.schema``
+    run when the dataclasses are built from the values, which is what this does.
+    """
+    values: dict[str, Any] = {}
+    for spec in dataclasses.fields(GaitlabConfig):
+        if spec.name in COMPONENT_GROUPS or spec.name not in cfg:
+            continue
+        node = cfg[spec.name]
+        values[spec.name] = OmegaConf.to_object(node) if OmegaConf.is_config(node) else node
+    try:
+        GaitlabConfig(**values)
+    except ValueError as exc:
+        raise UserError(str(exc).splitlines()[0]) from None

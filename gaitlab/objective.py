@@ -28,9 +28,9 @@ import numpy as np
 
 from gaitlab.generators.base import GaitTrajectories, Generator, RProfile
 from gaitlab.robot import Kinematics, PlanarBiped
+from gaitlab.terms import CONSTRAINT_WEIGHTS, FITNESS_WEIGHTS, MEASURES, TERMS
 
-TERMS = ("f1", "f2", "S1", "S2", "S3", "S4", "S5", "S6", "S7", "S8", "S9")
-MEASURES = ("step_length", "max_swing_height", "zmp_min", "zmp_max", "feasible")
+__all__ = ["MEASURES", "TERMS", "CycleSimulation", "PaperObjective", "simulate"]
 
 
 @dataclass
@@ -117,18 +117,8 @@ class PaperObjective:
         swing_height_desired: float | None = None,
         safety_factor: float | None = None,
         foot_length: float = 0.122,
-        fitness_weights: tuple[float, ...] = (1000.0, 500.0),
-        constraint_weights: tuple[float, ...] = (
-            2500.0,
-            285.0,
-            265.0,
-            100.0,
-            2200.0,
-            12000.0,
-            300.0,
-            960.0,
-            25000.0,
-        ),
+        fitness_weights: tuple[float, ...] = FITNESS_WEIGHTS,
+        constraint_weights: tuple[float, ...] = CONSTRAINT_WEIGHTS,
         offset: float = -1200.0,
         feasibility_tolerance: float = 1e-9,
         landing_tolerance: float = 1e-3,

@@ -55,11 +55,14 @@ import numpy as np
 import pandas as pd
 
 from gaitlab.generators.base import JOINTS, R_FACTORS
-from gaitlab.objective import MEASURES, TERMS, CycleSimulation
+from gaitlab.objective import CycleSimulation
+from gaitlab.terms import MEASURES, TERMS, UNITS
 
 PARAM_COLUMNS = tuple(f"x{k}" for k in range(1, 12))
 R_COLUMNS = tuple(f"R_{name}" for name in R_FACTORS)
 TERM_COLUMNS = ("score", *TERMS, *MEASURES)
+#: The unit of each term column (gaitlab.terms); the score has none.
+TERM_UNITS = {"score": "", **UNITS}
 #: Optimiser-specific history columns, present (null where unused) in every history file so
 #: that a sweep's history/ directory reads as one dataset.
 OPTIMIZER_HISTORY = (

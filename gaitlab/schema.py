@@ -9,7 +9,16 @@ structured configs, made from the components' ``__init__`` signatures (``gaitlab
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any, Optional
+
+
+def _positive(key: str, value: Any, kind: str = "number") -> None:
+    """A one-line ValueError unless ``value`` is a finite positive number."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"{key}={value!r} is not allowed; allowed: a positive {kind}")
+    if value <= 0:
+        raise ValueError(f"{key}={value!r} is not allowed; allowed: a positive {kind}")
 
 
 @dataclasses.dataclass
@@ -47,6 +56,9 @@ class ReportConfig:
     seeds: int = 10
     launcher: str = "joblib"  # the Hydra launcher of the optimisation grid
 
+    def __post_init__(self) -> None:
+        _positive("report.seeds", self.seeds, "integer")
+
 
 @dataclasses.dataclass
 class StepLengthsConfig:
@@ -75,7 +87,9 @@ class GaitlabConfig:
     """Top-level keys shared by the tasks (component groups are typed by their own schemas)."""
 
     task: str = "optimize"
-    seed: int = 0
+    # An integer >= 0, checked in __post_init__ rather than typed, so that a sweep's integer
+    # range (``-m seed=0-9``) reaches gaitlab's sweeper, which expands it.
+    seed: Any = 0
     dt: float = 0.01
     params: Optional[list[float]] = None  # noqa: UP045 - null: the generator's published vector
     R: list[float] = dataclasses.field(default_factory=lambda: [1.0, 1.0, 1.0, 1.0])
@@ -92,3 +106,12 @@ class GaitlabConfig:
     mappers: MappersConfig = dataclasses.field(default_factory=MappersConfig)
     report: ReportConfig = dataclasses.field(default_factory=ReportConfig)
     analyze: AnalyzeConfig = dataclasses.field(default_factory=AnalyzeConfig)
+
+    def __post_init__(self) -> None:
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(
+                f"seed={self.seed!r} is not allowed; allowed: an integer >= 0 "
+                "(or, with -m, a sweep such as 0-9 or 1,2,5)"
+            )
+        _positive("dt", self.dt, "number of seconds")
+        _positive("progress_every", self.progress_every, "integer")

@@ -2,21 +2,35 @@
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pandas as pd
 from hydra.errors import InstantiationException
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
+from gaitlab.config import config_dir
 from gaitlab.errors import UserError
 from gaitlab.generators.base import PARAMETERS, R_FACTORS, Generator
 from gaitlab.objective import PaperObjective
+from gaitlab.records import TERM_COLUMNS, TERM_UNITS
 from gaitlab.registry import generators
 from gaitlab.robot import PlanarBiped
+
+_progress_log = logging.getLogger("gaitlab.progress")
+
+
+def progress(label: str, message: str) -> None:
+    """One progress line of the job ``label`` (optimizer/generator/seed), through logging.
+
+    Every task's progress goes through here, so it can be shown another way in one place.
+    """
+    _progress_log.info("[%s] %s", label, message)
 
 
 def build(node: Any, **kwargs: Any) -> Any:
@@ -34,8 +48,6 @@ def build(node: Any, **kwargs: Any) -> Any:
 
 def load_robot(name: str = "kondo_khr3hv") -> PlanarBiped:
     """A robot straight from its YAML in conf/robot (no Hydra composition)."""
-    from gaitlab.config import config_dir
-
     return build(OmegaConf.load(config_dir() / "robot" / f"{name}.yaml"))
 
 
@@ -103,8 +115,6 @@ def read_input_table(path: Any, where: str, needed: list[str], allowed: str) -> 
 
     ``where`` names the config key and ``allowed`` says what the file should be.
     """
-    import pandas as pd
-
     file = Path(str(path)).expanduser()
     if not file.is_file():
         raise UserError(f"{where} {file}: no such file; allowed: {allowed}")
@@ -123,28 +133,9 @@ def read_input_table(path: Any, where: str, needed: list[str], allowed: str) -> 
 
 def format_terms(row: dict[str, Any]) -> str:
     """A readable two-column table of score, fitness, constraint and gait measures."""
-    units = {
-        "f1": "m/s",
-        "f2": "m/s",
-        "S1": "m",
-        "S2": "m/s",
-        "S3": "m/s",
-        "S4": "rad",
-        "S5": "rad",
-        "S6": "m",
-        "S7": "m",
-        "S8": "m",
-        "S9": "m",
-        "step_length": "m",
-        "max_swing_height": "m",
-        "zmp_min": "m",
-        "zmp_max": "m",
-    }
-    from gaitlab.records import TERM_COLUMNS
-
     lines = []
     for key in TERM_COLUMNS:
         value = row[key]
         text = str(value) if isinstance(value, bool) else f"{value:.6g}"
-        lines.append(f"  {key:<17} {text:>12} {units.get(key, '')}")
+        lines.append(f"  {key:<17} {text:>12} {TERM_UNITS.get(key, '')}")
     return "\n".join(lines)

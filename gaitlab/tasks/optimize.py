@@ -7,14 +7,15 @@ history to ``<sweep dir>/history/<job key>.parquet``: one file per job, so paral
 never share a file, and ``pandas.read_parquet(sweep_dir / "results")`` reads the sweep whole.
 The results file is written last and atomically: its presence means the job is complete.
 A rerun into the same sweep directory skips every job whose results file exists for the
-same config (same ``config_hash``).
+same config (same ``config_hash``). File names and keys come from ``gaitlab.layout``.
+``run`` returns the best score (a :class:`gaitlab.layout.JobScore`), so Hydra's sweepers
+(e.g. Optuna's) can tune on it.
 """
 
 from __future__ import annotations
 
-import hashlib
 import json
-import sys
+import logging
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,7 +27,8 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
-from gaitlab.io import write_atomic, write_parquet
+from gaitlab.io import write_parquet
+from gaitlab.layout import PRESENTATION_KEYS, JobScore, SweepPaths, config_hash, job_key
 from gaitlab.objective import PaperObjective
 from gaitlab.optim.base import Optimizer
 from gaitlab.records import (
@@ -37,10 +39,17 @@ from gaitlab.records import (
     vector_columns,
 )
 from gaitlab.registry import optimizers
-from gaitlab.tasks.common import Components, UserError, build, build_components, check_dt
+from gaitlab.tasks.common import (
+    Components,
+    UserError,
+    build,
+    build_components,
+    check_dt,
+    format_terms,
+    progress,
+)
 
-#: Config keys that do not change a run's result (left out of its hash).
-PRESENTATION_KEYS = ("progress", "progress_every", "plots")
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -54,16 +63,8 @@ class OptimizePlan:
     progress_every: int | None
     plots: bool
     config_hash: str
+    label: str
     extra_columns: dict[str, Any] = field(default_factory=dict)
-
-
-def config_hash(cfg: DictConfig) -> str:
-    """A stable hash of everything in the config that can change the result."""
-    container = OmegaConf.to_container(cfg, resolve=True)
-    for key in ("hydra", *PRESENTATION_KEYS):
-        container.pop(key, None)
-    text = json.dumps(container, sort_keys=True, default=str)
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def overridden_columns(cfg: DictConfig) -> dict[str, Any]:
@@ -95,14 +96,16 @@ def prepare(cfg: DictConfig) -> OptimizePlan:
         raise UserError(f"progress_every must be a positive integer, got {cfg.progress_every}")
     components = build_components(cfg)
     optimizer = build(cfg.optimizer)
+    name = optimizers.name_of(optimizer)
     return OptimizePlan(
         components=components,
         optimizer=optimizer,
-        optimizer_name=optimizers.name_of(optimizer),
+        optimizer_name=name,
         seed=int(cfg.seed),
         progress_every=int(cfg.progress_every) if cfg.progress else None,
         plots=bool(cfg.plots),
         config_hash=config_hash(cfg),
+        label=f"{name}/{components.generator_name}/seed{int(cfg.seed)}",
         extra_columns=overridden_columns(cfg),
     )
 
@@ -152,10 +155,10 @@ def search(plan: OptimizePlan, echo: bool = True) -> OptimizeOutcome:
         )
         gen = row["generation"]
         if echo and plan.progress_every and (gen % plan.progress_every == 0 or gen == total):
-            print(
+            progress(
+                plan.label,
                 f"gen {gen:>4}/{total}  evals {row['evaluations']:>6}  "
                 f"best {row['best']:.3f}  mean {row['mean']:.3f}",
-                flush=True,
             )
 
     start = time.perf_counter()
@@ -200,51 +203,42 @@ def summary_row(plan: OptimizePlan, outcome: OptimizeOutcome) -> dict[str, Any]:
     return row
 
 
-def sweep_paths(plan: OptimizePlan) -> tuple[Path, Path, Path] | None:
+def sweep_paths(plan: OptimizePlan) -> SweepPaths | None:
     """results/, history/ and failed/ files of this job in its sweep, or None for a single run."""
     if not HydraConfig.initialized() or HydraConfig.get().mode != RunMode.MULTIRUN:
         return None
-    sweep = Path(HydraConfig.get().sweep.dir)
-    comp = plan.components
-    key = f"{plan.optimizer_name}-{comp.generator_name}-seed{plan.seed}-{plan.config_hash}"
-    return (
-        sweep / "results" / f"{key}.parquet",
-        sweep / "history" / f"{key}.parquet",
-        sweep / "failed" / f"{key}.json",
-    )
+    hydra_cfg = HydraConfig.get()
+    choices = hydra_cfg.runtime.choices
+    key = job_key(choices.optimizer, choices.generator, plan.seed, plan.config_hash)
+    return SweepPaths.of(Path(hydra_cfg.sweep.dir), key)
 
 
-def completed(results_file: Path, config_hash_: str) -> bool:
-    """True when a complete result for the same config is already there."""
+def completed_score(results_file: Path, config_hash_: str) -> float | None:
+    """The score of a complete result for the same config, if one is already there."""
     if not results_file.is_file():
-        return False
+        return None
     try:
-        done = pd.read_parquet(results_file, columns=["status", "config_hash"])
+        done = pd.read_parquet(results_file, columns=["status", "config_hash", "score"])
     except Exception:  # an unreadable file is not a result
-        return False
-    return bool(((done.status == "complete") & (done.config_hash == config_hash_)).any())
+        return None
+    same = done[(done.status == "complete") & (done.config_hash == config_hash_)]
+    return float(same.score.iloc[0]) if len(same) else None
 
 
-def run(plan: OptimizePlan, out_dir: Path) -> list[Path]:
-    """Search, print the best gait and write the run's Parquet files."""
-    from gaitlab.tasks.common import format_terms
-
+def run(plan: OptimizePlan, out_dir: Path) -> JobScore:
+    """Search, log the best gait, write the run's Parquet files; return the best score."""
     paths = sweep_paths(plan)
-    if paths is not None and completed(paths[0], plan.config_hash):
-        print(f"skipping {paths[0].stem}: a complete result for this config exists")
-        return [paths[0]]
+    if paths is not None:
+        done = completed_score(paths.results, plan.config_hash)
+        if done is not None:
+            log.info("skipping %s: a complete result for this config exists", paths.results.stem)
+            return JobScore(done, "skipped")
     comp = plan.components
-    print(
+    log.info(
         f"{plan.optimizer_name} on {comp.generator_name} ({comp.robot.name}), seed {plan.seed}, "
         f"{plan.optimizer.pop_size} x {plan.optimizer.generations}, dt = {comp.objective.dt} s"
     )
-    try:
-        outcome = search(plan)
-    except BaseException as exc:
-        if paths is not None:
-            message = json.dumps({"status": "failed", "error": f"{type(exc).__name__}: {exc}"})
-            write_atomic(paths[2], lambda tmp: tmp.write_text(message))
-        raise
+    outcome = search(plan)
     row = summary_row(plan, outcome)
     # A nullable integer, so that files with and without a feasible gait share one schema.
     summary = pd.DataFrame([row]).astype({"evaluations_to_feasible": "Int64"})
@@ -267,12 +261,15 @@ def run(plan: OptimizePlan, out_dir: Path) -> list[Path]:
             seed=plan.seed,
             config_hash=plan.config_hash,
         )
-        written.append(write_parquet(history, paths[1]))
-        written.append(write_parquet(summary, paths[0]))  # last: marks the job complete
-        paths[2].unlink(missing_ok=True)
-    print(f"best gait after {outcome.evaluations} evaluations ({outcome.wall_s:.2f} s):")
-    print(format_terms(row))
-    print("x = [" + ", ".join(f"{v:.4f}" for v in outcome.x) + "]")
-    print(f"results in {out_dir}" + (f" and {paths[0]}" if paths is not None else ""))
-    sys.stdout.flush()
-    return written
+        written.append(write_parquet(history, paths.history))
+        written.append(write_parquet(summary, paths.results))  # last: marks the job complete
+        paths.failed.unlink(missing_ok=True)
+    log.info(
+        "best gait after %d evaluations (%.2f s):\n%s\nx = [%s]\nresults in %s",
+        outcome.evaluations,
+        outcome.wall_s,
+        format_terms(row),
+        ", ".join(f"{v:.4f}" for v in outcome.x),
+        out_dir if paths is None else f"{out_dir} and {paths.results}",
+    )
+    return JobScore(float(row["score"]), "complete")

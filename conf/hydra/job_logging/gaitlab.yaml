@@ -1,0 +1,21 @@
+# gaitlab's job logging: plain lines on the console, time-stamped ones in the job's
+# gaitlab.log (hydra.job.name). Python logging, so `hydra.verbose=gaitlab` adds debug lines.
+version: 1
+formatters:
+  console:
+    format: "%(message)s"
+  file:
+    format: "[%(asctime)s][%(name)s][%(levelname)s] %(message)s"
+handlers:
+  console:
+    class: logging.StreamHandler
+    formatter: console
+    stream: ext://sys.stdout
+  file:
+    class: logging.FileHandler
+    formatter: file
+    filename: ${hydra.runtime.output_dir}/${hydra.job.name}.log
+root:
+  level: INFO
+  handlers: [console, file]
+disable_existing_loggers: false

@@ -1,0 +1,244 @@
+"""Checking a command line inside Hydra: a callback run before any job or directory exists.
+
+``hydra.callbacks.gaitlab`` (conf/config.yaml) is :class:`Validation`:
+
+* ``on_run_start`` (a single run): the task's ``prepare`` on the composed config, so bad
+  input stops with one line before Hydra creates the run directory; ``task=list`` prints
+  the components and config groups here and ends the run without a directory.
+* ``on_multirun_start`` (any sweeper): the job configs that differ in their config-group
+  choices (``optimizer=sade,de``) are composed and prepared once each, and every distinct
+  value of every other swept key is checked cheaply against them (the schema's
+  ``__post_init__`` checks and the constructor of the component the key belongs to). A
+  value (or choice) that is wrong for every job stops the sweep before any job runs; one
+  that is wrong only with some choices fails just those jobs, each with one line and a
+  ``failed/`` record (``gaitlab.cli.job``). Sweeps that are not enumerable (Optuna's
+  ``interval(...)``) are left to the jobs.
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+import sys
+from collections.abc import Callable
+from contextlib import nullcontext
+from typing import Any
+
+from hydra import compose
+from hydra.core.global_hydra import GlobalHydra
+from hydra.core.override_parser.overrides_parser import OverridesParser
+from hydra.core.override_parser.types import Override
+from hydra.errors import HydraException
+from hydra.experimental.callback import Callback
+from omegaconf import DictConfig, OmegaConf, open_dict, read_write
+from omegaconf.errors import OmegaConfBaseException
+
+from gaitlab.config import COMPONENT_GROUPS, check_schema, expand_integer_ranges
+from gaitlab.errors import UserError
+from gaitlab.registry import ALL
+from gaitlab.tasks import TASKS
+from gaitlab.tasks.common import build, build_components
+
+#: Above this many combinations of swept group choices, each choice is checked on its own.
+MAX_CONTEXTS = 16
+
+
+def task_module(cfg: DictConfig) -> Any:
+    """The task module of ``cfg.task``, or a UserError listing the tasks."""
+    if cfg.task not in TASKS:
+        raise UserError(f"unknown task {cfg.task!r}; available: {', '.join(TASKS)}, list")
+    return TASKS[cfg.task]
+
+
+def prepare(cfg: DictConfig) -> Any:
+    """The schema's checks, then the task's ``prepare`` (validates and builds, no files)."""
+    check_schema(cfg)
+    return task_module(cfg).prepare(cfg)
+
+
+def group_options(group: str) -> list[str]:
+    """The choices of one config group on Hydra's search path (incl. --config-dir)."""
+    loader = GlobalHydra.instance().config_loader()
+    return sorted(set(loader.get_group_options(group)))
+
+
+def list_components() -> str:
+    """What each registry holds and where each entry came from, the config groups, the tasks."""
+    lines = []
+    for kind, registry in ALL.items():
+        lines.append(f"{kind} (entry-point group {registry.group}):")
+        for entry in registry.entries():
+            target = f"{entry.obj.__module__}.{entry.obj.__qualname__}"
+            lines.append(f"  {entry.name:<14} {target:<44} from {entry.origin}")
+    lines.append("config groups (search path and registries):")
+    for group in (*COMPONENT_GROUPS, "experiment"):
+        options = group_options(group)
+        if options:
+            lines.append(f"  {group:<10} {', '.join(options)}")
+    lines.append(f"tasks: {', '.join(TASKS)}, list")
+    return "\n".join(lines)
+
+
+def _section(key: str) -> str:
+    return key.split(".", 1)[0]
+
+
+def cheap_check(cfg: DictConfig, key: str) -> None:
+    """Check the part of ``cfg`` that the value at ``key`` can break (a UserError)."""
+    section = _section(key)
+    if section in ("robot", "generator", "objective", "dt"):
+        build_components(cfg)
+    elif section in COMPONENT_GROUPS:
+        build(cfg[section])
+    else:
+        check_schema(cfg)
+
+
+def _set(cfg: DictConfig, override: Override, value: Any) -> None:
+    """``key=value`` applied to ``cfg`` as Hydra would (type-checked by OmegaConf)."""
+    key = override.get_key_element().lstrip("+~")
+    try:
+        with read_write(cfg), open_dict(cfg) if override.is_add() else nullcontext():
+            OmegaConf.update(cfg, key, value, merge=True)
+    except (OmegaConfBaseException, ValueError) as exc:
+        raise UserError(f"invalid value {key}={value!r}: {str(exc).splitlines()[0]}") from None
+
+
+def _first_error(checks: list[Callable[[], Any]]) -> UserError | None:
+    """None if any check passes, else the first one's error."""
+    first: UserError | None = None
+    for check in checks:
+        try:
+            check()
+            return None
+        except UserError as exc:
+            first = first or exc
+    return first
+
+
+def check_sweep(config: DictConfig, config_name: str | None) -> None:
+    """The multirun check (see the module docstring); a UserError stops the sweep."""
+    parser = OverridesParser.create()
+    overrides = expand_integer_ranges(list(config.hydra.overrides.task))
+    parsed = parser.parse_overrides(overrides)
+    loader = GlobalHydra.instance().config_loader()
+    fixed: list[str] = []
+    group_sweeps: list[tuple[str, list[str]]] = []
+    value_sweeps: list[tuple[Override, list[Any]]] = []
+    for text, override in zip(overrides, parsed, strict=True):
+        key = override.get_key_element().lstrip("+~")
+        if override.is_hydra_override() or key.startswith("hydra"):
+            continue
+        if not override.is_sweep_override():
+            fixed.append(text)
+        elif not override.is_discrete_sweep():
+            continue  # interval(...) and the like: each job checks its own value
+        elif loader.get_group_options(key):
+            values = list(dict.fromkeys(override.sweep_string_iterator()))
+            group_sweeps.append((override.get_key_element(), values))
+        else:
+            value_sweeps.append((override, list(override.sweep_iterator())))
+    firsts = [(o, values[0]) for o, values in value_sweeps]
+
+    def context(choices: tuple[str, ...]) -> DictConfig:
+        if group_sweeps:
+            groups = [f"{k}={c}" for (k, _), c in zip(group_sweeps, choices, strict=True)]
+            try:
+                cfg = compose(config_name=config_name, overrides=fixed + groups)
+            except (HydraException, OmegaConfBaseException) as exc:
+                raise UserError(composition_message(exc)) from None
+        else:
+            cfg = copy.deepcopy(config)
+            with read_write(cfg), open_dict(cfg):
+                del cfg["hydra"]
+        for override, value in firsts:
+            _set(cfg, override, value)
+        prepare(cfg)
+        return cfg
+
+    combos = list(itertools.product(*(values for _, values in group_sweeps)))
+    if len(combos) > MAX_CONTEXTS:  # vary one group at a time around the first choices
+        first = tuple(values[0] for _, values in group_sweeps)
+        combos = list(
+            dict.fromkeys(
+                first[:k] + (c,) + first[k + 1 :]
+                for k, (_, values) in enumerate(group_sweeps)
+                for c in values
+            )
+        )
+    contexts: list[DictConfig] = []
+    errors: list[UserError] = []
+    for combo in combos:
+        try:
+            contexts.append(context(combo))
+        except UserError as exc:
+            errors.append(exc)
+    if not contexts:
+        raise errors[0]
+    for override, values in value_sweeps:
+        key = override.get_key_element().lstrip("+~")
+        for value in values[1:]:
+
+            def check(cfg: DictConfig, value: Any = value) -> None:
+                _set(cfg, override, value)
+                cheap_check(cfg, key)
+
+            error = _first_error([lambda cfg=cfg: check(cfg) for cfg in contexts])
+            if error is not None:
+                raise error
+        for cfg in contexts:
+            _set(cfg, override, values[0])
+
+
+def composition_message(exc: BaseException) -> str:
+    """One line for an error Hydra or OmegaConf raised while composing the config."""
+    cause = exc.__cause__ if exc.__cause__ is not None else exc
+    text = str(cause)
+    lines = [line.strip() for line in text.splitlines() if line.strip()]
+    if "Could not find" in text and "Available options in" in text:
+        missing = text.split("Could not find '", 1)[1].split("'", 1)[0]
+        group, _, name = missing.rpartition("/")
+        start = next(k for k, line in enumerate(lines) if line.startswith("Available options"))
+        options = []
+        for line in lines[start + 1 :]:
+            if line.startswith("Config search path"):
+                break
+            options.append(line.split(" ")[0])
+        return f"unknown {group} {name!r}; available: {', '.join(sorted(options))}"
+    message = lines[0] if lines else type(cause).__name__
+    if "is not a ListConfig, list or tuple" in message:
+        message += " (write a list as [a, b, ...])"
+    key = getattr(cause, "full_key", None)
+    if key:
+        message = f"invalid value for {key}: {message}"
+    return message
+
+
+def _rejecting(check: Callable[[], Any]) -> None:
+    """Run ``check``; bad input ends the command with one line and exit code 2.
+
+    (Hydra turns an Exception in a callback into a warning, so this exits itself.)
+    """
+    try:
+        check()
+    except (UserError, FileNotFoundError) as exc:
+        message = str(exc)
+    except (HydraException, OmegaConfBaseException) as exc:
+        message = composition_message(exc)
+    else:
+        return
+    print(f"gaitlab: error: {message}", file=sys.stderr, flush=True)
+    raise SystemExit(2)
+
+
+class Validation(Callback):
+    """gaitlab's Hydra callback: checks the input before Hydra makes any directory."""
+
+    def on_run_start(self, config: DictConfig, **kwargs: Any) -> None:
+        if config.task == "list":
+            print(list_components(), flush=True)
+            raise SystemExit(0)
+        _rejecting(lambda: prepare(config))
+
+    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        _rejecting(lambda: check_sweep(config, kwargs.get("config_name")))

@@ -1,0 +1,63 @@
+"""The objective's terms, declared once: name, unit, kind, weight and tolerance (eqs. 13-24).
+
+``TERMS`` (fitness and constraint terms, in the order of eq. 24), ``MEASURES``, the units
+printed by the tasks, the default weights of ``PaperObjective`` and the result tables'
+columns (``gaitlab.records``) all follow from :data:`DECLARED`. A new term is one more
+:class:`Term` here (and its computation in ``gaitlab.objective``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+Kind = Literal["fitness", "constraint", "measure"]
+
+
+@dataclass(frozen=True)
+class Term:
+    """One term of the objective (or a measure of the gait reported beside them)."""
+
+    name: str
+    unit: str
+    kind: Kind
+    #: omega_o or omega_p of eq. (24) (fitness and constraint terms); None for measures.
+    weight: float | None = None
+    #: Which of the objective's tolerances decides that a constraint is met: "feasibility"
+    #: (``feasibility_tolerance``) or "landing" (``landing_tolerance``).
+    tolerance: Literal["feasibility", "landing"] | None = None
+    equation: str = ""
+
+
+DECLARED: tuple[Term, ...] = (
+    Term("f1", "m/s", "fitness", 1000.0, equation="13"),
+    Term("f2", "m/s", "fitness", 500.0, equation="14"),
+    Term("S1", "m", "constraint", 2500.0, "feasibility", "15"),
+    Term("S2", "m/s", "constraint", 285.0, "feasibility", "16"),
+    Term("S3", "m/s", "constraint", 265.0, "feasibility", "16"),
+    Term("S4", "rad", "constraint", 100.0, "feasibility", "17"),
+    Term("S5", "rad", "constraint", 2200.0, "feasibility", "18"),
+    Term("S6", "m", "constraint", 12000.0, "landing", "19"),
+    Term("S7", "m", "constraint", 300.0, "feasibility", "20-21"),
+    Term("S8", "m", "constraint", 960.0, "feasibility", "22"),
+    Term("S9", "m", "constraint", 25000.0, "landing", "22"),
+    Term("step_length", "m", "measure"),
+    Term("max_swing_height", "m", "measure"),
+    Term("zmp_min", "m", "measure"),
+    Term("zmp_max", "m", "measure"),
+    Term("feasible", "", "measure"),
+)
+
+FITNESS = tuple(t for t in DECLARED if t.kind == "fitness")
+CONSTRAINTS = tuple(t for t in DECLARED if t.kind == "constraint")
+#: The scored terms in the order of eq. (24): fitness, then constraints.
+TERMS = tuple(t.name for t in (*FITNESS, *CONSTRAINTS))
+MEASURES = tuple(t.name for t in DECLARED if t.kind == "measure")
+UNITS = {t.name: t.unit for t in DECLARED}
+FITNESS_WEIGHTS = tuple(float(t.weight) for t in FITNESS)
+CONSTRAINT_WEIGHTS = tuple(float(t.weight) for t in CONSTRAINTS)
+#: Constraints judged with each tolerance, by name.
+WITH_TOLERANCE = {
+    kind: tuple(t.name for t in CONSTRAINTS if t.tolerance == kind)
+    for kind in ("feasibility", "landing")
+}

@@ -1,0 +1,1 @@
+"""gaitlab's Hydra sweeper plug-in (``hydra/sweeper=gaitlab``, gaitlab's default)."""
