@@ -25,6 +25,7 @@ import shutil
 import signal
 import sys
 from collections.abc import Callable
+from contextlib import suppress
 from pathlib import Path
 from typing import Any
 
@@ -74,10 +75,8 @@ def _record_failure(cfg: DictConfig, exc: BaseException) -> None:
     key = config_job_key(cfg, dict(hydra_cfg.runtime.choices))
     error = "interrupted" if isinstance(exc, KeyboardInterrupt) else f"{type(exc).__name__}: {exc}"
     record = json.dumps({"status": "failed", "key": key, "error": error})
-    try:
+    with suppress(OSError):  # the failure being recorded may be this very file system's
         write_atomic(SweepPaths.of(Path(hydra_cfg.sweep.dir), key).failed, record_writer(record))
-    except OSError:
-        pass  # the failure being recorded may be this very file system's
 
 
 def record_writer(text: str) -> Callable[[Path], None]:

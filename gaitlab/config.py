@@ -131,18 +131,25 @@ def expand_integer_ranges(overrides: list[str]) -> list[str]:
     return out
 
 
-def check_schema(cfg: DictConfig) -> None:
+def check_schema(cfg: DictConfig, key: str | None = None) -> None:
     """Run the schema's ``__post_init__`` checks on the config's values (a UserError).
 
     OmegaConf checks types when a value is set; the range checks of ``gaitlab.schema``
-    run when the dataclasses are built from the values, which is what this does.
+    run when the dataclasses are built from the values, which is what this does. With
+    ``key``, only its section is built (the other sections keep their defaults): a cheap
+    check of one changed value.
     """
+    section = None if key is None else key.split(".", 1)[0]
     values: dict[str, Any] = {}
     for spec in dataclasses.fields(GaitlabConfig):
         if spec.name in COMPONENT_GROUPS or spec.name not in cfg:
             continue
         node = cfg[spec.name]
-        values[spec.name] = OmegaConf.to_object(node) if OmegaConf.is_config(node) else node
+        if OmegaConf.is_dict(node):
+            if section is None or section == spec.name:
+                values[spec.name] = OmegaConf.to_object(node)
+        else:
+            values[spec.name] = OmegaConf.to_object(node) if OmegaConf.is_config(node) else node
     try:
         GaitlabConfig(**values)
     except ValueError as exc:

@@ -31,15 +31,22 @@ PRESENTATION_KEYS = ("progress", "progress_every", "plots")
 IDENTITY = ("optimizer", "generator", "seed", "config_hash")
 
 
-def config_hash(cfg: DictConfig | dict[str, Any]) -> str:
-    """A stable hash of everything in the config that can change the result."""
-    keys = [k for k in cfg if k not in ("hydra", *PRESENTATION_KEYS)]
+def config_hash(cfg: DictConfig | dict[str, Any], leave_out: tuple[str, ...] = ()) -> str:
+    """A stable hash of everything in the config that can change the result (but the
+    top-level keys ``leave_out``)."""
+    keys = [k for k in cfg if k not in ("hydra", *PRESENTATION_KEYS, *leave_out)]
     if OmegaConf.is_config(cfg):
         container = OmegaConf.to_container(OmegaConf.masked_copy(cfg, keys), resolve=True)
     else:
         container = {k: cfg[k] for k in keys}
     text = json.dumps(container, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def setup_hash(cfg: DictConfig | dict[str, Any]) -> str:
+    """The config hash without the seed: one value for all the seeds of one setup, so that
+    analysis pools exactly the runs whose configs agree but for the seed."""
+    return config_hash(cfg, leave_out=("seed",))
 
 
 def job_key(optimizer: Any, generator: Any, seed: Any, digest: str) -> str:

@@ -17,18 +17,17 @@ from omegaconf import OmegaConf
 from scipy import stats
 
 from gaitlab.analysis import (
-    AnalysisInputError,
     a12_lower_better,
     comparisons,
     group_statistics,
     holm,
-    load_sweeps,
     resolve_baseline,
     step_quantiles,
     wilson_interval,
 )
+from gaitlab.layout import config_hash
+from gaitlab.sweepdata import AnalysisInputError, load_sweeps
 from gaitlab.tasks import analyze
-from gaitlab.tasks.optimize import config_hash
 
 BY = ["optimizer", "generator"]
 OPTIMIZERS = ("de", "jde", "sade")
@@ -280,16 +279,17 @@ def test_failed_jobs_are_failed_runs(synthetic):
     assert list(failed["optimizer"]) == ["jde", "jde", "sade"]  # from .hydra / the file name
     assert (failed["generator"] == "modified").all()
     assert not failed["feasible"].any() and failed["score"].isna().all()
-    assert failed.loc[11, "job"] == 30 and failed.loc[12, "job"] == 31
+    assert failed.loc[11, "job"] == "30" and failed.loc[12, "job"] == "31"
     assert failed.loc[12, "error"] == "RuntimeError: boom"
     assert failed.loc[11, "optimizer.generations"] == 3  # an overridden value, recovered
     assert len(data.runs) == 33 and data.runs["key"].is_unique
 
 
-def test_task_writes_tables_and_figures(synthetic, tmp_path, capsys):
+def test_task_writes_tables_and_figures(synthetic, tmp_path, caplog):
     cfg = OmegaConf.create(
         {"analyze": {"sweeps": [str(synthetic)], "by": BY, "baseline": None, "figures": True}}
     )
+    caplog.set_level("INFO")
     written = analyze.run(analyze.prepare(cfg), tmp_path)
     names = {p.name for p in written}
     assert set(ABLATION_FILES) <= names
@@ -306,7 +306,7 @@ def test_task_writes_tables_and_figures(synthetic, tmp_path, capsys):
     assert "| de *" in text and "7/10 (70%)" in text and "[0.40, 0.89]" in text
     assert "10/12 (83%)" in text and "4.500 [3.250, 7.750]" in text
     assert "## Best score against the baseline (de / modified)" in text
-    assert text in capsys.readouterr().out
+    assert text in caplog.text
 
 
 def test_input_errors_in_process(synthetic, tmp_path):

@@ -20,20 +20,38 @@ figures (``analyze.figures``)
 
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
+import numpy as np
+import pandas as pd
+from hydra.utils import to_absolute_path
 from omegaconf import DictConfig, OmegaConf
 
+from gaitlab.analysis import (
+    ablation_table,
+    comparisons,
+    group_label,
+    history_with_groups,
+    resolve_baseline,
+)
+from gaitlab.io import write_atomic, write_parquet
+from gaitlab.sweepdata import (
+    AnalysisInputError,
+    SweepData,
+    check_by,
+    check_pooling,
+    fill_group_values,
+    isna,
+    load_sweeps,
+)
 from gaitlab.tasks.common import UserError
 
-if TYPE_CHECKING:  # gaitlab.config imports this module: keep scipy/pyarrow out of its import
-    import pandas as pd
-
-    from gaitlab.analysis import SweepData
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -57,21 +75,12 @@ def _strings(value: Any, what: str) -> list[str] | None:
 
 
 def _absolute(path: str) -> Path:
-    from hydra.utils import to_absolute_path
-
     return Path(to_absolute_path(str(Path(path).expanduser())))
 
 
 def prepare(cfg: DictConfig) -> AnalyzePlan:
-    """Read the sweeps and check the grouping and baseline (no files written)."""
-    from gaitlab.analysis import (
-        AnalysisInputError,
-        check_by,
-        fill_group_values,
-        load_sweeps,
-        resolve_baseline,
-    )
-
+    """Read the sweeps and check the grouping, the pooling and the baseline (no files
+    written)."""
     section = cfg.analyze
     sweeps = _strings(section.sweeps, "analyze.sweeps") or []
     if not sweeps:
@@ -85,6 +94,7 @@ def prepare(cfg: DictConfig) -> AnalyzePlan:
         data = load_sweeps([_absolute(s) for s in sweeps])
         by = check_by(data.runs, by)
         runs = fill_group_values(data, by)
+        check_pooling(runs, by)
         base = resolve_baseline(runs, by, baseline)
     except AnalysisInputError as exc:
         raise UserError(str(exc)) from None
@@ -97,8 +107,6 @@ def prepare(cfg: DictConfig) -> AnalyzePlan:
 def fmt(value: Any, digits: int = 4) -> str:
     """A number for a table: about ``digits`` significant digits, no exponent between 1e-3
     and 1e5, "-" for null."""
-    import numpy as np
-
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return "-"
     if isinstance(value, (bool, np.bool_)):
@@ -180,7 +188,7 @@ def ablation_markdown(
         rows.append(
             [
                 *(
-                    ("<NA>" if _na(r[c]) else str(r[c]))
+                    ("<NA>" if isna(r[c]) else str(r[c]))
                     + (" *" if r["is_baseline"] and k == 0 else "")
                     for k, c in enumerate(by)
                 ),
@@ -225,7 +233,7 @@ def ablation_markdown(
         ]
         parts.append(
             markdown_table(
-                ["group", "n", "median diff", "U", "p", "p (Holm)", "A12"],
+                ["group", "n", "median diff", "U", "p", "p (Holm)", "A12 = P(group lower)"],
                 comp_rows,
                 ["l", "r", "r", "r", "r", "r", "r"],
             )
@@ -245,23 +253,11 @@ def ablation_markdown(
     return "\n".join(parts) + "\n"
 
 
-def _na(value: Any) -> bool:
-    import pandas as pd
-
-    try:
-        return bool(pd.isna(value))
-    except (TypeError, ValueError):
-        return False
-
-
 # -- run -----------------------------------------------------------------------------------
 
 
 def run(plan: AnalyzePlan, out_dir: Path) -> list[Path]:
-    """Write the ablation tables (and figures) and print the Markdown."""
-    from gaitlab.analysis import ablation_table, comparisons, group_label, history_with_groups
-    from gaitlab.io import write_atomic, write_parquet
-
+    """Write the ablation tables (and figures) and log the Markdown."""
     by, runs = plan.by, plan.runs
     baseline = list(plan.baseline)
     table = ablation_table(runs, by, baseline)
@@ -282,9 +278,14 @@ def run(plan: AnalyzePlan, out_dir: Path) -> list[Path]:
         write_atomic(out_dir / "ablation.md", lambda tmp: tmp.write_text(text)),
     ]
     n_runs, n_failed = len(runs), int((runs["status"] != "complete").sum())
-    print(f"{n_runs} runs ({n_failed} failed) from {runs['sweep'].nunique()} sweep(s)\n")
-    print(text, end="")
-    print(f"\nresults in {out_dir}", flush=True)
+    log.info(
+        "%d runs (%d failed) from %d sweep(s)\n\n%s\nresults in %s",
+        n_runs,
+        n_failed,
+        runs["sweep"].nunique(),
+        text,
+        out_dir,
+    )
     return written
 
 
@@ -293,7 +294,7 @@ def _parquet_safe(table: pd.DataFrame) -> pd.DataFrame:
     table = table.copy()
     for column in table.columns:
         if table[column].dtype == object:
-            kinds = {type(v) for v in table[column] if not _na(v)}
+            kinds = {type(v) for v in table[column] if not isna(v)}
             if len(kinds) > 1:
-                table[column] = table[column].map(lambda v: None if _na(v) else str(v))
+                table[column] = table[column].map(lambda v: None if isna(v) else str(v))
     return table

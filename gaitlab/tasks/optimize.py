@@ -28,7 +28,14 @@ from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
 from gaitlab.io import write_parquet
-from gaitlab.layout import PRESENTATION_KEYS, JobScore, SweepPaths, config_hash, job_key
+from gaitlab.layout import (
+    PRESENTATION_KEYS,
+    JobScore,
+    SweepPaths,
+    config_hash,
+    job_key,
+    setup_hash,
+)
 from gaitlab.objective import PaperObjective
 from gaitlab.optim.base import Optimizer
 from gaitlab.records import (
@@ -63,6 +70,7 @@ class OptimizePlan:
     progress_every: int | None
     plots: bool
     config_hash: str
+    setup_hash: str
     label: str
     extra_columns: dict[str, Any] = field(default_factory=dict)
 
@@ -105,6 +113,7 @@ def prepare(cfg: DictConfig) -> OptimizePlan:
         progress_every=int(cfg.progress_every) if cfg.progress else None,
         plots=bool(cfg.plots),
         config_hash=config_hash(cfg),
+        setup_hash=setup_hash(cfg),
         label=f"{name}/{components.generator_name}/seed{int(cfg.seed)}",
         extra_columns=overridden_columns(cfg),
     )
@@ -189,6 +198,7 @@ def summary_row(plan: OptimizePlan, outcome: OptimizeOutcome) -> dict[str, Any]:
         "dt": comp.objective.dt,
         "pop_size": plan.optimizer.pop_size,
         "config_hash": plan.config_hash,
+        "setup_hash": plan.setup_hash,
     }
     for key, value in plan.extra_columns.items():
         row.setdefault(key, value)

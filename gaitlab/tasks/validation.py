@@ -91,7 +91,7 @@ def cheap_check(cfg: DictConfig, key: str) -> None:
     elif section in COMPONENT_GROUPS:
         build(cfg[section])
     else:
-        check_schema(cfg)
+        check_schema(cfg, key)
 
 
 def _set(cfg: DictConfig, override: Override, value: Any) -> None:
@@ -104,12 +104,14 @@ def _set(cfg: DictConfig, override: Override, value: Any) -> None:
         raise UserError(f"invalid value {key}={value!r}: {str(exc).splitlines()[0]}") from None
 
 
-def _first_error(checks: list[Callable[[], Any]]) -> UserError | None:
-    """None if any check passes, else the first one's error."""
+def _error_in_every(contexts: list[DictConfig], override: Override, value: Any) -> Any:
+    """None if ``key=value`` passes the cheap check in some context, else the first error."""
+    key = override.get_key_element().lstrip("+~")
     first: UserError | None = None
-    for check in checks:
+    for cfg in contexts:
         try:
-            check()
+            _set(cfg, override, value)
+            cheap_check(cfg, key)
             return None
         except UserError as exc:
             first = first or exc
@@ -176,14 +178,8 @@ def check_sweep(config: DictConfig, config_name: str | None) -> None:
     if not contexts:
         raise errors[0]
     for override, values in value_sweeps:
-        key = override.get_key_element().lstrip("+~")
         for value in values[1:]:
-
-            def check(cfg: DictConfig, value: Any = value) -> None:
-                _set(cfg, override, value)
-                cheap_check(cfg, key)
-
-            error = _first_error([lambda cfg=cfg: check(cfg) for cfg in contexts])
+            error = _error_in_every(contexts, override, value)
             if error is not None:
                 raise error
         for cfg in contexts:
