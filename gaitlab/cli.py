@@ -13,7 +13,10 @@ reaches it into one line on stderr and an exit code:
 * SIGINT/SIGTERM: ``gaitlab: interrupted; k of n jobs complete, ...``, exit 130/143;
 * an OSError (unwritable or full disk): one line naming the path, exit 1.
 
-``HYDRA_FULL_ERROR=1`` set by the user shows Hydra's full traceback instead.
+``HYDRA_FULL_ERROR=1`` set by the user shows Hydra's full traceback instead. The command
+line is Hydra's parser, read with argparse's ``parse_intermixed_args`` so that overrides
+may stand on both sides of a flag (``gaitlab optimizer=sade -m seed=0-9``); this (and
+``--version``, gaitlab's own) is all that differs from ``@hydra.main``.
 """
 
 from __future__ import annotations
@@ -30,6 +33,8 @@ from pathlib import Path
 from typing import Any
 
 import hydra
+from hydra import version
+from hydra._internal.utils import _run_hydra, get_args_parser
 from hydra.core.hydra_config import HydraConfig
 from hydra.errors import HydraException
 from hydra.types import RunMode
@@ -131,9 +136,19 @@ def main(argv: list[str] | None = None) -> None:
     os.environ["HYDRA_FULL_ERROR"] = "1"  # let errors reach this function, which words them
     register_configs()
     signal.signal(signal.SIGTERM, _raise_interrupted)
-    entry = hydra.main(config_path=str(config_dir()), config_name="config", version_base="1.3")
+    version.setbase("1.3")
+    parser = get_args_parser()
     try:
-        entry(job)()
+        # Intermixed: overrides may come before and after flags, as in the documented
+        # ``gaitlab optimizer=sade generator=modified -m seed=0-9``.
+        args = parser.parse_intermixed_args(sys.argv[1:])
+        _run_hydra(
+            args=args,
+            args_parser=parser,
+            task_function=job,
+            config_path=str(config_dir()),
+            config_name="config",
+        )
     except KeyboardInterrupt as exc:
         signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
         done = getattr(exc, "done", None)
@@ -150,6 +165,8 @@ def main(argv: list[str] | None = None) -> None:
         if user_traceback:
             raise
         _fail(f"error: {composition_message(exc)}", 2)
+    except BrokenPipeError:  # the reader of our output went away (``gaitlab ... | head``)
+        os._exit(0)
     except OSError as exc:
         if user_traceback:
             raise

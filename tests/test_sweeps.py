@@ -16,7 +16,8 @@ import pandas as pd
 import pyarrow.dataset as ds
 import pytest
 
-from gaitlab.cli import expand_ranges
+from gaitlab.config import expand_integer_ranges
+from gaitlab.errors import UserError
 
 ROOT = Path(__file__).resolve().parents[1]
 QUICK = ("optimizer.generations=15", "progress=false")
@@ -33,9 +34,15 @@ def one_error_line(proc: subprocess.CompletedProcess) -> str:
 
 
 def test_integer_ranges_expand_and_other_sweeps_stay() -> None:
-    assert expand_ranges(["seed=0-9"]) == ["seed=range(0,10)"]
-    assert expand_ranges(["-m", "seed=3-3", "x.y=1,2"]) == ["-m", "seed=range(3,4)", "x.y=1,2"]
-    assert expand_ranges(["seed=range(0,4)", "dt=0.01"]) == ["seed=range(0,4)", "dt=0.01"]
+    assert expand_integer_ranges(["seed=0-9"]) == ["seed=range(0,10)"]
+    assert expand_integer_ranges(["seed=3-3", "x.y=1,2"]) == ["seed=range(3,4)", "x.y=1,2"]
+    assert expand_integer_ranges(["seed=range(0,4)", "dt=0.01"]) == ["seed=range(0,4)", "dt=0.01"]
+    assert expand_integer_ranges(["hydra.run.dir=a-b", "name=x-1"]) == [
+        "hydra.run.dir=a-b",
+        "name=x-1",
+    ]
+    with pytest.raises(UserError, match="a <= b"):
+        expand_integer_ranges(["seed=5-2"])
 
 
 def test_users_sweep_command_gives_one_dataset_of_ten_seeds(tmp_path, run_cli) -> None:
@@ -51,9 +58,13 @@ def test_users_sweep_command_gives_one_dataset_of_ten_seeds(tmp_path, run_cli) -
     assert results.score.median() <= -1150
     assert results.score.min() <= -1163.5
     assert results.feasible.sum() >= 6
-    for job in range(10):
+    job_dirs = sorted(p for p in sweep.iterdir() if p.name.startswith("sade-modified-seed"))
+    assert len(job_dirs) == 10  # one directory per job, named by its key
+    for job in job_dirs:
         for name in ("summary.parquet", "history.parquet", "best_trajectory.parquet"):
-            assert (sweep / str(job) / name).is_file()
+            assert (job / name).is_file()
+        assert (sweep / "results" / f"{job.name}.parquet").is_file()
+        assert "gen  200/200" in (job / "gaitlab.log").read_text()  # the job's log
     history = pd.read_parquet(sweep / "history")
     assert len(history) == 10 * 201
     probabilities = history[["p1", "p2", "p3", "p4"]].sum(axis=1)
@@ -94,9 +105,11 @@ def test_summary_holds_overrides_and_the_terms(tmp_path, run_cli) -> None:
 def test_progress_lines_and_silence(tmp_path, run_cli) -> None:
     loud = run_cli(tmp_path, "optimizer.generations=20", "progress_every=5")
     assert loud.returncode == 0, loud.stderr
-    assert sum(line.startswith("gen ") for line in loud.stdout.splitlines()) == 5
+    lines = [line for line in loud.stdout.splitlines() if " gen " in line]
+    assert len(lines) == 5
+    assert all(line.startswith("[sade/modified/seed0] gen ") for line in lines)
     quiet = run_cli(tmp_path, *QUICK)
-    assert not any(line.startswith("gen ") for line in quiet.stdout.splitlines())
+    assert not any(" gen " in line for line in quiet.stdout.splitlines())
 
 
 def test_resumed_sweep_skips_complete_jobs_without_duplicates(tmp_path, run_cli) -> None:
@@ -139,13 +152,13 @@ def test_killed_job_leaves_no_result_and_reruns(tmp_path) -> None:
         stderr=subprocess.DEVNULL,
     )
     deadline = time.monotonic() + 60
-    while not (sweep / "0" / ".hydra").exists() and time.monotonic() < deadline:
+    while not list(sweep.glob("*/.hydra")) and time.monotonic() < deadline:
         time.sleep(0.2)
     time.sleep(1.0)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     assert not list(sweep.glob("results/*.parquet"))
-    assert not (sweep / "0" / "summary.parquet").exists()
+    assert not list(sweep.glob("*/summary.parquet"))
     rerun = subprocess.run(
         [sys.executable, "-m", "gaitlab.cli", "-m", "seed=5", *QUICK, f"hydra.sweep.dir={sweep}"],
         cwd=tmp_path,

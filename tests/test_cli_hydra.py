@@ -1,0 +1,282 @@
+"""gaitlab as a Hydra application: any sweeper and launcher, user configs, flags, layout.
+
+Each command runs through the CLI in its own working directory, at small budgets.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+import gaitlab
+from gaitlab.layout import SweepPaths
+
+QUICK = ("optimizer.generations=6", "optimizer.pop_size=10", "progress=false")
+
+USER_ROBOT = """\
+# A robot of one's own, outside the checkout: the paper's robot with 10 % longer shanks.
+defaults:
+  - kondo_khr3hv
+  - _self_
+name: my_robot
+leg:
+  - {name: sole_to_ankle_roll, segment: foot, length: 0.026, mass: 0.0833}
+  - {name: ankle_roll_to_pitch, segment: foot, length: 0.04, mass: 0.0833}
+  - {name: shank, segment: shank, length: 0.0704, mass: 0.0833}
+  - {name: thigh, segment: thigh, length: 0.0645, mass: 0.0833}
+  - {name: hip_pitch_to_roll, segment: pelvis, length: 0.0385, mass: 0.0833}
+  - {name: hip_roll_to_pelvis, segment: pelvis, length: 0.028, mass: 0.0833}
+"""
+
+
+def one_error_line(proc: subprocess.CompletedProcess) -> str:
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert "Traceback" not in proc.stdout + proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith("gaitlab: error:")
+    return lines[0]
+
+
+def results(sweep: Path) -> pd.DataFrame:
+    return pd.read_parquet(sweep / "results").sort_values(["optimizer", "seed"])
+
+
+def test_version_is_gaitlabs(tmp_path, run_cli) -> None:
+    proc = run_cli(tmp_path, "--version")
+    assert proc.returncode == 0
+    assert proc.stdout.startswith(f"gaitlab {gaitlab.__version__}")
+
+
+def test_hydra_flags_behave_as_in_hydra(tmp_path, run_cli) -> None:
+    cfg = run_cli(tmp_path, "--cfg", "job", "optimizer=de", "seed=3")
+    assert (
+        cfg.returncode == 0 and "seed: 3" in cfg.stdout and "_target_: gaitlab.optim" in cfg.stdout
+    )
+    info = run_cli(tmp_path, "--info", "defaults")
+    assert info.returncode == 0 and "hydra/sweeper/gaitlab" in info.stdout
+    shell = run_cli(tmp_path, "-sc", "install=bash")
+    assert shell.returncode == 0 and "hydra_bash_completion" in shell.stdout
+    assert not (tmp_path / "outputs").exists()
+
+
+def test_list_with_other_arguments(tmp_path, run_cli) -> None:
+    proc = run_cli(tmp_path, "task=list", "dt=0.02", "optimizer=de")
+    assert proc.returncode == 0, proc.stderr
+    assert "optimizers (entry-point group gaitlab.optimizers)" in proc.stdout
+    assert not (tmp_path / "outputs").exists()
+
+
+def test_group_choice_sweep_and_bad_choice(tmp_path, run_cli) -> None:
+    """`optimizer=choice(sade,de)` is Hydra's own syntax; an unknown choice is one line."""
+    proc = run_cli(tmp_path, "-m", "optimizer=choice(sade,de)", *QUICK, "hydra.sweep.dir=s")
+    assert proc.returncode == 0, proc.stderr
+    assert sorted(results(tmp_path / "s").optimizer) == ["de", "sade"]
+    assert "job 2 of 2 done" in proc.stdout + proc.stderr
+    assert "sweep done: 2 complete, 0 skipped, 0 failed of 2 jobs" in proc.stdout + proc.stderr
+    line = one_error_line(run_cli(tmp_path, "-m", "optimizer=sade,nope", *QUICK))
+    assert "unknown optimizer 'nope'; available: de, jde" in line
+
+
+def test_value_wrong_for_every_job_stops_the_sweep_before_any_job(tmp_path, run_cli) -> None:
+    seeds = ",".join(str(k) for k in range(99)) + ",-1"
+    proc = run_cli(tmp_path, "-m", f"seed={seeds}", *QUICK)
+    assert "seed=-1" in one_error_line(proc)
+    assert not (tmp_path / "outputs").exists()
+
+
+def test_value_wrong_for_some_jobs_fails_only_those(tmp_path, run_cli) -> None:
+    """SaDE needs 6 candidates, DE 4: pop_size=4 fails the SaDE job alone."""
+    sweep = tmp_path / "s"
+    proc = run_cli(
+        tmp_path,
+        "-m",
+        "optimizer=sade,de",
+        "optimizer.pop_size=4",
+        "optimizer.generations=3",
+        "progress=false",
+        f"hydra.sweep.dir={sweep}",
+    )
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    errors = [line for line in proc.stderr.splitlines() if line.startswith("gaitlab: error:")]
+    assert errors[0].startswith("gaitlab: error: sade/modified/seed0: pop_size")
+    assert "1 of 2 jobs failed" in errors[-1]
+    assert results(sweep).optimizer.tolist() == ["de"]
+    (failed,) = (sweep / "failed").glob("*.json")
+    assert failed.name.startswith("sade-modified-seed0-")
+    assert "pop_size" in json.loads(failed.read_text())["error"]
+
+
+def test_reruns_never_overwrite_another_jobs_files(tmp_path, run_cli) -> None:
+    """F=0.5 then F=0.6, seeds 0-1 then 1-2, into one sweep directory: every job keeps its
+    own directory and files, and the second run skips seed 1 of F=0.5 only."""
+    sweep = tmp_path / "s"
+    common = ("optimizer=de", "optimizer.generations=3", "progress=false")
+    for extra in (("seed=0-1", "optimizer.F=0.5"), ("seed=1-2", "optimizer.F=0.5")):
+        proc = run_cli(tmp_path, "-m", *extra, *common, f"hydra.sweep.dir={sweep}")
+        assert proc.returncode == 0, proc.stderr
+    assert "1 skipped" in proc.stdout
+    proc = run_cli(tmp_path, "-m", "seed=0", "optimizer.F=0.6", *common, f"hydra.sweep.dir={sweep}")
+    assert proc.returncode == 0, proc.stderr
+    table = results(sweep)
+    assert len(table) == 4 and table.config_hash.is_unique
+    jobs = [p for p in sweep.iterdir() if p.name.startswith("de-modified-seed")]
+    expected = {f"de-modified-seed{s}-{h}" for s, h in zip(table.seed, table.config_hash)}
+    assert {p.name for p in jobs} == expected
+    for job in jobs:
+        assert (job / "best_trajectory.parquet").is_file()
+        summary = pd.read_parquet(job / "summary.parquet")
+        assert job.name.endswith(summary.config_hash.item())
+    # Analysis refuses to pool F=0.5 with F=0.6 by default, naming the key ...
+    line = one_error_line(run_cli(tmp_path, "task=analyze", f"analyze.sweeps=[{sweep}]"))
+    assert "optimizer.F" in line and "de / modified" in line
+    # ... and groups them when asked to.
+    split = run_cli(
+        tmp_path,
+        "task=analyze",
+        f"analyze.sweeps=[{sweep}]",
+        "analyze.by=[optimizer,optimizer.F]",
+        "analyze.figures=false",
+    )
+    assert split.returncode == 0, split.stderr
+    assert "| de *      | 0.5" in split.stdout or "0.5" in split.stdout
+
+
+def test_optuna_sweeper_tunes_de(tmp_path, run_cli) -> None:
+    """Hydra's Optuna sweeper minimises the score that task=optimize returns."""
+    pytest.importorskip("hydra_plugins.hydra_optuna_sweeper")
+    sweep = tmp_path / "optuna"
+    proc = run_cli(
+        tmp_path,
+        "-m",
+        "hydra/sweeper=optuna",
+        "hydra.sweeper.n_trials=4",
+        "hydra.sweeper.sampler.seed=0",
+        "optimizer.F=interval(0.3,1.0)",
+        "optimizer.CR=interval(0.0,1.0)",
+        "optimizer=de",
+        *QUICK,
+        f"hydra.sweep.dir={sweep}",
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr
+    table = pd.read_parquet(sweep / "results")
+    assert len(table) == 4 and table["optimizer.F"].between(0.3, 1.0).all()
+    best = (sweep / "optimization_results.yaml").read_text()
+    assert f"best_value: {table.score.min()}" in best
+
+
+def test_launchers_give_bit_identical_results(tmp_path, run_cli) -> None:
+    """basic, joblib and submitit_local (submitit's real code path, local processes)."""
+    pytest.importorskip("hydra_plugins.hydra_submitit_launcher")
+    launchers = {
+        "basic": (),
+        "joblib": ("hydra/launcher=joblib", "hydra.launcher.n_jobs=2"),
+        "submitit": ("hydra/launcher=submitit_local", "hydra.launcher.timeout_min=5"),
+    }
+    found = {}
+    for name, launcher in launchers.items():
+        sweep = tmp_path / name
+        proc = run_cli(
+            tmp_path, "-m", "seed=3,4", *QUICK, *launcher, f"hydra.sweep.dir={sweep}", timeout=300
+        )
+        assert proc.returncode == 0, proc.stderr
+        table = results(sweep)
+        found[name] = (table.score.tolist(), table.x1.tolist())
+    assert found["joblib"] == found["basic"] == found["submitit"]  # bit-identical
+
+
+def test_slurm_launcher_without_slurm_is_one_line(tmp_path, run_cli) -> None:
+    pytest.importorskip("hydra_plugins.hydra_submitit_launcher")
+    proc = run_cli(tmp_path, "-m", "seed=0", *QUICK, "hydra/launcher=submitit_slurm")
+    assert proc.returncode != 0
+    assert "Traceback" not in proc.stdout + proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("gaitlab: error:"), proc.stderr
+
+
+def test_user_robot_from_a_config_dir_outside_the_checkout(tmp_path, run_cli) -> None:
+    conf = tmp_path / "myconf"
+    (conf / "robot").mkdir(parents=True)
+    (conf / "robot" / "my_robot.yaml").write_text(USER_ROBOT)
+    (conf / "experiment").mkdir()
+    (conf / "experiment" / "quick_de.yaml").write_text(
+        "# @package _global_\ndefaults:\n  - override /optimizer: de\n  - _self_\n"
+        "optimizer:\n  generations: 4\n  pop_size: 10\nprogress: false\n"
+    )
+    proc = run_cli(tmp_path, "--config-dir", str(conf), "robot=my_robot", "task=evaluate")
+    assert proc.returncode == 0, proc.stderr
+    (run,) = (tmp_path / "outputs" / "evaluate").iterdir()
+    assert pd.read_parquet(run / "evaluation.parquet").robot.item() == "my_robot"
+    searched = run_cli(
+        tmp_path, f"hydra.searchpath=[file://{conf}]", "robot=my_robot", "+experiment=quick_de"
+    )
+    assert searched.returncode == 0, searched.stderr
+    (run,) = (tmp_path / "outputs" / "optimize").iterdir()
+    summary = pd.read_parquet(run / "summary.parquet")
+    assert summary.optimizer.item() == "de" and summary.generations.item() == 4
+    assert summary.robot.item() == "my_robot"
+    # A user's robot is checked like the built-in ones.
+    (conf / "robot" / "bad_robot.yaml").write_text(
+        USER_ROBOT.replace("name: my_robot", "name: bad_robot").replace("0.0704", "-0.07")
+    )
+    line = one_error_line(
+        run_cli(tmp_path, "--config-dir", str(conf), "robot=bad_robot", "task=evaluate")
+    )
+    assert "length" in line
+
+
+def _wait_for(path_glob: Path, pattern: str, timeout: float = 60) -> None:
+    deadline = time.monotonic() + timeout
+    while not list(path_glob.glob(pattern)) and time.monotonic() < deadline:
+        time.sleep(0.1)
+
+
+@pytest.mark.parametrize(("signum", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_interrupted_sweep_is_one_line_and_resumes(tmp_path, signum, code) -> None:
+    sweep = tmp_path / "s"
+    command = [
+        sys.executable,
+        "-m",
+        "gaitlab.cli",
+        "-m",
+        "seed=0-2",
+        "progress=false",
+        "optimizer.pop_size=10",
+        f"hydra.sweep.dir={sweep}",
+    ]
+    env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
+    proc = subprocess.Popen(
+        [*command, "optimizer.generations=3000"],
+        cwd=tmp_path,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    _wait_for(sweep, "*/.hydra")
+    time.sleep(1.5)
+    proc.send_signal(signum)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == code, err
+    assert "Traceback" not in out + err
+    assert err.strip().splitlines() == [
+        "gaitlab: interrupted; 0 of 3 jobs complete, rerun the same command to resume"
+    ]
+    (failed,) = (sweep / "failed").glob("*.json")
+    assert json.loads(failed.read_text())["error"] == "interrupted"
+    assert not list((sweep).glob("results/*.parquet"))
+
+
+def test_sweep_paths_of_a_job() -> None:
+    paths = SweepPaths.of(Path("s"), "de-modified-seed3-abc")
+    assert paths.results == Path("s/results/de-modified-seed3-abc.parquet")
+    assert paths.failed == Path("s/failed/de-modified-seed3-abc.json")
