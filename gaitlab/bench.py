@@ -22,10 +22,10 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import differential_evolution
 
+from gaitlab.components import load_robot
 from gaitlab.generators import ModifiedCPG, OriginalGAOFSF
 from gaitlab.objective import PaperObjective
 from gaitlab.optim import SaDE
-from gaitlab.tasks.common import load_robot
 
 
 def robot():

@@ -14,7 +14,8 @@ Every Parquet file and its columns (units in brackets):
     optimizer, generator, robot, seed, status ("complete"), one column per overridden
     config value (its dotted key), config_hash (everything that can change the result),
     setup_hash (the same without the seed: equal across the seeds of one setup), score and
-    every term as in evaluation, evaluations, generations, wall_s, evaluations_to_feasible (null if never), x1..x11.
+    every term as in evaluation, evaluations, generations, wall_s, evaluations_to_feasible
+    (null if never), x1..x11.
 ``history.parquet`` (one row per generation)
     generation, evaluations, best, mean, std (of the population's scores),
     best_feasible (the best score so far among feasible gaits, null before one), and the

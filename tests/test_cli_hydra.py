@@ -147,7 +147,9 @@ def test_reruns_never_overwrite_another_jobs_files(tmp_path, run_cli) -> None:
         "analyze.figures=false",
     )
     assert split.returncode == 0, split.stderr
-    assert "| de *      | 0.5" in split.stdout or "0.5" in split.stdout
+    (analysis,) = (tmp_path / "outputs" / "analyze").iterdir()
+    table = pd.read_parquet(analysis / "ablation.parquet")
+    assert table["optimizer.F"].tolist() == [0.5, 0.6] and table.n_runs.tolist() == [3, 1]
 
 
 def test_optuna_sweeper_tunes_de(tmp_path, run_cli) -> None:

@@ -24,6 +24,7 @@ from matplotlib.figure import Figure
 
 from gaitlab.generators.base import JOINTS, R_FACTORS
 from gaitlab.io import save_figure, write_atomic
+from gaitlab.mappers import PAPER_TABLE4
 from gaitlab.plots.common import (
     LANDING_STYLE,
     legend_below,
@@ -33,6 +34,7 @@ from gaitlab.plots.common import (
     zmp_figure,
 )
 from gaitlab.robot import PlanarBiped
+from gaitlab.walking import world_link_positions
 
 R_LABELS = {
     "hs_support": "$R_{hs,support}$",
@@ -54,7 +56,6 @@ def _landing_times(steps: pd.DataFrame) -> np.ndarray:
 def r_factors_figure(table: pd.DataFrame, path: Path, mapper: Any = None) -> Path:
     """R factors against the desired step length: this table, the paper's Table 4 and, if
     given, the fitted mapper's curves over the table's range."""
-    from gaitlab.mappers import PAPER_TABLE4
 
     fig = new_figure(7.0, 4.6)
     ax = fig.add_subplot()
@@ -255,7 +256,6 @@ class _GifWriter(PillowWriter):
 
 def walk_world_positions(walk: pd.DataFrame, robot: PlanarBiped) -> dict[str, np.ndarray]:
     """World joint positions (T, 2) of the walk: support/swing chains, hip and trunk top."""
-    from gaitlab.walking import world_link_positions
 
     theta = np.stack([walk[f"theta_{j}"].to_numpy(dtype=float) for j in JOINTS])
     return world_link_positions(

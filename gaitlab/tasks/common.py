@@ -1,26 +1,36 @@
-"""What the tasks share: building components from a config and checking user input."""
+"""What the tasks share: building components from a config (``gaitlab.components``,
+re-exported here), checking user input, reading input tables and progress lines."""
 
 from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
-from hydra.errors import InstantiationException
-from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
-from gaitlab.config import config_dir
+from gaitlab.components import Components, build, build_components, load_robot
 from gaitlab.errors import UserError
 from gaitlab.generators.base import PARAMETERS, R_FACTORS, Generator
-from gaitlab.objective import PaperObjective
 from gaitlab.records import TERM_COLUMNS, TERM_UNITS
-from gaitlab.registry import generators
-from gaitlab.robot import PlanarBiped
+
+__all__ = [
+    "Components",
+    "UserError",
+    "build",
+    "build_components",
+    "check_dt",
+    "format_terms",
+    "gait_parameters",
+    "load_robot",
+    "number_vector",
+    "progress",
+    "r_factors",
+    "read_input_table",
+]
 
 _progress_log = logging.getLogger("gaitlab.progress")
 
@@ -31,44 +41,6 @@ def progress(label: str, message: str) -> None:
     Every task's progress goes through here, so it can be shown another way in one place.
     """
     _progress_log.info("[%s] %s", label, message)
-
-
-def build(node: Any, **kwargs: Any) -> Any:
-    """``hydra.utils.instantiate`` that surfaces the component's own validation message."""
-    try:
-        return instantiate(node, _convert_="all", **kwargs)
-    except InstantiationException as exc:
-        cause = exc.__cause__
-        while isinstance(cause, InstantiationException) and cause.__cause__ is not None:
-            cause = cause.__cause__
-        if isinstance(cause, (ValueError, TypeError)):
-            raise UserError(str(cause).splitlines()[0]) from exc
-        raise UserError(str(exc).splitlines()[0]) from exc
-
-
-def load_robot(name: str = "kondo_khr3hv") -> PlanarBiped:
-    """A robot straight from its YAML in conf/robot (no Hydra composition)."""
-    return build(OmegaConf.load(config_dir() / "robot" / f"{name}.yaml"))
-
-
-@dataclass
-class Components:
-    """The instantiated robot, generator and objective of one config."""
-
-    robot: PlanarBiped
-    generator: Generator
-    objective: PaperObjective
-    generator_name: str
-
-
-def build_components(cfg: DictConfig, **objective_overrides: Any) -> Components:
-    """Robot, generator and objective from the config (config -> instantiate)."""
-    robot = build(cfg.robot)
-    generator = build(cfg.generator)
-    objective = build(
-        cfg.objective, robot=robot, generator=generator, dt=float(cfg.dt), **objective_overrides
-    )
-    return Components(robot, generator, objective, generators.name_of(generator))
 
 
 def number_vector(value: Any, length: int, what: str, allowed: str) -> np.ndarray:

@@ -26,7 +26,9 @@ import pandas as pd
 from omegaconf import DictConfig
 
 from gaitlab.io import write_atomic, write_parquet
+from gaitlab.mappers import PAPER_TABLE4, MapperFileError, load_mapper
 from gaitlab.records import R_COLUMNS, TERM_COLUMNS
+from gaitlab.registry import UnknownComponentError, mappers
 from gaitlab.tasks.common import (
     Components,
     UserError,
@@ -35,6 +37,8 @@ from gaitlab.tasks.common import (
     check_dt,
     read_input_table,
 )
+from gaitlab.tasks.step_lengths import base_vector
+from gaitlab.walking import swing_height_lower
 
 #: The commanded range (m): Table 3's, with the standing row at 0.
 RANGE = (0.0, 0.05)
@@ -54,7 +58,6 @@ class MappersPlan:
 
 def training_table(path: Any) -> tuple[np.ndarray, np.ndarray, str]:
     """Step lengths and R rows to fit on: a step_lengths.parquet, or the paper's Table 4."""
-    from gaitlab.mappers import PAPER_TABLE4
 
     if path is None:
         return PAPER_TABLE4.step_lengths, PAPER_TABLE4.R, "the paper's Table 4"
@@ -91,8 +94,6 @@ def commanded_grid(step: Any) -> np.ndarray:
 
 def build_mappers(cfg: DictConfig, section: Any, x: np.ndarray, y: np.ndarray) -> dict[str, Any]:
     """The named mappers fitted on (x, y), plus the saved one."""
-    from gaitlab.mappers import MapperFileError, load_mapper
-    from gaitlab.registry import UnknownComponentError, mappers
 
     names = list(section.names)
     if not names and section.mapper_file is None:
@@ -126,7 +127,6 @@ def build_mappers(cfg: DictConfig, section: Any, x: np.ndarray, y: np.ndarray) -
 
 def prepare(cfg: DictConfig) -> MappersPlan:
     """Validate the config, fit the mappers and predict every commanded step (no files)."""
-    from gaitlab.tasks.step_lengths import base_vector
 
     check_dt(cfg)
     if "mappers" not in cfg:
@@ -151,7 +151,6 @@ def prepare(cfg: DictConfig) -> MappersPlan:
 
 def compare(plan: MappersPlan) -> pd.DataFrame:
     """mappers.parquet: every term for each mapper and commanded step (one evaluate each)."""
-    from gaitlab.walking import swing_height_lower
 
     objective = plan.components.objective
     lower = swing_height_lower(plan.commanded)

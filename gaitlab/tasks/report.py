@@ -19,7 +19,10 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
+from gaitlab.generators import ModifiedCPG
 from gaitlab.io import write_atomic
+from gaitlab.mappers import PAPER_TABLE4, PAPER_TABLE5, FuzzyMapper
+from gaitlab.objective import PaperObjective
 from gaitlab.tasks.common import UserError, load_robot
 
 #: The paper's printed results (Sections 6.1 and 6.5): score, f1, f2 and S1..S9.
@@ -264,7 +267,6 @@ def grid_section(plan: ReportPlan, analysis: Path) -> str:
 
 def table4_section(plan: ReportPlan, lengths: Path, walk_lengths: Path) -> str:
     """Section 6.6: Table 4 as gaitlab found it beside the paper's, and Figs 24-26."""
-    from gaitlab.mappers import PAPER_TABLE4
 
     root = plan.root
     found = pd.read_parquet(lengths / "step_lengths.parquet").sort_values(
@@ -324,7 +326,6 @@ def table4_section(plan: ReportPlan, lengths: Path, walk_lengths: Path) -> str:
 
 def table5_section(plan: ReportPlan, walk_fis: Path, mappers: Path) -> str:
     """Section 6.7: the FIS (Table 5), arbitrary steps (Figs 27-29), mapper comparison."""
-    from gaitlab.mappers import PAPER_TABLE4, PAPER_TABLE5, FuzzyMapper
 
     root = plan.root
     fis = FuzzyMapper().fit(PAPER_TABLE4.step_lengths, PAPER_TABLE4.R)
@@ -402,9 +403,6 @@ def table5_section(plan: ReportPlan, walk_fis: Path, mappers: Path) -> str:
 
 def paper_table4_steps() -> np.ndarray:
     """Steps that the paper's Table 4 rows achieve in gaitlab's model (the paper's gait)."""
-    from gaitlab.generators import ModifiedCPG
-    from gaitlab.mappers import PAPER_TABLE4
-    from gaitlab.objective import PaperObjective
 
     robot = load_robot()
     objective = PaperObjective(robot, ModifiedCPG())
@@ -416,7 +414,6 @@ def differences_section(
     evaluations: dict[str, Path], sweep: Path, lengths: Path, walk_fis: Path
 ) -> str:
     """Where gaitlab and the paper differ, with the numbers and the reasons."""
-    from gaitlab.mappers import PAPER_TABLE4
 
     ev = {g: pd.read_parquet(p / "evaluation.parquet").iloc[0] for g, p in evaluations.items()}
     results = pd.read_parquet(sweep / "results")
@@ -498,7 +495,6 @@ def differences_section(
 
 def _table5_gap(consequents: np.ndarray) -> float:
     """The largest difference from Table 5, leaving out its misprinted rule 4 of hs_support."""
-    from gaitlab.mappers import PAPER_TABLE5
 
     gap = np.abs(consequents - PAPER_TABLE5)
     gap[0, 3] = 0.0
@@ -507,7 +503,6 @@ def _table5_gap(consequents: np.ndarray) -> float:
 
 def _table4_gap(found: pd.DataFrame) -> float:
     """The largest difference between gaitlab's and the paper's Table 4 entries."""
-    from gaitlab.mappers import PAPER_TABLE4
 
     paper = dict(zip(np.round(PAPER_TABLE4.step_lengths, 4), PAPER_TABLE4.R, strict=True))
     columns = ["R_hs_support", "R_ks_support", "R_hs_swing", "R_ks_swing"]

@@ -32,6 +32,7 @@ import pandas as pd
 from omegaconf import DictConfig
 
 from gaitlab.io import write_parquet
+from gaitlab.mappers import PAPER_TABLE4
 from gaitlab.objective import PaperObjective
 from gaitlab.optim.base import Optimizer
 from gaitlab.records import PARAM_COLUMNS, R_COLUMNS, terms_row, vector_columns
@@ -46,6 +47,7 @@ from gaitlab.tasks.common import (
     gait_parameters,
     read_input_table,
 )
+from gaitlab.walking import RFactorProblem, swing_height_lower
 
 #: Table 3 covers step lengths up to this (m); searched lengths lie in (0, MAX_STEP].
 MAX_STEP = 0.05
@@ -158,7 +160,6 @@ def _box(section: Any, optimizer: Optimizer) -> tuple[float, float]:
 
 def prepare(cfg: DictConfig) -> StepLengthsPlan:
     """Validate the config and build objectives, optimiser and mapper (no files touched)."""
-    from gaitlab.walking import swing_height_lower
 
     check_dt(cfg)
     if cfg.seed < 0:
@@ -240,7 +241,6 @@ def table_row(
 
 def search_lengths(plan: StepLengthsPlan, echo: bool = True) -> pd.DataFrame:
     """Search every length and add the fixed rows: Table 4 as a frame, longest step first."""
-    from gaitlab.walking import RFactorProblem
 
     rows = []
     streams = np.random.SeedSequence(plan.seed).spawn(len(plan.searches))
@@ -279,7 +279,6 @@ def search_lengths(plan: StepLengthsPlan, echo: bool = True) -> pd.DataFrame:
 
 def format_table(frame: pd.DataFrame) -> str:
     """The table beside the paper's Table 4 (rows matched by step length)."""
-    from gaitlab.mappers import PAPER_TABLE4
 
     paper = dict(zip(np.round(PAPER_TABLE4.step_lengths, 6), PAPER_TABLE4.R, strict=True))
     head = (

@@ -33,11 +33,11 @@ from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 from omegaconf.errors import OmegaConfBaseException
 
+from gaitlab.components import build, build_components
 from gaitlab.config import COMPONENT_GROUPS, check_schema, expand_integer_ranges
 from gaitlab.errors import UserError
 from gaitlab.registry import ALL
 from gaitlab.tasks import TASKS
-from gaitlab.tasks.common import build, build_components
 
 #: Above this many combinations of swept group choices, each choice is checked on its own.
 MAX_CONTEXTS = 16

@@ -27,8 +27,12 @@ from omegaconf import DictConfig
 
 from gaitlab.generators.base import JOINTS
 from gaitlab.io import write_parquet
+from gaitlab.mappers import PAPER_TABLE4, MapperFileError, load_mapper
 from gaitlab.records import R_COLUMNS
+from gaitlab.registry import mappers
 from gaitlab.tasks.common import Components, UserError, build, build_components, check_dt
+from gaitlab.tasks.step_lengths import base_vector
+from gaitlab.walking import simulate_walk, swing_height_lower, walk_samples
 
 #: Fig 27's step changes from rest (m).
 STEP_CHANGES = (0.01, 0.02, 0.03, 0.04, 0.05)
@@ -50,8 +54,6 @@ class WalkPlan:
 
 def load_walk_mapper(cfg: DictConfig, mapper_file: Any) -> tuple[Any, str]:
     """The fitted mapper and a sentence saying where it came from."""
-    from gaitlab.mappers import PAPER_TABLE4, MapperFileError, load_mapper
-    from gaitlab.registry import mappers
 
     if mapper_file is not None:
         try:
@@ -83,8 +85,6 @@ def commanded_steps(values: Any) -> np.ndarray:
 
 def prepare(cfg: DictConfig) -> WalkPlan:
     """Validate the config, load or fit the mapper and predict every step's R (no files)."""
-    from gaitlab.tasks.step_lengths import base_vector
-    from gaitlab.walking import walk_samples
 
     check_dt(cfg)
     section = cfg.walk
@@ -160,7 +160,6 @@ def steps_frame(result: Any, lower_bounds: np.ndarray) -> pd.DataFrame:
 
 
 def _lower_bounds(steps: np.ndarray) -> np.ndarray:
-    from gaitlab.walking import swing_height_lower
 
     inside = (steps >= 0) & (steps <= 0.05)
     out = np.full(steps.shape, np.nan)
@@ -189,7 +188,6 @@ def format_steps(frame: pd.DataFrame) -> str:
 
 def step_change_walks(plan: WalkPlan) -> dict[str, pd.DataFrame]:
     """Fig 27's walks: from rest (0 m) to each of STEP_CHANGES and one more such step."""
-    from gaitlab.walking import simulate_walk
 
     comp = plan.components
     lo, hi = plan.mapper.step_length_min_, plan.mapper.step_length_max_
@@ -215,7 +213,6 @@ def step_change_walks(plan: WalkPlan) -> dict[str, pd.DataFrame]:
 def run(plan: WalkPlan, out_dir: Path) -> list[Path]:
     """Simulate the walk, print the per-step table, write the tables, figures and GIF."""
     from gaitlab.plots.walk import walk_figures, zmp_step_changes_figure
-    from gaitlab.walking import simulate_walk
 
     comp = plan.components
     objective = comp.objective
