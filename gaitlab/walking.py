@@ -18,19 +18,14 @@ from typing import Any
 
 import numpy as np
 
+from gaitlab import paper
 from gaitlab.generators.base import Generator, RProfile
 from gaitlab.objective import PaperObjective, simulate
 from gaitlab.robot import LegAngles, PlanarBiped
 from gaitlab.transitions import smooth_steps
 
 #: Table 3: (step length, lower bound of the maximum swing height), both in metres.
-TABLE3 = (
-    (0.01, 0.006),
-    (0.02, 0.007),
-    (0.03, 0.008),
-    (0.04, 0.009),
-    (0.05, 0.010),
-)
+TABLE3 = paper.TABLE3
 #: The upper bound of the maximum swing height, the same for every step length (Section 5.2).
 SWING_HEIGHT_UPPER = 0.02
 #: Table 4's standing row: a 0 m step (R all 0) has no swing, so no lower bound. Between 0 and

@@ -129,7 +129,9 @@ def test_reruns_never_overwrite_another_jobs_files(tmp_path, run_cli) -> None:
     table = results(sweep)
     assert len(table) == 4 and table.config_hash.is_unique
     jobs = [p for p in sweep.iterdir() if p.name.startswith("de-modified-seed")]
-    expected = {f"de-modified-seed{s}-{h}" for s, h in zip(table.seed, table.config_hash)}
+    expected = {
+        f"de-modified-seed{s}-{h}" for s, h in zip(table.seed, table.config_hash, strict=True)
+    }
     assert {p.name for p in jobs} == expected
     for job in jobs:
         assert (job / "best_trajectory.parquet").is_file()

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pandas as pd
+
 
 def test_report_builds_then_reuses(tmp_path, run_cli) -> None:
     target = tmp_path / "report"
@@ -30,6 +32,17 @@ def test_report_builds_then_reuses(tmp_path, run_cli) -> None:
     second = run_cli(tmp_path, *args, timeout=120)
     assert second.returncode == 0, second.stderr
     assert second.stdout.count("reusing") == 8
+    # Another seed count: the grid and everything built on it run again, in their own
+    # directory; the parts that do not depend on it are reused.
+    third = run_cli(tmp_path, *args, "report.seeds=2", timeout=600)
+    assert third.returncode == 0, third.stderr
+    assert "analyze: reusing" not in third.stdout and "grid: reusing" not in third.stdout
+    assert "evaluate_modified: reusing" in third.stdout
+    report = (target / "report.md").read_text()
+    assert "seeds 0-1;" in report and "over 2 seed(s)" in report
+    assert "| sade * | modified | 2 |" in report.replace("  ", " ")
+    ablation = pd.read_parquet(target / "analyze" / "ablation.parquet")
+    assert (ablation.n_runs == 2).all()
 
 
 def test_report_rejects_bad_settings(tmp_path, run_cli) -> None:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from gaitlab.generators.base import Generator, piecewise_hip_basis, sine_basis
+from gaitlab.paper import MODIFIED_VECTOR
 from gaitlab.registry import generators
 
 
@@ -29,19 +30,7 @@ class ModifiedCPG(Generator):
     """Yu, Fung and Jing's modified GAOFSF: no knee lock, hip matched in velocity at t3, t6."""
 
     #: Section 6.1's searched parameters (score -1163.5).
-    paper_params = (
-        0.2290,
-        0.0257,
-        0.0016,
-        -0.3161,
-        -0.0199,
-        -0.0001,
-        0.2892,
-        0.0861,
-        0.0004,
-        -0.1786,
-        0.0619,
-    )
+    paper_params = MODIFIED_VECTOR
     paper_safety_factor = 0.01
 
     def hip_coefficients(self, X: np.ndarray) -> np.ndarray:

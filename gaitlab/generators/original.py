@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from gaitlab.generators.base import Generator, piecewise_hip_basis, sine_basis
+from gaitlab.paper import ORIGINAL_VECTOR
 from gaitlab.registry import generators
 
 
@@ -24,19 +25,7 @@ class OriginalGAOFSF(Generator):
     """Yang et al.'s generator: 3rd-order hip pieces and a knee with a lock phase."""
 
     #: Section 6.5's searched parameters (score -1105.9).
-    paper_params = (
-        0.0519,
-        0.0012,
-        0.0070,
-        -0.5237,
-        -0.0053,
-        -0.0068,
-        0.3579,
-        0.1459,
-        0.0025,
-        0.0891,
-        0.1736,
-    )
+    paper_params = ORIGINAL_VECTOR
     #: Section 6.5: the original gait was searched with no S1 safety factor.
     paper_safety_factor = 0.0
 

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gaitlab import paper
 from gaitlab.mappers.base import (
     FORMAT_VERSION,
     OUTPUT_NAMES,
@@ -59,19 +60,7 @@ class PaperTable:
 
 #: Table 4: R factors searched by SaDE for desired step lengths 5, 4, 3, 2, 1 and 0 cm, in the
 #: paper's row order; columns hs_support, ks_support, hs_swing, ks_swing. Read-only arrays.
-PAPER_TABLE4 = PaperTable(
-    step_lengths=_frozen([0.05, 0.04, 0.03, 0.02, 0.01, 0.0]),
-    R=_frozen(
-        [
-            [1.0, 1.0, 1.0, 1.0],
-            [0.8391, 0.9419, 0.7923, 0.9714],
-            [0.7915, 0.8469, 0.5576, 0.9672],
-            [0.6090, 0.7861, 0.3165, 0.8709],
-            [0.4885, 0.7157, 0.0494, 0.7779],
-            [0.0, 0.0, 0.0, 0.0],
-        ]
-    ),
-)
+PAPER_TABLE4 = PaperTable(step_lengths=_frozen(paper.TABLE4_STEPS), R=_frozen(paper.TABLE4_R))
 
 
 def load_mapper(path: str | os.PathLike[str]) -> StepLengthMapper:
@@ -129,15 +118,4 @@ def load_mapper(path: str | os.PathLike[str]) -> StepLengthMapper:
 
 #: Table 5 as printed: consequents (k_m1, k_m2) of rules m = 1..5 (shape (4, 5, 2)), outputs
 #: in Table 4's order. Its (k_41, k_42) of FLS_hs,support repeat k_31 = 7.3103: a misprint.
-PAPER_TABLE5 = _frozen(
-    [
-        [[6.6435, 25.6113], [-15.4254, -17.4962], [7.3103, 22.3738], [7.3103, 7.3103],
-         [-8.2392, 13.8564]],
-        [[4.3824, 24.6557], [-9.6047, -14.8921], [2.6114, 15.1129], [3.7569, -9.1219],
-         [-5.5025, 7.3744]],
-        [[-2.7274, -9.6848], [5.7349, 7.1272], [-1.2563, -7.2583], [-0.6222, 5.9490],
-         [3.6331, -3.4074]],
-        [[7.1051, 32.6818], [-16.0968, -21.0042], [6.2666, 24.1201], [4.0344, -17.0796],
-         [-9.0802, 13.2950]],
-    ]
-)  # fmt: skip
+PAPER_TABLE5 = _frozen(paper.TABLE5)

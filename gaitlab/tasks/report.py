@@ -1,14 +1,21 @@
 """task=report: rebuild the paper's Sections 6.1-6.7 and set them beside the paper's numbers.
 
 The report runs the other tasks through the ``gaitlab`` CLI, each into its own directory
-under ``report.dir`` (default ``outputs/paper-report``), and reuses every part whose results
-are already there (the optimisation grid resumes job by job). Then it writes ``report.md``
-with the regenerated figures 5-29 and Tables 4 and 5, each beside the paper's printed numbers
-with the difference, and prints its total time.
+under ``report.dir`` (default ``outputs/paper-report``). A part is reused only when the
+config it ran with (its ``.hydra/config.yaml``) equals the config it would run with now and
+its result file is there; otherwise its directory is cleared and it runs again. The
+optimisation grid of ``report.seeds`` seeds has its own sweep directory per seed count
+(``grid-<n>seeds``), resumed job by job, so parts built on 2 seeds are never mixed with
+parts built on 3. Then it writes ``report.md`` with the regenerated figures 5-29 and Tables
+4 and 5, each beside the paper's printed numbers (``gaitlab.paper``) with the difference,
+and conclusions computed from the results.
 """
 
 from __future__ import annotations
 
+import logging
+import os
+import shutil
 import subprocess
 import sys
 import time
@@ -17,19 +24,21 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from omegaconf import DictConfig
+from hydra import compose, initialize_config_dir
+from hydra.core.global_hydra import GlobalHydra
+from omegaconf import DictConfig, OmegaConf
 
+from gaitlab.config import config_dir
 from gaitlab.generators import ModifiedCPG
 from gaitlab.io import write_atomic
+from gaitlab.layout import job_key
 from gaitlab.mappers import PAPER_TABLE4, PAPER_TABLE5, FuzzyMapper
 from gaitlab.objective import PaperObjective
+from gaitlab.paper import PRINTED_RESULTS, PRINTED_ZMP_MARGIN, TABLE5_MISPRINT
 from gaitlab.tasks.common import UserError, load_robot
 
-#: The paper's printed results (Sections 6.1 and 6.5): score, f1, f2 and S1..S9.
-PAPER_RESULTS = {
-    "modified": {"score": -1163.5, "f1": 0.018, "f2": 0.0369, "S1": 0.0},
-    "original": {"score": -1105.9, "f1": 0.0694, "f2": 0.0484, "S1": 0.0002},
-}
+log = logging.getLogger(__name__)
+
 GENERATORS = ("modified", "original")
 OPTIMIZERS = ("sade", "de", "jde")
 
@@ -47,8 +56,6 @@ class ReportPlan:
 def prepare(cfg: DictConfig) -> ReportPlan:
     """Check the settings (nothing is run or written)."""
     section = cfg.report
-    if section.seeds < 1:
-        raise UserError(f"report.seeds must be a positive integer, got {section.seeds}")
     if section.launcher not in ("joblib", "basic"):
         raise UserError(f"report.launcher must be joblib or basic, got {section.launcher!r}")
     root = Path(section.dir)
@@ -60,30 +67,56 @@ def prepare(cfg: DictConfig) -> ReportPlan:
 def gaitlab(*args: str) -> None:
     """Run the gaitlab CLI as a user would; its output goes to this job's output."""
     command = [sys.executable, "-m", "gaitlab.cli", *args]
-    done = subprocess.run(command, capture_output=True, text=True, check=False)
+    env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
+    done = subprocess.run(command, capture_output=True, text=True, check=False, env=env)
     if done.returncode != 0:
         raise UserError(f"`gaitlab {' '.join(args)}` failed: {done.stderr.strip()[-300:]}")
 
 
-def part(plan: ReportPlan, name: str, marker: str, *args: str) -> Path:
-    """Run one part into ``root/name`` unless its ``marker`` file is already there."""
-    out = plan.root / name
-    if (out / marker).is_file():
-        print(f"  {name}: reusing {out / marker}")
+def _composed(overrides: list[str]) -> dict:
+    """The task config that ``gaitlab OVERRIDES`` runs with (no hydra node), as a dict."""
+    if GlobalHydra.instance().is_initialized():
+        cfg = compose(config_name="config", overrides=overrides)
     else:
-        start = time.perf_counter()
-        gaitlab(*args, f"seed={plan.seed}", "progress=false", f"hydra.run.dir={out}")
-        print(f"  {name}: {time.perf_counter() - start:.1f} s")
+        with initialize_config_dir(config_dir=str(config_dir()), version_base="1.3"):
+            cfg = compose(config_name="config", overrides=overrides)
+    return OmegaConf.to_container(cfg, resolve=True)
+
+
+def same_config(out: Path, overrides: list[str]) -> bool:
+    """True when the run in ``out`` ran with the config that ``overrides`` give now."""
+    saved = out / ".hydra" / "config.yaml"
+    if not saved.is_file():
+        return False
+    try:
+        before = OmegaConf.to_container(OmegaConf.load(saved), resolve=True)
+    except Exception:  # an unreadable config is no match
+        return False
+    return before == _composed(overrides)
+
+
+def part(plan: ReportPlan, name: str, result: str, *args: str) -> Path:
+    """Run one part into ``root/name`` unless it ran there with the same config."""
+    out = plan.root / name
+    overrides = [*args, f"seed={plan.seed}", "progress=false"]
+    if (out / result).is_file() and same_config(out, overrides):
+        log.info("  %s: reusing %s (same config)", name, out)
+        return out
+    if out.exists():
+        shutil.rmtree(out)  # another config's files: never mixed with this one's
+    start = time.perf_counter()
+    gaitlab(*overrides, f"hydra.run.dir={out}")
+    log.info("  %s: %.1f s", name, time.perf_counter() - start)
     return out
 
 
 def run_grid(plan: ReportPlan) -> Path:
     """The 3 x 2 x seeds optimisation grid at the paper's budget (resumed job by job)."""
-    sweep = plan.root / "grid"
+    sweep = plan.root / f"grid-{plan.seeds}seeds"
     expected = len(OPTIMIZERS) * len(GENERATORS) * plan.seeds
     results = sweep / "results"
     if results.is_dir() and len(list(results.glob("*.parquet"))) >= expected:
-        print(f"  grid: reusing {expected} results in {results}")
+        log.info("  grid: reusing %d results in %s", expected, results)
         return sweep
     start = time.perf_counter()
     launcher = [] if plan.launcher == "basic" else [f"hydra/launcher={plan.launcher}"]
@@ -96,7 +129,7 @@ def run_grid(plan: ReportPlan) -> Path:
         *launcher,
         f"hydra.sweep.dir={sweep}",
     )
-    print(f"  grid: {expected} jobs in {time.perf_counter() - start:.1f} s")
+    log.info("  grid: %d jobs in %.1f s", expected, time.perf_counter() - start)
     return sweep
 
 
@@ -129,10 +162,9 @@ def best_run(results: pd.DataFrame, sweep: Path, optimizer: str, generator: str)
     """The job directory of the best run of one optimiser on one generator."""
     rows = results[(results.optimizer == optimizer) & (results.generator == generator)]
     best = rows.sort_values("score").iloc[0]
-    for job in sweep.iterdir():
-        summary = job / "summary.parquet"
-        if summary.is_file() and pd.read_parquet(summary).config_hash.item() == best.config_hash:
-            return job
+    job = sweep / job_key(optimizer, generator, best.seed, best.config_hash)
+    if (job / "summary.parquet").is_file():
+        return job
     raise UserError(f"the grid has no job directory for the best {optimizer}/{generator} run")
 
 
@@ -145,7 +177,7 @@ def gait_section(plan: ReportPlan, generator: str, evaluation: Path, sweep: Path
     ev = pd.read_parquet(evaluation / "evaluation.parquet").iloc[0]
     results = pd.read_parquet(sweep / "results")
     sade = results[(results.optimizer == "sade") & (results.generator == generator)]
-    paper = PAPER_RESULTS[generator]
+    paper = PRINTED_RESULTS[generator]
     terms = ["score", "f1", "f2", *(f"S{k}" for k in range(1, 10))]
     best = sade.sort_values("score").iloc[0]
     rows = []
@@ -419,8 +451,16 @@ def differences_section(
     results = pd.read_parquet(sweep / "results")
     medians = results.groupby(["optimizer", "generator"]).score.median()
     mod, orig = ev["modified"], ev["original"]
+    printed_mod, printed_orig = PRINTED_RESULTS["modified"], PRINTED_RESULTS["original"]
     margin = 0.061 - max(abs(mod.zmp_min), abs(mod.zmp_max))
+    margin_gap = 1000 * (PRINTED_ZMP_MARGIN - margin)
     best_group = medians.idxmin()
+    n_seeds = int(results.seed.nunique())
+    sade_mod = results[(results.optimizer == "sade") & (results.generator == "modified")]
+    beat = int((sade_mod.score <= printed_mod["score"]).sum())
+    soonest = results.groupby("optimizer").evaluations_to_feasible.median().idxmin()
+    by_generator = medians.unstack("generator")
+    modified_better = [o for o in by_generator.index if by_generator.loc[o].idxmin() == "modified"]
     found = pd.read_parquet(lengths / "step_lengths.parquet")
     ours_error = 1000 * (found.step_length - found.desired_step_length).abs().max()
     paper_error = 1000 * np.abs(paper_table4_steps() - PAPER_TABLE4.step_lengths).max()
@@ -438,34 +478,47 @@ def differences_section(
         [
             "## Where gaitlab agrees with the paper and where not\n",
             f"- **Agrees:** the paper's modified vector gives score {mod.score:.2f} (paper "
-            f"-1163.5, printed from its rounded f1 = 0.018; gaitlab's f1 is {mod.f1:.5f}), a "
-            f"{mod.step_length:.5f} m step, f2 = {mod.f2:.5f} m/s (paper 0.0369) and every S term "
-            f"below 2e-6; the original vector gives {orig.score:.2f} (paper -1105.9), f1 = "
-            f"{orig.f1:.4f} (0.0694) and f2 = {orig.f2:.4f} (0.0484). The modified CPG is C2 "
+            f"{printed_mod['score']}, printed from its rounded f1 = {printed_mod['f1']}; "
+            f"gaitlab's f1 is {mod.f1:.5f}), a {mod.step_length:.5f} m step, f2 = {mod.f2:.5f} "
+            f"m/s (paper {printed_mod['f2']}) and every S term below "
+            f"{max(mod[f'S{k}'] for k in range(1, 10)):.1e}; the original vector gives "
+            f"{orig.score:.2f} (paper {printed_orig['score']}), f1 = {orig.f1:.4f} "
+            f"({printed_orig['f1']}) and f2 = {orig.f2:.4f} ({printed_orig['f2']}). "
+            "The modified CPG is C2 "
             "and the original's velocity jumps at t3, t6 and the knee lock's ends, as Section 3 "
             "says.",
-            f"- **S1 of the original gait:** the paper prints 0.0002 m (ZMP_y outside the sole); "
-            f"gaitlab finds |ZMP_y| <= {max(abs(orig.zmp_min), abs(orig.zmp_max)):.4f} m "
-            "and S1 = 0. "
+            f"- **S1 of the original gait:** the paper prints {printed_orig['S1']} m (ZMP_y "
+            f"outside the sole); gaitlab finds |ZMP_y| <= "
+            f"{max(abs(orig.zmp_min), abs(orig.zmp_max)):.4f} m and S1 = {orig.S1:.2g}. "
             "gaitlab takes accelerations in closed form from each trajectory piece; a velocity "
             "jump then changes the ZMP by a step, not the spike that a finite-difference "
             "acceleration across the jump would give (the paper reports an abrupt change in "
             "ZMP_y there, Fig. 23).",
             f"- **ZMP margin of the modified gait:** {margin:.4f} m against the paper's 'at least "
-            "0.03 m' (Fig. 13): 0.7 mm less, just before each landing, where the landing sample is "
-            "taken with the landing foot still swinging.",
-            f"- **Which optimiser is best:** over ten seeds the lowest median score is "
-            f"{best_group[0]} on {best_group[1]} ({medians[best_group]:.1f}); SaDE on the modified "
-            f"generator has median {medians['sade', 'modified']:.1f}. The paper ran SaDE once and "
-            "compared with no other optimiser; it matches or beats that run (-1163.5) in most "
-            "seeds, and reaches a feasible gait soonest, but plain DE/rand/1/bin ends lower here.",
-            "- **The original generator searched anew** scores far better than the paper's "
-            f"original gait (median {medians['sade', 'original']:.1f} against -1105.9) because the "
-            "smooth-acceleration model does not penalise its velocity jumps through S1; the "
-            "modified generator is still better for the same optimiser.",
+            f"{PRINTED_ZMP_MARGIN} m' (Fig. 13): {margin_gap:.1f} mm "
+            f"{'less' if margin_gap > 0 else 'more'}, just before each landing, where the "
+            "landing sample is taken with the landing foot still swinging.",
+            f"- **Which optimiser is best:** over {n_seeds} seed(s) the lowest median score is "
+            f"{best_group[0]} on {best_group[1]} ({medians[best_group]:.1f}), "
+            + (
+                "which is SaDE on the modified generator, the paper's choice"
+                if tuple(best_group) == ("sade", "modified")
+                else f"{medians['sade', 'modified'] - medians[best_group]:.1f} below SaDE on the "
+                f"modified generator ({medians['sade', 'modified']:.1f})"
+            )
+            + f". The paper ran SaDE once and compared with no other optimiser; gaitlab's SaDE "
+            f"matches or beats that run ({printed_mod['score']}) in {beat} of {len(sade_mod)} "
+            f"seeds, and {soonest} reaches a feasible gait soonest (median evaluations).",
+            "- **The original generator searched anew** scores "
+            f"{printed_orig['score'] - medians['sade', 'original']:.1f} better than the paper's "
+            f"original gait (SaDE median {medians['sade', 'original']:.1f} against "
+            f"{printed_orig['score']}) because the smooth-acceleration model does not penalise "
+            "its velocity jumps through S1; the modified generator has the lower median for "
+            + (", ".join(modified_better) if modified_better else "no optimiser")
+            + ".",
             "- **Fig. 14's labels:** the paper's text calls strategy 1 the one that uses the best "
             "vector, but in eqs. (27)-(30) that is eq. (29), gaitlab's strategy 3. Median "
-            "probabilities over generations 100-200 of the ten SaDE runs on the modified "
+            f"probabilities over generations 100-200 of the {n_seeds} SaDE runs on the modified "
             f"generator: p1 = {p_late.p1:.3f} (rand/1), p2 = {p_late.p2:.3f} (rand/2), "
             f"p3 = {p_late.p3:.3f} (eq. 29, with the best vector), p4 = {p_late.p4:.3f} "
             "(eq. 30). The paper: two strategies suppressed after about 60 generations and the "
@@ -497,7 +550,7 @@ def _table5_gap(consequents: np.ndarray) -> float:
     """The largest difference from Table 5, leaving out its misprinted rule 4 of hs_support."""
 
     gap = np.abs(consequents - PAPER_TABLE5)
-    gap[0, 3] = 0.0
+    gap[TABLE5_MISPRINT] = 0.0
     return float(gap.max())
 
 
@@ -519,7 +572,7 @@ def run(plan: ReportPlan, out_dir: Path) -> list[Path]:
     start = time.perf_counter()
     root = plan.root
     root.mkdir(parents=True, exist_ok=True)
-    print(f"building the paper report in {root}")
+    log.info("building the paper report in %s", root)
     evaluations = {
         g: part(
             plan,
@@ -566,5 +619,5 @@ def run(plan: ReportPlan, out_dir: Path) -> list[Path]:
     elapsed = time.perf_counter() - start
     sections.append(f"Report built in {elapsed:.0f} s.\n")
     report = write_atomic(root / "report.md", lambda tmp: tmp.write_text("\n".join(sections)))
-    print(f"report: {report} ({elapsed:.1f} s)")
+    log.info("report: %s (%.1f s)", report, elapsed)
     return [report]

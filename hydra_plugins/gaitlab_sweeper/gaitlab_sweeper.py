@@ -14,6 +14,7 @@ uses it unless another sweeper is chosen). Against Hydra's basic sweeper it
 * keeps going when a job fails on its own input (it has written its ``failed/`` record),
   stops launching after a job fails to write its files (an OSError), and reports both as
   :class:`gaitlab.errors.SweepIncomplete` at the end;
+* reports a launcher that cannot launch (Slurm's without Slurm) as SweepIncomplete;
 * on SIGINT/SIGTERM raises :class:`gaitlab.errors.Interrupted` with the count of
   completed jobs.
 """
@@ -90,7 +91,15 @@ class GaitlabSweeper(BasicSweeper):
         try:
             while not self.is_done() and write_failure is None:
                 batch = self.get_job_batch()
-                results = list(self.launcher.launch(batch, initial_job_idx=start))
+                try:
+                    results = list(self.launcher.launch(batch, initial_job_idx=start))
+                except Exception as exc:  # the launcher itself (e.g. Slurm without Slurm)
+                    lines = str(exc).strip().splitlines() or [type(exc).__name__]
+                    raise SweepIncomplete(
+                        f"the {type(self.launcher).__name__} could not launch jobs "
+                        f"({lines[0]}); {start} of {total} jobs were run",
+                        bad_input=False,
+                    ) from None
                 for k, result in enumerate(results):
                     status = self._status(result)
                     counts[status] += 1
