@@ -284,3 +284,17 @@ def test_sweep_paths_of_a_job() -> None:
     paths = SweepPaths.of(Path("s"), "de-modified-seed3-abc")
     assert paths.results == Path("s/results/de-modified-seed3-abc.parquet")
     assert paths.failed == Path("s/failed/de-modified-seed3-abc.json")
+
+
+def test_sweep_stops_launching_after_a_write_failure(tmp_path, run_cli) -> None:
+    sweep = tmp_path / "s"
+    sweep.mkdir()
+    (sweep / "results").write_text("not a directory")  # every job's results write fails
+    proc = run_cli(tmp_path, "-m", "seed=0-3", *QUICK, f"hydra.sweep.dir={sweep}")
+    assert proc.returncode == 1 and "Traceback" not in proc.stdout + proc.stderr
+    last = proc.stderr.strip().splitlines()[-1]
+    assert last.startswith("gaitlab: error: stopped after a job could not write its files")
+    assert last.endswith("3 of 4 jobs not run")
+    assert "job 1 of 4 done (failed)" in proc.stdout
+    assert "job 2 of 4" not in proc.stdout
+    assert len(list(sweep.glob("failed/*.json"))) == 1

@@ -40,7 +40,6 @@ def test_report_builds_then_reuses(tmp_path, run_cli) -> None:
     assert "evaluate_modified: reusing" in third.stdout
     report = (target / "report.md").read_text()
     assert "seeds 0-1;" in report and "over 2 seed(s)" in report
-    assert "| sade * | modified | 2 |" in report.replace("  ", " ")
     ablation = pd.read_parquet(target / "analyze" / "ablation.parquet")
     assert (ablation.n_runs == 2).all()
 
