@@ -16,8 +16,10 @@ def tests(session: nox.Session) -> None:
 def lint(session: nox.Session) -> None:
     """ruff, lint and format."""
     session.install("ruff")
-    session.run("ruff", "check", "gaitlab", "tests", "plugins", "noxfile.py")
-    session.run("ruff", "format", "--check", "gaitlab", "tests", "plugins", "noxfile.py")
+    session.run("ruff", "check", "gaitlab", "hydra_plugins", "tests", "plugins", "noxfile.py")
+    session.run(
+        "ruff", "format", "--check", "gaitlab", "hydra_plugins", "tests", "plugins", "noxfile.py"
+    )
 
 
 @nox.session

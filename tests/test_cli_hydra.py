@@ -5,6 +5,7 @@ Each command runs through the CLI in its own working directory, at small budgets
 
 from __future__ import annotations
 
+import fnmatch
 import json
 import os
 import signal
@@ -15,6 +16,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+import tomllib
 
 import gaitlab
 from gaitlab.layout import SweepPaths
@@ -298,3 +300,59 @@ def test_sweep_stops_launching_after_a_write_failure(tmp_path, run_cli) -> None:
     assert "job 1 of 4 done (failed)" in proc.stdout
     assert "job 2 of 4" not in proc.stdout
     assert len(list(sweep.glob("failed/*.json"))) == 1
+
+
+ENTRY_POINT_ROBOT = '''
+from gaitlab.robot import PlanarBiped
+
+
+class ShortShanks(PlanarBiped):
+    """The paper's robot with a configurable shank: a ready-made robot from a plug-in."""
+
+    def __init__(self, name: str = "ep_robot", shank: float = 0.06) -> None:
+        mass = 1.0 / 12
+        links = [("sole_to_ankle_roll", "foot", 0.026), ("ankle_roll_to_pitch", "foot", 0.04),
+                 ("shank", "shank", shank), ("thigh", "thigh", 0.0645),
+                 ("hip_pitch_to_roll", "pelvis", 0.0385), ("hip_roll_to_pelvis", "pelvis", 0.028)]
+        leg = [{"name": n, "segment": s, "length": x, "mass": mass} for n, s, x in links]
+        super().__init__(name=name, leg=leg, trunk_length=0.096, trunk_mass=0.4)
+'''
+
+
+def test_entry_point_robot_works_with_robot_choice(tmp_path, run_cli) -> None:
+    # An installed distribution as importlib.metadata sees it: the package and its
+    # dist-info with the entry point (what pip would write, without running pip).
+    target = tmp_path / "site"
+    (target / "gaitlab_ep_robot").mkdir(parents=True)
+    (target / "gaitlab_ep_robot" / "__init__.py").write_text(ENTRY_POINT_ROBOT)
+    info = target / "gaitlab_ep_robot-0.1.0.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text(
+        "Metadata-Version: 2.1\nName: gaitlab-ep-robot\nVersion: 0.1.0\n"
+    )
+    (info / "entry_points.txt").write_text(
+        "[gaitlab.robots]\nep_robot = gaitlab_ep_robot:ShortShanks\n"
+    )
+    env = {**os.environ, "PYTHONPATH": str(target)}
+    env.pop("HYDRA_FULL_ERROR", None)
+    command = [sys.executable, "-m", "gaitlab.cli", "task=evaluate", "robot=ep_robot"]
+    run = subprocess.run(
+        [*command, "robot.shank=0.062"], cwd=tmp_path, env=env, capture_output=True, text=True
+    )
+    assert run.returncode == 0, run.stderr
+    (out,) = (tmp_path / "outputs" / "evaluate").iterdir()
+    assert pd.read_parquet(out / "evaluation.parquet").robot.item() == "ep_robot"
+    bad = subprocess.run(
+        [*command, "robot.shank=-1"], cwd=tmp_path, env=env, capture_output=True, text=True
+    )
+    assert "length" in one_error_line(bad)
+
+
+def test_sweeper_plugin_and_logging_config_are_shipped() -> None:
+    """The wheel carries hydra_plugins/gaitlab_sweeper and conf/hydra/job_logging."""
+    root = Path(__file__).resolve().parents[1]
+    setuptools = tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]
+    assert "hydra_plugins.gaitlab_sweeper" in setuptools["packages"]
+    data = setuptools["package-data"]["gaitlab.conf"]
+    assert any(fnmatch.fnmatch("hydra/job_logging/gaitlab.yaml", g) for g in data)
+    assert not (root / "hydra_plugins" / "__init__.py").exists()  # a namespace package

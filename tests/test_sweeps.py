@@ -108,6 +108,9 @@ def test_progress_lines_and_silence(tmp_path, run_cli) -> None:
     lines = [line for line in loud.stdout.splitlines() if " gen " in line]
     assert len(lines) == 5
     assert all(line.startswith("[sade/modified/seed0] gen ") for line in lines)
+    (run,) = (tmp_path / "outputs" / "optimize").iterdir()
+    log = (run / "gaitlab.log").read_text()  # the run's log, through Hydra's job logging
+    assert "[sade/modified/seed0] gen   20/20" in log and "best gait after" in log
     quiet = run_cli(tmp_path, *QUICK)
     assert not any(" gen " in line for line in quiet.stdout.splitlines())
 
