@@ -141,16 +141,15 @@ def check_schema(cfg: DictConfig, key: str | None = None) -> None:
     """
     section = None if key is None else key.split(".", 1)[0]
     values: dict[str, Any] = {}
-    for spec in dataclasses.fields(GaitlabConfig):
-        if spec.name in COMPONENT_GROUPS or spec.name not in cfg:
-            continue
-        node = cfg[spec.name]
-        if OmegaConf.is_dict(node):
-            if section is None or section == spec.name:
-                values[spec.name] = OmegaConf.to_object(node)
-        else:
-            values[spec.name] = OmegaConf.to_object(node) if OmegaConf.is_config(node) else node
     try:
+        for spec in dataclasses.fields(GaitlabConfig):
+            if spec.name in COMPONENT_GROUPS or spec.name not in cfg:
+                continue
+            node = cfg[spec.name]
+            if not OmegaConf.is_config(node):
+                values[spec.name] = node
+            elif not OmegaConf.is_dict(node) or section in (None, spec.name):
+                values[spec.name] = OmegaConf.to_object(node)  # runs its __post_init__
         GaitlabConfig(**values)
     except ValueError as exc:
         raise UserError(str(exc).splitlines()[0]) from None

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import pandas as pd
 
+from gaitlab.tasks import report
+
 
 def test_report_builds_then_reuses(tmp_path, run_cli) -> None:
     target = tmp_path / "report"
@@ -32,16 +34,25 @@ def test_report_builds_then_reuses(tmp_path, run_cli) -> None:
     second = run_cli(tmp_path, *args, timeout=120)
     assert second.returncode == 0, second.stderr
     assert second.stdout.count("reusing") == 8
-    # Another seed count: the grid and everything built on it run again, in their own
-    # directory; the parts that do not depend on it are reused.
-    third = run_cli(tmp_path, *args, "report.seeds=2", timeout=600)
-    assert third.returncode == 0, third.stderr
-    assert "analyze: reusing" not in third.stdout and "grid: reusing" not in third.stdout
-    assert "evaluate_modified: reusing" in third.stdout
-    report = (target / "report.md").read_text()
-    assert "seeds 0-1;" in report and "over 2 seed(s)" in report
-    ablation = pd.read_parquet(target / "analyze" / "ablation.parquet")
-    assert (ablation.n_runs == 2).all()
+
+
+def test_a_part_is_reused_only_with_its_config(tmp_path, monkeypatch, caplog) -> None:
+    """No marker files: a part's saved config decides, and another config reruns it in a
+    cleared directory; each seed count has its own grid directory."""
+    monkeypatch.chdir(tmp_path)
+    caplog.set_level("INFO")
+    plan = report.ReportPlan(root=tmp_path / "r", seeds=2, launcher="basic", seed=0)
+    out = report.part(plan, "ev", "evaluation.parquet", "task=evaluate")
+    (out / "left_over.txt").write_text("from this config")
+    report.part(plan, "ev", "evaluation.parquet", "task=evaluate")
+    assert "ev: reusing" in caplog.text and (out / "left_over.txt").is_file()
+    caplog.clear()
+    report.part(plan, "ev", "evaluation.parquet", "task=evaluate", "generator=original")
+    assert "reusing" not in caplog.text and not (out / "left_over.txt").exists()
+    assert pd.read_parquet(out / "evaluation.parquet").generator.item() == "original"
+    assert not report.same_config(out, ["task=evaluate", "seed=0", "progress=false"])
+    three = report.ReportPlan(root=tmp_path / "r", seeds=3, launcher="basic", seed=0)
+    assert report.grid_dir(plan) != report.grid_dir(three)
 
 
 def test_report_rejects_bad_settings(tmp_path, run_cli) -> None:

@@ -171,6 +171,21 @@ def test_killed_job_leaves_no_result_and_reruns(tmp_path) -> None:
     )
     assert rerun.returncode == 0, rerun.stderr
     assert len(pd.read_parquet(sweep / "results")) == 1
+    # A temporary file a SIGKILL left mid-write is removed by a rerun of its own job only.
+    (result,) = (sweep / "results").glob("*.parquet")
+    stale = result.with_name(f".{result.name}.x1y2z3.tmp")
+    other = result.with_name(".de-modified-seed1-0123456789abcdef.parquet.x1y2z3.tmp")
+    for path in (stale, other):
+        path.write_bytes(b"")
+    again = subprocess.run(
+        [sys.executable, "-m", "gaitlab.cli", "-m", "seed=5", *QUICK, f"hydra.sweep.dir={sweep}"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert again.returncode == 0 and "skipping" in again.stdout, again.stderr
+    assert not stale.exists() and other.exists()
 
 
 def test_same_seed_same_score_with_joblib_launcher(tmp_path, run_cli) -> None:

@@ -239,6 +239,8 @@ def run(plan: OptimizePlan, out_dir: Path) -> JobScore:
     """Search, log the best gait, write the run's Parquet files; return the best score."""
     paths = sweep_paths(plan)
     if paths is not None:
+        for tmp in paths.stale_temporaries():  # a killed write of this very job
+            tmp.unlink(missing_ok=True)
         done = completed_score(paths.results, plan.config_hash)
         if done is not None:
             log.info("skipping %s: a complete result for this config exists", paths.results.stem)

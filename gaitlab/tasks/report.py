@@ -28,7 +28,7 @@ from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 from omegaconf import DictConfig, OmegaConf
 
-from gaitlab.config import config_dir
+from gaitlab.config import config_dir, register_configs
 from gaitlab.generators import ModifiedCPG
 from gaitlab.io import write_atomic
 from gaitlab.layout import job_key
@@ -75,6 +75,7 @@ def gaitlab(*args: str) -> None:
 
 def _composed(overrides: list[str]) -> dict:
     """The task config that ``gaitlab OVERRIDES`` runs with (no hydra node), as a dict."""
+    register_configs()
     if GlobalHydra.instance().is_initialized():
         cfg = compose(config_name="config", overrides=overrides)
     else:
@@ -110,9 +111,14 @@ def part(plan: ReportPlan, name: str, result: str, *args: str) -> Path:
     return out
 
 
+def grid_dir(plan: ReportPlan) -> Path:
+    """The grid's sweep directory: one per seed count, so seed counts never mix."""
+    return plan.root / f"grid-{plan.seeds}seeds"
+
+
 def run_grid(plan: ReportPlan) -> Path:
     """The 3 x 2 x seeds optimisation grid at the paper's budget (resumed job by job)."""
-    sweep = plan.root / f"grid-{plan.seeds}seeds"
+    sweep = grid_dir(plan)
     expected = len(OPTIMIZERS) * len(GENERATORS) * plan.seeds
     results = sweep / "results"
     if results.is_dir() and len(list(results.glob("*.parquet"))) >= expected:

@@ -118,6 +118,10 @@ def _error_in_every(contexts: list[DictConfig], override: Override, value: Any) 
     return first
 
 
+class _CompositionError(UserError):
+    """A swept group choice whose config cannot be composed."""
+
+
 def check_sweep(config: DictConfig, config_name: str | None) -> None:
     """The multirun check (see the module docstring); a UserError stops the sweep."""
     parser = OverridesParser.create()
@@ -148,7 +152,9 @@ def check_sweep(config: DictConfig, config_name: str | None) -> None:
             try:
                 cfg = compose(config_name=config_name, overrides=fixed + groups)
             except (HydraException, OmegaConfBaseException) as exc:
-                raise UserError(composition_message(exc)) from None
+                # An unknown choice (a typo) or a broken config file: wrong for every job
+                # that uses it, so the sweep stops here.
+                raise _CompositionError(composition_message(exc)) from None
         else:
             cfg = copy.deepcopy(config)
             with read_write(cfg), open_dict(cfg):
@@ -173,6 +179,8 @@ def check_sweep(config: DictConfig, config_name: str | None) -> None:
     for combo in combos:
         try:
             contexts.append(context(combo))
+        except _CompositionError:
+            raise
         except UserError as exc:
             errors.append(exc)
     if not contexts:
