@@ -1,8 +1,9 @@
 """The tasks behind ``gaitlab task=...``: each module has ``prepare(cfg)`` and ``run(plan, dir)``.
 
 ``prepare`` validates the config and builds the components without writing any file (the
-CLI calls it before Hydra creates an output directory); ``run`` does the work and writes
-results into the job's directory. Modules are imported when their task is used.
+``gaitlab`` Hydra callback, ``gaitlab.tasks.validation``, calls it before Hydra creates an
+output directory, and each job calls it again); ``run`` does the work and writes results
+into the job's directory. Modules are imported when their task is used.
 """
 
 from __future__ import annotations
