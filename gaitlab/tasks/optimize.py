@@ -48,10 +48,8 @@ from gaitlab.records import (
 from gaitlab.registry import optimizers
 from gaitlab.tasks.common import (
     Components,
-    UserError,
     build,
     build_components,
-    check_dt,
     format_terms,
     progress,
 )
@@ -96,12 +94,9 @@ def overridden_columns(cfg: DictConfig) -> dict[str, Any]:
 
 
 def prepare(cfg: DictConfig) -> OptimizePlan:
-    """Validate the config and build the components and the optimiser (no files touched)."""
-    check_dt(cfg)
-    if cfg.seed < 0:
-        raise UserError(f"seed must be a non-negative integer, got {cfg.seed}")
-    if cfg.progress_every <= 0:
-        raise UserError(f"progress_every must be a positive integer, got {cfg.progress_every}")
+    """Build the components and the optimiser (no files touched); they validate their own
+    values, and ``gaitlab.tasks.validation.prepare`` runs the schema's checks (seed, dt,
+    progress_every) first."""
     components = build_components(cfg)
     optimizer = build(cfg.optimizer)
     name = optimizers.name_of(optimizer)
