@@ -4,7 +4,8 @@ Prints (1) objective evaluations per second, batched and one candidate at a time
 sampling periods; (2) the wall time of a paper-scale SaDE run and the optimiser's own share
 of a generation; (3) the 60-job ablation grid through the CLI with the joblib launcher and
 its table, beside scipy.optimize.differential_evolution at the same budget; (4) the
-step_lengths task against one optimisation run; (5) task=analyze on the grid.
+step_lengths task against one optimisation run; (5) task=analyze on the grid; (6) the
+start-up of a 100-seed sweep and how soon a bad value in it is reported.
 Run with one BLAS thread (the nox session sets it) so that figures are per core.
 """
 
@@ -205,6 +206,44 @@ def bench_analyze(work: Path, sweep: Path) -> None:
     print(f"\n## analyze on the 60-job grid: {wall:.1f} s (whole CLI process)")
 
 
+def bench_sweep_startup(work: Path, repeats: int = 3) -> None:
+    """A 100-seed sweep: time to its first job's first line, and to the one-line error for a
+    bad last seed (whole CLI processes, best and worst of ``repeats``)."""
+    first, bad = [], []
+    seeds = ",".join(str(k) for k in range(99)) + ",-1"
+    for k in range(repeats):
+        start = time.perf_counter()
+        command = [
+            sys.executable,
+            "-m",
+            "gaitlab.cli",
+            "-m",
+            "seed=0-99",
+            "progress=false",
+            "optimizer.generations=2",
+            f"hydra.sweep.dir={work / f'startup{k}'}",
+        ]
+        proc = subprocess.Popen(command, cwd=work, stdout=subprocess.PIPE, text=True)
+        for line in proc.stdout:
+            if " on modified " in line:  # the first job's first line
+                first.append(time.perf_counter() - start)
+                break
+        proc.kill()
+        proc.wait()
+        start = time.perf_counter()
+        subprocess.run(
+            [sys.executable, "-m", "gaitlab.cli", "-m", f"seed={seeds}"],
+            cwd=work,
+            capture_output=True,
+            check=False,
+        )
+        bad.append(time.perf_counter() - start)
+    print(
+        f"\n## 100-seed sweep: first job after {min(first):.2f} s [{max(first):.2f}], a bad "
+        f"last seed reported after {min(bad):.2f} s [{max(bad):.2f}] (target 2 s)"
+    )  # fmt: skip
+
+
 def main() -> None:
     """Run the benchmarks (``--quick`` skips the CLI-driven ones)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -219,6 +258,7 @@ def main() -> None:
         sweep = bench_grid(work)
         bench_step_lengths(work)
         bench_analyze(work, sweep)
+        bench_sweep_startup(work)
 
 
 if __name__ == "__main__":
