@@ -241,7 +241,7 @@ def bench_sweep_startup(work: Path, repeats: int = 3) -> None:
     print(
         f"\n## 100-seed sweep: first job after {min(first):.2f} s [{max(first):.2f}], a bad "
         f"last seed reported after {min(bad):.2f} s [{max(bad):.2f}] (target 2 s)"
-    )  # fmt: skip
+    )
 
 
 def main() -> None:
