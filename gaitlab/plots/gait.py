@@ -13,9 +13,11 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from matplotlib import cm, colors
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 
 from gaitlab.io import save_figure
+from gaitlab.plots.animation import ROLE_STYLE, SIDE_COLOURS, stick_animation
 from gaitlab.plots.common import (
     legend_below,
     mark_landings,
@@ -111,70 +113,220 @@ def world_positions(trajectory: pd.DataFrame, robot: PlanarBiped) -> dict[str, n
     return out
 
 
-def _snapshot_indices(t: np.ndarray, every: float) -> np.ndarray:
+def snapshot_indices(trajectory: pd.DataFrame, every: float = 0.25) -> np.ndarray:
+    """Samples of the stick-figure sequence: one every ``every`` s and each landing, dropping
+    regular ones closer than 0.4 ``every`` to a landing (so no two postures nearly repeat)."""
+    t = trajectory["t"].to_numpy()
     dt = float(np.median(np.diff(t))) if len(t) > 1 else every
-    stride = max(1, int(round(every / dt)))
-    return np.arange(0, len(t), stride)
+    regular = np.arange(0, len(t), max(1, int(round(every / dt))))
+    landings = landing_indices(trajectory)
+    near = np.abs(t[regular][:, None] - t[landings][None, :]).min(axis=1, initial=np.inf)
+    return np.union1d(regular[near >= 0.4 * every], landings)
+
+
+def _role_chains(pos: dict[str, np.ndarray], is_right: np.ndarray, k: int):
+    """(side, role, chain sole..hip) of both legs at sample k."""
+    for side in ("right", "left"):
+        role = "support" if is_right[k] == (side == "right") else "swing"
+        chain = np.array([pos[f"{side}_{j}"][k] for j in ("sole", "ankle", "knee")])
+        yield side, role, np.vstack([chain, pos["hip"][k]])
+
+
+def _draw_posture(
+    ax, pos: dict[str, np.ndarray], is_right: np.ndarray, k: int, dy: float, half_foot: float
+) -> None:
+    """One posture at sample k shifted forward by ``dy``: legs coloured by side, support
+    solid and swing dashed, feet as sole-length bars, the trunk thick black."""
+    shift = np.array([dy, 0.0])
+    for side, role, chain in _role_chains(pos, is_right, k):
+        chain = chain + shift
+        style = {"color": SIDE_COLOURS[side], "ls": ROLE_STYLE[role], "lw": 1.8}
+        ax.plot(chain[:, 0], chain[:, 1], **style)
+        sole = chain[0]
+        ax.plot([sole[0] - half_foot, sole[0] + half_foot], [sole[1], sole[1]], **style)
+    trunk = np.array([pos["hip"][k], pos["trunk_top"][k]]) + shift
+    ax.plot(trunk[:, 0], trunk[:, 1], color="k", lw=3.0, solid_capstyle="round")
+    ax.plot(*(pos["hip"][k] + shift), "o", color="k", ms=3.5)
+
+
+def _leg_legend(fig: Figure, ncols: int = 5) -> None:
+    handles = [
+        Line2D([], [], color=SIDE_COLOURS["right"], lw=1.8, label="right leg"),
+        Line2D([], [], color=SIDE_COLOURS["left"], lw=1.8, label="left leg"),
+        Line2D([], [], color="0.3", lw=1.8, ls=ROLE_STYLE["support"], label="support leg (solid)"),
+        Line2D([], [], color="0.3", lw=1.8, ls=ROLE_STYLE["swing"], label="swing leg (dashed)"),
+        Line2D([], [], color="k", lw=3.0, label="trunk"),
+    ]
+    fig.legend(handles=handles, loc="outside lower center", ncols=ncols, fontsize=8, frameon=False)
+
+
+def stick_figure_plot(
+    trajectory: pd.DataFrame,
+    robot: PlanarBiped,
+    every: float = 0.25,
+    half_foot: float = 0.061,
+) -> Figure:
+    """Fig. 6 / 16 as a figure: a sequence of postures over the cycle, left to right.
+
+    The postures are taken every ``every`` s and at each landing (``snapshot_indices``); each
+    is drawn at its world position (``world_positions``) shifted forward by n times a fixed
+    spacing, so that none overlaps the next; the time (and landing) is written under each.
+    """
+    trajectory = trajectory.reset_index(drop=True)
+    t = trajectory["t"].to_numpy()
+    pos = world_positions(trajectory, robot)
+    is_right = trajectory["support"].to_numpy() == "right"
+    shots = snapshot_indices(trajectory, every)
+    landings = set(landing_indices(trajectory).tolist())
+
+    def extent(k: int) -> tuple[float, float]:
+        ys = [pos[key][k][0] for key in pos]
+        return min(ys) - half_foot, max(ys) + half_foot
+
+    spans = [extent(int(k)) for k in shots]
+    overlap = max((a[1] - b[0] for a, b in zip(spans, spans[1:], strict=False)), default=0.0)
+    spacing = max(overlap, 0.0) + 0.03
+    fig = new_figure(max(7.0, 1.25 * len(shots)), 3.4)
+    ax = fig.add_subplot()
+    ax.axhline(0.0, color="0.5", lw=0.8)
+    for n, k in enumerate(shots):
+        _draw_posture(ax, pos, is_right, int(k), n * spacing, half_foot)
+        label = f"t = {t[k]:.2f} s" + ("\nlanding" if int(k) in landings else "")
+        centre = pos["hip"][k][0] + n * spacing
+        ax.text(centre, -0.012, label, ha="center", va="top", fontsize=8)
+    top = pos["trunk_top"][:, 1].max()
+    ax.set_ylim(-0.055, top + 0.015)
+    ax.set_xlim(spans[0][0] - 0.01, spans[-1][1] + (len(shots) - 1) * spacing + 0.01)
+    ax.set_aspect("equal")
+    ax.set_yticks(np.arange(0.0, top + 0.01, 0.1))
+    ax.set_xticks([])
+    ax.set_ylabel("height z (m)")
+    ax.set_xlabel(
+        f"forward position y: posture n drawn at its world y + n x {spacing:.3f} m "
+        f"(the robot advances {pos['hip'][-1][0] - pos['hip'][0][0]:.3f} m over the cycle)"
+    )
+    ax.set_title(f"Walking gait over one cycle (cf. paper Fig. 6 / 16), every {every:g} s")
+    _leg_legend(fig)
+    return fig
 
 
 def stick_figure(
     trajectory: pd.DataFrame,
     robot: PlanarBiped,
     path: Path,
-    every: float = 0.1,
+    every: float = 0.25,
     half_foot: float = 0.061,
 ) -> Path:
-    """Fig. 6 / 16: stick figures every ``every`` seconds over the cycle, in a world frame."""
-    t = trajectory["t"].to_numpy()
+    """Fig. 6 / 16: ``stick_figure_plot`` written to ``path``."""
+    return save_figure(stick_figure_plot(trajectory, robot, every, half_foot), path)
+
+
+def landing_plot(
+    trajectory: pd.DataFrame,
+    robot: PlanarBiped,
+    half_foot: float = 0.061,
+    desired_step: float | None = None,
+) -> Figure:
+    """Fig. 7 / 17: the posture at the landing of the right swing leg (the first landing if
+    no right leg lands), with the step length between the two soles dimensioned."""
+    trajectory = trajectory.reset_index(drop=True)
+    landings = landing_indices(trajectory)
+    if len(landings) == 0:
+        raise ValueError("the trajectory has no landing (no support switch)")
+    support = trajectory["support"].to_numpy()
+    right_swing = [k for k in landings if support[k] == "left"]
+    k = int(right_swing[0] if right_swing else landings[0])
+    swing_side = "right" if support[k] == "left" else "left"
+    support_side = "left" if swing_side == "right" else "right"
     pos = world_positions(trajectory, robot)
-    shots = _snapshot_indices(t, every)
-    norm = colors.Normalize(t[0], t[-1])
-    cmap = cm.viridis
-    fig = new_figure(6.5, 6.5)
+    is_right = support == "right"
+    fig = new_figure(6.5, 5.5)
     ax = fig.add_subplot()
-    for k in shots:
-        c = cmap(norm(t[k]))
-        for side, style in (("right", {"ls": "-", "lw": 1.3}), ("left", {"ls": "--", "lw": 0.9})):
-            chain = np.array(
-                [
-                    pos[f"{side}_sole"][k],
-                    pos[f"{side}_ankle"][k],
-                    pos[f"{side}_knee"][k],
-                    pos["hip"][k],
-                ]
-            )
-            ax.plot(chain[:, 0], chain[:, 1], color=c, **style)
-            sole = pos[f"{side}_sole"][k]
-            ax.plot(
-                [sole[0] - half_foot, sole[0] + half_foot], [sole[1], sole[1]], color=c, **style
-            )
-        trunk = np.array([pos["hip"][k], pos["trunk_top"][k]])
-        ax.plot(trunk[:, 0], trunk[:, 1], color=c, lw=2.0, solid_capstyle="round")
-        ax.plot(*pos["hip"][k], "o", color=c, ms=3)
-    hip = pos["hip"]
-    ax.plot(hip[:, 0], hip[:, 1], color="k", lw=0.8, label="hip path")
-    for side in ("right", "left"):
-        sole = pos[f"{side}_sole"]
-        ax.plot(
-            sole[:, 0],
-            sole[:, 1],
-            color=SIDE_STYLE[side]["color"],
-            lw=0.8,
-            label=f"{side} sole path",
-        )
-    ax.plot([], [], color="0.3", ls="-", lw=1.3, label="right leg")
-    ax.plot([], [], color="0.3", ls="--", lw=0.9, label="left leg")
-    y_all = np.concatenate([v[:, 0] for v in pos.values()])
     ax.axhline(0.0, color="0.5", lw=0.8)
-    ax.set_xlim(y_all.min() - half_foot - 0.02, y_all.max() + half_foot + 0.02)
-    ax.set_ylim(-0.01, pos["trunk_top"][:, 1].max() + 0.02)
+    _draw_posture(ax, pos, is_right, k, 0.0, half_foot)
+    back, front = pos[f"{support_side}_sole"][k], pos[f"{swing_side}_sole"][k]
+    step = float(trajectory["swing_foot_y"].iloc[k])
+    z_dim = -0.02
+    ax.annotate(
+        "",
+        xy=(front[0], z_dim),
+        xytext=(back[0], z_dim),
+        arrowprops={"arrowstyle": "<->", "color": "k", "lw": 1.0},
+    )
+    for foot in (back, front):
+        ax.plot([foot[0], foot[0]], [z_dim - 0.004, 0.0], color="0.3", lw=0.6, ls=":")
+    target = "" if desired_step is None else f" (desired {desired_step:g} m)"
+    ax.text(
+        (back[0] + front[0]) / 2,
+        z_dim - 0.006,
+        f"step {step:.5f} m{target}",
+        ha="center",
+        va="top",
+        fontsize=9,
+    )
+    ax.text(
+        front[0] + half_foot,
+        0.008,
+        f"{swing_side} sole {trajectory['swing_foot_z'].iloc[k] * 1000:+.4f} mm",
+        ha="right",
+        va="bottom",
+        fontsize=8,
+    )
+    ax.set_xlim(back[0] - half_foot - 0.03, front[0] + half_foot + 0.03)
+    ax.set_ylim(-0.045, pos["trunk_top"][:, 1].max() + 0.02)
     ax.set_aspect("equal")
     ax.set_xlabel("forward position y (m)")
     ax.set_ylabel("height z (m)")
-    ax.set_title(f"Walking gait over one cycle, every {every:g} s\n(cf. paper Fig. 6 / 16)")
-    legend_below(fig, ax, ncols=3)
-    fig.colorbar(cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax, label="time t (s)", shrink=0.8)
-    return save_figure(fig, path)
+    t = float(trajectory["t"].iloc[k])
+    ax.set_title(
+        f"Landing instant of the {swing_side} swing leg, t = {t:.2f} s\n(cf. paper Fig. 7 / 17)"
+    )
+    _leg_legend(fig, ncols=3)
+    return fig
+
+
+def landing_figure(
+    trajectory: pd.DataFrame,
+    robot: PlanarBiped,
+    path: Path,
+    half_foot: float = 0.061,
+    desired_step: float | None = None,
+) -> Path:
+    """Fig. 7 / 17: ``landing_plot`` written to ``path``."""
+    return save_figure(landing_plot(trajectory, robot, half_foot, desired_step), path)
+
+
+def gait_animation(
+    trajectory: pd.DataFrame, robot: PlanarBiped, path: Path, half_foot: float = 0.061
+) -> Path:
+    """``gait.gif``: one gait cycle of the stick figure, 10 frames a second of the cycle."""
+    trajectory = trajectory.reset_index(drop=True)
+    pos = world_positions(trajectory, robot)
+    is_right = trajectory["support"].to_numpy() == "right"
+    roles = {}
+    for joint in ("sole", "ankle", "knee"):
+        right, left = pos[f"right_{joint}"], pos[f"left_{joint}"]
+        roles[f"support_{joint}"] = np.where(is_right[:, None], right, left)
+        roles[f"swing_{joint}"] = np.where(is_right[:, None], left, right)
+    roles.update(hip=pos["hip"], trunk_top=pos["trunk_top"])
+    t = trajectory["t"].to_numpy()
+    support = trajectory["support"].to_numpy()
+    # ZMP_y is measured from the support sole's centre.
+    sole_y = roles["support_sole"][:, 0]
+
+    def caption(k: int) -> str:
+        return f"one gait cycle: t = {t[k]:.2f} s, {support[k]} leg supporting"
+
+    stick_animation(
+        roles,
+        is_right,
+        t,
+        path,
+        caption,
+        zmp_world_y=sole_y + trajectory["zmp_y"].to_numpy(dtype=float),
+        half_foot=half_foot,
+    )
+    return Path(path)
 
 
 def _segments(trajectory: pd.DataFrame) -> list[tuple[str, slice]]:
@@ -333,6 +485,7 @@ def zmp(
 #: original).
 GAIT_FIGURES = {
     "stick_figure": (6, 16),
+    "landing": (7, 17),
     "swing_foot_height": (8, 18),
     "joint_trajectories": (9, 19),
     "hip_phase": (10, 20),
@@ -349,22 +502,27 @@ def gait_figures(
     prefix: str = "",
     half_foot: float = 0.061,
     safety_factor: float | None = None,
+    animation: bool = False,
+    desired_step: float | None = None,
 ) -> list[Path]:
     """Write the figures of one gait cycle into ``out_dir``; returns the written paths.
 
-    ``{prefix}stick_figure.png`` (Fig. 6/16), ``swing_foot_height.png`` (8/18),
-    ``joint_trajectories.png`` (9/19), ``hip_phase.png`` (10/20), ``knee_phase.png`` (11/21),
-    ``trunk_velocity.png`` (12/22) and ``zmp.png`` (13/23). ``half_foot`` is half the sole
-    length (the support polygon, m); ``safety_factor`` (m), if given, draws S1's limit.
+    ``{prefix}stick_figure.png`` (Fig. 6/16), ``landing.png`` (7/17),
+    ``swing_foot_height.png`` (8/18), ``joint_trajectories.png`` (9/19), ``hip_phase.png``
+    (10/20), ``knee_phase.png`` (11/21), ``trunk_velocity.png`` (12/22), ``zmp.png`` (13/23)
+    and, if ``animation``, ``gait.gif``. ``half_foot`` is half the sole length (the support
+    polygon, m); ``safety_factor`` (m), if given, draws S1's limit; ``desired_step`` (m), if
+    given, is written beside the achieved step on the landing figure.
     """
     out_dir = Path(out_dir)
     trajectory = trajectory.reset_index(drop=True)
 
-    def name(stem: str) -> Path:
-        return out_dir / f"{prefix}{stem}.png"
+    def name(stem: str, suffix: str = ".png") -> Path:
+        return out_dir / f"{prefix}{stem}{suffix}"
 
-    return [
+    written = [
         stick_figure(trajectory, robot, name("stick_figure"), half_foot=half_foot),
+        landing_figure(trajectory, robot, name("landing"), half_foot, desired_step),
         swing_foot_height(trajectory, name("swing_foot_height")),
         joint_trajectories(trajectory, name("joint_trajectories")),
         phase_portrait(trajectory, name("hip_phase"), "hs"),
@@ -372,3 +530,6 @@ def gait_figures(
         trunk_velocity(trajectory, name("trunk_velocity")),
         zmp(trajectory, name("zmp"), half_foot=half_foot, safety_factor=safety_factor),
     ]
+    if animation:
+        written.append(gait_animation(trajectory, robot, name("gait", ".gif"), half_foot))
+    return written

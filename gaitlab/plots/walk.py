@@ -19,11 +19,12 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from matplotlib.animation import PillowWriter
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 
 from gaitlab.generators.base import JOINTS, R_FACTORS
-from gaitlab.io import save_figure, write_atomic
+from gaitlab.io import save_figure
+from gaitlab.plots.animation import stick_animation
 from gaitlab.plots.common import (
     LANDING_STYLE,
     legend_below,
@@ -41,7 +42,6 @@ R_LABELS = {
     "ks_swing": "$R_{ks,swing}$",
 }
 R_COLOURS = dict(zip(R_FACTORS, ("tab:blue", "tab:orange", "tab:green", "tab:red"), strict=True))
-SIDE_COLOURS = {"right": "tab:red", "left": "tab:blue"}
 
 
 def _landing_times(steps: pd.DataFrame) -> np.ndarray:
@@ -51,12 +51,15 @@ def _landing_times(steps: pd.DataFrame) -> np.ndarray:
 # -- Table 4 ----------------------------------------------------------------------------------
 
 
-def r_factors_figure(table: pd.DataFrame, path: Path, mapper: Any = None) -> Path:
-    """R factors against the desired step length: this table, the paper's Table 4 and, if
-    given, the fitted mapper's curves over the table's range."""
+def r_factors_plot(table: pd.DataFrame, mapper: Any = None) -> Figure:
+    """R factors against the desired step length: this table (filled circles), the paper's
+    Table 4 (open squares) and, if given, the fitted mapper's curves over the table's range.
+
+    Two legends on the right: one colour per R factor (Table 4's column order), then one
+    marker per source."""
     from gaitlab.mappers import PAPER_TABLE4
 
-    fig = new_figure(7.0, 4.6)
+    fig = new_figure(7.5, 4.4)
     ax = fig.add_subplot()
     x = table["desired_step_length"].to_numpy(dtype=float) * 100
     order = np.argsort(x)
@@ -68,34 +71,61 @@ def r_factors_figure(table: pd.DataFrame, path: Path, mapper: Any = None) -> Pat
     for j, name in enumerate(R_FACTORS):
         colour = R_COLOURS[name]
         y = table[f"R_{name}"].to_numpy(dtype=float)
-        ax.plot(x[order], y[order], "o", color=colour, ms=6, label=f"{R_LABELS[name]} gaitlab")
+        ax.plot(x[order], y[order], "o", color=colour, ms=6)
         ax.plot(
             PAPER_TABLE4.step_lengths * 100,
             PAPER_TABLE4.R[:, j],
             "s",
             mfc="none",
-            color=colour,
             ms=8,
-            label=f"{R_LABELS[name]} paper",
+            color=colour,
         )
         if grid is not None:
             ax.plot(grid * 100, curves[:, j], "-", color=colour, lw=1.0, alpha=0.8)
+    factors = [Line2D([], [], color=R_COLOURS[n], lw=2, label=R_LABELS[n]) for n in R_FACTORS]
+    sources = [
+        Line2D([], [], color="0.3", marker="o", ls="none", ms=6, label="gaitlab"),
+        Line2D([], [], color="0.3", marker="s", mfc="none", ls="none", ms=8, label="paper Table 4"),
+    ]
     if grid is not None:
-        ax.plot([], [], "-", color="0.3", lw=1.0, label=f"{getattr(mapper, 'name', 'mapper')} fit")
+        name = getattr(mapper, "name", "mapper")
+        sources.append(Line2D([], [], color="0.3", lw=1.0, label=f"{name} fit"))
+    fig.legend(
+        handles=factors,
+        loc="outside right upper",
+        fontsize=8,
+        title="R factor",
+        title_fontsize=8,
+        frameon=False,
+    )
+    fig.legend(
+        handles=sources,
+        loc="outside right lower",
+        fontsize=8,
+        title="source",
+        title_fontsize=8,
+        frameon=False,
+    )
+    ax.axhline(0.0, color="0.5", lw=0.8)
     ax.set_xlabel("desired step length (cm)")
     ax.set_ylabel("R factor")
     ax.set_title("R factors by desired step length (cf. paper Table 4)")
     ax.grid(alpha=0.3)
-    legend_below(fig, ax, ncols=3)
-    return save_figure(fig, path)
+    return fig
+
+
+def r_factors_figure(table: pd.DataFrame, path: Path, mapper: Any = None) -> Path:
+    """``r_factors_plot`` written to ``path``."""
+    return save_figure(r_factors_plot(table, mapper), path)
 
 
 # -- one walk ---------------------------------------------------------------------------------
 
 
-def achieved_steps_figure(walk: pd.DataFrame, steps: pd.DataFrame, path: Path) -> Path:
+def achieved_steps_plot(walk: pd.DataFrame, steps: pd.DataFrame) -> Figure:
     """Figs 24 / 28: the swing foot's forward position over the walk, the commanded steps and
-    the achieved ones at each landing, and the error per step."""
+    the achieved ones at each landing, and the error per step on a scale fitted to the errors
+    (S6's 1 mm tolerance drawn when it is in range, else named in the panel)."""
     fig = new_figure(7.5, 5.2)
     top, bottom = fig.subplots(2, 1, height_ratios=(2.2, 1), sharex=True)
     t = walk["t"].to_numpy()
@@ -115,8 +145,17 @@ def achieved_steps_figure(walk: pd.DataFrame, steps: pd.DataFrame, path: Path) -
         color="tab:blue",
         ms=8,
         label="commanded step",
+        clip_on=False,
     )
-    top.plot(ends, steps["achieved_step"] * 100, "x", color="tab:red", ms=7, label="achieved step")
+    top.plot(
+        ends,
+        steps["achieved_step"] * 100,
+        "x",
+        color="tab:red",
+        ms=7,
+        label="achieved step",
+        clip_on=False,
+    )
     for k, (a, b) in enumerate(zip(steps["start"], steps["end"], strict=True)):
         cmd = steps["commanded_step"].iloc[k] * 100
         top.plot([a, b], [cmd, cmd], color="tab:blue", lw=0.8, alpha=0.5)
@@ -125,28 +164,47 @@ def achieved_steps_figure(walk: pd.DataFrame, steps: pd.DataFrame, path: Path) -
     top.set_title("Commanded and achieved step lengths (cf. paper Figs 24 / 28)")
     top.grid(alpha=0.3)
     error = (steps["achieved_step"] - steps["commanded_step"]).to_numpy() * 1000
-    bottom.bar(ends, error, width=0.15, color="tab:red")
+    bottom.vlines(ends, 0, error, color="tab:red", lw=1.5)
+    bottom.plot(
+        ends, error, "o", color="tab:red", ms=5, clip_on=False, label="achieved - commanded"
+    )
     bottom.axhline(0, color="0.4", lw=0.8)
-    for s in (-1, 1):
-        bottom.axhline(s * 1.0, color="tab:orange", ls="--", lw=0.8)
+    bound = max(1.3 * float(np.abs(error).max(initial=0.0)), 0.005)
+    tolerance = 1.0  # mm: S6 and S9's landing tolerance
+    if bound >= tolerance:
+        for s in (-1, 1):
+            bottom.axhline(s * tolerance, color="tab:orange", ls="--", lw=0.8)
+    else:
+        bottom.set_title(
+            f"error per step: largest {np.abs(error).max():.3f} mm "
+            f"(S6's +-{tolerance:g} mm tolerance is off this scale)",
+            fontsize=8,
+        )
+    bottom.set_ylim(-bound, bound)
     bottom.set_ylabel("error (mm)")
     bottom.set_xlabel("time t (s)")
-    bottom.set_ylim(-1.5, 1.5)
     bottom.grid(alpha=0.3)
-    bottom.set_xlim(t[0], t[-1])
+    pad = 0.02 * (t[-1] - t[0])
+    bottom.set_xlim(t[0], max(t[-1], ends.max(initial=t[-1])) + pad)
     legend_below(fig, top, ncols=2)
-    return save_figure(fig, path)
+    return fig
 
 
-def swing_height_figure(
+def achieved_steps_figure(walk: pd.DataFrame, steps: pd.DataFrame, path: Path) -> Path:
+    """Figs 24 / 28: ``achieved_steps_plot`` written to ``path``."""
+    return save_figure(achieved_steps_plot(walk, steps), path)
+
+
+def swing_height_plot(
     walk: pd.DataFrame,
     steps: pd.DataFrame,
-    path: Path,
     lower_bounds: np.ndarray | None = None,
     upper: float = 0.02,
-) -> Path:
+) -> Figure:
     """Figs 25 / 29: swing-foot height over the walk, with each step's swing-height band
-    (``lower_bounds`` per step, Table 3) and premature landings marked."""
+    (``lower_bounds`` per step, Table 3: a green fill between its lower bound, solid, and
+    ``upper``, dashed) and each premature landing as a red cross where the swing sole comes
+    lowest before its landing, over a red hatch across that step."""
     fig = new_figure()
     ax = fig.add_subplot()
     t = walk["t"].to_numpy()
@@ -156,19 +214,61 @@ def swing_height_figure(
     if lower_bounds is not None:
         for k, (a, b) in enumerate(zip(steps["start"], steps["end"], strict=True)):
             lo = lower_bounds[k] * 1000
+            if not np.isfinite(lo):
+                continue
+            first = k == 0
             ax.fill_between(
                 [a, b],
                 [lo, lo],
                 [upper * 1000] * 2,
                 color="tab:green",
                 alpha=0.1,
-                label="Table 3 band" if k == 0 else None,
                 lw=0,
+                label="Table 3 band" if first else None,
             )
+            ax.plot(
+                [a, b],
+                [lo, lo],
+                color="tab:green",
+                lw=1.2,
+                label="Table 3 lower bound" if first else None,
+            )
+            ax.plot(
+                [a, b],
+                [upper * 1000] * 2,
+                color="tab:green",
+                lw=1.0,
+                ls="--",
+                label="upper bound" if first else None,
+            )
+    step_of = walk["step"].to_numpy()
     bad = steps.index[steps["premature_landing"].to_numpy(dtype=bool)]
     for n, k in enumerate(bad):
         a, b = steps.loc[k, "start"], steps.loc[k, "end"]
-        ax.axvspan(a, b, color="tab:red", alpha=0.08, label="premature landing" if n == 0 else None)
+        ax.axvspan(
+            a,
+            b,
+            facecolor="none",
+            edgecolor="tab:red",
+            hatch="//",
+            lw=0,
+            alpha=0.5,
+            label="step with a premature landing" if n == 0 else None,
+        )
+        inside = np.flatnonzero((step_of == steps.loc[k, "step"]) & (t < b))
+        if inside.size:
+            j = inside[np.argmin(z[inside])]
+            ax.plot(
+                t[j],
+                z[j],
+                "X",
+                color="tab:red",
+                ms=8,
+                mec="k",
+                mew=0.5,
+                zorder=5,
+                label="lowest point before landing" if n == 0 else None,
+            )
     mark_landings(ax, _landing_times(steps))
     ax.set_xlim(t[0], t[-1])
     ax.set_ylim(min(-1.0, z.min() * 1.2), max(upper * 1000 * 1.05, z.max() * 1.1))
@@ -176,8 +276,19 @@ def swing_height_figure(
     ax.set_ylabel("height (mm)")
     ax.set_title("Swing-foot height over the walk (cf. paper Figs 25 / 29)")
     ax.grid(alpha=0.3)
-    legend_below(fig, ax, ncols=4)
-    return save_figure(fig, path)
+    legend_below(fig, ax, ncols=3)
+    return fig
+
+
+def swing_height_figure(
+    walk: pd.DataFrame,
+    steps: pd.DataFrame,
+    path: Path,
+    lower_bounds: np.ndarray | None = None,
+    upper: float = 0.02,
+) -> Path:
+    """Figs 25 / 29: ``swing_height_plot`` written to ``path``."""
+    return save_figure(swing_height_plot(walk, steps, lower_bounds, upper), path)
 
 
 def zmp_walk_figure(
@@ -239,20 +350,6 @@ def zmp_step_changes_figure(
 # -- the animation ----------------------------------------------------------------------------
 
 
-class _GifWriter(PillowWriter):
-    """PillowWriter that names the format, so it can write to a temporary file name."""
-
-    def finish(self) -> None:
-        self._frames[0].save(
-            self.outfile,
-            format="GIF",
-            save_all=True,
-            append_images=self._frames[1:],
-            duration=int(1000 / self.fps),
-            loop=0,
-        )
-
-
 def walk_world_positions(walk: pd.DataFrame, robot: PlanarBiped) -> dict[str, np.ndarray]:
     """World joint positions (T, 2) of the walk: support/swing chains, hip and trunk top."""
     from gaitlab.walking import world_link_positions
@@ -272,77 +369,27 @@ def walk_animation(
     path: Path,
     fps: float = 10.0,
     half_foot: float = 0.061,
-    dpi: int = 80,
-) -> Path:
+) -> Figure:
     """An animated GIF of the stick figure walking, one frame every 1 / fps s of the walk
-    (played in real time), drawn with matplotlib.animation's PillowWriter."""
+    (played in real time); see ``gaitlab.plots.animation.stick_animation``."""
     t = walk["t"].to_numpy()
-    pos = walk_world_positions(walk, robot)
-    dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0 / fps
-    frames = np.arange(0, len(t), max(1, int(round(1.0 / (fps * dt)))))
-    right = walk["support"].to_numpy() == "right"
-    y_all = np.concatenate([v[:, 0] for v in pos.values()])
-    xlim = (y_all.min() - half_foot - 0.01, y_all.max() + half_foot + 0.01)
-    ylim = (-0.01, pos["trunk_top"][:, 1].max() + 0.02)
-    # Size the figure to the scene (equal axes), about 4.5 inches on its longer side.
-    aspect = (ylim[1] - ylim[0]) / (xlim[1] - xlim[0])
-    width = 4.5 if aspect <= 1 else max(2.5, 4.5 / aspect)
-    fig = Figure(figsize=(width, min(4.5, width * aspect) + 0.7))
-    ax = fig.add_axes((0.12, 0.12, 0.84, 0.8))
-    ax.set_xlim(*xlim)
-    ax.set_ylim(*ylim)
-    ax.set_aspect("equal")
-    ax.axhline(0.0, color="0.5", lw=0.8)
-    ax.set_xlabel("forward position y (m)", fontsize=8)
-    ax.tick_params(labelsize=7)
-    lines = {
-        "support": ax.plot([], [], "-", lw=2.0)[0],
-        "swing": ax.plot([], [], "-", lw=2.0)[0],
-        "trunk": ax.plot([], [], "-", color="k", lw=3.0, solid_capstyle="round")[0],
-        "support_foot": ax.plot([], [], "-", lw=2.0)[0],
-        "swing_foot": ax.plot([], [], "-", lw=2.0)[0],
-        "zmp": ax.plot([], [], "v", color="tab:purple", ms=5)[0],
-    }
-    title = ax.set_title("", fontsize=9)
+    step = walk["step"].to_numpy()
+    commanded = walk["commanded_step"].to_numpy()
     zmp_y = walk["zmp_world_y"].to_numpy(dtype=float) if "zmp_world_y" in walk else None
 
-    def draw(k: int) -> None:
-        sup_colour = SIDE_COLOURS["right" if right[k] else "left"]
-        sw_colour = SIDE_COLOURS["left" if right[k] else "right"]
-        for role, colour in (("support", sup_colour), ("swing", sw_colour)):
-            chain = np.array(
-                [
-                    pos[f"{role}_sole"][k],
-                    pos[f"{role}_ankle"][k],
-                    pos[f"{role}_knee"][k],
-                    pos["hip"][k],
-                ]
-            )
-            lines[role].set_data(chain[:, 0], chain[:, 1])
-            lines[role].set_color(colour)
-            sole = pos[f"{role}_sole"][k]
-            lines[f"{role}_foot"].set_data(
-                [sole[0] - half_foot, sole[0] + half_foot], [sole[1], sole[1]]
-            )
-            lines[f"{role}_foot"].set_color(colour)
-        trunk = np.array([pos["hip"][k], pos["trunk_top"][k]])
-        lines["trunk"].set_data(trunk[:, 0], trunk[:, 1])
-        if zmp_y is not None:
-            lines["zmp"].set_data([zmp_y[k]], [0.0])
-        step = int(walk["step"].iloc[k])
-        title.set_text(
-            f"t = {t[k]:.1f} s   step {step}: commanded "
-            f"{walk['commanded_step'].iloc[k] * 100:.1f} cm"
-        )
+    def caption(k: int) -> str:
+        return f"walk: t = {t[k]:.1f} s, step {int(step[k])} commanded {commanded[k] * 100:.1f} cm"
 
-    def write(tmp: Path) -> None:
-        writer = _GifWriter(fps=fps)
-        with writer.saving(fig, str(tmp), dpi):
-            for k in frames:
-                draw(int(k))
-                writer.grab_frame()
-
-    return write_atomic(Path(path), write)
+    return stick_animation(
+        walk_world_positions(walk, robot),
+        walk["support"].to_numpy() == "right",
+        t,
+        path,
+        caption,
+        zmp_world_y=zmp_y,
+        half_foot=half_foot,
+        fps=fps,
+    )
 
 
 def walk_figures(
@@ -364,7 +411,8 @@ def walk_figures(
         zmp_walk_figure(walk, steps, out_dir / "walk_zmp.png", half_foot, safety_factor),
     ]
     if animation:
-        written.append(walk_animation(walk, robot, out_dir / "walk.gif", half_foot=half_foot))
+        walk_animation(walk, robot, out_dir / "walk.gif", half_foot=half_foot)
+        written.append(out_dir / "walk.gif")
     return written
 
 

@@ -76,5 +76,13 @@ def run(plan: EvaluatePlan, out_dir: Path) -> list[Path]:
     if plan.plots:
         from gaitlab.plots import gait_figures
 
-        written += gait_figures(trajectory, plan.components.robot, out_dir)
+        written += gait_figures(
+            trajectory,
+            plan.components.robot,
+            out_dir,
+            half_foot=objective.support_half_length,
+            safety_factor=objective.safety_factor,
+            animation=True,
+            desired_step=objective.desired_step_length,
+        )
     return written

@@ -258,7 +258,7 @@ def run(plan: OptimizePlan, out_dir: Path) -> list[Path]:
         from gaitlab.plots import gait_figures, optimization_figures
 
         written += optimization_figures(outcome.history, out_dir)
-        written += gait_figures(trajectory, comp.robot, out_dir, prefix="best_")
+        written += gait_figures(trajectory, comp.robot, out_dir, prefix="best_", animation=True)
     written.append(write_parquet(summary, out_dir / "summary.parquet"))
     if paths is not None:
         history = outcome.history.assign(
