@@ -115,3 +115,137 @@ def test_optimization_figures(tmp_path):
     assert (tmp_path / "one_convergence.png").is_file()
     assert_no_temporaries(tmp_path)
     assert_no_temporaries(other)
+
+
+# -- issue 13: readable figures, legends and animations -----------------------------------
+
+
+def legend_labels(fig) -> list[list[str]]:
+    """The labels of each figure-level legend, in order."""
+    return [[t.get_text() for t in legend.get_texts()] for legend in fig.legends]
+
+
+def test_stick_figure_is_a_sequence_with_a_matching_legend(robot, trajectory):
+    from gaitlab.plots.gait import snapshot_indices, stick_figure_plot
+
+    shots = snapshot_indices(trajectory)
+    t = trajectory["t"].to_numpy()
+    # Every 0.25 s and both landings, without near-repeats.
+    np.testing.assert_allclose(t[shots], [0, 0.25, 0.5, 0.7, 1.0, 1.25, 1.5, 1.7], atol=1e-9)
+    fig = stick_figure_plot(trajectory, robot)
+    assert legend_labels(fig) == [
+        ["right leg", "left leg", "support leg (solid)", "swing leg (dashed)", "trunk"]
+    ]
+    ax = fig.axes[0]
+    # Support legs solid, swing legs dashed, one of each per posture (legs and feet).
+    styles = [line.get_linestyle() for line in ax.get_lines() if line.get_color() != "k"]
+    assert styles.count("-") >= 2 * len(shots) and styles.count("--") == 2 * len(shots)
+    # The postures do not overlap: each trunk lies right of the previous posture's feet.
+    trunks = [line.get_xdata()[0] for line in ax.get_lines() if line.get_linewidth() == 3.0]
+    assert len(trunks) == len(shots) and np.all(np.diff(trunks) > 2 * 0.061)
+    labels = [text.get_text() for text in ax.texts]
+    assert labels.count("t = 0.70 s\nlanding") == 1 and "t = 1.70 s\nlanding" in labels
+
+
+def test_landing_figure_dimensions_the_step(robot, trajectory):
+    from gaitlab.plots.gait import landing_plot
+
+    fig = landing_plot(trajectory, robot, desired_step=0.05)
+    texts = [text.get_text() for text in fig.axes[0].texts]
+    assert "step 0.05000 m (desired 0.05 m)" in texts
+    assert "right swing leg, t = 0.70 s" in fig.axes[0].get_title()
+
+
+def test_gait_animation_is_wide_and_one_cycle(tmp_path, robot, trajectory):
+    from PIL import Image
+
+    written = gait_figures(trajectory, robot, tmp_path, animation=True)
+    gif = tmp_path / "gait.gif"
+    assert gif in written and (tmp_path / "landing.png") in written
+    with Image.open(gif) as image:
+        assert image.width >= 800
+        assert image.n_frames == 20  # 2 s cycle at 10 frames a second
+
+
+def test_every_written_figure_has_a_note(tmp_path, robot, trajectory):
+    from gaitlab.plots.notes import FIGURE_NOTES, figure_note
+
+    for path in gait_figures(trajectory, robot, tmp_path, prefix="best_", animation=True):
+        assert figure_note(path) == FIGURE_NOTES[path.name.removeprefix("best_")]
+    for name in ("walk_steps.png", "walk_swing_height.png", "walk_zmp.png", "walk.gif"):
+        assert figure_note(Path("x") / name)
+    assert figure_note("modified_best_zmp.png") == FIGURE_NOTES["zmp.png"]
+    assert figure_note("unknown.png") is None
+
+
+@pytest.fixture(scope="module")
+def short_walk(robot):
+    """A short walk with the FIS fitted on the paper's Table 4: rest, 5 cm, 1.7 cm, rest."""
+    from gaitlab.mappers import PAPER_TABLE4, FuzzyMapper
+    from gaitlab.tasks.walk import _lower_bounds, steps_frame, walk_frame
+    from gaitlab.walking import simulate_walk
+
+    generator = ModifiedCPG()
+    mapper = FuzzyMapper().fit(PAPER_TABLE4.step_lengths, PAPER_TABLE4.R)
+    commanded = np.array([0.0, 0.05, 0.017, 0.0])
+    result = simulate_walk(
+        robot, generator, np.array(generator.paper_params), commanded, mapper, 0.01, 1e-3
+    )
+    lower = _lower_bounds(commanded)
+    return walk_frame(result), steps_frame(result, lower), lower
+
+
+def test_walk_steps_error_panel_fits_the_errors(short_walk):
+    from gaitlab.plots.walk import achieved_steps_plot
+
+    walk, steps, _ = short_walk
+    fig = achieved_steps_plot(walk, steps)
+    bottom = fig.axes[1]
+    error = np.abs(steps["step_error"].to_numpy()) * 1000
+    lo, hi = bottom.get_ylim()
+    assert error.max() < hi <= max(1.3 * error.max(), 0.005) + 1e-12 and lo == -hi
+    # The last landing's marker is inside the x range (not clipped at the edge).
+    assert bottom.get_xlim()[1] > steps["end"].max()
+
+
+def test_swing_height_marks_and_legend(short_walk):
+    from gaitlab.plots.walk import swing_height_plot
+
+    walk, steps, lower = short_walk
+    assert steps["premature_landing"].any()  # the first step from rest dips below ground
+    fig = swing_height_plot(walk, steps, lower)
+    labels = legend_labels(fig)[0]
+    for label in (
+        "swing foot height",
+        "Table 3 band",
+        "Table 3 lower bound",
+        "step with a premature landing",
+        "lowest point before landing",
+        "landing",
+    ):
+        assert label in labels
+    hatched = [p for p in fig.axes[0].patches if p.get_hatch() == "//"]
+    assert len(hatched) == int(steps["premature_landing"].sum())
+    assert all(p.get_facecolor()[3] == 0 for p in hatched)  # hatch only: no brown overlap
+
+
+def test_r_factors_legends_by_factor_and_source():
+    from gaitlab.mappers import PAPER_TABLE4, FuzzyMapper
+    from gaitlab.plots.walk import r_factors_plot
+
+    table = pd.DataFrame(
+        {"desired_step_length": PAPER_TABLE4.step_lengths}
+        | {f"R_{n}": PAPER_TABLE4.R[:, j] for j, n in enumerate(R_NAMES)}
+    )
+    fis = FuzzyMapper().fit(PAPER_TABLE4.step_lengths, PAPER_TABLE4.R)
+    fig = r_factors_plot(table, fis)
+    assert legend_labels(fig) == [
+        ["$R_{hs,support}$", "$R_{ks,support}$", "$R_{hs,swing}$", "$R_{ks,swing}$"],
+        ["gaitlab", "paper Table 4", "fis fit"],
+    ]
+    # The FIS's negative R_hs,swing between 0 and 1 cm is shown, with its value.
+    notes = [text.get_text() for text in fig.axes[0].texts]
+    assert len(notes) == 1 and notes[0].startswith("-0.028 at 0.3")
+
+
+R_NAMES = ("hs_support", "ks_support", "hs_swing", "ks_swing")

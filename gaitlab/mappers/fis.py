@@ -20,22 +20,21 @@ minimum-norm K among the exact solutions; it interpolates the six training rows 
 The paper's Table 5 is another (near-)solution of the same system, so the consequents need
 not match it.
 
-Negative outputs are clipped to 0 (``R_MIN``). An R factor scales a joint's excursion about
-its offset, theta_hs = ch + R_hs F_h(t) (``gaitlab.generators.base``; R = 0 is standing, R = 1
-the base gait), so R < 0 would mirror the joint's swing, a backward motion that no row of
-Table 4 (all in [0, 1]) describes. The unclipped FIS fitted on the paper's Table 4 undershoots
-between its 0 and 1 cm rows: R_hs,swing dips to -0.028 at 0.35 cm (the rules, centred at 1-5
-cm, pass the rest row's 0 with an overshoot). Clipping changes only those outputs; every
-training row (all >= 0) is still reproduced.
+Outputs are not clipped: R < 0 is allowed. An R factor scales a joint's excursion about its
+offset, theta_hs = ch + R_hs F_h(t) (``gaitlab.generators.base``; R = 0 is standing, R = 1 the
+base gait), so a negative R mirrors that joint's swing, a valid joint trajectory outside
+Table 4's [0, 1]. The FIS fitted on the paper's Table 4 undershoots between its 0 and 1 cm
+rows: R_hs,swing dips to -0.028 at 0.35 cm (the rules, centred at 1-5 cm, pass the rest
+row's 0 with an overshoot), and the other three R factors stay >= 0. The dip is what lands
+those small steps: clipping it to 0 was tried and made the largest step error of
+``task=mappers`` (0 to 5 cm every mm) 0.88 mm instead of 0.06 mm, with the same 36/51
+feasible. ``r_factors.png`` and ``mappers.png`` draw the R = 0 line, so the dip is visible.
 """
 
 import numpy as np
 
 from gaitlab.mappers.base import N_OUTPUTS, Shape, StepLengthMapper
 from gaitlab.registry import mappers
-
-#: The smallest R factor the FIS returns (eq. 40's output is clipped here; see above).
-R_MIN = 0.0
 
 
 @mappers.register("fis")
@@ -115,9 +114,9 @@ class FuzzyMapper(StepLengthMapper):
         self.consequents_ = K.T.reshape(N_OUTPUTS, self.n_rules, 2)
 
     def _predict(self, x: np.ndarray) -> np.ndarray:
-        # Eq. (40): sum_m wbar_m (k_m1 + k_m2 D) = U(D) K, clipped at R_MIN (module docstring).
+        # Eq. (40): sum_m wbar_m (k_m1 + k_m2 D) = U(D) K (not clipped, see the module docstring).
         U = self.design_matrix(self.normalise(x))
-        return np.maximum(U @ self.consequents_.reshape(N_OUTPUTS, 2 * self.n_rules).T, R_MIN)
+        return U @ self.consequents_.reshape(N_OUTPUTS, 2 * self.n_rules).T
 
     def _fitted_shapes(self) -> dict[str, Shape]:
         return {"consequents_": (N_OUTPUTS, self.n_rules, 2)}

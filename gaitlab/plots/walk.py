@@ -82,6 +82,17 @@ def r_factors_plot(table: pd.DataFrame, mapper: Any = None) -> Figure:
         )
         if grid is not None:
             ax.plot(grid * 100, curves[:, j], "-", color=colour, lw=1.0, alpha=0.8)
+            low = int(np.argmin(curves[:, j]))
+            if curves[low, j] < -1e-3:  # a negative R mirrors the joint's swing (mappers.fis)
+                ax.annotate(
+                    f"{curves[low, j]:.3f} at {grid[low] * 100:.2f} cm",
+                    (grid[low] * 100, curves[low, j]),
+                    xytext=(12, -4),
+                    textcoords="offset points",
+                    fontsize=7,
+                    color=colour,
+                    arrowprops={"arrowstyle": "-", "color": colour, "lw": 0.6},
+                )
     factors = [Line2D([], [], color=R_COLOURS[n], lw=2, label=R_LABELS[n]) for n in R_FACTORS]
     sources = [
         Line2D([], [], color="0.3", marker="o", ls="none", ms=6, label="gaitlab"),
@@ -460,14 +471,27 @@ def mapper_comparison_figure(frame: pd.DataFrame, path: Path, upper: float = 0.0
         label="Table 3 band",
     )
     err_ax.axhline(0, color="0.4", lw=0.8)
-    for s in (-1, 1):
-        err_ax.axhline(s, color="tab:orange", ls="--", lw=0.8)
+    r_ax.axhline(0, color="0.4", lw=0.8)  # R < 0 mirrors a joint's swing (gaitlab.mappers.fis)
+    largest = float(np.abs(frame["step_error"]).max()) * 1000
+    if largest >= 0.75:  # S6's 1 mm tolerance is drawn when the errors come near it
+        for s in (-1, 1):
+            err_ax.axhline(s, color="tab:orange", ls="--", lw=0.8)
+    else:
+        err_ax.set_ylim(-1.3 * max(largest, 0.004), 1.3 * max(largest, 0.004))
     err_ax.set_ylabel("achieved - commanded (mm)")
-    err_ax.set_title("Mappers over commanded step lengths (paper objective, Table 3 band)")
+    err_ax.set_title(
+        "Mappers over commanded step lengths (paper objective, Table 3 band)\n"
+        f"largest step error {largest:.3f} mm (S6 tolerance 1 mm)"
+    )
     h_ax.set_ylabel("max swing height (mm)")
     r_ax.set_ylabel("R factor")
     r_ax.set_xlabel("commanded step length (cm)")
-    for ax in (err_ax, h_ax, r_ax):
+    for ax in (err_ax, h_ax):
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, ncols=2)
+    # Legend rows: (hs_support, ks_support), (hs_swing, ks_swing), (mapper styles...).
+    handles, labels = r_ax.get_legend_handles_labels()
+    order = [0, 2, *range(4, len(handles), 2), 1, 3, *range(5, len(handles), 2)]
+    r_ax.grid(alpha=0.3)
+    r_ax.legend([handles[k] for k in order], [labels[k] for k in order], fontsize=7, ncols=2)
     return save_figure(fig, path)

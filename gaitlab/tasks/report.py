@@ -9,6 +9,7 @@ with the difference, and prints its total time.
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 import time
@@ -20,6 +21,7 @@ import pandas as pd
 from omegaconf import DictConfig
 
 from gaitlab.io import write_atomic
+from gaitlab.plots.notes import figure_note
 from gaitlab.tasks.common import UserError, load_robot
 
 #: The paper's printed results (Sections 6.1 and 6.5): score, f1, f2 and S1..S9.
@@ -108,10 +110,20 @@ def table(header: list[str], rows: list[list[object]]) -> str:
 
 
 def figure(path: Path, root: Path, caption: str) -> str:
-    """A Markdown image (relative to the report) or a note that it is missing."""
+    """A Markdown image (relative to the report) with its one-line note, or a note that it is
+    missing."""
     if not path.is_file():
         return f"*({caption}: not produced)*"
-    return f"![{caption}]({path.relative_to(root).as_posix()})"
+    note = figure_note(path)
+    image = f"![{caption}]({path.relative_to(root).as_posix()})"
+    return f"{image}\n\n*{caption}.* {note}\n" if note else image
+
+
+def demote(markdown: str, below: int) -> str:
+    """Headings of an embedded Markdown file moved under a level-``below`` heading."""
+    levels = [len(h) for h in re.findall(r"^(#+) ", markdown, flags=re.M)]
+    shift = below + 1 - min(levels, default=below + 1)
+    return re.sub(r"^(#+) ", lambda m: "#" * (len(m[1]) + shift) + " ", markdown, flags=re.M)
 
 
 def fmt(value: float, digits: int = 4) -> str:
@@ -235,7 +247,7 @@ def grid_section(plan: ReportPlan, analysis: Path) -> str:
     """The ablation over optimisers and generators (beyond the paper)."""
     root = plan.root
     text = (
-        (analysis / "ablation.md").read_text()
+        demote((analysis / "ablation.md").read_text(), 2)
         if (analysis / "ablation.md").is_file()
         else "*(ablation.md not produced)*"
     )
@@ -355,7 +367,7 @@ def table5_section(plan: ReportPlan, walk_fis: Path, mappers: Path) -> str:
         for r in steps.itertuples()
     ]
     comparison = (
-        (mappers / "mappers.md").read_text()
+        demote((mappers / "mappers.md").read_text(), 3)
         if (mappers / "mappers.md").is_file()
         else "*(mappers.md not produced)*"
     )
