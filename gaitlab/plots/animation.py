@@ -4,8 +4,10 @@
 Both are drawn by ``stick_animation`` from world joint positions keyed as
 ``PlanarBiped.link_positions`` (support/swing chains, hip, trunk top), so the cycle and the
 walk look the same: support leg solid, swing leg dashed, right leg red, left leg blue, the
-ZMP as a purple triangle on the ground. Frames are written by matplotlib.animation's
-PillowWriter, atomically (``gaitlab.io.write_atomic``).
+ZMP as a purple triangle on the ground. The static background (axes, ground, legend) is
+rendered once and each frame blits only the moving artists onto it (matplotlib's Agg
+``copy_from_bbox`` / ``draw_artist``); Pillow writes the GIF, atomically
+(``gaitlab.io.write_atomic``).
 """
 
 from __future__ import annotations
@@ -14,9 +16,10 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import numpy as np
-from matplotlib.animation import PillowWriter
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
+from PIL import Image
 
 from gaitlab.io import write_atomic
 
@@ -25,20 +28,6 @@ ROLE_STYLE = {"support": "-", "swing": "--"}
 #: Width of the animations in pixels (at ``DPI``); the issue asks for at least 800.
 WIDTH_PX = 960
 DPI = 96
-
-
-class _GifWriter(PillowWriter):
-    """PillowWriter that names the format, so it can write to a temporary file name."""
-
-    def finish(self) -> None:
-        self._frames[0].save(
-            self.outfile,
-            format="GIF",
-            save_all=True,
-            append_images=self._frames[1:],
-            duration=int(1000 / self.fps),
-            loop=0,
-        )
 
 
 def frame_indices(t: np.ndarray, fps: float) -> np.ndarray:
@@ -83,7 +72,11 @@ def stick_animation(
     # The scene has equal axes: size the height so that it fills the width left of the legend.
     aspect = (ylim[1] - ylim[0]) / (xlim[1] - xlim[0])
     height = float(np.clip(0.72 * width * aspect + 1.2, 4.5, 9.0))
-    fig = Figure(figsize=(width, height), dpi=DPI, layout="constrained")
+    fig = Figure(figsize=(width, height), dpi=DPI)
+    # Fixed margins (inches): tick labels and y label left, title above, legend right.
+    fig.subplots_adjust(
+        left=0.9 / width, right=1 - 2.0 / width, bottom=0.7 / height, top=1 - 0.5 / height
+    )
     ax = fig.add_subplot()
     ax.set_xlim(*xlim)
     ax.set_ylim(*ylim)
@@ -93,7 +86,13 @@ def stick_animation(
     ax.set_ylabel("height z (m)", fontsize=12)
     ax.tick_params(labelsize=10)
     ax.grid(alpha=0.25)
-    fig.legend(handles=legend_handles(), loc="outside right center", fontsize=11, frameon=False)
+    fig.legend(
+        handles=legend_handles(),
+        loc="center right",
+        bbox_to_anchor=(1 - 0.1 / width, 0.5),
+        fontsize=11,
+        frameon=False,
+    )
     lines = {}
     for role in ("support", "swing"):
         lines[role] = ax.plot([], [], ls=ROLE_STYLE[role], lw=2.5)[0]
@@ -124,12 +123,30 @@ def stick_animation(
             zmp.set_data([zmp_world_y[k]], [0.0])
         title.set_text(caption(k))
 
+    moving = [*lines.values(), trunk, hip, zmp, title]
+    for artist in moving:
+        artist.set_animated(True)
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()  # the background once: axes, ground, legend (not the moving artists)
+    background = canvas.copy_from_bbox(fig.bbox)
+    images = []
+    for k in frames:
+        draw(int(k))
+        canvas.restore_region(background)
+        for artist in moving:
+            fig.draw_artist(artist)
+        rgba = Image.frombuffer("RGBA", canvas.get_width_height(), canvas.buffer_rgba())
+        images.append(rgba.convert("RGB").quantize(colors=64))
+
     def write(tmp: Path) -> None:
-        writer = _GifWriter(fps=fps)
-        with writer.saving(fig, str(tmp), DPI):
-            for k in frames:
-                draw(int(k))
-                writer.grab_frame()
+        images[0].save(
+            tmp,
+            format="GIF",
+            save_all=True,
+            append_images=images[1:],
+            duration=int(1000 / fps),
+            loop=0,
+        )
 
     write_atomic(Path(path), write)
     return fig

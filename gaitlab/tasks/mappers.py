@@ -25,6 +25,7 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
+from gaitlab import progress
 from gaitlab.io import write_atomic, write_parquet
 from gaitlab.records import R_COLUMNS, TERM_COLUMNS
 from gaitlab.tasks.common import (
@@ -50,6 +51,7 @@ class MappersPlan:
     mappers: dict[str, Any]
     predictions: dict[str, np.ndarray]
     training: str
+    show_progress: bool = False
 
 
 def training_table(path: Any) -> tuple[np.ndarray, np.ndarray, str]:
@@ -146,7 +148,7 @@ def prepare(cfg: DictConfig) -> MappersPlan:
             predictions[name] = np.asarray(mapper.predict(commanded), dtype=float)
         except ValueError as exc:
             raise UserError(f"mapper {name}: {exc}") from None
-    return MappersPlan(components, X, commanded, fitted, predictions, training)
+    return MappersPlan(components, X, commanded, fitted, predictions, training, bool(cfg.progress))
 
 
 def compare(plan: MappersPlan) -> pd.DataFrame:
@@ -157,7 +159,9 @@ def compare(plan: MappersPlan) -> pd.DataFrame:
     lower = swing_height_lower(plan.commanded)
     X = np.broadcast_to(plan.X, (plan.commanded.size, plan.X.size))
     frames = []
+    parts = progress.Steps(len(plan.predictions), "mappers", plan.show_progress)
     for name, R in plan.predictions.items():
+        parts.start(f"evaluating {name}")
         terms = objective.evaluate(
             X, R, desired_step_length=plan.commanded, swing_height_lower=lower
         )
@@ -174,6 +178,7 @@ def compare(plan: MappersPlan) -> pd.DataFrame:
         )
         frame["landing_height"] = terms["S9"] / 2  # |height| at each landing
         frames.append(frame)
+    parts.close()
     return pd.concat(frames, ignore_index=True)
 
 

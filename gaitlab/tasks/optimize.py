@@ -26,6 +26,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
+from gaitlab import progress
 from gaitlab.io import write_atomic, write_parquet
 from gaitlab.objective import PaperObjective
 from gaitlab.optim.base import Optimizer
@@ -145,13 +146,17 @@ def search(plan: OptimizePlan, echo: bool = True) -> OptimizeOutcome:
     objective = plan.components.objective
     tracker = FeasibilityTracker(objective)
     total = plan.optimizer.generations
+    gens = progress.bar(total, plan.optimizer_name, echo and bool(plan.progress_every), "gen")
 
     def report(row: dict[str, Any]) -> None:
         row["best_feasible"] = (
             tracker.best_feasible if np.isfinite(tracker.best_feasible) else np.nan
         )
         gen = row["generation"]
-        if echo and plan.progress_every and (gen % plan.progress_every == 0 or gen == total):
+        if gens is not None:
+            gens.set_postfix(best=f"{row['best']:.3f}", refresh=False)
+            gens.update(gen - gens.n)
+        elif echo and plan.progress_every and (gen % plan.progress_every == 0 or gen == total):
             print(
                 f"gen {gen:>4}/{total}  evals {row['evaluations']:>6}  "
                 f"best {row['best']:.3f}  mean {row['mean']:.3f}",
@@ -159,9 +164,13 @@ def search(plan: OptimizePlan, echo: bool = True) -> OptimizeOutcome:
             )
 
     start = time.perf_counter()
-    result = plan.optimizer.minimize(
-        tracker, objective.lower, objective.upper, seed=plan.seed, callback=report
-    )
+    try:
+        result = plan.optimizer.minimize(
+            tracker, objective.lower, objective.upper, seed=plan.seed, callback=report
+        )
+    finally:
+        if gens is not None:
+            gens.close()
     wall = time.perf_counter() - start
     return OptimizeOutcome(
         x=result.x,

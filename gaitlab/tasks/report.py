@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
+from gaitlab import progress
 from gaitlab.io import write_atomic
 from gaitlab.plots.notes import figure_note
 from gaitlab.tasks.common import UserError, load_robot
@@ -41,6 +42,8 @@ class ReportPlan:
     seeds: int
     launcher: str
     seed: int
+    show_progress: bool = True
+    steps: progress.Steps | None = None  # set by run: the parts as they start
 
 
 def prepare(cfg: DictConfig) -> ReportPlan:
@@ -53,7 +56,9 @@ def prepare(cfg: DictConfig) -> ReportPlan:
     root = Path(section.dir)
     if root.exists() and not root.is_dir():
         raise UserError(f"report.dir {root} exists and is not a directory")
-    return ReportPlan(root.resolve(), int(section.seeds), section.launcher, int(cfg.seed))
+    return ReportPlan(
+        root.resolve(), int(section.seeds), section.launcher, int(cfg.seed), bool(cfg.progress)
+    )
 
 
 def gaitlab(*args: str) -> None:
@@ -67,6 +72,8 @@ def gaitlab(*args: str) -> None:
 def part(plan: ReportPlan, name: str, marker: str, *args: str) -> Path:
     """Run one part into ``root/name`` unless its ``marker`` file is already there."""
     out = plan.root / name
+    if plan.steps is not None:
+        plan.steps.start(name)
     if (out / marker).is_file():
         print(f"  {name}: reusing {out / marker}")
     else:
@@ -79,6 +86,8 @@ def part(plan: ReportPlan, name: str, marker: str, *args: str) -> Path:
 def run_grid(plan: ReportPlan) -> Path:
     """The 3 x 2 x seeds optimisation grid at the paper's budget (resumed job by job)."""
     sweep = plan.root / "grid"
+    if plan.steps is not None:
+        plan.steps.start("grid")
     expected = len(OPTIMIZERS) * len(GENERATORS) * plan.seeds
     results = sweep / "results"
     if results.is_dir() and len(list(results.glob("*.parquet"))) >= expected:
@@ -537,6 +546,7 @@ def run(plan: ReportPlan, out_dir: Path) -> list[Path]:
     root = plan.root
     root.mkdir(parents=True, exist_ok=True)
     print(f"building the paper report in {root}")
+    plan.steps = progress.Steps(9, "report", plan.show_progress)
     evaluations = {
         g: part(
             plan,
@@ -569,6 +579,7 @@ def run(plan: ReportPlan, out_dir: Path) -> list[Path]:
     )
     walk_fis = part(plan, "walk_fis", "walk_steps.parquet", "task=walk", "mapper=fis")
     mappers = part(plan, "mappers", "mappers.md", "task=mappers")
+    plan.steps.start("report.md")
     sections = [
         "# gaitlab's reproduction of Yu, Fung and Jing (2014), Sections 6.1-6.7\n",
         "Made by `gaitlab task=report`; every number and figure below was computed by the "
@@ -583,5 +594,6 @@ def run(plan: ReportPlan, out_dir: Path) -> list[Path]:
     elapsed = time.perf_counter() - start
     sections.append(f"Report built in {elapsed:.0f} s.\n")
     report = write_atomic(root / "report.md", lambda tmp: tmp.write_text("\n".join(sections)))
+    plan.steps.close()
     print(f"report: {report} ({elapsed:.1f} s)")
     return [report]

@@ -25,6 +25,7 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
+from gaitlab import progress
 from gaitlab.generators.base import JOINTS
 from gaitlab.io import write_parquet
 from gaitlab.records import R_COLUMNS
@@ -46,6 +47,7 @@ class WalkPlan:
     mapper_source: str
     dt: float
     animation: bool
+    show_progress: bool = True
 
 
 def load_walk_mapper(cfg: DictConfig, mapper_file: Any) -> tuple[Any, str]:
@@ -101,7 +103,15 @@ def prepare(cfg: DictConfig) -> WalkPlan:
     except ValueError as exc:
         raise UserError(f"walk.steps: {exc}") from None
     return WalkPlan(
-        components, X, steps, R_rows, mapper, source, float(cfg.dt), bool(section.animation)
+        components,
+        X,
+        steps,
+        R_rows,
+        mapper,
+        source,
+        float(cfg.dt),
+        bool(section.animation),
+        bool(cfg.progress),
     )
 
 
@@ -223,6 +233,8 @@ def run(plan: WalkPlan, out_dir: Path) -> list[Path]:
         f"walk of {len(plan.steps)} step(s) with the {plan.mapper_source}; "
         f"{comp.generator_name} gait on {comp.robot.name}, dt = {plan.dt} s"
     )
+    parts = progress.Steps(3, "walk", plan.show_progress)
+    parts.start("simulating")
     result = simulate_walk(
         comp.robot,
         comp.generator,
@@ -235,16 +247,12 @@ def run(plan: WalkPlan, out_dir: Path) -> list[Path]:
     walk = walk_frame(result)
     lower = _lower_bounds(plan.steps)
     steps = steps_frame(result, lower)
-    print(format_steps(steps))
     half_foot = objective.support_half_length
-    print(
-        f"max |ZMP_y| {result.max_abs_zmp:.4f} m (support polygon +-{half_foot:g} m); "
-        f"premature landing: {'yes' if result.premature_landing else 'no'}"
-    )
     written = [
         write_parquet(walk, out_dir / "walk.parquet"),
         write_parquet(steps, out_dir / "walk_steps.parquet"),
     ]
+    parts.start("figures" + (" and walk.gif" if plan.animation else ""))
     written += walk_figures(
         walk,
         steps,
@@ -255,6 +263,7 @@ def run(plan: WalkPlan, out_dir: Path) -> list[Path]:
         lower_bounds=lower,
         animation=plan.animation,
     )
+    parts.start("Fig 27's step changes from rest")
     changes = step_change_walks(plan)
     if changes:
         written.append(
@@ -262,6 +271,13 @@ def run(plan: WalkPlan, out_dir: Path) -> list[Path]:
                 changes, out_dir / "zmp_step_changes.png", half_foot, comp.generator.t2
             )
         )
+    parts.close()
+    print(format_steps(steps))
+    print(
+        f"max |ZMP_y| {result.max_abs_zmp:.4f} m (support polygon +-{half_foot:g} m); "
+        f"premature landing: {'yes' if result.premature_landing else 'no'}"
+    )
+    if changes:
         peaks = ", ".join(f"{k}: {np.abs(v['zmp_y']).max():.4f} m" for k, v in changes.items())
         print(f"Fig 27, max |ZMP_y| when the step changes from rest: {peaks}")
     print(f"results in {out_dir}")
