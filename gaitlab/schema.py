@@ -79,6 +79,13 @@ class GaitlabConfig:
     dt: float = 0.01
     params: Optional[list[float]] = None  # noqa: UP045 - null: the generator's published vector
     R: list[float] = dataclasses.field(default_factory=lambda: [1.0, 1.0, 1.0, 1.0])
+    # task=evaluate: the desired step length (m) the gait is judged against: S6's target and
+    # Table 3's lower swing-height bound (S7) together. null: the step of the paper's Table 4
+    # row when R is one of its rows, else the objective's desired_step_length and band.
+    step_length: Optional[float] = None  # noqa: UP045 - OmegaConf needs typing.Optional
+    # task=evaluate: an earlier result to evaluate instead of params: a summary.parquet (or a
+    # sweep's results/<job>.parquet), or a sweep directory, whose job is picked by ``seed``.
+    source: Optional[str] = None  # noqa: UP045
     plots: bool = False
     progress: bool = True
     progress_every: int = 10

@@ -167,3 +167,138 @@ def test_list(run_cli, tmp_path):
     for name in ("sade", "de", "jde", "modified", "original", "fis", "lookup", "kondo_khr3hv"):
         assert re.search(rf"(?<![\w-]){name}(?![\w-])", proc.stdout), name
     assert not (tmp_path / "outputs").exists()
+
+
+# -- issue 13: daily use -------------------------------------------------------------------
+
+TABLE4_4CM = "R=[0.8391,0.9419,0.7923,0.9714]"
+
+
+def test_table4_row_is_judged_against_its_own_step(run_cli, tmp_path):
+    """A Table 4 row is a 4 cm step with Table 3's 0.009 m band, feasible with no overrides;
+    step_length= sets both explicitly, and then the 4 cm row misses a 3 cm target."""
+    for sub in ("row", "explicit", "a", "b"):
+        (tmp_path / sub).mkdir()
+    proc, evaluation, _ = succeed(run_cli, tmp_path / "row", TABLE4_4CM)
+    row = evaluation.iloc[0]
+    assert bool(row["feasible"]) and row["S6"] < 1e-4 and row["S7"] == 0
+    assert row["step_length"] == pytest.approx(0.04, abs=1e-4)
+    assert "judged against a 0.04 m step and swing height in [0.009, 0.02] m" in proc.stdout
+    assert "Table 4 row for 4 cm" in proc.stdout
+    assert re.search(r"^results in .*outputs/evaluate/", proc.stdout, re.MULTILINE)
+    proc, evaluation, _ = succeed(run_cli, tmp_path / "explicit", TABLE4_4CM, "step_length=0.03")
+    assert not bool(evaluation.iloc[0]["feasible"])
+    assert evaluation.iloc[0]["S6"] == pytest.approx(0.01, abs=1e-4)
+    assert "0.03 m step" in proc.stdout and "(step_length=0.03 m)" in proc.stdout
+
+
+def fake_result(path: Path, seed: int, generator: str = "modified", X=None) -> Path:
+    """A one-row results file holding a gait (as optimize writes it, the columns needed)."""
+    X = ModifiedCPG.paper_params if X is None else X
+    row = {"optimizer": "sade", "generator": generator, "seed": seed}
+    row |= {f"x{k + 1}": float(v) for k, v in enumerate(X)}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    pd.DataFrame([row]).to_parquet(path, index=False)
+    return path
+
+
+def test_source_summary_and_sweep(run_cli, tmp_path, default_run):
+    for sub in ("a", "b"):
+        (tmp_path / sub).mkdir()
+    summary = fake_result(tmp_path / "run" / "summary.parquet", 0)
+    _, evaluation, _ = succeed(run_cli, tmp_path / "a", f"source={summary.parent}")
+    pd.testing.assert_frame_equal(evaluation, default_run[1])
+    sweep = tmp_path / "sweep"
+    fake_result(sweep / "results" / "sade-modified-seed0-a.parquet", 0, X=np.zeros(11))
+    fake_result(sweep / "results" / "sade-modified-seed1-b.parquet", 1)
+    proc, evaluation, _ = succeed(run_cli, tmp_path / "b", f"source={sweep}", "seed=1")
+    pd.testing.assert_frame_equal(evaluation, default_run[1])
+    assert "job seed=1, generator=modified, optimizer=sade" in proc.stdout
+
+
+SOURCE_ERRORS = {
+    "missing": (["source=nowhere"], ["source", "nowhere", "no such file"]),
+    "seed": (["source=SWEEP", "seed=7"], ["no job with seed=7", "sade/modified/seed 1"]),
+    "generator": (["source=SWEEP", "seed=1", "generator=original"], ["generator=original"]),
+    "params": (["source=SWEEP", f"params={PAPER_VECTOR}"], ["params and source"]),
+    "step_length": ([TABLE4_4CM, "step_length=0.2"], ["step_length=0.2", "Table 3"]),
+}
+
+
+@pytest.mark.parametrize("case", list(SOURCE_ERRORS))
+def test_source_and_step_errors(run_cli, tmp_path, case):
+    fake_result(tmp_path / "sweep" / "results" / "sade-modified-seed1-b.parquet", 1)
+    args, words = SOURCE_ERRORS[case]
+    args = [a.replace("SWEEP", str(tmp_path / "sweep")) for a in args]
+    proc = run_cli(tmp_path, "task=evaluate", *args)
+    assert proc.returncode == 2
+    lines = proc.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("gaitlab: error:"), proc.stderr
+    for word in words:
+        assert word in lines[0], (word, lines[0])
+    assert not (tmp_path / "outputs").exists()
+
+
+def test_params_under_optimize_is_an_error(run_cli, tmp_path):
+    proc = run_cli(tmp_path, "params=[1,2,3]")
+    assert proc.returncode == 2
+    assert proc.stderr.startswith("gaitlab: error: params is set but the optimize task")
+    assert not (tmp_path / "outputs").exists()
+
+
+def test_conflicting_mapper_is_an_error(run_cli, tmp_path):
+    from gaitlab.mappers import PAPER_TABLE4, FuzzyMapper
+
+    saved = FuzzyMapper().fit(PAPER_TABLE4.step_lengths, PAPER_TABLE4.R).save(tmp_path / "m.json")
+    proc = run_cli(tmp_path, "task=walk", f"walk.mapper_file={saved}", "mapper=lookup")
+    assert proc.returncode == 2
+    assert "holds a fis mapper but mapper=lookup" in proc.stderr, proc.stderr
+    assert not (tmp_path / "outputs").exists()
+
+
+def test_mapper_file_mode_matches_other_outputs(tmp_path):
+    import os
+    import stat
+
+    from gaitlab.io import write_parquet
+    from gaitlab.mappers import PAPER_TABLE4, FuzzyMapper
+
+    old = os.umask(0o022)
+    try:
+        saved = (
+            FuzzyMapper().fit(PAPER_TABLE4.step_lengths, PAPER_TABLE4.R).save(tmp_path / "m.json")
+        )
+        table = write_parquet(pd.DataFrame({"a": [1]}), tmp_path / "t.parquet")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE(saved.stat().st_mode) == 0o644
+    assert stat.S_IMODE(table.stat().st_mode) == 0o644
+
+
+def test_no_negative_zeros_in_printed_tables():
+    from gaitlab.records import TERM_COLUMNS
+    from gaitlab.tasks.common import format_number, format_terms
+    from gaitlab.tasks.walk import format_steps
+
+    row = {key: -0.0 for key in TERM_COLUMNS} | {"feasible": True, "zmp_min": -1e-7}
+    negative_zero = re.compile(r"(?<![\de])-0(\.0+)?(?![.\de])")
+    assert not negative_zero.search(format_terms(row)) and "-1e-07" in format_terms(row)
+    assert format_number(-1e-9, "+6.3f") == "+0.000" and format_number(-0.0011, ".3f") == "-0.001"
+    steps = pd.DataFrame(
+        [
+            {
+                "step": 0,
+                "support": "left",
+                "commanded_step": 0.0,
+                "achieved_step": -1e-12,
+                "step_error": -1e-9,
+                "max_swing_height": 0.0,
+                "swing_height_lower": 0.0,
+                "min_clearance": -2e-8,
+                "zmp_min": -1e-6,
+                "zmp_max": -0.0,
+                "premature_landing": False,
+            }
+        ]
+    )
+    assert not negative_zero.search(format_steps(steps)), format_steps(steps)

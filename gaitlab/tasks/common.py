@@ -121,6 +121,16 @@ def read_input_table(path: Any, where: str, needed: list[str], allowed: str) -> 
     return frame
 
 
+def format_number(value: float, spec: str) -> str:
+    """``format(value, spec)`` with no negative zero: a value printed as zero has no sign
+    ("-0.000" becomes "0.000", or "+0.000" with a "+" spec)."""
+    text = format(value, spec)
+    bare = text.strip()
+    if bare.startswith("-") and bare.lstrip("-").strip("0.e+-") == "":
+        return format(0.0, spec)
+    return text
+
+
 def format_terms(row: dict[str, Any]) -> str:
     """A readable two-column table of score, fitness, constraint and gait measures."""
     units = {
@@ -145,6 +155,6 @@ def format_terms(row: dict[str, Any]) -> str:
     lines = []
     for key in TERM_COLUMNS:
         value = row[key]
-        text = str(value) if isinstance(value, bool) else f"{value:.6g}"
+        text = str(value) if isinstance(value, bool) else format_number(value, ".6g")
         lines.append(f"  {key:<17} {text:>12} {units.get(key, '')}")
     return "\n".join(lines)

@@ -1,15 +1,37 @@
-"""task=evaluate: every term of the paper's objective for one gait, its time series and figures."""
+"""task=evaluate: every term of the paper's objective for one gait, its time series and figures.
+
+The gait is ``params`` (null: the generator's published vector) or ``source``, an earlier
+result: a summary.parquet (or a run directory holding one, or a sweep's
+``results/<job>.parquet``), or a sweep directory, in which the job is the one whose seed,
+generator and optimizer are the configured ``seed``, ``generator`` and ``optimizer`` (so
+``source=<sweep> seed=3`` is SaDE's seed-3 gait on the modified CPG by default).
+
+The gait is judged against one desired step length, which sets S6's target and Table 3's
+lower bound of the swing height (S7) together:
+
+1. ``step_length=<m>`` if given;
+2. else, when ``R`` is a row of the paper's Table 4 (to its four printed decimals) and the
+   objective's ``desired_step_length`` and ``swing_height_lower`` are at their defaults,
+   that row's step length (so ``R=[0.8391,0.9419,0.7923,0.9714]`` is judged as a 4 cm step);
+3. else the objective's own ``desired_step_length`` and ``swing_height_lower``.
+
+The rule applied is printed with the result.
+"""
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
 from gaitlab.io import write_parquet
+from gaitlab.mappers import PAPER_TABLE4
+from gaitlab.objective import PaperObjective
 from gaitlab.records import (
     PARAM_COLUMNS,
     R_COLUMNS,
@@ -17,14 +39,19 @@ from gaitlab.records import (
     trajectory_frame,
     vector_columns,
 )
+from gaitlab.registry import optimizers
 from gaitlab.tasks.common import (
     Components,
+    UserError,
+    build,
     build_components,
     check_dt,
     format_terms,
     gait_parameters,
     r_factors,
+    read_input_table,
 )
+from gaitlab.walking import step_objective_settings
 
 
 @dataclass
@@ -35,14 +62,108 @@ class EvaluatePlan:
     params: np.ndarray
     R: np.ndarray
     plots: bool
+    gait_from: str = ""
+    judged_by: str = ""
+
+
+def table4_step(R: np.ndarray) -> float | None:
+    """The step length of the paper's Table 4 row equal to ``R`` (to 4 decimals), or None."""
+    for length, row in zip(PAPER_TABLE4.step_lengths, PAPER_TABLE4.R, strict=True):
+        if np.allclose(R, row, rtol=0.0, atol=5e-5):
+            return float(length)
+    return None
+
+
+def step_settings(cfg: DictConfig, R: np.ndarray) -> tuple[dict[str, float], str]:
+    """Objective overrides for the desired step (module docstring) and a sentence saying why."""
+    if cfg.step_length is not None:
+        length = cfg.step_length
+        if isinstance(length, bool) or not isinstance(length, (int, float)):
+            raise UserError(f"step_length must be a number of metres, got {length!r}")
+        try:
+            settings = step_objective_settings(float(length))
+        except ValueError as exc:
+            raise UserError(f"step_length={length}: {exc}") from None
+        return settings, f"step_length={length:g} m"
+    defaults = inspect.signature(PaperObjective).parameters
+    own = {k: cfg.objective.get(k) for k in ("desired_step_length", "swing_height_lower")}
+    length = table4_step(R)
+    if length is not None and all(own[k] == defaults[k].default for k in own):
+        settings = step_objective_settings(length)
+        return settings, f"R is the paper's Table 4 row for {length * 100:g} cm"
+    return {}, "the objective's desired_step_length and swing_height_lower"
+
+
+def _one_row(frame: Any, where: str) -> Any:
+    if len(frame) != 1:
+        raise UserError(f"{where}: {len(frame)} rows; allowed: a one-row summary.parquet")
+    return frame.iloc[0]
+
+
+def source_row(cfg: DictConfig, components: Components) -> tuple[np.ndarray, str]:
+    """x1..x11 of the result named by ``source`` (module docstring) and where they came from."""
+    path = Path(str(cfg.source)).expanduser()
+    needed = ["generator", "seed", *PARAM_COLUMNS]
+    allowed = "a summary.parquet, a run directory holding one, or a sweep directory"
+    if path.is_dir() and (path / "summary.parquet").is_file():
+        path = path / "summary.parquet"
+    if path.is_file():
+        row = _one_row(read_input_table(path, "source", needed, allowed), f"source {path}")
+        what = f"{path}"
+    elif path.is_dir() and (path / "results").is_dir():
+        try:
+            results = pd.read_parquet(path / "results")
+        except Exception as exc:  # pyarrow raises several types for unreadable datasets
+            raise UserError(f"source {path}: results/ is not readable ({exc})") from None
+        optimizer = optimizers.name_of(build(cfg.optimizer))
+        wanted = {"seed": int(cfg.seed), "generator": components.generator_name}
+        wanted["optimizer"] = optimizer
+        rows = results
+        for key, value in wanted.items():
+            rows = rows[rows[key] == value]
+        pick = ", ".join(f"{k}={v}" for k, v in wanted.items())
+        if rows.empty:
+            have = sorted(
+                {f"{r.optimizer}/{r.generator}/seed {r.seed}" for r in results.itertuples()}
+            )
+            raise UserError(
+                f"source {path}: no job with {pick}; the sweep has {', '.join(have[:12])}"
+                + (" ..." if len(have) > 12 else "")
+            )
+        if len(rows) > 1:
+            raise UserError(
+                f"source {path}: {len(rows)} jobs with {pick} (different configs); name one "
+                f"file as source={path / 'results'}/<job>.parquet"
+            )
+        row = rows.iloc[0]
+        what = f"{path}, job {pick}"
+    else:
+        raise UserError(f"source {path}: no such file or sweep directory; allowed: {allowed}")
+    if row["generator"] != components.generator_name:
+        raise UserError(
+            f"source {path}: gait of generator {row['generator']}, but the configured "
+            f"generator is {components.generator_name}; set generator={row['generator']}"
+        )
+    X = pd.to_numeric(pd.Series([row[c] for c in PARAM_COLUMNS]), errors="coerce").to_numpy()
+    if not np.all(np.isfinite(X)):
+        raise UserError(f"source {path}: x1..x11 must be finite numbers")
+    return X.astype(float), what
 
 
 def prepare(cfg: DictConfig) -> EvaluatePlan:
     """Validate the config and build what the evaluation needs (no files touched)."""
     check_dt(cfg)
-    components = build_components(cfg)
-    params = gait_parameters(cfg, components.generator)
-    return EvaluatePlan(components, params, r_factors(cfg.R), bool(cfg.plots))
+    if cfg.source is not None and cfg.params is not None:
+        raise UserError("params and source are both set; allowed: one of them (the gait)")
+    R = r_factors(cfg.R)
+    settings, judged_by = step_settings(cfg, R)
+    components = build_components(cfg, **settings)
+    if cfg.source is not None:
+        params, gait_from = source_row(cfg, components)
+    else:
+        params = gait_parameters(cfg, components.generator)
+        gait_from = "params" if cfg.params is not None else "the generator's published vector"
+    return EvaluatePlan(components, params, R, bool(cfg.plots), gait_from, judged_by)
 
 
 def evaluation_row(plan: EvaluatePlan, terms: dict[str, np.ndarray]) -> dict[str, object]:
@@ -67,7 +188,10 @@ def run(plan: EvaluatePlan, out_dir: Path) -> list[Path]:
     trajectory = trajectory_frame(sim)
     print(
         f"gait {plan.components.generator_name} on {row['robot']} at dt = {row['dt']} s, "
-        f"R = {plan.R.tolist()}\n{format_terms(row)}"
+        f"R = {plan.R.tolist()}, from {plan.gait_from}\n"
+        f"judged against a {objective.desired_step_length:g} m step and swing height in "
+        f"[{objective.swing_height_lower:g}, {objective.swing_height_upper:g}] m "
+        f"({plan.judged_by})\n{format_terms(row)}"
     )
     written = [
         write_parquet(pd.DataFrame([row]), out_dir / "evaluation.parquet"),
@@ -85,4 +209,5 @@ def run(plan: EvaluatePlan, out_dir: Path) -> list[Path]:
             animation=True,
             desired_step=objective.desired_step_length,
         )
+    print(f"results in {out_dir}")
     return written

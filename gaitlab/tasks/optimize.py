@@ -90,6 +90,12 @@ def overridden_columns(cfg: DictConfig) -> dict[str, Any]:
 def prepare(cfg: DictConfig) -> OptimizePlan:
     """Validate the config and build the components and the optimiser (no files touched)."""
     check_dt(cfg)
+    for key in ("params", "source", "step_length"):  # task=evaluate's keys: name the mistake
+        if cfg.get(key) is not None:
+            raise UserError(
+                f"{key} is set but the optimize task searches the gait; allowed: {key} with "
+                "task=evaluate (gaitlab task=evaluate ...)"
+            )
     if cfg.seed < 0:
         raise UserError(f"seed must be a non-negative integer, got {cfg.seed}")
     if cfg.progress_every <= 0:

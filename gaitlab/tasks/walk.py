@@ -29,7 +29,14 @@ from gaitlab import progress
 from gaitlab.generators.base import JOINTS
 from gaitlab.io import write_parquet
 from gaitlab.records import R_COLUMNS
-from gaitlab.tasks.common import Components, UserError, build, build_components, check_dt
+from gaitlab.tasks.common import (
+    Components,
+    UserError,
+    build,
+    build_components,
+    check_dt,
+    format_number,
+)
 
 #: Fig 27's step changes from rest (m).
 STEP_CHANGES = (0.01, 0.02, 0.03, 0.04, 0.05)
@@ -60,6 +67,13 @@ def load_walk_mapper(cfg: DictConfig, mapper_file: Any) -> tuple[Any, str]:
             mapper = load_mapper(Path(str(mapper_file)).expanduser())
         except MapperFileError as exc:
             raise UserError(str(exc)) from None
+        configured = mappers.name_of(build(cfg.mapper))
+        if mapper.name != configured:
+            raise UserError(
+                f"walk.mapper_file {mapper_file} holds a {mapper.name} mapper but mapper="
+                f"{configured}; allowed: mapper={mapper.name} with this file, or no "
+                "walk.mapper_file"
+            )
         return mapper, f"{mapper.name} mapper loaded from {mapper_file}"
     mapper = build(cfg.mapper)
     try:
@@ -189,9 +203,11 @@ def format_steps(frame: pd.DataFrame) -> str:
         low = "-" if not np.isfinite(r["swing_height_lower"]) else f"{r['swing_height_lower']:.4f}"
         lines.append(
             f"{int(r['step']):>4} {r['support']:>7} {r['commanded_step']:9.4f} "
-            f"{r['achieved_step']:9.5f} {r['step_error'] * 1000:+6.3f}mm "
-            f"{r['max_swing_height']:7.5f} {low:>6} {r['min_clearance'] * 1000:+6.3f}mm "
-            f"[{r['zmp_min']:+.4f}, {r['zmp_max']:+.4f}] "
+            f"{format_number(r['achieved_step'], '9.5f')} "
+            f"{format_number(r['step_error'] * 1000, '+6.3f')}mm "
+            f"{r['max_swing_height']:7.5f} {low:>6} "
+            f"{format_number(r['min_clearance'] * 1000, '+6.3f')}mm "
+            f"[{format_number(r['zmp_min'], '+.4f')}, {format_number(r['zmp_max'], '+.4f')}] "
             f"{'yes' if r['premature_landing'] else 'no':>9}"
         )
     return "\n".join(lines)
