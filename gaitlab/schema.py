@@ -12,90 +12,133 @@ import dataclasses
 from typing import Any, Optional
 
 
+def _key(default: Any = dataclasses.MISSING, help: str = "", factory: Any = None) -> Any:
+    """A field with a one-line ``help`` (``gaitlab task=config`` prints it)."""
+    if factory is not None:
+        return dataclasses.field(default_factory=factory, metadata={"help": help})
+    return dataclasses.field(default=default, metadata={"help": help})
+
+
 @dataclasses.dataclass
 class AnalyzeConfig:
     """Settings of ``task=analyze`` (the ``analyze:`` config section)."""
 
-    # Sweep directories (made by ``gaitlab -m ...``), relative to the working directory.
-    sweeps: list[str] = dataclasses.field(default_factory=list)
-    # Columns of the results to group the runs by (any run-describing column, e.g. a
-    # dotted override such as optimizer.generations).
-    by: list[str] = dataclasses.field(default_factory=lambda: ["optimizer", "generator"])
-    # The group the others are compared with: one value per ``by`` column; null: the first
-    # group in sorted order.
-    baseline: Optional[list[str]] = None  # noqa: UP045 - OmegaConf needs typing.Optional
-    # Write the figures (convergence, strategy probabilities, box plots, ECDF).
-    figures: bool = True
+    sweeps: list[str] = _key(
+        help="sweep directories (made by gaitlab -m ...), relative to the working directory",
+        factory=list,
+    )
+    by: list[str] = _key(
+        help="result columns to group the runs by (any run-describing column, e.g. a dotted "
+        "override such as optimizer.generations)",
+        factory=lambda: ["optimizer", "generator"],
+    )
+    baseline: Optional[list[str]] = _key(  # noqa: UP045 - OmegaConf needs typing.Optional
+        None,
+        "the group the others are compared with, one value per 'by' column; null: the first "
+        "group in sorted order",
+    )
+    figures: bool = _key(
+        True, "write the figures (convergence, strategy probabilities, box plots, ECDF)"
+    )
 
 
 @dataclasses.dataclass
 class MappersConfig:
     """Settings of ``task=mappers`` (the ``mappers:`` config section)."""
 
-    names: list[str] = dataclasses.field(default_factory=lambda: ["fis", "lookup"])
-    mapper_file: Optional[str] = None  # noqa: UP045 - a saved mapper, compared as well
-    table: Optional[str] = None  # noqa: UP045 - a step_lengths.parquet; null: paper's Table 4
-    base: Optional[str] = None  # noqa: UP045 - a summary.parquet; null: ``params`` / paper's
-    step: float = 0.001  # spacing of the commanded step lengths (m)
+    names: list[str] = _key(
+        help="registered mappers to compare, fitted on the table", factory=lambda: ["fis", "lookup"]
+    )
+    mapper_file: Optional[str] = _key(None, "a saved, fitted mapper (mapper.json), compared too")  # noqa: UP045
+    table: Optional[str] = _key(  # noqa: UP045
+        None, "a step_lengths.parquet to fit on; null: the paper's Table 4"
+    )
+    base: Optional[str] = _key(  # noqa: UP045
+        None, "the base gait: a summary.parquet; null: params or the generator's published vector"
+    )
+    step: float = _key(0.001, "spacing of the commanded step lengths 0 .. 0.05 m (m)")
 
 
 @dataclasses.dataclass
 class ReportConfig:
     """Settings of ``task=report`` (the ``report:`` config section)."""
 
-    dir: str = "outputs/paper-report"
-    seeds: int = 10
-    launcher: str = "joblib"  # the Hydra launcher of the optimisation grid
+    dir: str = _key("outputs/paper-report", "where the report's parts and report.md go")
+    seeds: int = _key(10, "seeds 0 .. seeds-1 of the optimisation grid")
+    launcher: str = _key("joblib", "the Hydra launcher of the optimisation grid: joblib or basic")
 
 
 @dataclasses.dataclass
 class StepLengthsConfig:
     """Settings of ``task=step_lengths`` (the ``step_lengths:`` config section)."""
 
-    lengths: list[float] = dataclasses.field(default_factory=lambda: [0.04, 0.03, 0.02, 0.01])
-    base: Optional[str] = None  # noqa: UP045 - a summary.parquet; null: ``params`` / paper's
-    lower: float = 0.0  # search box of every R factor (Table 4 lies in [0, 1])
-    upper: float = 1.0
+    lengths: list[float] = _key(
+        help="desired step lengths (m) to search R factors for (Table 4's rows)",
+        factory=lambda: [0.04, 0.03, 0.02, 0.01],
+    )
+    base: Optional[str] = _key(  # noqa: UP045
+        None, "the base gait: a summary.parquet; null: params or the generator's published vector"
+    )
+    lower: float = _key(0.0, "lower end of every R factor's search box (Table 4 lies in [0, 1])")
+    upper: float = _key(1.0, "upper end of every R factor's search box")
 
 
 @dataclasses.dataclass
 class WalkConfig:
     """Settings of ``task=walk`` (the ``walk:`` config section)."""
 
-    steps: list[float] = dataclasses.field(
-        default_factory=lambda: [0.0, 0.05, 0.041, 0.033, 0.025, 0.017, 0.0]
+    steps: list[float] = _key(
+        help="commanded step lengths (m): steps[0] the initial phase (0: at rest), then one "
+        "step each",
+        factory=lambda: [0.0, 0.05, 0.041, 0.033, 0.025, 0.017, 0.0],
     )
-    mapper_file: Optional[str] = None  # noqa: UP045 - a fitted mapper; null: fit Table 4
-    base: Optional[str] = None  # noqa: UP045 - a summary.parquet; null: ``params`` / paper's
-    animation: bool = True  # write walk.gif
+    mapper_file: Optional[str] = _key(  # noqa: UP045
+        None, "a fitted mapper.json (its type must be the configured mapper); null: fit Table 4"
+    )
+    base: Optional[str] = _key(  # noqa: UP045
+        None, "the base gait: a summary.parquet; null: params or the generator's published vector"
+    )
+    animation: bool = _key(True, "write walk.gif")
 
 
 @dataclasses.dataclass
 class GaitlabConfig:
     """Top-level keys shared by the tasks (component groups are typed by their own schemas)."""
 
-    task: str = "optimize"
-    seed: int = 0
-    dt: float = 0.01
-    params: Optional[list[float]] = None  # noqa: UP045 - null: the generator's published vector
-    R: list[float] = dataclasses.field(default_factory=lambda: [1.0, 1.0, 1.0, 1.0])
-    # task=evaluate: the desired step length (m) the gait is judged against: S6's target and
-    # Table 3's lower swing-height bound (S7) together. null: the step of the paper's Table 4
-    # row when R is one of its rows, else the objective's desired_step_length and band.
-    step_length: Optional[float] = None  # noqa: UP045 - OmegaConf needs typing.Optional
-    # task=evaluate: an earlier result to evaluate instead of params: a summary.parquet (or a
-    # sweep's results/<job>.parquet), or a sweep directory, whose job is picked by ``seed``.
-    source: Optional[str] = None  # noqa: UP045
-    plots: bool = False
-    progress: bool = True
-    progress_every: int = 10
-    robot: Any = None
-    generator: Any = None
-    objective: Any = None
-    optimizer: Any = None
-    mapper: Any = None
-    step_lengths: StepLengthsConfig = dataclasses.field(default_factory=StepLengthsConfig)
-    walk: WalkConfig = dataclasses.field(default_factory=WalkConfig)
-    mappers: MappersConfig = dataclasses.field(default_factory=MappersConfig)
-    report: ReportConfig = dataclasses.field(default_factory=ReportConfig)
-    analyze: AnalyzeConfig = dataclasses.field(default_factory=AnalyzeConfig)
+    task: str = _key(
+        "optimize",
+        "optimize, evaluate, step_lengths, walk, mappers, analyze, report, config or list",
+    )
+    seed: int = _key(0, "random seed of a search; picks the job of a sweep for source=")
+    dt: float = _key(0.01, "sampling period of the evaluation grid (s); must divide the period")
+    params: Optional[list[float]] = _key(  # noqa: UP045
+        None,
+        "task=evaluate: the 11 gait parameters of eq. (25); null: the generator's published vector",
+    )
+    R: list[float] = _key(
+        help="R factors in Table 4's order [hs_support, ks_support, hs_swing, ks_swing]",
+        factory=lambda: [1.0, 1.0, 1.0, 1.0],
+    )
+    step_length: Optional[float] = _key(  # noqa: UP045
+        None,
+        "task=evaluate: desired step (m), sets S6's target and Table 3's band; null: the "
+        "Table 4 row's step when R is one, else the objective's",
+    )
+    source: Optional[str] = _key(  # noqa: UP045
+        None,
+        "task=evaluate: an earlier result, a summary.parquet or a run or sweep directory "
+        "(job by seed, generator, optimizer)",
+    )
+    plots: bool = _key(False, "write the figures (evaluate and optimize: PNGs and gait.gif)")
+    progress: bool = _key(True, "progress: a bar on a terminal, plain lines otherwise")
+    progress_every: int = _key(10, "generations between plain progress lines of a search")
+    robot: Any = _key(None, "robot model: a YAML file in conf/robot")
+    generator: Any = _key(None, "trajectory generator: modified, original or a plug-in")
+    objective: Any = _key(None, "the objective's constants: conf/objective/paper.yaml")
+    optimizer: Any = _key(None, "optimiser: sade, de, jde or a plug-in")
+    mapper: Any = _key(None, "step-length mapper: fis, lookup or a plug-in")
+    step_lengths: StepLengthsConfig = _key(help="task=step_lengths", factory=StepLengthsConfig)
+    walk: WalkConfig = _key(help="task=walk", factory=WalkConfig)
+    mappers: MappersConfig = _key(help="task=mappers", factory=MappersConfig)
+    report: ReportConfig = _key(help="task=report", factory=ReportConfig)
+    analyze: AnalyzeConfig = _key(help="task=analyze", factory=AnalyzeConfig)

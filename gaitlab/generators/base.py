@@ -73,6 +73,13 @@ class Generator(ABC):
     Timing (s): one cycle runs from t0 = 0 to t6; the right foot lands at t2 and the left at
     t5; the hip switches between its theta- and theta+ pieces at t3 and t6 (t3 = t6 / 2).
     Right support is (t2, t5], left support (t5, t2 + t6].
+
+    Parameters
+    ----------
+    t2, t3, t5, t6:
+        The timing above (s): landings at t2 and t5, hip pieces switching at t3 and t6.
+    transition:
+        Duration (s) of the quintic R transition after a landing (eqs. 34-35; 0.4 s).
     """
 
     #: The parameter vector the paper publishes for this generator (eq. 25 order).

@@ -21,7 +21,13 @@ from gaitlab.registry import generators
 
 @generators.register("original")
 class OriginalGAOFSF(Generator):
-    """Yang et al.'s generator: 3rd-order hip pieces and a knee with a lock phase."""
+    """Yang et al.'s generator: 3rd-order hip pieces and a knee with a lock phase.
+
+    Parameters
+    ----------
+    t1:
+        End of the knee's lock phase [t1, t2] (s); 0.1 s (PAPER-NOTES).
+    """
 
     #: Section 6.5's searched parameters (score -1105.9).
     paper_params = (

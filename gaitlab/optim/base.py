@@ -35,6 +35,17 @@ class Optimizer(ABC):
     Subclasses set hyperparameters in ``__init__`` (validated there, no other work), create
     their state in ``_start`` and implement ``ask`` / ``tell``. Generation 0 is the initial
     population; each later generation is one ask/tell round of ``pop_size`` evaluations.
+
+    Parameters
+    ----------
+    pop_size:
+        Population size (number of target vectors); 30 in Section 6.
+    generations:
+        Number of generations after the initial population; 200 in Section 6.
+    max_evaluations:
+        Stop once this many objective evaluations are spent (null: no limit).
+    init_low, init_high:
+        Box of the initial population and of out-of-range resets (null: the search bounds).
     """
 
     def __init__(

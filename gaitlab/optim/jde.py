@@ -22,6 +22,15 @@ class JDE(Optimizer):
     The trial is built with F_new and CR_new by DE/rand/1/bin; if it survives selection (score
     <= the target's), it takes F_new and CR_new with it, otherwise the target keeps its old
     values. Components outside the bounds are reset uniformly in the initialisation box.
+
+    Parameters
+    ----------
+    tau1, tau2:
+        Probabilities of regenerating an individual's F and CR before its trial.
+    F_l, F_u:
+        A regenerated F is drawn uniformly in [F_l, F_l + F_u].
+    F_init, CR_init:
+        Every individual's initial F and CR.
     """
 
     def __init__(

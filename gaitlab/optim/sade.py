@@ -58,6 +58,17 @@ class SaDE(Optimizer):
 
     ``record()`` reports p1..p4 and the means CR1..CR4, F1..F4 in force for the next
     generation.
+
+    Parameters
+    ----------
+    learning_period:
+        Generations between updates of the strategy probabilities and means (eq. 33).
+    sigma:
+        Standard deviation of the CR and F draws around their means (eq. 26).
+    cr_init, f_init:
+        Initial means of CR and F of every strategy (Section 4.3: 0.5).
+    epsilon:
+        Added to every success rate of eq. (33), as in Qin et al. (2009).
     """
 
     def __init__(
