@@ -464,7 +464,8 @@ def differences_section(
             f"- **Agrees:** the paper's modified vector gives score {mod.score:.2f} (paper "
             f"-1163.5, printed from its rounded f1 = 0.018; gaitlab's f1 is {mod.f1:.5f}), a "
             f"{mod.step_length:.5f} m step, f2 = {mod.f2:.5f} m/s (paper 0.0369) and every S term "
-            f"at most {max(mod[f'S{k}'] for k in range(1, 10)):.3g}; the original vector gives {orig.score:.2f} (paper -1105.9), f1 = "
+            f"at most {max(mod[f'S{k}'] for k in range(1, 10)):.3g}; the original vector gives "
+            f"{orig.score:.2f} (paper -1105.9), f1 = "
             f"{orig.f1:.4f} (0.0694) and f2 = {orig.f2:.4f} (0.0484). The modified CPG is C2 "
             "and the original's velocity jumps at t3, t6 and the knee lock's ends, as Section 3 "
             "says.",
