@@ -129,14 +129,18 @@ def stick_animation(
     canvas = FigureCanvasAgg(fig)
     canvas.draw()  # the background once: axes, ground, legend (not the moving artists)
     background = canvas.copy_from_bbox(fig.bbox)
-    images = []
+    images: list[Image.Image] = []
+    palette = None  # one palette for all frames, from the first (the legend has every colour)
     for k in frames:
         draw(int(k))
         canvas.restore_region(background)
         for artist in moving:
             fig.draw_artist(artist)
-        rgba = Image.frombuffer("RGBA", canvas.get_width_height(), canvas.buffer_rgba())
-        images.append(rgba.convert("RGB").quantize(colors=64))
+        rgb = Image.frombuffer("RGBA", canvas.get_width_height(), canvas.buffer_rgba())
+        rgb = rgb.convert("RGB")
+        if palette is None:
+            palette = rgb.quantize(colors=64, method=Image.Quantize.FASTOCTREE)
+        images.append(rgb.quantize(palette=palette, dither=Image.Dither.NONE))
 
     def write(tmp: Path) -> None:
         images[0].save(
