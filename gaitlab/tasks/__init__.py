@@ -20,6 +20,7 @@ _MODULES = {
     "mappers": "gaitlab.tasks.mappers",
     "analyze": "gaitlab.tasks.analyze",
     "report": "gaitlab.tasks.report",
+    "config": "gaitlab.tasks.describe",
 }
 
 

@@ -27,7 +27,7 @@ __all__ = [
     "gait_parameters",
     "load_robot",
     "number_vector",
-    "progress",
+    "progress_line",
     "r_factors",
     "read_input_table",
 ]
@@ -35,10 +35,11 @@ __all__ = [
 _progress_log = logging.getLogger("gaitlab.progress")
 
 
-def progress(label: str, message: str) -> None:
+def progress_line(label: str, message: str) -> None:
     """One progress line of the job ``label`` (optimizer/generator/seed), through logging.
 
-    Every task's progress goes through here, so it can be shown another way in one place.
+    Every task's plain progress line goes through here (a terminal gets a bar from
+    ``gaitlab.progress`` instead).
     """
     _progress_log.info("[%s] %s", label, message)
 
@@ -103,11 +104,21 @@ def read_input_table(path: Any, where: str, needed: list[str], allowed: str) -> 
     return frame
 
 
+def format_number(value: float, spec: str) -> str:
+    """``format(value, spec)`` with no negative zero: a value printed as zero has no sign
+    ("-0.000" becomes "0.000", or "+0.000" with a "+" spec)."""
+    text = format(value, spec)
+    bare = text.strip()
+    if bare.startswith("-") and bare.lstrip("-").strip("0.e+-") == "":
+        return format(0.0, spec)
+    return text
+
+
 def format_terms(row: dict[str, Any]) -> str:
     """A readable two-column table of score, fitness, constraint and gait measures."""
     lines = []
     for key in TERM_COLUMNS:
         value = row[key]
-        text = str(value) if isinstance(value, bool) else f"{value:.6g}"
+        text = str(value) if isinstance(value, bool) else format_number(value, ".6g")
         lines.append(f"  {key:<17} {text:>12} {TERM_UNITS.get(key, '')}")
     return "\n".join(lines)

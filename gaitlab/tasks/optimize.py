@@ -27,6 +27,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
+from gaitlab import progress
 from gaitlab.io import write_parquet
 from gaitlab.layout import (
     PRESENTATION_KEYS,
@@ -48,10 +49,11 @@ from gaitlab.records import (
 from gaitlab.registry import optimizers
 from gaitlab.tasks.common import (
     Components,
+    UserError,
     build,
     build_components,
     format_terms,
-    progress,
+    progress_line,
 )
 
 log = logging.getLogger(__name__)
@@ -97,6 +99,12 @@ def prepare(cfg: DictConfig) -> OptimizePlan:
     """Build the components and the optimiser (no files touched); they validate their own
     values, and ``gaitlab.tasks.validation.prepare`` runs the schema's checks (seed, dt,
     progress_every) first."""
+    for key in ("params", "source", "step_length"):  # task=evaluate's keys: name the mistake
+        if cfg.get(key) is not None:
+            raise UserError(
+                f"{key} is set but the optimize task searches the gait; allowed: {key} with "
+                "task=evaluate (gaitlab task=evaluate ...)"
+            )
     components = build_components(cfg)
     optimizer = build(cfg.optimizer)
     name = optimizers.name_of(optimizer)
@@ -152,23 +160,31 @@ def search(plan: OptimizePlan, echo: bool = True) -> OptimizeOutcome:
     objective = plan.components.objective
     tracker = FeasibilityTracker(objective)
     total = plan.optimizer.generations
+    gens = progress.bar(total, plan.label, echo and bool(plan.progress_every), "gen")
 
     def report(row: dict[str, Any]) -> None:
         row["best_feasible"] = (
             tracker.best_feasible if np.isfinite(tracker.best_feasible) else np.nan
         )
         gen = row["generation"]
-        if echo and plan.progress_every and (gen % plan.progress_every == 0 or gen == total):
-            progress(
+        if gens is not None:
+            gens.set_postfix(best=f"{row['best']:.3f}", refresh=False)
+            gens.update(gen - gens.n)
+        elif echo and plan.progress_every and (gen % plan.progress_every == 0 or gen == total):
+            progress_line(
                 plan.label,
                 f"gen {gen:>4}/{total}  evals {row['evaluations']:>6}  "
                 f"best {row['best']:.3f}  mean {row['mean']:.3f}",
             )
 
     start = time.perf_counter()
-    result = plan.optimizer.minimize(
-        tracker, objective.lower, objective.upper, seed=plan.seed, callback=report
-    )
+    try:
+        result = plan.optimizer.minimize(
+            tracker, objective.lower, objective.upper, seed=plan.seed, callback=report
+        )
+    finally:
+        if gens is not None:
+            gens.close()
     wall = time.perf_counter() - start
     return OptimizeOutcome(
         x=result.x,
@@ -259,7 +275,7 @@ def run(plan: OptimizePlan, out_dir: Path) -> JobScore:
         from gaitlab.plots import gait_figures, optimization_figures
 
         written += optimization_figures(outcome.history, out_dir)
-        written += gait_figures(trajectory, comp.robot, out_dir, prefix="best_")
+        written += gait_figures(trajectory, comp.robot, out_dir, prefix="best_", animation=True)
     written.append(write_parquet(summary, out_dir / "summary.parquet"))
     if paths is not None:
         history = outcome.history.assign(

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import logging
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -28,6 +29,7 @@ from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 from omegaconf import DictConfig, OmegaConf
 
+from gaitlab import progress
 from gaitlab.config import config_dir, register_configs
 from gaitlab.generators import ModifiedCPG
 from gaitlab.io import write_atomic
@@ -35,6 +37,7 @@ from gaitlab.layout import job_key
 from gaitlab.mappers import PAPER_TABLE4, PAPER_TABLE5, FuzzyMapper
 from gaitlab.objective import PaperObjective
 from gaitlab.paper import PRINTED_RESULTS, PRINTED_ZMP_MARGIN, TABLE5_MISPRINT
+from gaitlab.plots.notes import figure_note
 from gaitlab.tasks.common import UserError, load_robot
 
 log = logging.getLogger(__name__)
@@ -51,6 +54,8 @@ class ReportPlan:
     seeds: int
     launcher: str
     seed: int
+    show_progress: bool = True
+    steps: progress.Steps | None = None  # set by run: the parts as they start
 
 
 def prepare(cfg: DictConfig) -> ReportPlan:
@@ -61,7 +66,9 @@ def prepare(cfg: DictConfig) -> ReportPlan:
     root = Path(section.dir)
     if root.exists() and not root.is_dir():
         raise UserError(f"report.dir {root} exists and is not a directory")
-    return ReportPlan(root.resolve(), int(section.seeds), section.launcher, int(cfg.seed))
+    return ReportPlan(
+        root.resolve(), int(section.seeds), section.launcher, int(cfg.seed), bool(cfg.progress)
+    )
 
 
 def gaitlab(*args: str) -> None:
@@ -99,6 +106,8 @@ def same_config(out: Path, overrides: list[str]) -> bool:
 def part(plan: ReportPlan, name: str, result: str, *args: str) -> Path:
     """Run one part into ``root/name`` unless it ran there with the same config."""
     out = plan.root / name
+    if plan.steps is not None:
+        plan.steps.start(name)
     overrides = [*args, f"seed={plan.seed}", "progress=false"]
     if (out / result).is_file() and same_config(out, overrides):
         log.info("  %s: reusing %s (same config)", name, out)
@@ -119,6 +128,8 @@ def grid_dir(plan: ReportPlan) -> Path:
 def run_grid(plan: ReportPlan) -> Path:
     """The 3 x 2 x seeds optimisation grid at the paper's budget (resumed job by job)."""
     sweep = grid_dir(plan)
+    if plan.steps is not None:
+        plan.steps.start("grid")
     expected = len(OPTIMIZERS) * len(GENERATORS) * plan.seeds
     results = sweep / "results"
     if results.is_dir() and len(list(results.glob("*.parquet"))) >= expected:
@@ -150,10 +161,20 @@ def table(header: list[str], rows: list[list[object]]) -> str:
 
 
 def figure(path: Path, root: Path, caption: str) -> str:
-    """A Markdown image (relative to the report) or a note that it is missing."""
+    """A Markdown image (relative to the report) with its one-line note, or a note that it is
+    missing."""
     if not path.is_file():
         return f"*({caption}: not produced)*"
-    return f"![{caption}]({path.relative_to(root).as_posix()})"
+    note = figure_note(path)
+    image = f"![{caption}]({path.relative_to(root).as_posix()})"
+    return f"{image}\n\n*{caption}.* {note}\n" if note else image
+
+
+def demote(markdown: str, below: int) -> str:
+    """Headings of an embedded Markdown file moved under a level-``below`` heading."""
+    levels = [len(h) for h in re.findall(r"^(#+) ", markdown, flags=re.M)]
+    shift = below + 1 - min(levels, default=below + 1)
+    return re.sub(r"^(#+) ", lambda m: "#" * (len(m[1]) + shift) + " ", markdown, flags=re.M)
 
 
 def fmt(value: float, digits: int = 4) -> str:
@@ -276,7 +297,7 @@ def grid_section(plan: ReportPlan, analysis: Path) -> str:
     """The ablation over optimisers and generators (beyond the paper)."""
     root = plan.root
     text = (
-        (analysis / "ablation.md").read_text()
+        demote((analysis / "ablation.md").read_text(), 2)
         if (analysis / "ablation.md").is_file()
         else "*(ablation.md not produced)*"
     )
@@ -394,7 +415,7 @@ def table5_section(plan: ReportPlan, walk_fis: Path, mappers: Path) -> str:
         for r in steps.itertuples()
     ]
     comparison = (
-        (mappers / "mappers.md").read_text()
+        demote((mappers / "mappers.md").read_text(), 3)
         if (mappers / "mappers.md").is_file()
         else "*(mappers.md not produced)*"
     )
@@ -486,8 +507,8 @@ def differences_section(
             f"- **Agrees:** the paper's modified vector gives score {mod.score:.2f} (paper "
             f"{printed_mod['score']}, printed from its rounded f1 = {printed_mod['f1']}; "
             f"gaitlab's f1 is {mod.f1:.5f}), a {mod.step_length:.5f} m step, f2 = {mod.f2:.5f} "
-            f"m/s (paper {printed_mod['f2']}) and every S term below "
-            f"{max(mod[f'S{k}'] for k in range(1, 10)):.1e}; the original vector gives "
+            f"m/s (paper {printed_mod['f2']}) and every S term at most "
+            f"{max(mod[f'S{k}'] for k in range(1, 10)):.3g}; the original vector gives "
             f"{orig.score:.2f} (paper {printed_orig['score']}), f1 = {orig.f1:.4f} "
             f"({printed_orig['f1']}) and f2 = {orig.f2:.4f} ({printed_orig['f2']}). "
             "The modified CPG is C2 "
@@ -579,6 +600,7 @@ def run(plan: ReportPlan, out_dir: Path) -> list[Path]:
     root = plan.root
     root.mkdir(parents=True, exist_ok=True)
     log.info("building the paper report in %s", root)
+    plan.steps = progress.Steps(9, "report", plan.show_progress)
     evaluations = {
         g: part(
             plan,
@@ -611,6 +633,7 @@ def run(plan: ReportPlan, out_dir: Path) -> list[Path]:
     )
     walk_fis = part(plan, "walk_fis", "walk_steps.parquet", "task=walk", "mapper=fis")
     mappers = part(plan, "mappers", "mappers.md", "task=mappers")
+    plan.steps.start("report.md")
     sections = [
         "# gaitlab's reproduction of Yu, Fung and Jing (2014), Sections 6.1-6.7\n",
         "Made by `gaitlab task=report`; every number and figure below was computed by the "
@@ -625,5 +648,6 @@ def run(plan: ReportPlan, out_dir: Path) -> list[Path]:
     elapsed = time.perf_counter() - start
     sections.append(f"Report built in {elapsed:.0f} s.\n")
     report = write_atomic(root / "report.md", lambda tmp: tmp.write_text("\n".join(sections)))
+    plan.steps.close()
     log.info("report: %s (%.1f s)", report, elapsed)
     return [report]
