@@ -18,11 +18,19 @@ roles swapped. The objective therefore simulates the right-support step (t2, t5]
 the right leg over the whole cycle provides both its support and, shifted by half a cycle,
 the left leg's swing -- and obtains each full-cycle sum as twice the step's. ``simulate``
 computes the whole cycle with both legs (for trajectories, plots and tests).
+
+Two paths compute the terms: a compiled kernel (``gaitlab.kernel``, numba; the default,
+``backend="numba"``) and numpy (``backend="numpy"``), the reference, which the kernel matches
+to about 1e-12 relative. Both hand the same raw terms to one function that forms the score
+and feasibility. Without numba the objective falls back to numpy and logs it once.
 """
 
 from __future__ import annotations
 
+import functools
+import logging
 from dataclasses import dataclass
+from types import ModuleType
 
 import numpy as np
 
@@ -31,6 +39,21 @@ from gaitlab.robot import Kinematics, PlanarBiped
 
 TERMS = ("f1", "f2", "S1", "S2", "S3", "S4", "S5", "S6", "S7", "S8", "S9")
 MEASURES = ("step_length", "max_swing_height", "zmp_min", "zmp_max", "feasible")
+#: What ``PaperObjective(backend=...)`` accepts.
+BACKENDS = ("numba", "numpy")
+
+logger = logging.getLogger(__name__)
+
+
+@functools.cache
+def compiled_kernel() -> ModuleType | None:
+    """``gaitlab.kernel`` (importing numba), or None, logged once, where numba is missing."""
+    try:
+        from gaitlab import kernel
+    except ImportError as exc:
+        logger.warning("numba is not available (%s); the objective evaluates with numpy", exc)
+        return None
+    return kernel
 
 
 @dataclass
@@ -101,6 +124,11 @@ class PaperObjective:
         S6 and S9 (m) at or below this count as met (default 1 mm).
     lower, upper:
         The search box of every parameter ([-1, 1] in Section 4.3).
+    backend:
+        ``"numba"``: the compiled kernel (numpy where numba is unavailable); ``"numpy"``: the
+        reference implementation.
+    threads:
+        Threads of the compiled kernel, over candidates (1: sweeps scale by processes).
     """
 
     #: Candidates x samples per block of ``evaluate`` (keeps the arrays in cache).
@@ -134,7 +162,13 @@ class PaperObjective:
         landing_tolerance: float = 1e-3,
         lower: float = -1.0,
         upper: float = 1.0,
+        backend: str = "numba",
+        threads: int = 1,
     ) -> None:
+        if backend not in BACKENDS:
+            raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
+        if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
+            raise ValueError(f"threads must be an integer >= 1, got {threads!r}")
         period = generator.period
         if not (isinstance(dt, (int, float)) and np.isfinite(dt) and 0 < dt <= period / 4):
             raise ValueError(f"dt must be a number in (0, {period / 4}] s, got {dt}")
@@ -170,6 +204,9 @@ class PaperObjective:
         self.landing_tolerance = float(landing_tolerance)
         self.lower = np.full(11, float(lower))
         self.upper = np.full(11, float(upper))
+        self.backend = backend
+        self.threads = threads
+        self._kernel_inputs: dict[str, np.ndarray] | None = None
 
         g = generator
         if abs((g.t5 - g.t2) / dt - round((g.t5 - g.t2) / dt)) > 1e-6:
@@ -243,19 +280,29 @@ class PaperObjective:
         targets = None
         if desired_step_length is not None or swing_height_lower is not None:
             targets = self._targets(X.shape[0], desired_step_length, swing_height_lower)
-        # Candidates go through in blocks small enough for the CPU cache.
-        block = max(1, self.BLOCK_SAMPLES // self.n_step)
-        if X.shape[0] <= block:
-            return self._evaluate_block(X, R, targets)
-        parts = [
-            self._evaluate_block(
-                X[i : i + block],
-                None if R is None else R[i : i + block],
-                None if targets is None else targets[:, i : i + block],
-            )
-            for i in range(0, X.shape[0], block)
-        ]
-        return {key: np.concatenate([part[key] for part in parts]) for key in parts[0]}
+        if self._uses_kernel():
+            terms = self._kernel_terms(X, R, targets)
+        else:
+            terms = self._numpy_terms(X, R, targets)
+        return self._finish(terms)
+
+    def _finish(self, terms: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """The score (eq. 23) and feasibility from the raw terms, alike for both paths."""
+        S = np.stack([terms[f"S{k}"] for k in range(1, 10)])
+        f = np.stack([terms["f1"], terms["f2"]])
+        score = self.offset + self.fitness_weights @ f + self.constraint_weights @ S
+        tol = self.feasibility_tolerance
+        feasible = (
+            (S[[0, 1, 2, 3, 4, 6]] <= tol).all(axis=0)
+            & (terms["S8"] - 2 * terms["landing_penetration"] <= tol)
+            & (self.landing_tolerance >= terms["S6"])
+            & (self.landing_tolerance >= terms["S9"])
+        )
+        out = {"score": score}
+        out.update({key: terms[key] for key in TERMS})
+        out.update({key: terms[key] for key in MEASURES[:-1]})
+        out["feasible"] = feasible
+        return out
 
     def _targets(
         self, P: int, desired_step_length: object, swing_height_lower: object
@@ -276,7 +323,26 @@ class PaperObjective:
             desired = np.full(P, self.swing_height_desired)
         return np.stack([step, lower, desired])
 
-    def _evaluate_block(
+    # -- the numpy path (the reference) ----------------------------------------------------
+
+    def _numpy_terms(
+        self, X: np.ndarray, R: np.ndarray | None, targets: np.ndarray | None
+    ) -> dict[str, np.ndarray]:
+        """The raw terms by numpy, in blocks of candidates small enough for the CPU cache."""
+        block = max(1, self.BLOCK_SAMPLES // self.n_step)
+        if X.shape[0] <= block:
+            return self._numpy_block(X, R, targets)
+        parts = [
+            self._numpy_block(
+                X[i : i + block],
+                None if R is None else R[i : i + block],
+                None if targets is None else targets[:, i : i + block],
+            )
+            for i in range(0, X.shape[0], block)
+        ]
+        return {key: np.concatenate([part[key] for part in parts]) for key in parts[0]}
+
+    def _numpy_block(
         self, X: np.ndarray, R: np.ndarray | None, targets: np.ndarray | None = None
     ) -> dict[str, np.ndarray]:
         if targets is None:
@@ -288,48 +354,143 @@ class PaperObjective:
         zmp, trunk_vy, height = kin.zmp_y, kin.trunk_vy, kin.swing_z
         land_y, land_z = kin.swing_y[:, -1], kin.swing_z[:, -1]
 
-        f1 = trunk_vy.std(axis=1)  # eq. (13)
-        f2 = np.hypot(kin.swing_vy[:, -1], kin.swing_vz[:, -1])  # eq. (14)
+        terms = {
+            "f1": trunk_vy.std(axis=1),  # eq. (13)
+            "f2": np.hypot(kin.swing_vy[:, -1], kin.swing_vz[:, -1]),  # eq. (14)
+        }
         limit = self.support_half_length - self.safety_factor
-        S1 = 2 * np.maximum(np.abs(zmp) - limit, 0).sum(axis=1)  # eq. (15)
-        S2 = np.maximum(-trunk_vy.mean(axis=1), 0)  # eq. (16)
-        S3 = np.maximum(-kin.swing_vy.mean(axis=1), 0)
+        terms["S1"] = 2 * np.maximum(np.abs(zmp) - limit, 0).sum(axis=1)  # eq. (15)
+        terms["S2"] = np.maximum(-trunk_vy.mean(axis=1), 0)  # eq. (16)
+        terms["S3"] = np.maximum(-kin.swing_vy.mean(axis=1), 0)
         # Eq. (17): each hip on its own side of ch in each half-cycle. By symmetry the left
         # hip's share equals the right hip's, so the right hip over the cycle counts twice.
         hip = (leg[0, 0] - X[:, 9:10]) * self._hip_side  # > 0 where the hip is on the wrong side
-        S4 = 2 * np.maximum(hip, 0).sum(axis=1)
+        terms["S4"] = 2 * np.maximum(hip, 0).sum(axis=1)
         # Eq. (18): the left knee over the cycle is the right knee shifted by half a cycle.
-        S5 = np.maximum(-leg[0, 1], 0).sum(axis=1)
-        S6 = np.abs(step - land_y)  # eq. (19)
+        terms["S5"] = np.maximum(-leg[0, 1], 0).sum(axis=1)
+        terms["S6"] = np.abs(step - land_y)  # eq. (19)
         max_height = height.max(axis=1)
         in_band = (max_height >= lower) & (max_height <= self.swing_height_upper)
-        S7 = np.where(  # eqs. (20)-(21)
+        terms["S7"] = np.where(  # eqs. (20)-(21)
             in_band, 0.0, 2 * np.abs(desired - height).sum(axis=1)
         )
         penetration = np.maximum(-height, 0)
-        S8 = 2 * penetration.sum(axis=1)  # eq. (22): the support sole is at 0
-        S9 = 2 * np.abs(land_z)  # both landings, t2 and t5
-        S = np.stack([S1, S2, S3, S4, S5, S6, S7, S8, S9])
-        score = (  # eq. (23)
-            self.offset + self.fitness_weights @ np.stack([f1, f2]) + self.constraint_weights @ S
-        )
-        tol = self.feasibility_tolerance
-        feasible = (
-            (S[[0, 1, 2, 3, 4, 6]] <= tol).all(axis=0)
-            & (S8 - 2 * penetration[:, -1] <= tol)
-            & (self.landing_tolerance >= S6)
-            & (self.landing_tolerance >= S9)
-        )
-        out = {"score": score, "f1": f1, "f2": f2}
-        out.update({f"S{k + 1}": S[k] for k in range(9)})
-        out.update(
+        terms["S8"] = 2 * penetration.sum(axis=1)  # eq. (22): the support sole is at 0
+        terms["S9"] = 2 * np.abs(land_z)  # both landings, t2 and t5
+        terms.update(
             step_length=land_y,
             max_swing_height=max_height,
             zmp_min=zmp.min(axis=1),
             zmp_max=zmp.max(axis=1),
-            feasible=feasible,
+            # A foot below the ground at landing is a landing error (S9), not an S8 violation.
+            landing_penetration=penetration[:, -1],
         )
-        return out
+        return terms
+
+    # -- the compiled path -----------------------------------------------------------------
+
+    def _uses_kernel(self) -> bool:
+        """Whether ``evaluate`` runs the compiled kernel; prepares its inputs the first time."""
+        if self.backend != "numba":
+            return False
+        if self._kernel_inputs is None:
+            if compiled_kernel() is None:
+                return False
+            self._kernel_inputs = self._prepare_kernel()
+        return bool(self._kernel_inputs)
+
+    def _prepare_kernel(self) -> dict[str, np.ndarray]:
+        """The kernel's constant inputs (empty, logged, if the model is one it cannot run)."""
+        robot, generator = self.robot, self.generator
+        if not (
+            isinstance(robot, PlanarBiped)
+            and type(robot).kinematics is PlanarBiped.kinematics
+            and type(generator).leg_trajectory is Generator.leg_trajectory
+        ):
+            logger.warning(
+                "the compiled kernel supports PlanarBiped robots and Fourier-basis generators "
+                "only; %s with %s evaluates with numpy",
+                type(robot).__name__,
+                type(generator).__name__,
+            )
+            return {}
+        kernel = compiled_kernel()
+        t = self.right_leg_times
+        hip = np.ascontiguousarray(generator.hip_basis(t, "right"), dtype=float)
+        knee = np.ascontiguousarray(generator.knee_basis(t, "right"), dtype=float)
+        # R(t) of eqs. (34)-(35) is linear in the R factors: the schedules of unit support
+        # and unit swing factors, (hip, knee) x (support, swing) x derivative x sample.
+        units = np.array([[1.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 1.0]])
+        unit = generator.steady_profile(units, t, ("right",))
+        W, b, e, mass = robot.zmp_sums
+        return {
+            "hip_basis": hip,
+            "hip_segments": kernel.basis_segments(hip),
+            "knee_basis": knee,
+            "knee_segments": kernel.basis_segments(knee),
+            "profile": np.ascontiguousarray(np.stack([unit.value, unit.d1, unit.d2], axis=2)),
+            "hip_side": np.ascontiguousarray(self._hip_side, dtype=float),
+            "robot": kernel.robot_constants(
+                W,
+                b,
+                e,
+                robot.gravity,
+                mass,
+                robot.segment_length("shank"),
+                robot.segment_length("thigh"),
+            ),
+        }
+
+    def _kernel_terms(
+        self, X: np.ndarray, R: np.ndarray | None, targets: np.ndarray | None
+    ) -> dict[str, np.ndarray]:
+        """The raw terms by the compiled kernel; candidates it flags go through numpy."""
+        kernel = compiled_kernel()
+        inputs = self._kernel_inputs
+        P = X.shape[0]
+        hip_coef = np.ascontiguousarray(self.generator.hip_coefficients(X), dtype=float)
+        X = np.ascontiguousarray(X)
+        factors = np.ones((P, 4)) if R is None else np.ascontiguousarray(R, dtype=float)
+        if targets is None:
+            defaults = [self.desired_step_length, self.swing_height_lower]
+            defaults.append(self.swing_height_desired)
+            goals = np.repeat(np.array(defaults)[:, None], P, axis=1)
+        else:
+            goals = np.ascontiguousarray(targets, dtype=float)
+        out = np.empty((P, len(kernel.OUTPUTS)))
+        if self.threads > 1:
+            kernel.set_threads(self.threads)
+            run = kernel.evaluate_parallel
+        else:
+            run = kernel.evaluate_serial
+        run(
+            hip_coef,
+            X,
+            factors,
+            inputs["hip_basis"],
+            inputs["hip_segments"],
+            inputs["knee_basis"],
+            inputs["knee_segments"],
+            inputs["profile"],
+            inputs["hip_side"],
+            inputs["robot"],
+            self.support_half_length - self.safety_factor,
+            self.swing_height_upper,
+            goals,
+            out,
+        )
+        columns = out.T.copy()
+        terms = dict(zip(kernel.OUTPUTS[:-1], columns[:-1], strict=True))
+        redo = np.flatnonzero(columns[-1])
+        if redo.size:  # non-finite values or huge angles: numpy's own outputs
+            again = self._numpy_terms(
+                X[redo],
+                None if R is None else R[redo],
+                None if targets is None else targets[:, redo],
+            )
+            for key, values in terms.items():
+                values[redo] = again[key]
+        return terms
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
         """Scores of a population (P x 11 -> P), for the optimisers."""

@@ -152,6 +152,12 @@ class PlanarBiped:
         """Mass of both legs and the trunk (kg)."""
         return 2 * sum(link.mass for link in self.links) + self.trunk_mass
 
+    @property
+    def zmp_sums(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+        """The mass sums of eq. (1) over ``point_coefficients``' mass points: W = sum m a a^T,
+        b = sum m a, e = sum m h a and the total mass sum m (what ``kinematics`` uses)."""
+        return self._W, self._b, self._e, float(self._mass.sum())
+
     def point_coefficients(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Every mass point as ``height + A @ u``, one row per link of both legs and the trunk.
 

@@ -1,0 +1,496 @@
+"""Compiled evaluation of the paper's objective (eqs. 1 and 13-24) with numba.
+
+The same computation as ``PaperObjective``'s numpy path (the reference), candidate by
+candidate in a few flat passes over the samples of the right-support step, so that LLVM
+vectorises each of them:
+
+1. the hip and knee angles of the right leg with both derivatives, from the generator's time
+   basis times each candidate's Fourier coefficients, scaled by the R factors (constant, or
+   the steady schedule of eqs. 34-35, which is linear in the R factors) plus ch and ck;
+2. sin and cos of the thigh and shank angles in one pass (reduction by pi and a polynomial,
+   accurate to about 1 ulp for |angle| <= ``TRIG_LIMIT``);
+3. kinematics and ZMP_y (eq. 1) of the four segment directions, sample by sample;
+4. the sums, means, extrema and the standard deviation of eqs. (13)-(22).
+
+It returns the raw terms (f1, f2, S1..S9 and the gait measures); the score (eq. 23) and
+feasibility are left to the objective, for both paths alike. A candidate whose intermediate
+values are not all finite, or whose angles exceed ``TRIG_LIMIT``, is flagged so that the
+objective evaluates it with numpy instead: non-finite inputs then give exactly numpy's
+outputs.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+from numba import njit, prange
+
+#: Rows of the kernel's output, in order (``landing_penetration`` is the penetration at the
+#: landing sample, which feasibility leaves to S9; ``fallback`` flags candidates for numpy).
+OUTPUTS = (
+    "f1",
+    "f2",
+    "S1",
+    "S2",
+    "S3",
+    "S4",
+    "S5",
+    "S6",
+    "S7",
+    "S8",
+    "S9",
+    "step_length",
+    "max_swing_height",
+    "zmp_min",
+    "zmp_max",
+    "landing_penetration",
+    "fallback",
+)
+
+#: Largest |angle| (rad) the polynomial sin/cos handles; beyond it the candidate goes to numpy.
+TRIG_LIMIT = 1.0e5
+
+# pi / 2 in three parts of 33 bits (fdlibm's split), so that k * _PIO2_1 and k * _PIO2_2 are
+# exact for |k| < 2^20 and the reduction r = x - k pi / 2 loses nothing for |x| <= TRIG_LIMIT.
+_PIO2_1 = 1.57079632673412561417e00
+_PIO2_2 = 6.07710050630396597660e-11
+_PIO2_3 = 2.02226624871116645580e-21
+_TWO_OVER_PI = 6.36619772367581382433e-01
+
+
+def _taylor(first: int, terms: int) -> tuple[float, ...]:
+    """Taylor coefficients (-1)^n / (2n + first)! of sin r / r (first = 1) or cos r (0)."""
+    return tuple((-1.0) ** n / math.factorial(2 * n + first) for n in range(terms))
+
+
+# sin r / r to r^16 and cos r to r^16 in r^2: truncation below 1e-16 for |r| <= pi / 4.
+_S0, _S1, _S2, _S3, _S4, _S5, _S6, _S7, _S8 = _taylor(1, 9)
+_C0, _C1, _C2, _C3, _C4, _C5, _C6, _C7, _C8 = _taylor(0, 9)
+
+# Layout of the robot's constants (``robot_constants``).
+_W, _B, _E = 0, 16, 20
+_GRAVITY, _MASS, _SHANK, _THIGH = 24, 25, 26, 27
+
+
+def robot_constants(
+    W: np.ndarray,
+    b: np.ndarray,
+    e: np.ndarray,
+    gravity: float,
+    mass: float,
+    shank: float,
+    thigh: float,
+) -> np.ndarray:
+    """The robot's ZMP sums (eq. 1) and segment lengths packed in one array for the kernel."""
+    return np.concatenate([np.ravel(W), b, e, [gravity, mass, shank, thigh]]).astype(float)
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
+def sincos(x, s, c) -> int:
+    """s, c = sin x, cos x elementwise; returns how many |x| exceed ``TRIG_LIMIT``.
+
+    x = k pi / 2 + r with |r| <= pi / 4; the quadrant k mod 4 swaps and signs sin r, cos r.
+    One flat loop that LLVM vectorises.
+    """
+    over = 0
+    for i in range(x.size):
+        v = x[i]
+        over += abs(v) > TRIG_LIMIT
+        k = np.rint(v * _TWO_OVER_PI)
+        r = ((v - k * _PIO2_1) - k * _PIO2_2) - k * _PIO2_3
+        r2 = r * r
+        sr = r * (
+            _S0
+            + r2
+            * (
+                _S1
+                + r2
+                * (_S2 + r2 * (_S3 + r2 * (_S4 + r2 * (_S5 + r2 * (_S6 + r2 * (_S7 + r2 * _S8))))))
+            )
+        )
+        cr = _C0 + r2 * (
+            _C1
+            + r2 * (_C2 + r2 * (_C3 + r2 * (_C4 + r2 * (_C5 + r2 * (_C6 + r2 * (_C7 + r2 * _C8))))))
+        )
+        q = np.int64(k) & 3
+        odd = q & 1
+        sq = cr if odd else sr
+        cq = sr if odd else cr
+        s[i] = sq * (1 - (q & 2))
+        c[i] = cq * (1 - ((q + 1) & 2))
+    return over
+
+
+# Rows of a candidate's work array ``legs`` (3 derivatives x 3 rows x samples).
+_THIGH_ROW, _KNEE_ROW, _SHANK_ROW = 0, 1, 2
+
+
+def basis_segments(basis: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The runs of samples over which the same rows of a (3, rows, T) time basis are nonzero.
+
+    Returns ``(bounds, rows, counts)``: run s covers samples bounds[s]:bounds[s + 1], where
+    rows[s, :counts[s]] are the nonzero rows (a piecewise basis, such as the hip's theta_h-
+    and theta_h+ pieces, is zero on about half of the samples).
+    """
+    active = np.any(basis != 0, axis=0)  # (rows, T)
+    change = np.flatnonzero(np.any(active[:, 1:] != active[:, :-1], axis=0)) + 1
+    bounds = np.concatenate([[0], change, [active.shape[1]]]).astype(np.int64)
+    rows = np.zeros((len(bounds) - 1, active.shape[0]), dtype=np.int64)
+    counts = np.zeros(len(bounds) - 1, dtype=np.int64)
+    for k, start in enumerate(bounds[:-1]):
+        nonzero = np.flatnonzero(active[:, start])
+        rows[k, : nonzero.size] = nonzero
+        counts[k] = nonzero.size
+    return bounds, rows, counts
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
+def _series(coef, basis, bounds, rows, counts, legs, row, factor, offset) -> None:
+    """legs[d, row] = factor coef @ basis[d], plus ``offset`` for the angle (d = 0).
+
+    Run by run of ``basis_segments``, over the nonzero basis rows only, four at a time.
+    (Loops index views from 0, which LLVM can prove non-negative and so vectorise.)
+    """
+    for d in range(3):
+        shift = offset if d == 0 else 0.0
+        for s in range(counts.size):
+            lo, hi, r = bounds[s], bounds[s + 1], rows[s]
+            o = legs[d, row, lo:hi]
+            o[:] = 0.0
+            i = 0
+            while i < counts[s]:
+                left = counts[s] - i
+                if left >= 4:
+                    c0, c1, c2, c3 = coef[r[i]], coef[r[i + 1]], coef[r[i + 2]], coef[r[i + 3]]
+                    b0, b1 = basis[d, r[i], lo:hi], basis[d, r[i + 1], lo:hi]
+                    b2, b3 = basis[d, r[i + 2], lo:hi], basis[d, r[i + 3], lo:hi]
+                    for j in range(o.size):
+                        o[j] += c0 * b0[j] + c1 * b1[j] + c2 * b2[j] + c3 * b3[j]
+                    i += 4
+                elif left == 3:
+                    c0, c1, c2 = coef[r[i]], coef[r[i + 1]], coef[r[i + 2]]
+                    b0, b1 = basis[d, r[i], lo:hi], basis[d, r[i + 1], lo:hi]
+                    b2 = basis[d, r[i + 2], lo:hi]
+                    for j in range(o.size):
+                        o[j] += c0 * b0[j] + c1 * b1[j] + c2 * b2[j]
+                    i += 3
+                elif left == 2:
+                    c0, c1 = coef[r[i]], coef[r[i + 1]]
+                    b0, b1 = basis[d, r[i], lo:hi], basis[d, r[i + 1], lo:hi]
+                    for j in range(o.size):
+                        o[j] += c0 * b0[j] + c1 * b1[j]
+                    i += 2
+                else:
+                    c0, b0 = coef[r[i]], basis[d, r[i], lo:hi]
+                    for j in range(o.size):
+                        o[j] += c0 * b0[j]
+                    i += 1
+            for j in range(o.size):
+                o[j] = o[j] * factor + shift
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
+def _scale_profile(legs, row, support, swing, profile, offset) -> None:
+    """R(t) = support p_support(t) + swing p_swing(t) (eqs. 34-35), by the product rule.
+
+    ``profile`` is (2, 3, T): the unit schedules of the support and swing factors with their
+    two derivatives.
+    """
+    f0, f1, f2 = legs[0, row], legs[1, row], legs[2, row]
+    for j in range(f0.size):
+        r = support * profile[0, 0, j] + swing * profile[1, 0, j]
+        r1 = support * profile[0, 1, j] + swing * profile[1, 1, j]
+        r2 = support * profile[0, 2, j] + swing * profile[1, 2, j]
+        a, a1, a2 = f0[j], f1[j], f2[j]
+        f0[j] = r * a + offset
+        f1[j] = r1 * a + r * a1
+        f2[j] = r2 * a + 2.0 * r1 * a1 + r * a2
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
+def _kinematics(legs, trig, robot, kin) -> None:
+    """ZMP_y (eq. 1), trunk velocity, swing sole height and velocity at the step's samples.
+
+    As ``PlanarBiped.kinematics``: u = (sin psi, cos psi) of the four directions (support
+    shank, support thigh, swing thigh, swing shank: samples j and n + j of the right leg's
+    shank and thigh), u'' = psi'' (cos psi, -sin psi) - psi'^2 u, and eq. (1) through the
+    robot's mass sums W, b, e. ``kin`` rows: zmp_y, trunk_vy, swing_z, swing_vy.
+    """
+    n = legs.shape[2] // 2
+    w00, w01, w02, w03 = robot[0], robot[1], robot[2], robot[3]
+    w10, w11, w12, w13 = robot[4], robot[5], robot[6], robot[7]
+    w20, w21, w22, w23 = robot[8], robot[9], robot[10], robot[11]
+    w30, w31, w32, w33 = robot[12], robot[13], robot[14], robot[15]
+    b0, b1, b2, b3 = robot[_B], robot[_B + 1], robot[_B + 2], robot[_B + 3]
+    e0, e1, e2, e3 = robot[_E], robot[_E + 1], robot[_E + 2], robot[_E + 3]
+    g = robot[_GRAVITY]
+    weight = g * robot[_MASS]
+    ls, lt = robot[_SHANK], robot[_THIGH]
+    sin_t, sin_s, cos_t, cos_s = trig[0, 0], trig[0, 1], trig[1, 0], trig[1, 1]
+    rate_t, rate_s = legs[1, _THIGH_ROW], legs[1, _SHANK_ROW]
+    acc_t, acc_s = legs[2, _THIGH_ROW], legs[2, _SHANK_ROW]
+    zmp, trunk_vy, swing_z, swing_vy = kin[0], kin[1], kin[2], kin[3]
+    for j in range(n):
+        m = n + j
+        s0, s1, s2, s3 = sin_s[j], sin_t[j], sin_t[m], sin_s[m]
+        c0, c1, c2, c3 = cos_s[j], cos_t[j], cos_t[m], cos_s[m]
+        w0, w1, w2, w3 = rate_s[j], rate_t[j], rate_t[m], rate_s[m]
+        a0, a1, a2, a3 = acc_s[j], acc_t[j], acc_t[m], acc_s[m]
+        q0, q1, q2, q3 = w0 * w0, w1 * w1, w2 * w2, w3 * w3
+        ay0 = a0 * c0 - q0 * s0
+        ay1 = a1 * c1 - q1 * s1
+        ay2 = a2 * c2 - q2 * s2
+        ay3 = a3 * c3 - q3 * s3
+        nz0 = a0 * s0 + q0 * c0
+        nz1 = a1 * s1 + q1 * c1
+        nz2 = a2 * s2 + q2 * c2
+        nz3 = a3 * s3 + q3 * c3
+        ws0 = w00 * s0 + w01 * s1 + w02 * s2 + w03 * s3
+        ws1 = w10 * s0 + w11 * s1 + w12 * s2 + w13 * s3
+        ws2 = w20 * s0 + w21 * s1 + w22 * s2 + w23 * s3
+        ws3 = w30 * s0 + w31 * s1 + w32 * s2 + w33 * s3
+        wc0 = w00 * c0 + w01 * c1 + w02 * c2 + w03 * c3
+        wc1 = w10 * c0 + w11 * c1 + w12 * c2 + w13 * c3
+        wc2 = w20 * c0 + w21 * c1 + w22 * c2 + w23 * c3
+        wc3 = w30 * c0 + w31 * c1 + w32 * c2 + w33 * c3
+        numerator = (
+            g * (b0 * s0 + b1 * s1 + b2 * s2 + b3 * s3)
+            - (nz0 * ws0 + nz1 * ws1 + nz2 * ws2 + nz3 * ws3)
+            - (ay0 * wc0 + ay1 * wc1 + ay2 * wc2 + ay3 * wc3)
+            - (e0 * ay0 + e1 * ay1 + e2 * ay2 + e3 * ay3)
+        )
+        denominator = weight - (b0 * nz0 + b1 * nz1 + b2 * nz2 + b3 * nz3)
+        zmp[j] = numerator / denominator
+        tv = ls * w0 * c0 + lt * w1 * c1
+        trunk_vy[j] = tv
+        swing_z[j] = ls * (c0 - c3) + lt * (c1 - c2)
+        swing_vy[j] = tv - lt * w2 * c2 - ls * w3 * c3
+
+
+@njit(cache=True, error_model="numpy", fastmath={"nnan", "ninf", "nsz", "reassoc"})
+def _extrema(zmp, swing_z) -> tuple[float, float, float]:
+    """min and max of ZMP_y and max of the swing sole height.
+
+    Compiled on the assumption of finite values: any other candidate is evaluated with numpy
+    (``_reduce``'s check), so what this returns for it is never used.
+    """
+    z_lo, z_hi, hmax = np.inf, -np.inf, -np.inf
+    for j in range(zmp.size):
+        z_lo = min(z_lo, zmp[j])
+        z_hi = max(z_hi, zmp[j])
+        hmax = max(hmax, swing_z[j])
+    return z_lo, z_hi, hmax
+
+
+@njit(cache=True, error_model="numpy", fastmath={"reassoc", "contract"})
+def _reduce(legs, trig, kin, ch, hip_side, robot, limit, upper, step, lower, desired, out) -> None:
+    """The sums and extrema of eqs. (13)-(22) into ``out`` (``OUTPUTS`` order)."""
+    n = kin.shape[1]
+    T2 = 2 * n
+    zmp, trunk_vy, swing_z, swing_vy = kin[0], kin[1], kin[2], kin[3]
+    check = 0.0  # non-finite if any summand is
+    s1 = 0.0
+    tsum = 0.0
+    vsum = 0.0
+    dev = 0.0
+    pen = 0.0
+    for j in range(n):
+        z = zmp[j]
+        h = swing_z[j]
+        check += z
+        s1 += max(abs(z) - limit, 0.0)
+        tsum += trunk_vy[j]
+        vsum += swing_vy[j]
+        dev += abs(desired - h)
+        pen += max(-h, 0.0)
+    check += tsum + vsum + dev + pen
+    z_lo, z_hi, hmax = _extrema(zmp, swing_z)
+    mean = tsum / n
+    var = 0.0
+    for j in range(n):
+        d = trunk_vy[j] - mean
+        var += d * d
+    s4 = 0.0
+    s5 = 0.0
+    thigh, knee = legs[0, _THIGH_ROW], legs[0, _KNEE_ROW]
+    for j in range(T2):
+        wrong = (thigh[j] - ch) * hip_side[j]  # eq. (17): > 0 on the wrong side of ch
+        check += wrong + knee[j]
+        s4 += max(wrong, 0.0)
+        s5 += max(-knee[j], 0.0)
+    # The landing sample (the last of each half): swing sole position and velocity.
+    ls, lt = robot[_SHANK], robot[_THIGH]
+    j, m = n - 1, T2 - 1
+    sin_t, sin_s = trig[0, 0], trig[0, 1]
+    land_y = ls * (sin_s[j] - sin_s[m]) + lt * (sin_t[j] - sin_t[m])
+    land_z = swing_z[j]
+    rate_t, rate_s = legs[1, _THIGH_ROW], legs[1, _SHANK_ROW]
+    trunk_vz = -(ls * rate_s[j] * sin_s[j] + lt * rate_t[j] * sin_t[j])
+    land_vz = trunk_vz + lt * rate_t[m] * sin_t[m] + ls * rate_s[m] * sin_s[m]
+    check += land_y + land_vz
+    out[0] = np.sqrt(var / n)  # eq. (13)
+    out[1] = np.hypot(swing_vy[j], land_vz)  # eq. (14)
+    out[2] = 2.0 * s1  # eq. (15)
+    out[3] = max(-mean, 0.0)  # eq. (16)
+    out[4] = max(-(vsum / n), 0.0)
+    out[5] = 2.0 * s4  # eq. (17)
+    out[6] = s5  # eq. (18)
+    out[7] = abs(step - land_y)  # eq. (19)
+    out[8] = 0.0 if lower <= hmax <= upper else 2.0 * dev  # eqs. (20)-(21)
+    out[9] = 2.0 * pen  # eq. (22)
+    out[10] = 2.0 * abs(land_z)
+    out[11] = land_y
+    out[12] = hmax
+    out[13] = z_lo
+    out[14] = z_hi
+    out[15] = max(-land_z, 0.0)
+    out[16] = 0.0 if np.isfinite(check) else 1.0
+
+
+@njit(cache=True, error_model="numpy")
+def _candidate(
+    c,
+    hip_coef,
+    X,
+    R,
+    hip_basis,
+    hip_segments,
+    knee_basis,
+    knee_segments,
+    profile,
+    hip_side,
+    robot,
+    limit,
+    upper,
+    targets,
+    out,
+) -> None:
+    """Every raw term of candidate c into ``out[c]``."""
+    T2 = hip_side.size
+    legs = np.empty((3, 3, T2))
+    hb, hr, hn = hip_segments
+    kb, kr, kn = knee_segments
+    # The steady R schedule where the candidate's support and swing factors differ.
+    if R[c, 0] != R[c, 2] or R[c, 1] != R[c, 3]:
+        _series(hip_coef[c], hip_basis, hb, hr, hn, legs, _THIGH_ROW, 1.0, 0.0)
+        _series(X[c, 6:9], knee_basis, kb, kr, kn, legs, _KNEE_ROW, 1.0, 0.0)
+        _scale_profile(legs, _THIGH_ROW, R[c, 0], R[c, 2], profile[0], X[c, 9])
+        _scale_profile(legs, _KNEE_ROW, R[c, 1], R[c, 3], profile[1], X[c, 10])
+    else:
+        _series(hip_coef[c], hip_basis, hb, hr, hn, legs, _THIGH_ROW, R[c, 0], X[c, 9])
+        _series(X[c, 6:9], knee_basis, kb, kr, kn, legs, _KNEE_ROW, R[c, 1], X[c, 10])
+    for d in range(3):
+        thigh, knee, shank = legs[d, _THIGH_ROW], legs[d, _KNEE_ROW], legs[d, _SHANK_ROW]
+        for j in range(T2):
+            shank[j] = thigh[j] + knee[j]
+    trig = np.empty((2, 2, T2))
+    over = sincos(legs[0, _THIGH_ROW], trig[0, 0], trig[1, 0])
+    over += sincos(legs[0, _SHANK_ROW], trig[0, 1], trig[1, 1])
+    kin = np.empty((4, T2 // 2))
+    _kinematics(legs, trig, robot, kin)
+    _reduce(
+        legs,
+        trig,
+        kin,
+        X[c, 9],
+        hip_side,
+        robot,
+        limit,
+        upper,
+        targets[0, c],
+        targets[1, c],
+        targets[2, c],
+        out[c],
+    )
+    inputs = 0.0
+    for v in hip_coef[c]:
+        inputs += v
+    for v in X[c]:
+        inputs += v
+    for v in R[c]:
+        inputs += v
+    if over or not np.isfinite(inputs):
+        out[c, -1] = 1.0
+
+
+@njit(cache=True, error_model="numpy")
+def evaluate_serial(
+    hip_coef,
+    X,
+    R,
+    hip_basis,
+    hip_segments,
+    knee_basis,
+    knee_segments,
+    profile,
+    hip_side,
+    robot,
+    limit,
+    upper,
+    targets,
+    out,
+) -> None:
+    """Raw terms of every candidate, one after the other (``out``: P x ``OUTPUTS``)."""
+    for c in range(X.shape[0]):
+        _candidate(
+            c,
+            hip_coef,
+            X,
+            R,
+            hip_basis,
+            hip_segments,
+            knee_basis,
+            knee_segments,
+            profile,
+            hip_side,
+            robot,
+            limit,
+            upper,
+            targets,
+            out,
+        )
+
+
+@njit(cache=True, error_model="numpy", parallel=True)
+def evaluate_parallel(
+    hip_coef,
+    X,
+    R,
+    hip_basis,
+    hip_segments,
+    knee_basis,
+    knee_segments,
+    profile,
+    hip_side,
+    robot,
+    limit,
+    upper,
+    targets,
+    out,
+) -> None:
+    """As ``evaluate_serial``, candidates spread over numba's threads."""
+    for c in prange(X.shape[0]):
+        _candidate(
+            c,
+            hip_coef,
+            X,
+            R,
+            hip_basis,
+            hip_segments,
+            knee_basis,
+            knee_segments,
+            profile,
+            hip_side,
+            robot,
+            limit,
+            upper,
+            targets,
+            out,
+        )
+
+
+def set_threads(threads: int) -> None:
+    """Use ``threads`` of numba's threads (at most its pool) for ``evaluate_parallel``."""
+    numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
