@@ -1,0 +1,161 @@
+"""The compiled objective kernel against the numpy reference (issue 12).
+
+Agreement is 1e-10 relative in every term (1e-14 absolute for terms that are zero in one
+path). ZMP_y is eq. (1)'s ratio, whose denominator (the vertical ground force) nearly vanishes
+for some wild random gaits: there |ZMP_y| reaches 1e4 m and its rounding error grows with it
+for both paths alike, so the ZMP-derived terms (S1, zmp_min, zmp_max, score) of a candidate
+get 1e-10 x max(1, |ZMP_y| / 10 m).
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+
+import numpy as np
+import pytest
+
+import gaitlab
+from gaitlab import objective as objective_module
+from gaitlab.generators import ModifiedCPG, OriginalGAOFSF
+from gaitlab.objective import MEASURES, TERMS, PaperObjective
+
+GENERATORS = {"modified": ModifiedCPG, "original": OriginalGAOFSF}
+KEYS = ("score", *TERMS, *MEASURES[:-1])
+ZMP_KEYS = ("score", "S1", "zmp_min", "zmp_max")
+
+
+def pair(robot, kind: str, dt: float, **kwargs) -> tuple[PaperObjective, PaperObjective]:
+    """The kernel's objective and the numpy reference, alike otherwise."""
+    kernel = PaperObjective(robot, GENERATORS[kind](), dt=dt, **kwargs)
+    reference = PaperObjective(robot, GENERATORS[kind](), dt=dt, backend="numpy", **kwargs)
+    assert kernel._uses_kernel() and not reference._uses_kernel()
+    return kernel, reference
+
+
+def assert_agree(got: dict, want: dict) -> None:
+    """Every term to 1e-10 relative (see the module docstring), feasibility exactly."""
+    zmp = np.maximum(np.abs(want["zmp_min"]), np.abs(want["zmp_max"]))
+    conditioning = np.maximum(1.0, np.nan_to_num(zmp, nan=1.0) / 10.0)
+    for key in KEYS:
+        rtol = 1e-10 * (conditioning if key in ZMP_KEYS else 1.0)
+        error = np.abs(got[key] - want[key])
+        allowed = rtol * np.abs(want[key]) + 1e-14
+        same_nan = np.isnan(got[key]) & np.isnan(want[key])
+        bad = ~((error <= allowed) | same_nan | (got[key] == want[key]))
+        assert not bad.any(), f"{key}: {got[key][bad][:3]} against {want[key][bad][:3]}"
+    np.testing.assert_array_equal(got["feasible"], want["feasible"])
+
+
+@pytest.mark.parametrize("kind", ["modified", "original"])
+@pytest.mark.parametrize("dt, count", [(0.01, 3000), (0.001, 150)])
+def test_kernel_matches_numpy(robot, kind, dt, count):
+    kernel, reference = pair(robot, kind, dt)
+    rng = np.random.default_rng(12)
+    X = rng.uniform(-1, 1, (count, 11))
+    X[0] = GENERATORS[kind].paper_params
+    X[1 : count // 3] *= 0.3  # milder gaits, some of them feasible or nearly so
+    R = rng.uniform(0.0, 1.2, (count, 4))
+    R[: count // 4, 2:] = R[: count // 4, :2]  # the same R in every role
+    table4 = np.array([0.8391, 0.9419, 0.7923, 0.9714])
+    for R_arg in (None, R, table4):
+        assert_agree(kernel.evaluate(X, R_arg), reference.evaluate(X, R_arg))
+    # Per-candidate S6 and S7 targets (as the step-length search uses them).
+    step = rng.uniform(0.0, 0.05, count)
+    lower = rng.uniform(0.005, 0.02, count)
+    assert_agree(
+        kernel.evaluate(X, R, desired_step_length=step, swing_height_lower=lower),
+        reference.evaluate(X, R, desired_step_length=step, swing_height_lower=lower),
+    )
+
+
+@pytest.mark.parametrize("kind", ["modified", "original"])
+@pytest.mark.parametrize("dt", [0.01, 0.001])
+def test_paper_vectors_agree_and_are_feasible(robot, kind, dt):
+    kernel, reference = pair(robot, kind, dt)
+    X = np.array(GENERATORS[kind].paper_params)
+    got, want = kernel.evaluate(X), reference.evaluate(X)
+    assert_agree(got, want)
+    assert got["feasible"][0]
+    np.testing.assert_allclose(got["score"], want["score"], rtol=1e-13)
+
+
+def test_non_finite_and_huge_inputs_give_numpys_outputs(robot, paper_modified):
+    kernel, reference = pair(robot, "modified", 0.001)
+    X = np.tile(paper_modified, (8, 1))
+    X[1, 0] = np.nan
+    X[2, 3] = np.inf
+    X[3, 9] = -np.inf  # ch
+    X[4, :9] = 1e300
+    X[5, 6] = 1e6  # finite angles beyond the polynomial's range
+    R = np.ones((8, 4))
+    R[6, 2] = np.nan
+    step = np.full(8, 0.05)
+    step[7] = np.nan
+    got = kernel.evaluate(X, R, desired_step_length=step)
+    want = reference.evaluate(X, R, desired_step_length=step)
+    assert not np.isfinite(want["score"][1:5]).any() and np.isfinite(want["score"][5])
+    assert_agree(got, want)
+    for key in KEYS:  # the flagged candidates come from numpy itself
+        np.testing.assert_array_equal(got[key][1:5], want[key][1:5], err_msg=key)
+
+
+def test_threads_give_the_serial_results(robot):
+    serial, _ = pair(robot, "modified", 0.001)
+    threaded = PaperObjective(robot, ModifiedCPG(), dt=0.001, threads=2)
+    X = np.random.default_rng(3).uniform(-1, 1, (9, 11))
+    R = np.random.default_rng(4).uniform(0.5, 1, (9, 4))
+    one, two = serial.evaluate(X, R), threaded.evaluate(X, R)
+    for key in (*KEYS, "feasible"):
+        np.testing.assert_array_equal(one[key], two[key], err_msg=key)
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"backend": "cuda"}, "backend must be one of numba, numpy, got 'cuda'"),
+        ({"threads": 0}, "threads must be an integer >= 1, got 0"),
+        ({"threads": 1.5}, "threads must be an integer >= 1, got 1.5"),
+    ],
+)
+def test_bad_backend_or_threads(robot, kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        PaperObjective(robot, ModifiedCPG(), **kwargs)
+
+
+def test_falls_back_to_numpy_without_numba(robot, paper_modified, monkeypatch, caplog):
+    monkeypatch.setitem(sys.modules, "numba", None)  # import numba raises ImportError
+    monkeypatch.delitem(sys.modules, "gaitlab.kernel", raising=False)
+    monkeypatch.delattr(gaitlab, "kernel", raising=False)
+    objective_module.compiled_kernel.cache_clear()
+    try:
+        with caplog.at_level(logging.INFO, logger="gaitlab.objective"):
+            first = PaperObjective(robot, ModifiedCPG())
+            second = PaperObjective(robot, ModifiedCPG())
+            terms = first.evaluate(paper_modified)
+            second.evaluate(paper_modified)
+        assert not first._uses_kernel()
+        lines = [r.getMessage() for r in caplog.records if "numba is not available" in r.message]
+        assert len(lines) == 1, caplog.text
+        reference = PaperObjective(robot, ModifiedCPG(), backend="numpy").evaluate(paper_modified)
+        for key in (*KEYS, "feasible"):
+            np.testing.assert_array_equal(terms[key], reference[key], err_msg=key)
+    finally:
+        monkeypatch.undo()
+        objective_module.compiled_kernel.cache_clear()
+
+
+def test_cli_switches_backend_and_rejects_a_bad_one(tmp_path, run_cli):
+    numpy_run = run_cli(tmp_path, "task=evaluate", "objective.backend=numpy", "dt=0.001")
+    kernel_run = run_cli(tmp_path, "task=evaluate", "dt=0.001")
+    assert numpy_run.returncode == 0 and kernel_run.returncode == 0, numpy_run.stderr
+
+    def terms(run):  # the printed table of terms, 6 significant digits
+        return [line for line in run.stdout.splitlines() if line.startswith("  ")]
+
+    assert len(terms(numpy_run)) > 15 and terms(numpy_run) == terms(kernel_run)
+    bad = run_cli(tmp_path, "task=evaluate", "objective.backend=cuda")
+    assert bad.returncode == 2
+    assert bad.stderr.strip().splitlines() == [
+        "gaitlab: error: backend must be one of numba, numpy, got 'cuda'"
+    ]
