@@ -1,10 +1,12 @@
 """Benchmarks behind the README's figures: ``nox -s bench`` or ``python -m gaitlab.bench``.
 
-Prints (1) objective evaluations per second, batched and one candidate at a time, at two
-sampling periods; (2) the wall time of a paper-scale SaDE run and the optimiser's own share
-of a generation; (3) the 60-job ablation grid through the CLI with the joblib launcher and
+Prints (1) objective evaluations per second at two sampling periods, the compiled kernel
+beside the numpy path (batched, and one candidate at a time); (2) the search time of a
+paper-scale SaDE run with each and the optimiser's own share of a generation; (3) the
+60-job ablation grid through the CLI with the joblib launcher and
 its table, beside scipy.optimize.differential_evolution at the same budget; (4) the
-step_lengths task against one optimisation run; (5) task=analyze on the grid.
+step_lengths task against one optimisation run; (5) task=analyze on the grid; and with
+``--fine-grid N`` the 60-job grid at dt = 0.001 s, best of N.
 Run with one BLAS thread (the nox session sets it) so that figures are per core.
 """
 
@@ -55,54 +57,71 @@ def _rates(fn, repeats: int, min_time: float) -> list[float]:
 
 
 def bench_objective() -> None:
-    """Evaluations per second for a population of 30, batched vs a per-candidate loop."""
+    """Evaluations per second for a population of 30: the compiled kernel beside numpy.
+
+    The two paths are timed alternately (kernel, numpy, kernel, ...) so that both see the
+    same load on a shared machine; the ratio is of the best runs.
+    """
     rng = np.random.default_rng(0)
     X = rng.uniform(-0.5, 0.5, (30, 11))
-    print("## objective: evaluations/s, population of 30, modified generator")
-    print("(best of 5 runs of 0.4 s; the range over the runs in brackets)")
-    print("| dt (s) | batched | one at a time | ratio |")
-    print("|---|---|---|---|")
+    print("## objective: evaluations/s, population of 30, modified generator, one thread")
+    print("(best of 5 runs of 0.4 s, the two paths alternately; the range over the runs)")
+    print("| dt (s) | compiled kernel (numba) | numpy, batched | ratio | numpy, one at a time |")
+    print("|---|---|---|---|---|")
     for dt in (0.001, 0.01):
-        objective = PaperObjective(robot(), ModifiedCPG(), dt=dt)
-        batched = [30 * r for r in _rates(lambda objective=objective: objective(X), 5, 0.4)]
-        looped = [
-            30 * r
-            for r in _rates(lambda objective=objective: [objective(x[None]) for x in X], 5, 0.4)
-        ]
-        print(
-            f"| {dt} | {max(batched):,.0f} [{min(batched):,.0f}-{max(batched):,.0f}] "
-            f"| {max(looped):,.0f} [{min(looped):,.0f}-{max(looped):,.0f}] "
-            f"| {max(batched) / max(looped):.1f} |"
-        )
+        kernel = PaperObjective(robot(), ModifiedCPG(), dt=dt, backend="numba")
+        numpy = PaperObjective(robot(), ModifiedCPG(), dt=dt, backend="numpy")
+        rates: dict[str, list[float]] = {"kernel": [], "numpy": [], "looped": []}
+        calls = {
+            "kernel": lambda kernel=kernel: kernel(X),
+            "numpy": lambda numpy=numpy: numpy(X),
+            "looped": lambda numpy=numpy: [numpy(x[None]) for x in X],
+        }
+        for _ in range(5):
+            for name, fn in calls.items():
+                rates[name] += [30 * r for r in _rates(fn, 1, 0.4)]
+
+        def cell(name: str, rates: dict = rates) -> str:
+            runs = rates[name]
+            return f"{max(runs):,.0f} [{min(runs):,.0f}-{max(runs):,.0f}]"
+
+        ratio = max(rates["kernel"]) / max(rates["numpy"])
+        print(f"| {dt} | {cell('kernel')} | {cell('numpy')} | {ratio:.1f} | {cell('looped')} |")
 
 
 def bench_sade() -> None:
-    """A paper-scale SaDE run (30 x 200) and the optimiser's overhead per generation."""
+    """A paper-scale SaDE run (30 x 200) and the optimiser's overhead per generation.
+
+    Each backend's objective evaluates once before the clock starts, so the run's time is
+    the search alone (the kernel is loaded, or compiled on a first run, before it).
+    """
     print("\n## SaDE, 30 x 200 on the modified generator")
     print(
-        "| dt (s) | wall time of the run (s) | evaluation per generation (ms) "
+        "| dt (s) | objective | search time of the run (s) | evaluation per generation (ms) "
         "| optimiser per generation (ms) | optimiser share |"
     )
-    print("|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|")
     for dt in (0.01, 0.001):
-        objective = PaperObjective(robot(), ModifiedCPG(), dt=dt)
-        start = time.perf_counter()
-        SaDE().minimize(objective, objective.lower, objective.upper, seed=0)
-        wall = time.perf_counter() - start
-        X = np.random.default_rng(1).uniform(-1, 1, (30, 11))
-        eval_ms = 1e3 / rate(lambda objective=objective, X=X: objective(X))
-        opt = SaDE()
-        opt.start(objective.lower, objective.upper, np.random.default_rng(0))
-        scores = np.random.default_rng(2).normal(size=30)
-        opt.tell(opt.ask(), scores)
-
-        def generation(opt=opt, scores=scores) -> None:
+        for backend in ("numba", "numpy"):
+            objective = PaperObjective(robot(), ModifiedCPG(), dt=dt, backend=backend)
+            X = np.random.default_rng(1).uniform(-1, 1, (30, 11))
+            objective(X)
+            start = time.perf_counter()
+            SaDE().minimize(objective, objective.lower, objective.upper, seed=0)
+            wall = time.perf_counter() - start
+            eval_ms = 1e3 / rate(lambda objective=objective, X=X: objective(X))
+            opt = SaDE()
+            opt.start(objective.lower, objective.upper, np.random.default_rng(0))
+            scores = np.random.default_rng(2).normal(size=30)
             opt.tell(opt.ask(), scores)
-            opt.record()
 
-        opt_ms = 1e3 / rate(generation)
-        share = opt_ms / (opt_ms + eval_ms)
-        print(f"| {dt} | {wall:.2f} | {eval_ms:.2f} | {opt_ms:.3f} | {share:.1%} |")
+            def generation(opt=opt, scores=scores) -> None:
+                opt.tell(opt.ask(), scores)
+                opt.record()
+
+            opt_ms = 1e3 / rate(generation)
+            share = opt_ms / (opt_ms + eval_ms)
+            print(f"| {dt} | {backend} | {wall:.2f} | {eval_ms:.2f} | {opt_ms:.3f} | {share:.1%} |")
 
 
 def scipy_baseline(generator: str, seeds: range) -> pd.DataFrame:
@@ -189,6 +208,30 @@ def bench_grid(work: Path) -> Path:
     return sweep
 
 
+def bench_fine_grid(work: Path, repeats: int) -> None:
+    """The 60-job grid at dt = 0.001 s (compiled kernel), joblib launcher: best of ``repeats``."""
+    walls = []
+    for k in range(repeats):
+        walls.append(
+            gaitlab_cli(
+                "-m",
+                "optimizer=sade,de,jde",
+                "generator=original,modified",
+                "seed=0-9",
+                "dt=0.001",
+                "hydra/launcher=joblib",
+                "progress=false",
+                f"hydra.sweep.dir={work / f'fine-grid-{k}'}",
+                cwd=work,
+            )
+        )
+    runs = ", ".join(f"{w:.1f}" for w in walls)
+    print(
+        f"\n## 60-job grid at dt = 0.001 s, joblib launcher, {os.cpu_count()} cores: "
+        f"best {min(walls):.1f} s of {repeats} ({runs} s)"
+    )
+
+
 def bench_step_lengths(work: Path) -> None:
     """task=step_lengths at the paper's budget against one paper-scale optimisation."""
     one = gaitlab_cli("progress=false", cwd=work)
@@ -209,13 +252,24 @@ def main() -> None:
     """Run the benchmarks (``--quick`` skips the CLI-driven ones)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="objective and SaDE only")
+    parser.add_argument(
+        "--fine-grid",
+        type=int,
+        default=0,
+        metavar="N",
+        help="also run the 60-job grid at dt = 0.001 s N times (about a minute each)",
+    )
     args = parser.parse_args()
     bench_objective()
     bench_sade()
-    if args.quick:
+    if args.quick and not args.fine_grid:
         return
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
+        if args.fine_grid:
+            bench_fine_grid(work, args.fine_grid)
+        if args.quick:
+            return
         sweep = bench_grid(work)
         bench_step_lengths(work)
         bench_analyze(work, sweep)
