@@ -147,17 +147,18 @@ def basis_segments(basis: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarra
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
-def _series(coef, basis, bounds, rows, counts, legs, row, factor, offset) -> None:
-    """legs[d, row] = factor coef @ basis[d], plus ``offset`` for the angle (d = 0).
+def _series(coef, basis, bounds, rows, counts, f0, f1, f2, factor, offset) -> None:
+    """f_d = factor coef @ basis[d], plus ``offset`` for the angle f0 (d = 0, 1, 2).
 
     Run by run of ``basis_segments``, over the nonzero basis rows only, four at a time.
     (Loops index views from 0, which LLVM can prove non-negative and so vectorise.)
     """
     for d in range(3):
         shift = offset if d == 0 else 0.0
+        f = f0 if d == 0 else (f1 if d == 1 else f2)
         for s in range(counts.size):
             lo, hi, r = bounds[s], bounds[s + 1], rows[s]
-            o = legs[d, row, lo:hi]
+            o = f[lo:hi]
             o[:] = 0.0
             i = 0
             while i < counts[s]:
@@ -192,13 +193,12 @@ def _series(coef, basis, bounds, rows, counts, legs, row, factor, offset) -> Non
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
-def _scale_profile(legs, row, support, swing, profile, offset) -> None:
+def _scale_profile(f0, f1, f2, support, swing, profile, offset) -> None:
     """R(t) = support p_support(t) + swing p_swing(t) (eqs. 34-35), by the product rule.
 
     ``profile`` is (2, 3, T): the unit schedules of the support and swing factors with their
     two derivatives.
     """
-    f0, f1, f2 = legs[0, row], legs[1, row], legs[2, row]
     for j in range(f0.size):
         r = support * profile[0, 0, j] + swing * profile[1, 0, j]
         r1 = support * profile[0, 1, j] + swing * profile[1, 1, j]
@@ -372,15 +372,18 @@ def _candidate(
     legs = np.empty((3, 3, T2))
     hb, hr, hn = hip_segments
     kb, kr, kn = knee_segments
+    thigh = legs[0, _THIGH_ROW], legs[1, _THIGH_ROW], legs[2, _THIGH_ROW]
+    knee = legs[0, _KNEE_ROW], legs[1, _KNEE_ROW], legs[2, _KNEE_ROW]
+    knee_coef = X[c, 6:9].copy()
     # The steady R schedule where the candidate's support and swing factors differ.
     if R[c, 0] != R[c, 2] or R[c, 1] != R[c, 3]:
-        _series(hip_coef[c], hip_basis, hb, hr, hn, legs, _THIGH_ROW, 1.0, 0.0)
-        _series(X[c, 6:9], knee_basis, kb, kr, kn, legs, _KNEE_ROW, 1.0, 0.0)
-        _scale_profile(legs, _THIGH_ROW, R[c, 0], R[c, 2], profile[0], X[c, 9])
-        _scale_profile(legs, _KNEE_ROW, R[c, 1], R[c, 3], profile[1], X[c, 10])
+        _series(hip_coef[c], hip_basis, hb, hr, hn, *thigh, 1.0, 0.0)
+        _series(knee_coef, knee_basis, kb, kr, kn, *knee, 1.0, 0.0)
+        _scale_profile(*thigh, R[c, 0], R[c, 2], profile[0], X[c, 9])
+        _scale_profile(*knee, R[c, 1], R[c, 3], profile[1], X[c, 10])
     else:
-        _series(hip_coef[c], hip_basis, hb, hr, hn, legs, _THIGH_ROW, R[c, 0], X[c, 9])
-        _series(X[c, 6:9], knee_basis, kb, kr, kn, legs, _KNEE_ROW, R[c, 1], X[c, 10])
+        _series(hip_coef[c], hip_basis, hb, hr, hn, *thigh, R[c, 0], X[c, 9])
+        _series(knee_coef, knee_basis, kb, kr, kn, *knee, R[c, 1], X[c, 10])
     for d in range(3):
         thigh, knee, shank = legs[d, _THIGH_ROW], legs[d, _KNEE_ROW], legs[d, _SHANK_ROW]
         for j in range(T2):
