@@ -21,11 +21,41 @@ outputs.
 
 from __future__ import annotations
 
+import logging
 import math
+import tempfile
+from pathlib import Path
 
 import numba
 import numpy as np
 from numba import njit, prange
+from numba.core.caching import FunctionCache
+
+logger = logging.getLogger(__name__)
+
+
+def _ensure_cache_location() -> None:
+    """Let numba cache the kernels where it finds no writable place for them.
+
+    numba caches next to this file (``__pycache__``) or in the user's cache directory, and
+    refuses ``cache=True`` when neither is writable (a read-only installation without a
+    home directory). Only then point its cache to a directory under the system's temp dir.
+    """
+
+    def probe() -> None:  # a function of this file, located like the kernels
+        """Nothing."""
+
+    try:
+        FunctionCache(probe)
+    except RuntimeError:
+        fallback = Path(tempfile.gettempdir()) / "gaitlab-numba-cache"
+        numba.config.CACHE_DIR = str(fallback)
+        logger.info(
+            "no writable numba cache next to gaitlab or in the home directory; using %s", fallback
+        )
+
+
+_ensure_cache_location()
 
 #: Rows of the kernel's output, in order (``landing_penetration`` is the penetration at the
 #: landing sample, which feasibility leaves to S9; ``fallback`` flags candidates for numpy).
