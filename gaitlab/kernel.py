@@ -7,8 +7,8 @@ vectorises each of them:
 1. the hip and knee angles of the right leg with both derivatives, from the generator's time
    basis times each candidate's Fourier coefficients, scaled by the R factors (constant, or
    the steady schedule of eqs. 34-35, which is linear in the R factors) plus ch and ck;
-2. sin and cos of the thigh and shank angles in one pass (reduction by pi and a polynomial,
-   accurate to about 1 ulp for |angle| <= ``TRIG_LIMIT``);
+2. sin and cos of the thigh and shank angles in one pass (reduction by pi / 2 and a
+   polynomial, accurate to about 1 ulp for |angle| <= ``TRIG_LIMIT``);
 3. kinematics and ZMP_y (eq. 1) of the four segment directions, sample by sample;
 4. the sums, means, extrema and the standard deviation of eqs. (13)-(22).
 
@@ -99,8 +99,8 @@ def _taylor(first: int, terms: int) -> tuple[float, ...]:
 _S0, _S1, _S2, _S3, _S4, _S5, _S6, _S7, _S8 = _taylor(1, 9)
 _C0, _C1, _C2, _C3, _C4, _C5, _C6, _C7, _C8 = _taylor(0, 9)
 
-# Layout of the robot's constants (``robot_constants``).
-_W, _B, _E = 0, 16, 20
+# Layout of the robot's constants (``robot_constants``): W row by row at 0:16, then b, e, ...
+_B, _E = 16, 20
 _GRAVITY, _MASS, _SHANK, _THIGH = 24, 25, 26, 27
 
 
