@@ -19,6 +19,16 @@ singular. ``fit`` therefore uses ``numpy.linalg.lstsq`` (SVD based), which retur
 minimum-norm K among the exact solutions; it interpolates the six training rows to round-off.
 The paper's Table 5 is another (near-)solution of the same system, so the consequents need
 not match it.
+
+Outputs are not clipped: R < 0 is allowed. An R factor scales a joint's excursion about its
+offset, theta_hs = ch + R_hs F_h(t) (``gaitlab.generators.base``; R = 0 is standing, R = 1 the
+base gait), so a negative R mirrors that joint's swing, a valid joint trajectory outside
+Table 4's [0, 1]. The FIS fitted on the paper's Table 4 undershoots between its 0 and 1 cm
+rows: R_hs,swing dips to -0.028 at 0.35 cm (the rules, centred at 1-5 cm, pass the rest
+row's 0 with an overshoot), and the other three R factors stay >= 0. The dip is what lands
+those small steps: clipping it to 0 was tried and made the largest step error of
+``task=mappers`` (0 to 5 cm every mm) 0.88 mm instead of 0.06 mm, with the same 36/51
+feasible. ``r_factors.png`` and ``mappers.png`` draw the R = 0 line, so the dip is visible.
 """
 
 import numpy as np
@@ -104,7 +114,7 @@ class FuzzyMapper(StepLengthMapper):
         self.consequents_ = K.T.reshape(N_OUTPUTS, self.n_rules, 2)
 
     def _predict(self, x: np.ndarray) -> np.ndarray:
-        # Eq. (40): sum_m wbar_m (k_m1 + k_m2 D) = U(D) K.
+        # Eq. (40): sum_m wbar_m (k_m1 + k_m2 D) = U(D) K (not clipped, see the module docstring).
         U = self.design_matrix(self.normalise(x))
         return U @ self.consequents_.reshape(N_OUTPUTS, 2 * self.n_rules).T
 
