@@ -44,28 +44,31 @@ def rate(fn, repeats: int = 5, min_time: float = 0.4) -> float:
     return max(_rates(fn, repeats, min_time))
 
 
-def _rates(fn, repeats: int, min_time: float) -> list[float]:
+def _rates(fn, repeats: int, min_time: float, clock=time.perf_counter) -> list[float]:
     fn()
     rates = []
     for _ in range(repeats):
-        calls, start = 0, time.perf_counter()
-        while (elapsed := time.perf_counter() - start) < min_time:
+        calls, start = 0, clock()
+        while (elapsed := clock() - start) < min_time:
             fn()
             calls += 1
         rates.append(calls / elapsed)
     return rates
 
 
-def bench_objective() -> None:
+def bench_objective(cpu_time: bool = False) -> None:
     """Evaluations per second for a population of 30: the compiled kernel beside numpy.
 
     The two paths are timed alternately (kernel, numpy, kernel, ...) so that both see the
-    same load on a shared machine; the ratio is of the best runs.
+    same load on a shared machine; the ratio is of the best runs. ``cpu_time`` counts the
+    process's CPU time instead of wall time (time spent waiting for a core left out).
     """
+    clock = time.process_time if cpu_time else time.perf_counter
     rng = np.random.default_rng(0)
     X = rng.uniform(-0.5, 0.5, (30, 11))
     print("## objective: evaluations/s, population of 30, modified generator, one thread")
-    print("(best of 5 runs of 0.4 s, the two paths alternately; the range over the runs)")
+    what = "CPU" if cpu_time else "wall"
+    print(f"(best of 5 runs of 0.4 s {what} time, the paths alternately; the range over the runs)")
     print("| dt (s) | compiled kernel (numba) | numpy, batched | ratio | numpy, one at a time |")
     print("|---|---|---|---|---|")
     for dt in (0.001, 0.01):
@@ -79,7 +82,7 @@ def bench_objective() -> None:
         }
         for _ in range(5):
             for name, fn in calls.items():
-                rates[name] += [30 * r for r in _rates(fn, 1, 0.4)]
+                rates[name] += [30 * r for r in _rates(fn, 1, 0.4, clock)]
 
         def cell(name: str, rates: dict = rates) -> str:
             runs = rates[name]
@@ -259,8 +262,11 @@ def main() -> None:
         metavar="N",
         help="also run the 60-job grid at dt = 0.001 s N times (about a minute each)",
     )
+    parser.add_argument(
+        "--cpu-time", action="store_true", help="objective rates per CPU second, not wall"
+    )
     args = parser.parse_args()
-    bench_objective()
+    bench_objective(args.cpu_time)
     bench_sade()
     if args.quick and not args.fine_grid:
         return
