@@ -19,10 +19,13 @@ the right leg over the whole cycle provides both its support and, shifted by hal
 the left leg's swing -- and obtains each full-cycle sum as twice the step's. ``simulate``
 computes the whole cycle with both legs (for trajectories, plots and tests).
 
-Two paths compute the terms: a compiled kernel (``gaitlab.kernel``, numba; the default,
+Two paths compute the terms: a compiled kernel (``gaitlab.kernel``, numba,
 ``backend="numba"``) and numpy (``backend="numpy"``), the reference, which the kernel matches
 to about 1e-12 relative. Both hand the same raw terms to one function that forms the score
-and feasibility. Without numba the objective falls back to numpy and logs it once.
+and feasibility. The default, ``backend="auto"``, takes the kernel on grids of at least
+``KERNEL_MIN_SAMPLES`` samples a cycle (dt <= 0.002 s), where it is 7-11 times faster, and
+numpy on coarser ones, where a whole search takes less time than loading numba (about 0.45 s
+a process). Without numba the objective falls back to numpy and logs it once.
 """
 
 from __future__ import annotations
@@ -40,7 +43,9 @@ from gaitlab.robot import Kinematics, PlanarBiped
 TERMS = ("f1", "f2", "S1", "S2", "S3", "S4", "S5", "S6", "S7", "S8", "S9")
 MEASURES = ("step_length", "max_swing_height", "zmp_min", "zmp_max", "feasible")
 #: What ``PaperObjective(backend=...)`` accepts.
-BACKENDS = ("numba", "numpy")
+BACKENDS = ("auto", "numba", "numpy")
+#: ``backend="auto"`` compiles from this many samples a cycle (dt <= 0.002 s) on.
+KERNEL_MIN_SAMPLES = 1000
 
 logger = logging.getLogger(__name__)
 
@@ -126,7 +131,8 @@ class PaperObjective:
         The search box of every parameter ([-1, 1] in Section 4.3).
     backend:
         ``"numba"``: the compiled kernel (numpy where numba is unavailable); ``"numpy"``: the
-        reference implementation.
+        reference implementation; ``"auto"``: the kernel from ``KERNEL_MIN_SAMPLES`` samples
+        a cycle on, numpy below.
     threads:
         Threads of the compiled kernel, over candidates (1: sweeps scale by processes).
     """
@@ -162,7 +168,7 @@ class PaperObjective:
         landing_tolerance: float = 1e-3,
         lower: float = -1.0,
         upper: float = 1.0,
-        backend: str = "numba",
+        backend: str = "auto",
         threads: int = 1,
     ) -> None:
         if backend not in BACKENDS:
@@ -391,7 +397,9 @@ class PaperObjective:
 
     def _uses_kernel(self) -> bool:
         """Whether ``evaluate`` runs the compiled kernel; prepares its inputs the first time."""
-        if self.backend != "numba":
+        if self.backend == "numpy":
+            return False
+        if self.backend == "auto" and self.generator.period / self.dt < KERNEL_MIN_SAMPLES - 0.5:
             return False
         if self._kernel_inputs is None:
             if compiled_kernel() is None:

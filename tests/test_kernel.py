@@ -27,7 +27,7 @@ ZMP_KEYS = ("score", "S1", "zmp_min", "zmp_max")
 
 def pair(robot, kind: str, dt: float, **kwargs) -> tuple[PaperObjective, PaperObjective]:
     """The kernel's objective and the numpy reference, alike otherwise."""
-    kernel = PaperObjective(robot, GENERATORS[kind](), dt=dt, **kwargs)
+    kernel = PaperObjective(robot, GENERATORS[kind](), dt=dt, backend="numba", **kwargs)
     reference = PaperObjective(robot, GENERATORS[kind](), dt=dt, backend="numpy", **kwargs)
     assert kernel._uses_kernel() and not reference._uses_kernel()
     return kernel, reference
@@ -113,7 +113,7 @@ def test_threads_give_the_serial_results(robot):
 @pytest.mark.parametrize(
     "kwargs, message",
     [
-        ({"backend": "cuda"}, "backend must be one of numba, numpy, got 'cuda'"),
+        ({"backend": "cuda"}, "backend must be one of auto, numba, numpy, got 'cuda'"),
         ({"threads": 0}, "threads must be an integer >= 1, got 0"),
         ({"threads": 1.5}, "threads must be an integer >= 1, got 1.5"),
     ],
@@ -130,8 +130,8 @@ def test_falls_back_to_numpy_without_numba(robot, paper_modified, monkeypatch, c
     objective_module.compiled_kernel.cache_clear()
     try:
         with caplog.at_level(logging.INFO, logger="gaitlab.objective"):
-            first = PaperObjective(robot, ModifiedCPG())
-            second = PaperObjective(robot, ModifiedCPG())
+            first = PaperObjective(robot, ModifiedCPG(), backend="numba")
+            second = PaperObjective(robot, ModifiedCPG(), backend="numba")
             terms = first.evaluate(paper_modified)
             second.evaluate(paper_modified)
         assert not first._uses_kernel()
@@ -143,6 +143,12 @@ def test_falls_back_to_numpy_without_numba(robot, paper_modified, monkeypatch, c
     finally:
         monkeypatch.undo()
         objective_module.compiled_kernel.cache_clear()
+
+
+def test_auto_backend_compiles_fine_grids_only(robot):
+    assert not PaperObjective(robot, ModifiedCPG(), dt=0.01)._uses_kernel()
+    assert PaperObjective(robot, ModifiedCPG(), dt=0.002)._uses_kernel()
+    assert PaperObjective(robot, ModifiedCPG(), dt=0.01, backend="numba")._uses_kernel()
 
 
 def test_cli_switches_backend_and_rejects_a_bad_one(tmp_path, run_cli):
@@ -157,5 +163,5 @@ def test_cli_switches_backend_and_rejects_a_bad_one(tmp_path, run_cli):
     bad = run_cli(tmp_path, "task=evaluate", "objective.backend=cuda")
     assert bad.returncode == 2
     assert bad.stderr.strip().splitlines() == [
-        "gaitlab: error: backend must be one of numba, numpy, got 'cuda'"
+        "gaitlab: error: backend must be one of auto, numba, numpy, got 'cuda'"
     ]

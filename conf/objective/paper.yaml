@@ -16,5 +16,5 @@ feasibility_tolerance: 1.0e-9   # S1-S5, S7, S8 at or below this count as zero
 landing_tolerance: 0.001        # S6 and S9 (m) at or below this count as met
 lower: -1.0                     # search box of every parameter (Section 4.3)
 upper: 1.0
-backend: numba                  # compiled kernel (numba); numpy: the reference implementation
+backend: auto                   # auto: the numba kernel from dt <= 0.002 s on; numba | numpy (the reference)
 threads: 1                      # kernel threads over candidates; 1 lets sweeps scale by processes
