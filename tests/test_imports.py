@@ -15,8 +15,9 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "gaitlab"
-#: What a function may import locally: libraries that are slow to import or optional.
-HEAVY = ("matplotlib", "mujoco", "numba", "gaitlab.plots", "tqdm", "PIL")
+#: What a function may import locally: libraries that are slow to import or optional
+#: (gaitlab.kernel is the numba kernel, gaitlab.plots imports matplotlib).
+HEAVY = ("matplotlib", "mujoco", "numba", "gaitlab.kernel", "gaitlab.plots", "tqdm", "PIL")
 
 
 def module_name(path: Path) -> str:
