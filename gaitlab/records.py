@@ -5,11 +5,16 @@ Every Parquet file and its columns (units in brackets):
 ``evaluation.parquet`` (task=evaluate, one row)
     generator, robot, dt [s], score, f1 [m/s], f2 [m/s], S1..S9, step_length [m],
     max_swing_height [m], zmp_min [m], zmp_max [m], feasible, x1..x11 (eq. 25 order),
-    R_hs_support, R_ks_support, R_hs_swing, R_ks_swing.
+    R_hs_support, R_ks_support, R_hs_swing, R_ks_swing; peak_tau_hip, peak_tau_knee,
+    peak_tau_ankle [N m] (peak |torque| over both legs, gaitlab.dynamics), energy_per_step [J]
+    (sum of |tau omega| dt over the cycle, halved), net_work_per_step [J], velocity_jumps
+    (instants where the joint velocities jump), max_ground_impulse [N m s] (the largest
+    ground-moment impulse a rigid robot needs at them; 0 if none).
 ``trajectory.parquet`` / ``best_trajectory.parquet`` (one row per time sample of a cycle)
     t [s]; theta_j [rad], omega_j [rad/s], alpha_j [rad/s^2] for j in rhs, rks, ras, lhs,
     lks, las; zmp_y [m] (from the support foot's centre), swing_foot_y, swing_foot_z [m]
-    (from the support sole), trunk_vy [m/s], support ("right" or "left").
+    (from the support sole), trunk_vy [m/s], support ("right" or "left"); tau_j [N m] and
+    power_j [W] (tau_j omega_j) for each joint j (task=evaluate).
 ``summary.parquet`` (task=optimize, one row per run; also ``results/`` of a sweep)
     optimizer, generator, robot, seed, status ("complete"), one column per overridden
     config value (its dotted key), config_hash, score and every term as in evaluation,
@@ -54,6 +59,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from gaitlab.dynamics import JointTorques
 from gaitlab.generators.base import JOINTS, R_FACTORS
 from gaitlab.objective import MEASURES, TERMS, CycleSimulation
 
@@ -97,6 +103,15 @@ def trajectory_frame(sim: CycleSimulation, index: int = 0) -> pd.DataFrame:
     columns["trunk_vy"] = kin.trunk_vy[index]
     columns["support"] = np.where(sim.support_right, "right", "left")
     return pd.DataFrame(columns)
+
+
+def torque_columns(torques: JointTorques, index: int = 0) -> dict[str, np.ndarray]:
+    """tau_<joint> and power_<joint> columns of one candidate (trajectory.parquet)."""
+    columns: dict[str, np.ndarray] = {}
+    for j, joint in enumerate(JOINTS):
+        columns[f"tau_{joint}"] = torques.tau[j, index]
+        columns[f"power_{joint}"] = torques.power[j, index]
+    return columns
 
 
 def history_frame(history: list[dict[str, object]]) -> pd.DataFrame:

@@ -31,7 +31,8 @@ class Link:
     """One link of the leg table (Table 2): its segment, length (m), mass (kg) and CoM.
 
     ``com`` is the centre of mass as a fraction of the length, measured from the link's
-    lower end (the end nearer the sole).
+    lower end (the end nearer the sole). ``inertia`` is the pitch moment of inertia about
+    the CoM (kg m^2); 0, the point mass of eq. (1), unless the robot's YAML gives one.
     """
 
     name: str
@@ -39,6 +40,7 @@ class Link:
     length: float
     mass: float
     com: float = 0.5
+    inertia: float = 0.0
 
 
 @dataclass
@@ -91,6 +93,9 @@ class PlanarBiped:
         The trunk above the pelvis (length in m, mass in kg, CoM fraction from below).
     gravity:
         Gravitational acceleration g of eq. (1), m/s^2.
+    servo_torque_limit:
+        Rated torque of the joint servos (N m), used by the torque-limited objective and
+        the MuJoCo servos; None if the robot's YAML does not give it.
     """
 
     def __init__(
@@ -101,8 +106,10 @@ class PlanarBiped:
         trunk_mass: float,
         trunk_com: float = 0.5,
         gravity: float = 9.81,
+        servo_torque_limit: float | None = None,
     ) -> None:
         self.name = name
+        self.servo_torque_limit = None if servo_torque_limit is None else float(servo_torque_limit)
         self.links = tuple(Link(**dict(link)) for link in leg)
         self.trunk_length = float(trunk_length)
         self.trunk_mass = float(trunk_mass)
@@ -135,6 +142,10 @@ class PlanarBiped:
                 )
         if self.trunk_length < 0 or self.trunk_mass < 0 or self.gravity <= 0:
             raise ValueError("trunk length and mass must be >= 0 and gravity > 0")
+        if any(link.inertia < 0 for link in self.links):
+            raise ValueError("link inertia must be >= 0 kg m^2")
+        if self.servo_torque_limit is not None and not self.servo_torque_limit > 0:
+            raise ValueError(f"servo_torque_limit must be > 0 N m, got {self.servo_torque_limit}")
 
     # -- geometry --------------------------------------------------------------------------
 
@@ -159,39 +170,50 @@ class PlanarBiped:
         position relative to the support sole is ``(sum_k A_k sin psi_k,
         height + sum_k A_k cos psi_k)``.
         """
+        A, height, mass, _ = self.point_table()
+        return A, height, mass
+
+    def point_table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[tuple[str, str]]]:
+        """``point_coefficients`` plus each point's (role, segment): role is ``support``,
+        ``swing`` or ``body`` (pelvis and trunk, segment ``pelvis`` or ``trunk``)."""
         h_foot = self.ankle_height
         l_shank = self.segment_length("shank")
         l_thigh = self.segment_length("thigh")
-        rows, heights, masses = [], [], []
+        rows, heights, masses, labels = [], [], [], []
 
-        def add(coeffs: tuple[float, float, float, float], height: float, mass: float) -> None:
+        def add(
+            coeffs: tuple[float, float, float, float], height: float, mass: float, label: tuple
+        ) -> None:
             rows.append(coeffs)
             heights.append(height)
             masses.append(mass)
+            labels.append(label)
 
         # The support leg, from its sole upward; then the swing leg, hanging from the hip.
         below = dict.fromkeys(SEGMENTS, 0.0)
         for link in self.links:
-            s = below[link.segment] + link.com * link.length
-            below[link.segment] += link.length
-            if link.segment == "foot":
-                add((0, 0, 0, 0), s, link.mass)
-                add((l_shank, l_thigh, -l_thigh, -l_shank), s, link.mass)
-            elif link.segment == "shank":
-                add((s, 0, 0, 0), h_foot, link.mass)
-                add((l_shank, l_thigh, -l_thigh, -(l_shank - s)), h_foot, link.mass)
-            elif link.segment == "thigh":
-                add((l_shank, s, 0, 0), h_foot, link.mass)
-                add((l_shank, l_thigh, -(l_thigh - s), 0), h_foot, link.mass)
+            seg = link.segment
+            s = below[seg] + link.com * link.length
+            below[seg] += link.length
+            if seg == "foot":
+                add((0, 0, 0, 0), s, link.mass, ("support", seg))
+                add((l_shank, l_thigh, -l_thigh, -l_shank), s, link.mass, ("swing", seg))
+            elif seg == "shank":
+                add((s, 0, 0, 0), h_foot, link.mass, ("support", seg))
+                add((l_shank, l_thigh, -l_thigh, -(l_shank - s)), h_foot, link.mass, ("swing", seg))
+            elif seg == "thigh":
+                add((l_shank, s, 0, 0), h_foot, link.mass, ("support", seg))
+                add((l_shank, l_thigh, -(l_thigh - s), 0), h_foot, link.mass, ("swing", seg))
             else:  # pelvis: both legs' pelvis links coincide in the sagittal plane
-                add((l_shank, l_thigh, 0, 0), h_foot + s, 2 * link.mass)
+                add((l_shank, l_thigh, 0, 0), h_foot + s, 2 * link.mass, ("body", seg))
         trunk_base = h_foot + self.segment_length("pelvis")
         add(
             (l_shank, l_thigh, 0, 0),
             trunk_base + self.trunk_com * self.trunk_length,
             self.trunk_mass,
+            ("body", "trunk"),
         )
-        return np.array(rows, dtype=float), np.array(heights), np.array(masses)
+        return np.array(rows, dtype=float), np.array(heights), np.array(masses), labels
 
     # -- kinematics and ZMP ----------------------------------------------------------------
 

@@ -1,4 +1,9 @@
-"""task=evaluate: every term of the paper's objective for one gait, its time series and figures."""
+"""task=evaluate: every term of the paper's objective for one gait, its time series and figures.
+
+Also the gait's inverse dynamics (gaitlab.dynamics): peak |torque| per joint kind, the
+mechanical energy per step, and, where the joint velocities jump (the original GAOFSF at
+t3 and t6), the impulses a rigid robot would need there (not in the smooth torques).
+"""
 
 from __future__ import annotations
 
@@ -9,11 +14,22 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
+from gaitlab.dynamics import (
+    JOINT_KINDS,
+    JointTorques,
+    VelocityJump,
+    energy_per_step,
+    joint_torques,
+    net_work_per_step,
+    velocity_jumps,
+)
+from gaitlab.generators.base import JOINTS
 from gaitlab.io import write_parquet
 from gaitlab.records import (
     PARAM_COLUMNS,
     R_COLUMNS,
     terms_row,
+    torque_columns,
     trajectory_frame,
     vector_columns,
 )
@@ -58,16 +74,51 @@ def evaluation_row(plan: EvaluatePlan, terms: dict[str, np.ndarray]) -> dict[str
     }
 
 
+def dynamics_row(torques: JointTorques, dt: float, jumps: list[VelocityJump]) -> dict[str, object]:
+    """The inverse-dynamics columns of evaluation.parquet (gaitlab.records)."""
+    peak = torques.peak()
+    return {
+        **{f"peak_tau_{kind}": float(peak[kind][0]) for kind in JOINT_KINDS},
+        "energy_per_step": float(energy_per_step(torques, dt)[0]),
+        "net_work_per_step": float(net_work_per_step(torques, dt)[0]),
+        "velocity_jumps": len(jumps),
+        "max_ground_impulse": max((abs(j.ground_impulse) for j in jumps), default=0.0),
+    }
+
+
+def format_dynamics(row: dict[str, object], jumps: list[VelocityJump]) -> str:
+    """Peak torques, energy per step and the impulses at velocity jumps, for the console."""
+    lines = [
+        "inverse dynamics (point masses, support foot fixed):",
+        *(f"  {f'peak |tau_{k}|':<17} {row[f'peak_tau_{k}']:>12.4f} N m" for k in JOINT_KINDS),
+        f"  {'energy/step':<17} {row['energy_per_step']:>12.4f} J (sum |tau omega| dt), "
+        f"net work {row['net_work_per_step']:+.2e} J",
+    ]
+    for j in jumps:
+        impulses = " ".join(f"{name} {v:+.4f}" for name, v in zip(JOINTS, j.impulse, strict=True))
+        lines.append(
+            f"  velocity jump at t = {j.t:.3f} s: ground moment impulse {j.ground_impulse:+.4f} "
+            f"N m s; joint impulses (N m s) {impulses}"
+        )
+    return "\n".join(lines)
+
+
 def run(plan: EvaluatePlan, out_dir: Path) -> list[Path]:
     """Evaluate, print the table and write the Parquet files (and figures)."""
-    objective = plan.components.objective
+    comp = plan.components
+    objective = comp.objective
     terms = objective.evaluate(plan.params[None, :], plan.R)
     row = evaluation_row(plan, terms)
     sim = objective.simulate(plan.params[None, :], plan.R[None, :])
-    trajectory = trajectory_frame(sim)
+    torques = joint_torques(comp.robot, sim.trajectories, sim.support_right)
+    jumps = velocity_jumps(
+        comp.robot, comp.generator, plan.params, sim.trajectories.t, plan.R[None, :]
+    )
+    row.update(dynamics_row(torques, objective.dt, jumps))
+    trajectory = trajectory_frame(sim).assign(**torque_columns(torques))
     print(
         f"gait {plan.components.generator_name} on {row['robot']} at dt = {row['dt']} s, "
-        f"R = {plan.R.tolist()}\n{format_terms(row)}"
+        f"R = {plan.R.tolist()}\n{format_terms(row)}\n{format_dynamics(row, jumps)}"
     )
     written = [
         write_parquet(pd.DataFrame([row]), out_dir / "evaluation.parquet"),

@@ -1,0 +1,307 @@
+"""Closed-form inverse dynamics of the sagittal biped: joint torques, power, energy, impulses.
+
+The same link table and the same closed-form accelerations as the ZMP of eq. (1)
+(``PlanarBiped.point_coefficients``, ``PlanarBiped.kinematics``): every mass point is
+``height + A @ u(psi)`` relative to the support sole, with the four directions
+``DIRECTIONS`` (support shank, support thigh, swing thigh, swing shank).
+
+The support foot is fixed to the ground. The torque at a joint is found from the part of the
+robot on the far side of the joint from the support foot (everything above a support-leg
+joint, the leg below a swing-leg joint): about the joint point P, the moment that part needs is
+
+    N = sum_i m_i (r_i - P) x (a_i - g) + sum_k I_k psi_k''     (y component, x forward)
+
+over its mass points i and its segments k (``Link.inertia``, 0 in eq. 1). With the points'
+positions linear in u = (sin psi, cos psi), N is a fixed linear form in 28 features per
+sample: Q_kl = cos psi_k a_y,l + sin psi_k (-a_z,l) (the unit vectors' accelerations, as in
+``PlanarBiped.kinematics``), a_y,k, sin psi_k and psi_k''. So all six torques of a population
+are one (7 x 28) matrix product per sample block (the seventh row is the ground moment about
+the support sole).
+
+Sign convention (the generators' joint angles): a joint's torque tau is the torque the link
+nearer the trunk exerts on the link nearer the foot, positive in the direction that
+increases the joint angle, so tau * omega is the power the joint's actuator delivers. The
+hinge axis is +y in a frame with x forward and z up, as in the MuJoCo model of gaitlab.sim.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from gaitlab.generators.base import JOINTS, GaitTrajectories
+from gaitlab.robot import DIRECTIONS, SEGMENTS, PlanarBiped
+
+#: The six joints by role, support leg first (the order of ``InverseDynamics.role_torques``).
+ROLE_JOINTS = (
+    "support_hip",
+    "support_knee",
+    "support_ankle",
+    "swing_hip",
+    "swing_knee",
+    "swing_ankle",
+)
+#: Joint kinds, for peaks over both legs.
+JOINT_KINDS = ("hip", "knee", "ankle")
+_N_FEATURES = 16 + 3 * len(DIRECTIONS)
+
+
+@dataclass
+class JointTorques:
+    """Joint torques (N m) and actuator power (W) of a population over time.
+
+    ``tau`` and ``power`` have shape (6, P, T), joints in ``JOINTS`` order (rhs, rks, ras,
+    lhs, lks, las); ``ground_moment`` (P, T) is the ground's moment on the robot about the
+    support sole's origin (under the ankle).
+    """
+
+    t: np.ndarray
+    tau: np.ndarray
+    power: np.ndarray
+    ground_moment: np.ndarray
+
+    def peak(self) -> dict[str, np.ndarray]:
+        """Peak |tau| per joint kind over both legs and all samples, arrays of length P."""
+        out = {}
+        for k, kind in enumerate(JOINT_KINDS):
+            out[kind] = np.abs(self.tau[[k, k + 3]]).max(axis=(0, 2))
+        return out
+
+
+class InverseDynamics:
+    """Joint torques of the sagittal biped (see the module docstring), batched.
+
+    Parameters
+    ----------
+    robot:
+        The biped; its link table gives the mass points and segment inertias.
+    """
+
+    def __init__(self, robot: PlanarBiped) -> None:
+        self.robot = robot
+        A, height, mass, labels = robot.point_table()
+        l_shank = robot.segment_length("shank")
+        l_thigh = robot.segment_length("thigh")
+        h = robot.ankle_height
+        inertia = {
+            seg: sum(link.inertia for link in robot.links if link.segment == seg)
+            for seg in SEGMENTS
+        }
+        # Direction of each moving segment (feet, pelvis and trunk stay level / upright).
+        direction = {
+            ("support", "shank"): 0,
+            ("support", "thigh"): 1,
+            ("swing", "thigh"): 2,
+            ("swing", "shank"): 3,
+        }
+
+        def part(keep: list[tuple[str, str]]) -> np.ndarray:
+            return np.array([label in keep for label in labels])
+
+        everything_but_foot = [lab for lab in labels if lab != ("support", "foot")]
+        above_knee = [lab for lab in everything_but_foot if lab != ("support", "shank")]
+        above_hip = [lab for lab in above_knee if lab != ("support", "thigh")]
+        swing_leg = [("swing", "thigh"), ("swing", "shank"), ("swing", "foot")]
+        # (points of the far side, joint point coefficients a_P, h_P, sign): support-leg
+        # torques act on the part below (the foot side), so tau = -N of the part above.
+        joints = [
+            (above_hip, (l_shank, l_thigh, 0, 0), h, -1.0),
+            (above_knee, (l_shank, 0, 0, 0), h, -1.0),
+            (everything_but_foot, (0, 0, 0, 0), h, -1.0),
+            (swing_leg, (l_shank, l_thigh, 0, 0), h, 1.0),
+            (swing_leg[1:], (l_shank, l_thigh, -l_thigh, 0), h, 1.0),
+            (swing_leg[2:], (l_shank, l_thigh, -l_thigh, -l_shank), h, 1.0),
+            (labels, (0, 0, 0, 0), 0.0, 1.0),  # the ground's moment about the support sole
+        ]
+        g = robot.gravity
+        rows = []
+        for keep, a_p, h_p, sign in joints:
+            sel = part(keep)
+            m, a, hh = mass[sel], A[sel], height[sel]
+            a_p = np.asarray(a_p, dtype=float)
+            b = m @ a
+            W = (a.T * m) @ a
+            e = (m * hh) @ a
+            c = np.zeros(len(DIRECTIONS))
+            for (role, seg), k in direction.items():
+                if (role, seg) in keep:
+                    c[k] += inertia[seg]
+            quad = W - np.outer(a_p, b)  # multiplies Q_kl
+            lin_acc = e - h_p * b  # multiplies a_y,k
+            lin_sin = g * (m.sum() * a_p - b)  # multiplies sin psi_k
+            rows.append(sign * np.concatenate([quad.ravel(), lin_acc, lin_sin, c]))
+        self._C = np.array(rows)  # (7, 28)
+        self._C_impulse = self._C.copy()
+        self._C_impulse[:, 16 + 4 : 16 + 8] = 0.0  # no gravity in an impulse
+
+    @staticmethod
+    def _features(
+        angles: np.ndarray, rates: np.ndarray, accels: np.ndarray, sin=None, cos=None
+    ) -> np.ndarray:
+        """The 28 features per sample of (4, N) direction arrays, shape (28, N)."""
+        sin = np.sin(angles) if sin is None else sin
+        cos = np.cos(angles) if cos is None else cos
+        rate_sq = rates * rates
+        acc_y = accels * cos - rate_sq * sin
+        neg_acc_z = accels * sin + rate_sq * cos
+        n = angles.shape[1]
+        F = np.empty((_N_FEATURES, n))
+        Q = F[:16].reshape(4, 4, n)
+        np.multiply(cos[:, None, :], acc_y[None, :, :], out=Q)
+        Q += sin[:, None, :] * neg_acc_z[None, :, :]
+        F[16:20] = acc_y
+        F[20:24] = sin
+        F[24:28] = accels
+        return F
+
+    def role_torques(
+        self, angles: np.ndarray, rates: np.ndarray, accels: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Torques of the six joints by role and the ground moment.
+
+        ``angles``, ``rates``, ``accels``: (4, P, T) direction arrays as for
+        ``PlanarBiped.kinematics``. Returns ``(tau, ground)``: tau (6, P, T) in
+        ``ROLE_JOINTS`` order, ground (P, T) the ground's moment on the robot about the
+        support sole (N m); ZMP_y of eq. (1) is -ground / (vertical ground force).
+        """
+        shape = angles.shape[1:]
+        flat = (len(DIRECTIONS), -1)
+        F = self._features(angles.reshape(flat), rates.reshape(flat), accels.reshape(flat))
+        out = (self._C @ F).reshape((7, *shape))
+        return out[:6], out[6]
+
+    def role_impulses(self, angles: np.ndarray, jumps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Joint impulses (N m s) for a jump ``jumps`` of the direction rates at ``angles``.
+
+        A rigid robot whose joint velocities jump needs, over an instant, angular impulses
+        equal to the jump of each far side's angular momentum about its joint (the same
+        linear form as the torques, with accelerations replaced by the velocity jumps and no
+        gravity). Shapes as ``role_torques`` with ``jumps`` in place of the rates; returns
+        the six joint impulses by role and the ground's moment impulse about the support
+        sole.
+        """
+        shape = angles.shape[1:]
+        flat = (len(DIRECTIONS), -1)
+        a = angles.reshape(flat)
+        F = self._features(a, np.zeros_like(a), jumps.reshape(flat))
+        out = (self._C_impulse @ F).reshape((7, *shape))
+        return out[:6], out[6]
+
+
+def _by_joint(role: np.ndarray, support_right: np.ndarray) -> np.ndarray:
+    """Role-ordered (support hip..ankle, swing hip..ankle) arrays to ``JOINTS`` order."""
+    right = np.where(support_right, role[:3], role[3:])
+    left = np.where(support_right, role[3:], role[:3])
+    return np.concatenate([right, left])
+
+
+def support_swing_directions(
+    traj: GaitTrajectories, support_right: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The (4, P, T) direction arrays (angle, rate, acceleration) of a two-leg trajectory."""
+    out = []
+    for values in (traj.theta, traj.omega, traj.alpha):
+        right_thigh, right_shank = values[0], values[0] + values[1]
+        left_thigh, left_shank = values[3], values[3] + values[4]
+        sup_thigh = np.where(support_right, right_thigh, left_thigh)
+        sup_shank = np.where(support_right, right_shank, left_shank)
+        sw_thigh = np.where(support_right, left_thigh, right_thigh)
+        sw_shank = np.where(support_right, left_shank, right_shank)
+        out.append(np.stack([sup_shank, sup_thigh, sw_thigh, sw_shank]))
+    return tuple(out)
+
+
+def joint_torques(
+    robot: PlanarBiped, traj: GaitTrajectories, support_right: np.ndarray
+) -> JointTorques:
+    """Torques and power of every joint of a two-leg trajectory (``JOINTS`` order).
+
+    ``support_right`` (T,) says which foot is on the ground at each sample (as for
+    ``gaitlab.objective.simulate``).
+    """
+    dyn = InverseDynamics(robot)
+    role, ground = dyn.role_torques(*support_swing_directions(traj, support_right))
+    tau = _by_joint(role, support_right)
+    return JointTorques(t=traj.t, tau=tau, power=tau * traj.omega, ground_moment=ground)
+
+
+def energy_per_step(torques: JointTorques, dt: float, steps: int = 2) -> np.ndarray:
+    """Mechanical energy per step (J): sum over joints and samples of |tau omega| dt, over
+    ``steps`` steps (a gait cycle has two). Shape (P,)."""
+    return np.abs(torques.power).sum(axis=(0, 2)) * dt / steps
+
+
+def net_work_per_step(torques: JointTorques, dt: float, steps: int = 2) -> np.ndarray:
+    """Net mechanical work per step (J): positive minus negative work; ~0 for a periodic gait."""
+    return torques.power.sum(axis=(0, 2)) * dt / steps
+
+
+@dataclass
+class VelocityJump:
+    """A velocity discontinuity of a gait and the impulses a rigid robot needs there.
+
+    ``t`` the instant (s); ``jump`` the joint velocity jumps (6,) in ``JOINTS`` order
+    (rad/s); ``impulse`` the joint impulses (6,) in ``JOINTS`` order and
+    ``ground_impulse`` the ground's moment impulse about the support sole (N m s).
+    """
+
+    t: float
+    jump: np.ndarray
+    impulse: np.ndarray
+    ground_impulse: float
+
+
+def velocity_jumps(
+    robot: PlanarBiped,
+    generator,
+    X: np.ndarray,
+    t: np.ndarray,
+    R: np.ndarray | None = None,
+    tolerance: float = 1e-6,
+    eps: float = 1e-9,
+) -> list[VelocityJump]:
+    """The instants among ``t`` where a gait's joint velocities jump, and their impulses.
+
+    The closed-form trajectories are evaluated just before and after each sample (+-eps);
+    a jump larger than ``tolerance`` rad/s in any joint is reported. The original GAOFSF
+    (no B4, B5) jumps at t3 and t6, where its two hip pieces meet; the modified CPG never.
+    The impulses are not in the smooth torques of ``joint_torques``.
+    """
+    X = np.atleast_2d(np.asarray(X, dtype=float))[:1]
+    t = np.asarray(t, dtype=float)
+    before = generator.trajectories(X, t - eps, R)
+    after = generator.trajectories(X, t + eps, R)
+    jump = after.omega[:, 0] - before.omega[:, 0]  # (6, T)
+    where = np.flatnonzero(np.abs(jump).max(axis=0) > tolerance)
+    if where.size == 0:
+        return []
+    support = generator.support_is_right(t[where])
+    sub = GaitTrajectories(
+        t=t[where],
+        theta=before.theta[:, :, where],
+        omega=after.omega[:, :, where] - before.omega[:, :, where],
+        alpha=np.zeros_like(before.alpha[:, :, where]),
+    )
+    angles, jumps, _ = support_swing_directions(sub, support)
+    role, ground = InverseDynamics(robot).role_impulses(angles, jumps)
+    impulse = _by_joint(role, support)[:, 0]
+    return [
+        VelocityJump(float(t[w]), jump[:, w].copy(), impulse[:, i].copy(), float(ground[0, i]))
+        for i, w in enumerate(where)
+    ]
+
+
+__all__ = [
+    "JOINTS",
+    "JOINT_KINDS",
+    "ROLE_JOINTS",
+    "InverseDynamics",
+    "JointTorques",
+    "VelocityJump",
+    "energy_per_step",
+    "joint_torques",
+    "net_work_per_step",
+    "support_swing_directions",
+    "velocity_jumps",
+]
