@@ -31,6 +31,13 @@ EVALUATION_COLUMNS = [
     "R_ks_support",
     "R_hs_swing",
     "R_ks_swing",
+    "peak_tau_hip",
+    "peak_tau_knee",
+    "peak_tau_ankle",
+    "energy_per_step",
+    "net_work_per_step",
+    "velocity_jumps",
+    "max_ground_impulse",
 ]
 TRAJECTORY_COLUMNS = [
     "t",
@@ -40,6 +47,7 @@ TRAJECTORY_COLUMNS = [
     "swing_foot_z",
     "trunk_vy",
     "support",
+    *(f"{q}_{j}" for j in JOINTS for q in ("tau", "power")),
 ]
 PAPER_VECTOR = "[" + ",".join(repr(v) for v in ModifiedCPG.paper_params) + "]"
 
