@@ -10,7 +10,7 @@ defaults:
   - mapper: fis             # fis | lookup | any plugin mapper
   - _self_
 
-# optimize (default) | evaluate | step_lengths | walk | analyze | report | list
+# optimize (default) | evaluate | step_lengths | walk | mappers | analyze | report | simulate | list
 task: optimize
 seed: 0
 # Sampling period of the evaluation grid (s). 0.01 s gives 200 samples a cycle, the
@@ -39,6 +39,6 @@ hydra:
     header: |
       gaitlab: evolutionary biped gait optimisation after Yu, Fung and Jing (2014).
       Tasks (task=...): optimize (default), evaluate, step_lengths, walk, mappers, analyze,
-      report, list. Examples:
+      report, simulate, list. Examples:
         gaitlab task=evaluate generator=original plots=true
         gaitlab optimizer=sade generator=modified -m seed=0-9

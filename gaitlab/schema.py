@@ -71,6 +71,41 @@ class WalkConfig:
 
 
 @dataclasses.dataclass
+class SimulateConfig:
+    """Settings of ``task=simulate`` (the ``simulate:`` config section, gaitlab.sim)."""
+
+    # The gait: null: ``params`` / the generator's published vector; or a summary.parquet,
+    # step_lengths.parquet (its row nearest ``step_length``) or walk_steps.parquet (a walk,
+    # re-planned at the simulation timestep with the file's commanded steps and R rows).
+    source: Optional[str] = None  # noqa: UP045 - OmegaConf needs typing.Optional
+    step_length: Optional[float] = None  # noqa: UP045 - row of a step_lengths source
+    walk: bool = False  # play the walk of the walk: section (walk.steps, mapper) instead
+    cycles: int = 5  # gait cycles of a steady gait
+    timestep: float = 0.00025  # s
+    kp: float = 40.0  # servo stiffness, N m/rad
+    kv: float = 0.5  # servo damping, N m s/rad
+    torque_limit: Optional[float] = None  # noqa: UP045 - N m; null: robot's servo_torque_limit
+    timeconst: float = 0.004  # contact time constant (s), MuJoCo solref
+    dampratio: float = 1.0  # contact damping ratio
+    friction: float = 1.0  # sliding friction coefficient
+    inertia: str = "rods"  # link inertia model: point, rods, boxes
+    save_every: float = 0.001  # s between the samples of simulation.parquet
+    pitch_limit: float = 0.5  # rad: |trunk pitch| beyond this is a fall
+    height_fraction: float = 0.5  # hip below this fraction of its initial height is a fall
+    figures: bool = True  # CoP/ZMP and base figures
+    animation: bool = True  # simulation.gif
+    # The robustness grid (simulate.robustness=true): every combination of these lists.
+    robustness: bool = False
+    grid_kp: list[float] = dataclasses.field(default_factory=lambda: [20.0, 40.0, 80.0, 160.0])
+    grid_timeconst: list[float] = dataclasses.field(default_factory=lambda: [0.002, 0.004, 0.01])
+    grid_friction: list[float] = dataclasses.field(default_factory=lambda: [0.5, 1.0])
+    grid_inertia: list[str] = dataclasses.field(default_factory=lambda: ["rods", "boxes"])
+    workers: int = 2  # processes for the grid and for sweeps
+    # Sweep directories: simulate the best gait of every job into DIR/simulation/.
+    sweeps: list[str] = dataclasses.field(default_factory=list)
+
+
+@dataclasses.dataclass
 class GaitlabConfig:
     """Top-level keys shared by the tasks (component groups are typed by their own schemas)."""
 
@@ -92,3 +127,4 @@ class GaitlabConfig:
     mappers: MappersConfig = dataclasses.field(default_factory=MappersConfig)
     report: ReportConfig = dataclasses.field(default_factory=ReportConfig)
     analyze: AnalyzeConfig = dataclasses.field(default_factory=AnalyzeConfig)
+    simulate: SimulateConfig = dataclasses.field(default_factory=SimulateConfig)

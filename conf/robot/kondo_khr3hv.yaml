@@ -17,3 +17,8 @@ trunk_length: 0.096
 trunk_mass: 0.4
 trunk_com: 0.5
 gravity: 9.81
+# Rated torque of the joint servos (N m), for task=simulate's servos and objective=paper_torque.
+# Assumed: 1.37 N m (14 kgf cm, the order of the KRS-2552HV servos of the KHR-3HV); set your
+# servos' value. Per-link pitch inertia about the CoM can be given as `inertia` (kg m^2) on
+# a link; it defaults to 0, the point masses of eq. (1).
+servo_torque_limit: 1.37

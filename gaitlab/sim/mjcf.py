@@ -30,9 +30,12 @@ from gaitlab.robot import PlanarBiped
 INERTIA_MODELS = ("point", "rods", "boxes")
 #: Pitch inertia (kg m^2) given to a body whose point masses would have none.
 MIN_INERTIA = 1e-12
-#: Collision bits: the floor collides with every robot geom, robot geoms not with each other.
+#: Collision bits: the floor collides with the feet, the feet not with each other. The links
+#: are drawn as capsules of radius ``LINK_RADIUS`` without collision: a link touches the
+#: floor when one of its end points (the joints, the trunk's top) is within the radius of it.
 _FLOOR_BITS = 'contype="1" conaffinity="1"'
 _ROBOT_BITS = 'contype="2" conaffinity="1"'
+LINK_RADIUS = 0.004
 
 
 @dataclass(frozen=True)
@@ -95,8 +98,8 @@ def _inertial(points: list[tuple[float, float, float]], offset: float) -> str:
 
 def _capsule(z0: float, z1: float, rgba: str) -> str:
     return (
-        f'<geom type="capsule" fromto="0 0 {_fmt(z0)} 0 0 {_fmt(z1)}" size="0.004" '
-        f'rgba="{rgba}" {_ROBOT_BITS} mass="0"/>'
+        f'<geom type="capsule" fromto="0 0 {_fmt(z0)} 0 0 {_fmt(z1)}" size="{LINK_RADIUS}" '
+        f'rgba="{rgba}" contype="0" conaffinity="0" group="1" mass="0"/>'
     )
 
 
@@ -222,6 +225,7 @@ class BipedModel:
             '<joint name="base_z" type="slide" axis="0 0 1"/>'
             '<joint name="base_pitch" type="hinge" axis="0 1 0"/>'
             f"{_inertial(self._trunk_points(), 0.0)}{_capsule(0, top, '0.2 0.2 0.2 1')}"
+            f'<site name="trunk_top" pos="0 0 {_fmt(top)}"/>'
             f"{self._hanging_leg('right', JOINTS[:3], '0.84 0.15 0.16 1')}"
             f"{self._hanging_leg('left', JOINTS[3:], '0.12 0.47 0.71 1')}"
             "</body></worldbody>"

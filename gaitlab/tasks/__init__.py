@@ -19,6 +19,7 @@ _MODULES = {
     "mappers": "gaitlab.tasks.mappers",
     "analyze": "gaitlab.tasks.analyze",
     "report": "gaitlab.tasks.report",
+    "simulate": "gaitlab.tasks.simulate",
 }
 
 

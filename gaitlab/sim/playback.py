@@ -1,0 +1,410 @@
+"""Play a gait on the MuJoCo biped: position servos track the joint trajectories open loop.
+
+A ``GaitReference`` is the gait to play, sampled at the simulation's timestep: joint angles
+and velocities (``JOINTS`` order), which foot the model has on the ground, the model's
+ZMP_y (eq. 1, from the support foot's centre) and the landing instants with their commanded
+and model step lengths. ``steady_reference`` makes one for the steady gait (cycles of the
+generator's cycle), ``walk_reference`` for a walk of ``gaitlab.walking.simulate_walk``.
+
+``simulate`` starts the MuJoCo model (gaitlab.sim.mjcf, trunk root) in the reference's first
+state with the support sole on the floor, then drives every joint's position servo (kp,
+kv, torque limit) with the reference angle at each step. It records a sample every
+``save_every`` seconds and judges the walk:
+
+**Fell** -- at some recorded sample, the trunk pitch leaves +-``pitch_limit`` (default
+0.5 rad, about 29 degrees), or the hip sinks below ``height_fraction`` (default 0.5) of its
+initial height, or any robot geom other than the two box feet touches the floor. The
+simulation stops at the first such sample; ``cycles_completed`` counts the whole gait
+cycles before it.
+
+**Centre of pressure** -- from the normal forces of the foot-floor contacts (their
+force-weighted mean position); compared with the model's ZMP placed on the simulated
+support foot (its sole's position + ZMP_y) at samples with ground contact.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from gaitlab.generators.base import JOINTS, Generator
+from gaitlab.objective import simulate as model_simulate
+from gaitlab.robot import PlanarBiped
+from gaitlab.sim import require_mujoco
+from gaitlab.sim.mjcf import LINK_RADIUS, BipedModel, ContactSettings, ServoSettings
+
+#: Bodies whose origins are the legs' joints (hip, knee, ankle).
+SEGS = ("thigh", "shank", "foot")
+#: Nominal hip height (m) of the trunk body in the MJCF (base_z is measured from it).
+HIP_HEIGHT = 0.3
+
+
+@dataclass
+class GaitReference:
+    """A gait sampled at the simulation timestep (see the module docstring).
+
+    ``t`` (N,), ``theta`` and ``omega`` (6, N); ``support_right`` (N,); ``zmp_y`` (N,);
+    ``landings`` (n,) the landing instants; ``commanded`` and ``model_steps`` (n,) the
+    commanded and model step lengths ending at them (m); ``period`` the gait cycle (s).
+    """
+
+    t: np.ndarray
+    theta: np.ndarray
+    omega: np.ndarray
+    support_right: np.ndarray
+    zmp_y: np.ndarray
+    landings: np.ndarray
+    commanded: np.ndarray
+    model_steps: np.ndarray
+    period: float
+    trunk_v: tuple[float, float] = (0.0, 0.0)
+    hip: tuple[float, float] = (0.0, 0.0)
+
+    @property
+    def nominal_distance(self) -> float:
+        """The forward distance of the model's steps (m)."""
+        return float(self.model_steps.sum())
+
+
+def _initial_base(robot: PlanarBiped, generator: Generator, X: np.ndarray, R) -> tuple:
+    """Hip position (y, z) over the support sole and trunk velocity at t = 0."""
+    t0 = np.array([0.0])
+    sim = model_simulate(robot, generator, X[None], t0, generator.support_is_right(t0), R)
+    traj = sim.trajectories
+    right = bool(sim.support_right[0])
+    hip, knee = (0, 1) if right else (3, 4)
+    thigh, shank = traj.theta[hip, 0, 0], traj.theta[hip, 0, 0] + traj.theta[knee, 0, 0]
+    thigh_d = traj.omega[hip, 0, 0]
+    shank_d = thigh_d + traj.omega[knee, 0, 0]
+    ls, lt = robot.segment_length("shank"), robot.segment_length("thigh")
+    hip_y = ls * math.sin(shank) + lt * math.sin(thigh)
+    hip_z = robot.ankle_height + ls * math.cos(shank) + lt * math.cos(thigh)
+    vz = -(ls * shank_d * math.sin(shank) + lt * thigh_d * math.sin(thigh))
+    return (hip_y, hip_z), (float(sim.kinematics.trunk_vy[0, 0]), vz)
+
+
+def steady_reference(
+    robot: PlanarBiped,
+    generator: Generator,
+    X: np.ndarray,
+    R: np.ndarray | None,
+    cycles: int,
+    timestep: float,
+) -> GaitReference:
+    """``cycles`` cycles of the steady gait of X (with R factors R, Table 4's order)."""
+    X = np.asarray(X, dtype=float)
+    n = int(round(cycles * generator.period / timestep))
+    t = timestep * np.arange(n + 1)
+    support = generator.support_is_right(t)
+    R2 = None if R is None else np.asarray(R, dtype=float)[None]
+    sim = model_simulate(robot, generator, X[None], t, support, R2)
+    landing_t = np.array([generator.t2, generator.t5])
+    landings = np.sort(np.concatenate([landing_t + k * generator.period for k in range(cycles)]))
+    land_idx = np.rint(landings / timestep).astype(int)
+    steps = sim.kinematics.swing_y[0, land_idx]
+    hip, trunk_v = _initial_base(robot, generator, X, R2)
+    return GaitReference(
+        t=t,
+        theta=sim.trajectories.theta[:, 0],
+        omega=sim.trajectories.omega[:, 0],
+        support_right=support,
+        zmp_y=sim.kinematics.zmp_y[0],
+        landings=landings,
+        commanded=steps.copy(),
+        model_steps=steps,
+        period=generator.period,
+        trunk_v=trunk_v,
+        hip=hip,
+    )
+
+
+def walk_reference(walk, period: float) -> GaitReference:
+    """A reference from a ``gaitlab.walking.WalkResult`` simulated at the timestep.
+
+    Step 0 (the initial phase) ends with the first landing; its commanded length is the
+    first entry of the walk's steps."""
+    return GaitReference(
+        t=walk.t,
+        theta=walk.theta,
+        omega=walk.omega,
+        support_right=walk.support_right,
+        zmp_y=walk.zmp_y,
+        landings=np.array([s.end for s in walk.steps]),
+        commanded=np.array([s.commanded for s in walk.steps]),
+        model_steps=np.array([s.achieved for s in walk.steps]),
+        period=period,
+        trunk_v=(float(walk.trunk_vy[0]), 0.0),
+        hip=(float(walk.hip_world_y[0] - walk.support_world_y[0]), float("nan")),
+    )
+
+
+@dataclass(frozen=True)
+class SimSettings:
+    """Everything a MuJoCo playback needs besides the gait (see the module docstring)."""
+
+    timestep: float = 0.00025
+    inertia: str = "rods"
+    servo: ServoSettings = field(default_factory=ServoSettings)
+    contact: ContactSettings = field(default_factory=ContactSettings)
+    foot_length: float = 0.122
+    save_every: float = 0.001
+    pitch_limit: float = 0.5
+    height_fraction: float = 0.5
+
+    def __post_init__(self) -> None:
+        checks = {
+            "timestep": self.timestep > 0,
+            "servo.kp": self.servo.kp > 0,
+            "servo.kv": self.servo.kv >= 0,
+            "servo.torque_limit": self.servo.torque_limit > 0,
+            "contact.timeconst": self.contact.timeconst > 0,
+            "contact.dampratio": self.contact.dampratio > 0,
+            "contact.friction": self.contact.friction > 0,
+            "save_every": self.save_every >= self.timestep,
+            "pitch_limit": self.pitch_limit > 0,
+            "height_fraction": 0 < self.height_fraction < 1,
+        }
+        for key, ok in checks.items():
+            if not ok:
+                raise ValueError(f"simulation setting {key} out of range, got {self._get(key)}")
+
+    def _get(self, key: str) -> float:
+        obj = self
+        for part in key.split("."):
+            obj = getattr(obj, part)
+        return obj
+
+    def with_(self, **changes) -> SimSettings:
+        """A copy with some settings changed; ``kp``, ``timeconst``, ``friction`` reach into
+        the servo and contact settings."""
+        servo = {k: changes.pop(k) for k in ("kp", "kv", "torque_limit") if k in changes}
+        contact = {
+            k: changes.pop(k) for k in ("timeconst", "dampratio", "friction") if k in changes
+        }
+        return replace(
+            self,
+            servo=replace(self.servo, **servo),
+            contact=replace(self.contact, **contact),
+            **changes,
+        )
+
+
+@dataclass
+class SimResult:
+    """A playback: recorded samples and the verdict.
+
+    Per-sample arrays (length S): ``t``, ``base`` (3, S: x, z, pitch), ``q``, ``qdot`` and
+    ``tau`` (6, S, ``JOINTS`` order; tau the actuator torques), ``cop_x`` (nan without
+    contact), ``normal_force`` (total, N), ``contact`` (2, S: right, left foot on the floor),
+    ``sole_x`` (2, S), ``model_zmp_x`` (the model's ZMP on the simulated support foot).
+    ``summary`` holds the verdict (``summary_row``); ``steps`` the simulated step lengths.
+    """
+
+    t: np.ndarray
+    base: np.ndarray
+    q: np.ndarray
+    qdot: np.ndarray
+    tau: np.ndarray
+    cop_x: np.ndarray
+    normal_force: np.ndarray
+    contact: np.ndarray
+    sole_x: np.ndarray
+    model_zmp_x: np.ndarray
+    fell: bool
+    fall_time: float | None
+    fall_reason: str
+    steps: np.ndarray
+    summary: dict[str, float | int | bool | str] = field(default_factory=dict)
+
+
+def _build(robot: PlanarBiped, settings: SimSettings):
+    mujoco = require_mujoco()
+    xml = BipedModel(robot, settings.inertia, settings.foot_length).trunk_rooted(
+        settings.timestep, settings.servo, settings.contact, HIP_HEIGHT
+    )
+    return mujoco, mujoco.MjModel.from_xml_string(xml)
+
+
+def simulate(robot: PlanarBiped, reference: GaitReference, settings: SimSettings) -> SimResult:
+    """Play ``reference`` on the MuJoCo biped (see the module docstring)."""
+    mujoco, model = _build(robot, settings)
+    data = mujoco.MjData(model)
+    dt = settings.timestep
+    if abs(reference.t[1] - reference.t[0] - dt) > 1e-12:
+        raise ValueError("the reference must be sampled at the simulation timestep")
+    n = reference.t.size - 1
+    every = max(1, int(round(settings.save_every / dt)))
+
+    # Initial state: the support sole on the floor under the origin, hip above it.
+    hip_y, hip_z = reference.hip
+    if not math.isfinite(hip_z):
+        hip_z = _hip_height(robot, reference)
+    data.qpos[:3] = (hip_y, hip_z - HIP_HEIGHT, 0.0)
+    data.qpos[3:] = reference.theta[:, 0]
+    data.qvel[:3] = (reference.trunk_v[0], reference.trunk_v[1], 0.0)
+    data.qvel[3:] = reference.omega[:, 0]
+    ctrl = np.ascontiguousarray(reference.theta.T)
+    data.ctrl[:] = ctrl[0]
+    mujoco.mj_forward(model, data)
+
+    gid = {model.geom(i).name: i for i in range(model.ngeom)}
+    floor = gid["floor"]
+    foot_geoms = [gid["right_sole"], gid["left_sole"]]
+    sole_site = [model.site("right_sole").id, model.site("left_sole").id]
+    # The links' end points: hip, knees, ankles (body origins) and the trunk's top.
+    ends = [model.body(f"{side}_{seg}").id for side in ("right", "left") for seg in SEGS]
+    top_site = model.site("trunk_top").id
+    hip0 = hip_z
+    n_save = n // every + 1
+    rec = {
+        "t": np.full(n_save, np.nan),
+        "base": np.full((3, n_save), np.nan),
+        "q": np.full((6, n_save), np.nan),
+        "qdot": np.full((6, n_save), np.nan),
+        "tau": np.full((6, n_save), np.nan),
+        "cop_x": np.full(n_save, np.nan),
+        "fn": np.zeros(n_save),
+        "contact": np.zeros((2, n_save), dtype=bool),
+        "sole_x": np.full((2, n_save), np.nan),
+    }
+    force = np.zeros(6)
+    fell, fall_time, reason = False, None, ""
+    k = 0
+    for s in range(n_save):
+        rec["t"][s] = data.time
+        rec["base"][:, s] = data.qpos[:3]
+        rec["q"][:, s] = data.qpos[3:]
+        rec["qdot"][:, s] = data.qvel[3:]
+        rec["tau"][:, s] = data.actuator_force
+        rec["sole_x"][:, s] = data.site_xpos[sole_site, 0]
+        total, moment = 0.0, 0.0
+        for i in range(data.ncon):
+            c = data.contact[i]
+            other = c.geom2 if c.geom1 == floor else c.geom1
+            foot = foot_geoms.index(other)
+            rec["contact"][foot, s] = True
+            mujoco.mj_contactForce(model, data, i, force)
+            total += force[0]
+            moment += force[0] * c.pos[0]
+        rec["fn"][s] = total
+        if total > 1e-6:
+            rec["cop_x"][s] = moment / total
+        pitch, height = data.qpos[2], data.qpos[1] + HIP_HEIGHT
+        lowest = min(data.xpos[ends, 2].min(), data.site_xpos[top_site, 2])
+        if abs(pitch) > settings.pitch_limit:
+            reason = f"trunk pitch {pitch:+.2f} rad beyond +-{settings.pitch_limit} rad"
+        elif height < settings.height_fraction * hip0:
+            reason = f"hip height {height:.3f} m below {settings.height_fraction} of {hip0:.3f} m"
+        elif lowest < LINK_RADIUS:
+            reason = "a link other than a foot touched the floor"
+        if reason:
+            fell, fall_time = True, float(data.time)
+            break
+        for _ in range(min(every, n - k)):
+            k += 1
+            data.ctrl[:] = ctrl[k]
+            mujoco.mj_step(model, data)
+    last = s + 1
+    rec = {key: v[..., :last] for key, v in rec.items()}
+    idx = np.clip(np.rint(rec["t"] / dt).astype(int), 0, n)
+    right = reference.support_right[idx]
+    support_sole = np.where(right, rec["sole_x"][0], rec["sole_x"][1])
+    model_zmp_x = support_sole + reference.zmp_y[idx]
+    result = SimResult(
+        t=rec["t"],
+        base=rec["base"],
+        q=rec["q"],
+        qdot=rec["qdot"],
+        tau=rec["tau"],
+        cop_x=rec["cop_x"],
+        normal_force=rec["fn"],
+        contact=rec["contact"],
+        sole_x=rec["sole_x"],
+        model_zmp_x=model_zmp_x,
+        fell=fell,
+        fall_time=fall_time,
+        fall_reason=reason,
+        steps=_simulated_steps(reference, rec["t"], rec["sole_x"], fall_time),
+    )
+    result.summary = summary_row(reference, result, every * dt)
+    return result
+
+
+def _hip_height(robot: PlanarBiped, reference: GaitReference) -> float:
+    right = bool(reference.support_right[0])
+    hip, knee = (0, 1) if right else (3, 4)
+    thigh = reference.theta[hip, 0]
+    shank = thigh + reference.theta[knee, 0]
+    ls, lt = robot.segment_length("shank"), robot.segment_length("thigh")
+    return robot.ankle_height + ls * math.cos(shank) + lt * math.cos(thigh)
+
+
+def _simulated_steps(
+    reference: GaitReference, t: np.ndarray, sole_x: np.ndarray, fall_time: float | None
+) -> np.ndarray:
+    """Simulated length of each step ending at a landing: the landing foot's sole position
+    a quarter step after the landing minus the support foot's a quarter step before it
+    (both planted then); nan for steps the simulation did not reach."""
+    quarter = 0.125 * reference.period
+    out = np.full(reference.landings.size, np.nan)
+    end = t[-1] if fall_time is None else fall_time
+    for j, landing in enumerate(reference.landings):
+        before, after = landing - quarter, landing + quarter
+        if after > end or before < t[0]:
+            continue
+        k0 = int(np.argmin(np.abs(t - before)))
+        k1 = int(np.argmin(np.abs(t - after)))
+        i = min(int(np.searchsorted(reference.t, landing - 1e-9)), reference.t.size - 1)
+        landing_right = not bool(reference.support_right[i])  # still the swing foot at i
+        lands, stands = (0, 1) if landing_right else (1, 0)
+        out[j] = sole_x[lands, k1] - sole_x[stands, k0]
+    return out
+
+
+def summary_row(
+    reference: GaitReference, result: SimResult, sample_period: float
+) -> dict[str, float | int | bool | str]:
+    """The one row of simulation_summary.parquet (see gaitlab.records). Energy per step is
+    sum |tau qdot| over the recorded samples times their period, over the steps walked."""
+    energy = float(np.nansum(np.abs(result.tau * result.qdot))) * sample_period
+    duration = float(reference.t[-1])
+    end = duration if result.fall_time is None else result.fall_time
+    cycles = int(np.floor(end / reference.period + 1e-9))
+    distance = float(result.base[0, -1] - result.base[0, 0])
+    has = np.isfinite(result.cop_x)
+    err = result.cop_x[has] - result.model_zmp_x[has]
+    steps_done = max(1.0, end / (0.5 * reference.period))
+    tau = np.abs(result.tau)
+    return {
+        "fell": bool(result.fell),
+        "fall_time": float("nan") if result.fall_time is None else result.fall_time,
+        "fall_reason": result.fall_reason,
+        "duration": duration,
+        "cycles": int(round(duration / reference.period)),
+        "cycles_completed": min(cycles, int(round(duration / reference.period))),
+        "distance": distance,
+        "nominal_distance": reference.nominal_distance,
+        "distance_ratio": distance / reference.nominal_distance
+        if reference.nominal_distance
+        else float("nan"),
+        "max_abs_pitch": float(np.abs(result.base[2]).max()),
+        "cop_rms": float(np.sqrt(np.mean(err * err))) if err.size else float("nan"),
+        "energy_per_step": energy / steps_done,
+        "peak_tau_hip": float(np.nanmax(tau[[0, 3]])),
+        "peak_tau_knee": float(np.nanmax(tau[[1, 4]])),
+        "peak_tau_ankle": float(np.nanmax(tau[[2, 5]])),
+    }
+
+
+__all__ = [
+    "GaitReference",
+    "SimResult",
+    "SimSettings",
+    "simulate",
+    "steady_reference",
+    "summary_row",
+    "walk_reference",
+    "JOINTS",
+]
