@@ -377,7 +377,8 @@ def _run_single(plan: SimulatePlan, out_dir: Path) -> list[Path]:
     print(
         f"MuJoCo playback of the {comp.generator_name} gait ({plan.gait.label}) on "
         f"{comp.robot.name}: {_describe(plan)}\n{format_summary(row)}\n"
-        f"  simulated {reference.t[-1]:.2f} s in {wall:.2f} s ({reference.t[-1] / wall:.1f}x real time)"
+        f"  simulated {reference.t[-1]:.2f} s in {wall:.2f} s "
+        f"({reference.t[-1] / wall:.1f}x real time)"
     )
     print("  step  commanded   model  simulated (m)")
     for _, s in steps.iterrows():
@@ -424,7 +425,8 @@ def _run_robustness(plan: SimulatePlan, out_dir: Path) -> list[Path]:
     ).assign(source=plan.gait.label, generator=comp.generator_name, robot=comp.robot.name)
     for _, r in table.iterrows():
         print(
-            f"  kp {r['kp']:>5g}  contact {r['timeconst'] * 1000:>4g} ms  friction {r['friction']:>3g}  "
+            f"  kp {r['kp']:>5g}  contact {r['timeconst'] * 1000:>4g} ms  "
+            f"friction {r['friction']:>3g}  "
             f"{r['inertia']:<5}  {'FELL' if r['fell'] else 'ok  '}  distance {r['distance']:.3f} m"
         )
     falls = int(table["fell"].sum())
