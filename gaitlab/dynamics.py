@@ -137,39 +137,57 @@ class InverseDynamics:
 
     @staticmethod
     def _features(
-        angles: np.ndarray, rates: np.ndarray, accels: np.ndarray, sin=None, cos=None
+        angles: np.ndarray,
+        rates: np.ndarray,
+        accels: np.ndarray,
+        trig: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> np.ndarray:
-        """The 28 features per sample of (4, N) direction arrays, shape (28, N)."""
-        sin = np.sin(angles) if sin is None else sin
-        cos = np.cos(angles) if cos is None else cos
+        """The 28 features per sample of (4, N) direction arrays, shape (28, N).
+
+        ``trig`` is (sin, cos) of ``angles`` if already computed (they are most of the cost).
+        """
+        sin, cos = (np.sin(angles), np.cos(angles)) if trig is None else trig
         rate_sq = rates * rates
-        acc_y = accels * cos - rate_sq * sin
-        neg_acc_z = accels * sin + rate_sq * cos
-        n = angles.shape[1]
-        F = np.empty((_N_FEATURES, n))
-        Q = F[:16].reshape(4, 4, n)
-        np.multiply(cos[:, None, :], acc_y[None, :, :], out=Q)
-        Q += sin[:, None, :] * neg_acc_z[None, :, :]
+        acc_y = accels * cos
+        acc_y -= rate_sq * sin
+        neg_acc_z = accels * sin
+        neg_acc_z += rate_sq * cos
+        F = np.empty((_N_FEATURES, angles.shape[1]))
+        tmp = np.empty_like(acc_y)
+        for k in range(len(DIRECTIONS)):  # Q_kl, l = 0..3 (row by row: no broadcasting)
+            Q_k = F[4 * k : 4 * k + 4]
+            np.multiply(cos[k], acc_y, out=Q_k)
+            np.multiply(sin[k], neg_acc_z, out=tmp)
+            Q_k += tmp
         F[16:20] = acc_y
         F[20:24] = sin
         F[24:28] = accels
         return F
 
     def role_torques(
-        self, angles: np.ndarray, rates: np.ndarray, accels: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
+        self,
+        angles: np.ndarray,
+        rates: np.ndarray,
+        accels: np.ndarray,
+        trig: tuple[np.ndarray, np.ndarray] | None = None,
+        ground: bool = True,
+    ) -> tuple[np.ndarray, np.ndarray | None]:
         """Torques of the six joints by role and the ground moment.
 
         ``angles``, ``rates``, ``accels``: (4, P, T) direction arrays as for
-        ``PlanarBiped.kinematics``. Returns ``(tau, ground)``: tau (6, P, T) in
+        ``PlanarBiped.kinematics``; ``trig`` their (sin, cos) if at hand; ``ground=False``
+        leaves out the ground moment (returned as None). Returns ``(tau, ground)``: tau (6, P, T) in
         ``ROLE_JOINTS`` order, ground (P, T) the ground's moment on the robot about the
         support sole (N m); ZMP_y of eq. (1) is -ground / (vertical ground force).
         """
         shape = angles.shape[1:]
         flat = (len(DIRECTIONS), -1)
-        F = self._features(angles.reshape(flat), rates.reshape(flat), accels.reshape(flat))
-        out = (self._C @ F).reshape((7, *shape))
-        return out[:6], out[6]
+        if trig is not None:
+            trig = (trig[0].reshape(flat), trig[1].reshape(flat))
+        F = self._features(angles.reshape(flat), rates.reshape(flat), accels.reshape(flat), trig)
+        rows = 7 if ground else 6
+        out = (self._C[:rows] @ F).reshape((rows, *shape))
+        return out[:6], (out[6] if ground else None)
 
     def role_impulses(self, angles: np.ndarray, jumps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Joint impulses (N m s) for a jump ``jumps`` of the direction rates at ``angles``.
@@ -194,6 +212,16 @@ def _by_joint(role: np.ndarray, support_right: np.ndarray) -> np.ndarray:
     right = np.where(support_right, role[:3], role[3:])
     left = np.where(support_right, role[3:], role[:3])
     return np.concatenate([right, left])
+
+
+def step_directions(leg: np.ndarray, n_step: int) -> np.ndarray:
+    """The (3, 4, P, n_step) directions of ``PaperObjective``'s step from the right leg's
+    (3, 2, P, 2 n_step) hip/knee trajectory (support half, then the swing half)."""
+    support, swing = leg[..., :n_step], leg[..., n_step:]
+    return np.stack(
+        [support[:, 0] + support[:, 1], support[:, 0], swing[:, 0], swing[:, 0] + swing[:, 1]],
+        axis=1,
+    )
 
 
 def support_swing_directions(
@@ -302,6 +330,7 @@ __all__ = [
     "energy_per_step",
     "joint_torques",
     "net_work_per_step",
+    "step_directions",
     "support_swing_directions",
     "velocity_jumps",
 ]

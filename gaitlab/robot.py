@@ -217,7 +217,13 @@ class PlanarBiped:
 
     # -- kinematics and ZMP ----------------------------------------------------------------
 
-    def kinematics(self, angles: np.ndarray, rates: np.ndarray, accels: np.ndarray) -> Kinematics:
+    def kinematics(
+        self,
+        angles: np.ndarray,
+        rates: np.ndarray,
+        accels: np.ndarray,
+        trig: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> Kinematics:
         """Positions, velocities and ZMP_y (eq. 1) for a batch, relative to the support sole.
 
         ``angles``, ``rates`` and ``accels`` have shape (4, P, T): the absolute angles of the
@@ -225,9 +231,10 @@ class PlanarBiped:
         swing shank) and their first and second time derivatives. Velocities and
         accelerations come in closed form: for u = (sin psi, cos psi),
         u' = psi' (cos psi, -sin psi) and u'' = psi'' (cos psi, -sin psi) - psi'^2 u.
+        ``trig`` is (sin, cos) of ``angles`` when the caller has them already.
         """
         shape = angles.shape[1:]
-        sin, cos = np.sin(angles), np.cos(angles)
+        sin, cos = (np.sin(angles), np.cos(angles)) if trig is None else trig
         rate_sq = rates * rates
         # Accelerations of the four unit vectors: acc_y and -acc_z.
         acc_y = accels * cos

@@ -1,0 +1,124 @@
+"""The paper's objective with a servo torque limit (and optionally an energy term).
+
+``TorqueLimitedObjective`` is ``PaperObjective`` plus one separate step after the paper's
+terms: the joint torques of the step (gaitlab.dynamics, the same closed-form accelerations)
+give the peak |torque| of hip, knee and ankle over both legs and the energy per step, and
+
+    S_tau = sum over hip, knee, ankle of max(peak |tau| - torque_limit, 0)      (N m)
+    score = score of eq. (23) + torque_weight * S_tau + energy_weight * energy_per_step
+
+A gait is feasible only if, in addition, S_tau is at most ``feasibility_tolerance``. With the
+paper's objective (``objective=paper``) none of this runs. Select it with
+``objective=paper_torque`` (conf/objective/paper_torque.yaml).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from gaitlab.dynamics import JOINT_KINDS, InverseDynamics, step_directions
+from gaitlab.generators.base import Generator
+from gaitlab.objective import PaperObjective
+from gaitlab.robot import PlanarBiped
+
+#: The extra entries of ``TorqueLimitedObjective.evaluate``.
+TORQUE_TERMS = ("S_tau", *(f"peak_tau_{k}" for k in JOINT_KINDS), "energy_per_step")
+
+
+class TorqueLimitedObjective(PaperObjective):
+    """``PaperObjective`` with a torque-limit constraint and an optional energy term.
+
+    Parameters
+    ----------
+    robot, generator, dt, **paper:
+        As for ``PaperObjective`` (every keyword of eqs. 13-24).
+    torque_limit:
+        The servos' limit (N m); None takes the robot's ``servo_torque_limit``.
+    torque_weight:
+        Weight of S_tau (score per N m above the limit).
+    energy_weight:
+        Weight of the energy per step (score per J); 0 leaves it out of the score.
+    """
+
+    def __init__(
+        self,
+        robot: PlanarBiped,
+        generator: Generator,
+        dt: float = 0.01,
+        torque_limit: float | None = None,
+        torque_weight: float = 10000.0,
+        energy_weight: float = 0.0,
+        **paper: Any,
+    ) -> None:
+        super().__init__(robot, generator, dt, **paper)
+        if torque_limit is None:
+            torque_limit = robot.servo_torque_limit
+            if torque_limit is None:
+                raise ValueError(
+                    f"objective.torque_limit is null and robot {robot.name} has no "
+                    "servo_torque_limit; set one of them (N m)"
+                )
+        if not torque_limit > 0:
+            raise ValueError(f"objective.torque_limit must be > 0 N m, got {torque_limit}")
+        if torque_weight < 0 or energy_weight < 0:
+            raise ValueError("objective.torque_weight and energy_weight must be >= 0")
+        self.torque_limit = float(torque_limit)
+        self.torque_weight = float(torque_weight)
+        self.energy_weight = float(energy_weight)
+        self._dynamics = InverseDynamics(robot)
+        self._step: tuple | None = None
+
+    def step_kinematics(self, X: np.ndarray, R: np.ndarray | None = None) -> tuple:
+        """``PaperObjective.step_kinematics``, keeping the step's directions and their sin and
+        cos for ``torque_terms`` (so the torques cost no second trajectory or trig pass)."""
+        leg = self.generator.leg_trajectory(X, self.right_leg_times, "right", R)
+        directions = step_directions(leg, self.n_step)
+        trig = (np.sin(directions[0]), np.cos(directions[0]))
+        self._step = (leg, directions, trig)
+        return leg, self.robot.kinematics(*directions, trig=trig)
+
+    def _evaluate_block(
+        self, X: np.ndarray, R: np.ndarray | None, targets: np.ndarray | None = None
+    ) -> dict[str, np.ndarray]:
+        out = super()._evaluate_block(X, R, targets)  # runs step_kinematics above
+        out.update(self.torque_terms(*self._step))
+        self._step = None
+        out["score"] = (
+            out["score"]
+            + self.torque_weight * out["S_tau"]
+            + self.energy_weight * out["energy_per_step"]
+        )
+        out["feasible"] = out["feasible"] & (out["S_tau"] <= self.feasibility_tolerance)
+        return out
+
+    def torque_terms(
+        self, leg: np.ndarray, directions: np.ndarray, trig: tuple[np.ndarray, np.ndarray]
+    ) -> dict[str, np.ndarray]:
+        """S_tau, peak |tau| per joint kind and energy per step, arrays of length P.
+
+        ``leg`` is the right leg over ``right_leg_times`` (``step_kinematics``): over the
+        step (t2, t5] it supports while the left leg (its second half) swings, so the
+        step's six torques cover every joint's role in the symmetric cycle.
+        """
+        tau, _ = self._dynamics.role_torques(*directions, trig=trig, ground=False)
+        abs_tau = np.abs(tau, out=tau)  # (6, P, m) by role
+        m = self.n_step
+        rates = leg[1]  # (2, P, 2 m): hip, knee velocities; support half, then swing half
+        omega = np.empty_like(abs_tau)
+        for role, half in enumerate((slice(0, m), slice(m, 2 * m))):
+            hip, knee = rates[0, :, half], rates[1, :, half]
+            omega[3 * role], omega[3 * role + 1] = hip, knee
+            np.add(hip, knee, out=omega[3 * role + 2])  # the ankle's, up to its sign
+        np.abs(omega, out=omega)
+        peaks = abs_tau.max(axis=2)  # (6, P)
+        out = {}
+        S_tau = np.zeros(peaks.shape[1])
+        for k, kind in enumerate(JOINT_KINDS):
+            out[f"peak_tau_{kind}"] = np.maximum(peaks[k], peaks[k + 3])
+            S_tau += np.maximum(out[f"peak_tau_{kind}"] - self.torque_limit, 0.0)
+        energy = np.einsum("jpt,jpt->p", abs_tau, omega)
+        out["S_tau"] = S_tau
+        out["energy_per_step"] = energy * self.dt
+        return out

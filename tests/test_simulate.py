@@ -1,0 +1,164 @@
+"""MuJoCo playback (task=simulate), its robustness grid and sweeps, and the torque objective."""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from gaitlab.generators import ModifiedCPG
+from gaitlab.objective import PaperObjective
+from gaitlab.tasks.common import load_robot
+from gaitlab.torque import TorqueLimitedObjective
+
+mujoco = pytest.importorskip("mujoco")
+from gaitlab.sim.mjcf import BipedModel  # noqa: E402
+from gaitlab.sim.playback import SimSettings, simulate, steady_reference  # noqa: E402
+
+ROBOT = load_robot()
+PAPER = np.array(ModifiedCPG.paper_params)
+
+
+@pytest.mark.parametrize("inertia", ["point", "rods", "boxes"])
+def test_mjcf_carries_the_link_table(inertia):
+    model = mujoco.MjModel.from_xml_string(BipedModel(ROBOT, inertia).trunk_rooted())
+    assert model.body_mass.sum() == pytest.approx(ROBOT.total_mass, rel=1e-9)
+    assert [model.joint(i).name for i in range(model.njnt)] == [
+        "base_x", "base_z", "base_pitch", "rhs", "rks", "ras", "lhs", "lks", "las",
+    ]  # fmt: skip
+    assert model.nu == 6 and model.opt.timestep == 0.00025
+    sole = model.geom("right_sole")
+    assert 2 * sole.size[0] == pytest.approx(0.122)
+    rods = BipedModel(ROBOT, "rods").trunk_rooted()
+    assert (inertia == "rods") == (BipedModel(ROBOT, inertia).trunk_rooted() == rods)
+
+
+def test_missing_mujoco_is_one_line(monkeypatch):
+    from gaitlab.sim import require_mujoco
+
+    monkeypatch.setitem(sys.modules, "mujoco", None)
+    with pytest.raises(
+        ImportError, match=r"^MuJoCo is not installed; install it with: pip install"
+    ):
+        require_mujoco()
+
+
+def test_weak_servos_fall_and_say_why():
+    reference = steady_reference(ROBOT, ModifiedCPG(), PAPER, None, 1, 0.00025)
+    result = simulate(ROBOT, reference, SimSettings().with_(kp=0.5, kv=0.0))
+    assert result.fell and result.summary["cycles_completed"] == 0
+    assert result.fall_reason
+    assert result.t[-1] == pytest.approx(result.fall_time)
+
+
+def test_simulate_one_cycle_walks(run_cli, tmp_path):
+    proc = run_cli(tmp_path, "task=simulate", "simulate.cycles=1", "hydra.run.dir=out")
+    assert proc.returncode == 0, proc.stderr
+    out = tmp_path / "out"
+    summary = pd.read_parquet(out / "simulation_summary.parquet").iloc[0]
+    assert not summary["fell"] and summary["cycles_completed"] == 1
+    assert summary["nominal_distance"] == pytest.approx(0.1, abs=1e-4)
+    assert 0.9 < summary["distance_ratio"] < 1.1
+    assert summary["cop_rms"] < 0.03 and summary["max_abs_pitch"] < 0.1
+    frame = pd.read_parquet(out / "simulation.parquet")
+    assert len(frame) == 2001 and {"cop_x", "tau_rks", "contact_left"} <= set(frame.columns)
+    assert frame["tau_rks"].abs().max() <= 1.37 + 1e-9  # the YAML's servo limit
+    steps = pd.read_parquet(out / "simulation_steps.parquet")
+    assert np.allclose(steps["simulated_step"], 0.05, atol=0.005)
+    for name in ("simulation_cop.png", "simulation_base.png", "simulation.gif"):
+        assert (out / name).stat().st_size > 0
+    from PIL import Image
+
+    assert Image.open(out / "simulation.gif").size[0] >= 800
+    assert "no fall" in proc.stdout
+
+
+def test_robustness_grid_of_two(run_cli, tmp_path):
+    proc = run_cli(
+        tmp_path,
+        "task=simulate",
+        "simulate.robustness=true",
+        "simulate.cycles=1",
+        "simulate.grid_kp=[40]",
+        "simulate.grid_timeconst=[0.004]",
+        "simulate.grid_friction=[1.0]",
+        "simulate.grid_inertia=[rods,boxes]",
+        "hydra.run.dir=out",
+    )
+    assert proc.returncode == 0, proc.stderr
+    table = pd.read_parquet(tmp_path / "out" / "robustness.parquet")
+    assert list(table["inertia"]) == ["rods", "boxes"] and not table["fell"].any()
+    assert "falls: 0 of 2" in proc.stdout
+    assert not (tmp_path / "out" / "simulation.parquet").exists()
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["simulate.source=missing.parquet"], "simulate.source missing.parquet: no such file"),
+        (["simulate.timestep=-0.001"], "simulate.timestep must be a number > 0"),
+        (["simulate.kp=-5"], "simulate.kp must be a number > 0"),
+        (["simulate.kv=-1"], "simulate.kv must be a number >= 0"),
+        (["simulate.cycles=0"], "simulate.cycles must be a whole number >= 1"),
+        (["simulate.inertia=clay"], "simulate.inertia 'clay' unknown"),
+        (["robot.servo_torque_limit=null"], "has no servo_torque_limit"),
+    ],
+)
+def test_bad_input_is_one_line_error(run_cli, tmp_path, args, message):
+    proc = run_cli(tmp_path, "task=simulate", *args)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("gaitlab: error: ") and message in lines[0]
+    assert "Traceback" not in proc.stderr and not (tmp_path / "outputs").exists()
+
+
+def test_source_of_wrong_shape(run_cli, tmp_path):
+    pd.DataFrame({"x1": [0.1, 0.2], "generator": ["modified"] * 2}).to_parquet(
+        tmp_path / "s.parquet"
+    )
+    proc = run_cli(tmp_path, "task=simulate", "simulate.source=s.parquet")
+    assert proc.returncode == 2 and "neither x1..x11 nor a walk" in proc.stderr
+    assert not (tmp_path / "outputs").exists()
+
+
+def test_sweep_simulation_files_feed_the_analysis(run_cli, tmp_path):
+    from gaitlab.records import PARAM_COLUMNS
+    from gaitlab.sim.results import attach_simulations, simulation_statistics
+
+    sweep = tmp_path / "sweep"
+    (sweep / "results").mkdir(parents=True)
+    key = "sade-modified-seed0-abc"
+    row = {"generator": "modified", **dict(zip(PARAM_COLUMNS, PAPER, strict=True))}
+    pd.DataFrame([row]).to_parquet(sweep / "results" / f"{key}.parquet")
+    proc = run_cli(
+        tmp_path, "task=simulate", "simulate.sweeps=[sweep]", "simulate.cycles=1",
+        "hydra.run.dir=out",
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert (sweep / "simulation" / f"{key}.parquet").is_file()
+    runs = pd.DataFrame({"key": [key, "other"], "optimizer": ["sade", "sade"]})
+    runs = attach_simulations(runs, [sweep])
+    stats = simulation_statistics(runs, ["optimizer"]).iloc[0]
+    assert stats["n_simulated"] == 1 and stats["fall_rate"] == 0.0
+    assert stats["distance_median"] == pytest.approx(runs["sim_distance"].iloc[0])
+
+
+def test_torque_objective_binds_only_above_the_limit():
+    generator = ModifiedCPG()
+    paper = PaperObjective(ROBOT, generator, dt=0.01).evaluate(PAPER[None])
+    loose = TorqueLimitedObjective(ROBOT, generator, dt=0.01, torque_limit=1.0)
+    tight = TorqueLimitedObjective(ROBOT, generator, dt=0.01, torque_limit=0.3)
+    a, b = loose.evaluate(PAPER[None]), tight.evaluate(PAPER[None])
+    assert a["score"][0] == paper["score"][0] and a["feasible"][0]
+    # peak knee 0.376 and ankle 0.399 N m exceed 0.3 N m
+    expected = (a["peak_tau_knee"][0] - 0.3) + (a["peak_tau_ankle"][0] - 0.3)
+    assert b["S_tau"][0] == pytest.approx(expected)
+    assert b["score"][0] == pytest.approx(paper["score"][0] + 10000.0 * expected)
+    assert not b["feasible"][0]
+    for key in ("f1", "S1", "zmp_max"):
+        assert b[key][0] == paper[key][0]
+    # the same peaks and energy as the whole-cycle dynamics
+    assert a["peak_tau_ankle"][0] == pytest.approx(0.3988, abs=2e-3)
+    assert a["energy_per_step"][0] == pytest.approx(0.257, rel=0.03)
