@@ -42,6 +42,8 @@ STANDING = (0.0, 0.0)
 CONTACT_TOLERANCE = 1e-9
 #: The swing foot has lifted off once its height exceeds this (m).
 LIFT_OFF_HEIGHT = 1e-6
+#: An R row whose factors are all at most this is standing at rest (Table 4's 0 m row).
+REST_R = 1e-9
 
 
 def swing_height_lower(step_length: Any) -> np.ndarray | float:
@@ -298,12 +300,58 @@ def walk_R_rows(mapper_or_R_rows: Any, steps: np.ndarray) -> np.ndarray:
     return rows
 
 
-def walk_profile(generator: Generator, t: np.ndarray, R_rows: np.ndarray) -> RProfile:
+@dataclass(frozen=True)
+class StartStop:
+    """When each leg's R transition runs in a step from rest and in the step back to rest.
+
+    Times in s from the step's start (the landing that begins it). From rest (the previous
+    step's R row all 0: both legs straight at ch, ck), moving every joint at once pushes the
+    swing foot 0.8 mm into the ground before it lifts (at rest the shank leans forward,
+    ch + ck < 0, so the first knee flexion lengthens the leg). So the first step runs each
+    joint's quintic (eqs. 34-35) with its own (delay, duration): the support knee at once,
+    then the swing knee, then both hips -- the swing foot stays on or above the ground until
+    it lifts. Back to rest (the step's row all 0), the swing leg keeps its swing R and folds
+    to rest over the step's last ``generator.transition`` seconds, ending at the landing, so
+    it does not touch down early. Other steps: every joint at the step's start (Section 5.3).
+    The defaults were tuned on the paper's gait with the FIS fitted on Table 4 (checked at
+    dt = 0.01, 0.001 and 0.00025 s; tests/test_walking.py).
+    """
+
+    support_hip: tuple[float, float] = (0.2, 0.4)
+    support_knee: tuple[float, float] = (0.0, 0.4)
+    swing_hip: tuple[float, float] = (0.2, 0.4)
+    swing_knee: tuple[float, float] = (0.11, 0.205)
+    fold_at_stop: bool = True
+
+    def __post_init__(self) -> None:
+        for name in ("support_hip", "support_knee", "swing_hip", "swing_knee"):
+            delay, duration = getattr(self, name)
+            if not (delay >= 0 and duration > 0):
+                raise ValueError(f"start-from-rest {name} needs delay >= 0 and duration > 0")
+
+
+def _schedule(
+    t: np.ndarray, values: np.ndarray, starts: np.ndarray, durations: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """values[0], then a quintic to values[j] from starts[j - 1] over durations[j - 1]."""
+    total = [np.full(t.shape, values[0]), np.zeros(t.shape), np.zeros(t.shape)]
+    for j in range(1, values.size):
+        step = smooth_steps(t, starts[j - 1 : j], values[None, j - 1 : j + 1], durations[j - 1])
+        total[0] += step[0][0] - values[j - 1]
+        total[1] += step[1][0]
+        total[2] += step[2][0]
+    return total[0], total[1], total[2]
+
+
+def walk_profile(
+    generator: Generator, t: np.ndarray, R_rows: np.ndarray, start_stop: StartStop | None = None
+) -> RProfile:
     """R(t) of right hip, right knee, left hip and left knee over a walk (shape (4, 1, T)).
 
     Step j's support leg takes (R_hs_support, R_ks_support) of row j, its swing leg
     (R_hs_swing, R_ks_swing); the right leg supports in odd steps. At the start of every step
-    j >= 1 (t2 + (j - 1) T/2) each leg moves along the quintic to its new values.
+    j >= 1 (t2 + (j - 1) T/2) each leg moves along the quintic to its new values, timed by
+    ``start_stop`` in a step from rest and a step back to rest (None: all at the start).
     """
     n = R_rows.shape[0]
     odd = (np.arange(n) % 2 == 1)[:, None]
@@ -311,12 +359,24 @@ def walk_profile(generator: Generator, t: np.ndarray, R_rows: np.ndarray) -> RPr
     right = np.where(odd, support, swing)  # (n, 2): hip, knee
     left = np.where(odd, swing, support)
     switches = generator.t2 + 0.5 * generator.period * np.arange(n - 1)
-    rows = [
-        smooth_steps(t, switches, leg[:, k][None, :], generator.transition)
-        for leg in (right, left)
-        for k in (0, 1)
-    ]
-    value, d1, d2 = (np.stack([row[k] for row in rows]) for k in range(3))
+    at_rest = np.all(np.abs(R_rows) <= REST_R, axis=1)
+    rows = []
+    for side, leg in (("right", right), ("left", left)):
+        for k, joint in enumerate(("hip", "knee")):
+            starts = switches.copy()
+            durations = np.full(n - 1, generator.transition)
+            for j in range(1, n):
+                supports = (j % 2 == 1) == (side == "right")
+                if start_stop is None:
+                    continue
+                if at_rest[j - 1] and not at_rest[j]:
+                    role = "support" if supports else "swing"
+                    delay, durations[j - 1] = getattr(start_stop, f"{role}_{joint}")
+                    starts[j - 1] += delay
+                elif at_rest[j] and not supports and start_stop.fold_at_stop:
+                    starts[j - 1] += 0.5 * generator.period - generator.transition
+            rows.append(_schedule(t, leg[:, k], starts, durations))
+    value, d1, d2 = (np.stack([row[i] for row in rows])[:, None, :] for i in range(3))
     return RProfile(value, d1, d2)
 
 
@@ -328,6 +388,7 @@ def simulate_walk(
     mapper_or_R_rows: Any,
     dt: float = 0.01,
     landing_tolerance: float = 1e-3,
+    start_stop: StartStop | None = StartStop(),  # noqa: B008 - frozen, shared safely
 ) -> WalkResult:
     """Consecutive commanded steps from rest, with the support foot accumulated in the world.
 
@@ -337,9 +398,11 @@ def simulate_walk(
     supports in odd steps, the left in even ones (as in the steady cycle). At the start of
     step j each leg's R values move along the quintic (``generator.transition``, 0.4 s) to
     step j's R row (``walk_R_rows``): the support leg to the support values, the swing leg
-    to the swing values. At a landing instant the landing foot is still the swing foot; after
-    it, it is the support foot, whose world position is the old support's plus the swing
-    foot's forward position at the landing.
+    to the swing values; a step from rest and a step back to rest are timed by
+    ``start_stop`` (``StartStop``; None moves every joint at the step's start). At a
+    landing instant the landing foot is still the swing foot; after it, it is the support
+    foot, whose world position is the old support's plus the swing foot's forward position
+    at the landing.
 
     Premature landing (per step, see ``premature_landing``): before the landing instant the
     swing foot sinks into the ground before lifting off, or is on the ground after lift-off
@@ -367,7 +430,7 @@ def simulate_walk(
     ends = n0 + m * np.arange(n)  # the landing sample of each step
     starts = np.concatenate([[0], ends[:-1]])
 
-    profile = walk_profile(generator, t, R_rows)
+    profile = walk_profile(generator, t, R_rows, start_stop)
     sim = simulate(robot, generator, X[None, :], t, support_right, profile)
     traj, kin = sim.trajectories, sim.kinematics
     zmp, swing_y, swing_z = kin.zmp_y[0], kin.swing_y[0], kin.swing_z[0]

@@ -345,14 +345,14 @@ def _simulated_steps(
     reference: GaitReference, t: np.ndarray, sole_x: np.ndarray, fall_time: float | None
 ) -> np.ndarray:
     """Simulated length of each step ending at a landing: the landing foot's sole position
-    a quarter step after the landing minus the support foot's a quarter step before it
-    (both planted then); nan for steps the simulation did not reach."""
+    a quarter step after the landing (or at the end, for the last) minus the support foot's
+    a quarter step before it (both planted then); nan for steps not reached before a fall."""
     quarter = 0.125 * reference.period
     out = np.full(reference.landings.size, np.nan)
     end = t[-1] if fall_time is None else fall_time
     for j, landing in enumerate(reference.landings):
-        before, after = landing - quarter, landing + quarter
-        if after > end or before < t[0]:
+        before, after = landing - quarter, min(landing + quarter, t[-1])
+        if after > end or landing > end or before < t[0]:
             continue
         k0 = int(np.argmin(np.abs(t - before)))
         k1 = int(np.argmin(np.abs(t - after)))
