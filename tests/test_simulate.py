@@ -162,3 +162,17 @@ def test_torque_objective_binds_only_above_the_limit():
     # the same peaks and energy as the whole-cycle dynamics
     assert a["peak_tau_ankle"][0] == pytest.approx(0.3988, abs=2e-3)
     assert a["energy_per_step"][0] == pytest.approx(0.257, rel=0.03)
+
+
+def test_clean_start_walk_does_not_fall_in_mujoco(run_cli, tmp_path):
+    proc = run_cli(
+        tmp_path, "task=simulate", "simulate.walk=true", "simulate.figures=false",
+        "hydra.run.dir=out",
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    summary = pd.read_parquet(tmp_path / "out" / "simulation_summary.parquet").iloc[0]
+    assert not summary["fell"]
+    steps = pd.read_parquet(tmp_path / "out" / "simulation_steps.parquet")
+    assert list(steps["commanded_step"]) == [0.0, 0.05, 0.041, 0.033, 0.025, 0.017, 0.0]
+    inner = steps.iloc[1:-1]
+    assert (inner["simulated_step"] - inner["commanded_step"]).abs().max() < 0.005

@@ -351,3 +351,18 @@ def test_mappers_task_compares_fis_and_lookup(tmp_path):
     on_table = frame[np.isin(np.round(frame["commanded_step"], 6), PAPER_TABLE4.step_lengths)]
     assert on_table["feasible"].all()
     assert "## Summary" in (tmp_path / "mappers.md").read_text()
+
+
+@pytest.mark.parametrize("dt", [0.01, 0.001])
+def test_fig28_walk_starts_and_stops_cleanly(robot, generator, X, paper_fis, dt):
+    """From rest and back to rest with no premature landing at any step, first and last too."""
+    walk = simulate_walk(robot, generator, X, FIG28, paper_fis, dt)
+    assert not [s.step for s in walk.steps if s.premature_landing]
+    assert walk.steps[1].min_clearance >= -1e-9 and walk.steps[-1].min_clearance >= -1e-9
+    for record in walk.steps[1:-1]:
+        assert abs(record.error) <= TOL_STEP
+    assert walk.steps[-1].achieved == pytest.approx(0.0, abs=1e-9)
+    # Without the start/stop timing every joint moves at once and both ends fail (the
+    # behaviour before StartStop).
+    plain = simulate_walk(robot, generator, X, FIG28, paper_fis, dt, start_stop=None)
+    assert plain.steps[1].premature_landing and plain.steps[-1].premature_landing
