@@ -732,11 +732,38 @@ def _scores(frame: pd.DataFrame) -> np.ndarray:
     return frame.loc[frame["status"] == "complete", "score"].dropna().to_numpy(dtype=float)
 
 
+def simulation_statistics(runs: pd.DataFrame, by: Sequence[str]) -> pd.DataFrame:
+    """Per group, over the runs with a MuJoCo simulation (``sim_*`` columns, added by
+    ``gaitlab.sim.results.attach_simulations``): simulated runs, falls, the fall rate with
+    its Wilson interval, and the median distance walked and its ratio to the nominal."""
+    rows = []
+    for values, frame in groups(runs, by):
+        simulated = frame[frame["sim_fell"].notna()]
+        n, falls = len(simulated), int(simulated["sim_fell"].astype(bool).sum())
+        low, high = wilson_interval(falls, n)
+        rows.append(
+            {
+                "group": group_label(values),
+                "n_simulated": n,
+                "n_fell": falls,
+                "fall_rate": falls / n if n else math.nan,
+                "fall_ci_low": low,
+                "fall_ci_high": high,
+                "distance_median": _median(simulated["sim_distance"]),
+                "distance_ratio_median": _median(simulated["sim_distance_ratio"]),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
 def ablation_table(
     runs: pd.DataFrame, by: Sequence[str], baseline: Sequence[Any] | None = None
 ) -> pd.DataFrame:
-    """Group statistics with each group's comparison against the baseline alongside."""
+    """Group statistics with each group's comparison against the baseline alongside (and
+    the MuJoCo fall rate and distance when the runs carry simulations)."""
     table = group_statistics(runs, by)
+    if "sim_fell" in runs:
+        table = table.merge(simulation_statistics(runs, by), on="group", how="left")
     comp = comparisons(runs, by, baseline)
     base_label = group_label(resolve_baseline(runs, by, baseline))
     table["is_baseline"] = table["group"] == base_label

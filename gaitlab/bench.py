@@ -4,7 +4,10 @@ Prints (1) objective evaluations per second, batched and one candidate at a time
 sampling periods; (2) the wall time of a paper-scale SaDE run and the optimiser's own share
 of a generation; (3) the 60-job ablation grid through the CLI with the joblib launcher and
 its table, beside scipy.optimize.differential_evolution at the same budget; (4) the
-step_lengths task against one optimisation run; (5) task=analyze on the grid.
+step_lengths task against one optimisation run; (5) task=analyze on the grid; and, with
+``--physics`` alone or as part of the full run, (6) the torque-limited objective against the
+paper's, (7) a 5-cycle MuJoCo playback against real time on one core and (8) the 48-variant
+robustness grid of both published gaits on 2 processes.
 Run with one BLAS thread (the nox session sets it) so that figures are per core.
 """
 
@@ -205,11 +208,94 @@ def bench_analyze(work: Path, sweep: Path) -> None:
     print(f"\n## analyze on the 60-job grid: {wall:.1f} s (whole CLI process)")
 
 
+def bench_torque_objective() -> None:
+    """Evaluations/s of objective=paper_torque against objective=paper (interleaved runs)."""
+    from gaitlab.torque import TorqueLimitedObjective
+
+    X = np.random.default_rng(0).uniform(-0.5, 0.5, (30, 11))
+    print("\n## torque-limited objective against the paper's, population of 30")
+    print("(best of 7 interleaved pairs of 0.4 s runs; objective=paper runs no torque code)")
+    print("| dt (s) | paper (evals/s) | paper_torque (evals/s) | added time |")
+    print("|---|---|---|---|")
+    for dt in (0.001, 0.01):
+        paper = PaperObjective(robot(), ModifiedCPG(), dt=dt)
+        torque = TorqueLimitedObjective(robot(), ModifiedCPG(), dt=dt)
+        a, b = [], []
+        for _ in range(7):
+            a += _rates(lambda paper=paper: paper(X), 1, 0.4)
+            b += _rates(lambda torque=torque: torque(X), 1, 0.4)
+        print(f"| {dt} | {30 * max(a):,.0f} | {30 * max(b):,.0f} | {max(a) / max(b) - 1:.1%} |")
+
+
+def bench_simulation() -> None:
+    """A 5-cycle MuJoCo playback of the paper's modified gait at 0.25 ms, one core."""
+    from gaitlab.sim.playback import SimSettings, simulate, steady_reference
+
+    gen = ModifiedCPG()
+    reference = steady_reference(robot(), gen, np.array(gen.paper_params), None, 5, 0.00025)
+    settings = SimSettings().with_(torque_limit=1.37)
+    walls = []
+    for _ in range(3):
+        start = time.perf_counter()
+        simulate(robot(), reference, settings)
+        walls.append(time.perf_counter() - start)
+    sim_time = float(reference.t[-1])
+    print(
+        f"\n## MuJoCo playback: 5 cycles ({sim_time:g} s) at 0.25 ms, one core: best "
+        f"{min(walls):.2f} s ({sim_time / min(walls):.1f}x real time), slowest {max(walls):.2f} s"
+    )
+
+
+def bench_robustness() -> None:
+    """The 48-variant grid (kp x contact time constant x friction x inertia), both gaits."""
+    from gaitlab.sim.grid import grid_settings, run_many
+    from gaitlab.sim.playback import SimSettings, steady_reference
+
+    variants = grid_settings(
+        SimSettings().with_(torque_limit=1.37),
+        kp=[20, 40, 80, 160],
+        timeconst=[0.002, 0.004, 0.01],
+        friction=[0.5, 1.0],
+        inertia=["rods", "boxes"],
+    )
+    print("\n## robustness grid: 48 variants, 5 cycles each, 2 processes")
+    print("| gait | falls | distance median (m) | min | max | wall (s) | CPU (s) |")
+    print("|---|---|---|---|---|---|---|")
+    for name, gen in (("modified", ModifiedCPG()), ("original", OriginalGAOFSF())):
+        reference = steady_reference(robot(), gen, np.array(gen.paper_params), None, 5, 0.00025)
+        cpu0 = os.times()
+        start = time.perf_counter()
+        rows = run_many([(robot(), reference, v) for v in variants], workers=2)
+        wall = time.perf_counter() - start
+        cpu1 = os.times()
+        cpu = (cpu1.children_user + cpu1.children_system + cpu1.user + cpu1.system) - (
+            cpu0.children_user + cpu0.children_system + cpu0.user + cpu0.system
+        )
+        table = pd.DataFrame(rows)
+        d = table["distance"]
+        print(
+            f"| {name} | {int(table['fell'].sum())}/48 | {d.median():.3f} | {d.min():.3f} "
+            f"| {d.max():.3f} | {wall:.1f} | {cpu:.1f} |"
+        )
+
+
+def bench_physics() -> None:
+    """Sections 6-8 (issue 8)."""
+    bench_torque_objective()
+    bench_simulation()
+    bench_robustness()
+
+
 def main() -> None:
-    """Run the benchmarks (``--quick`` skips the CLI-driven ones)."""
+    """Run the benchmarks (``--quick`` skips the CLI-driven ones, ``--physics`` runs only
+    the physics sections)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="objective and SaDE only")
+    parser.add_argument("--physics", action="store_true", help="torques and MuJoCo only")
     args = parser.parse_args()
+    if args.physics:
+        bench_physics()
+        return
     bench_objective()
     bench_sade()
     if args.quick:
@@ -219,6 +305,7 @@ def main() -> None:
         sweep = bench_grid(work)
         bench_step_lengths(work)
         bench_analyze(work, sweep)
+    bench_physics()
 
 
 if __name__ == "__main__":

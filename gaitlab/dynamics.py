@@ -132,6 +132,7 @@ class InverseDynamics:
             lin_sin = g * (m.sum() * a_p - b)  # multiplies sin psi_k
             rows.append(sign * np.concatenate([quad.ravel(), lin_acc, lin_sin, c]))
         self._C = np.array(rows)  # (7, 28)
+        self._C6 = np.ascontiguousarray(self._C[:6])
         self._C_impulse = self._C.copy()
         self._C_impulse[:, 16 + 4 : 16 + 8] = 0.0  # no gravity in an impulse
 
@@ -186,7 +187,7 @@ class InverseDynamics:
             trig = (trig[0].reshape(flat), trig[1].reshape(flat))
         F = self._features(angles.reshape(flat), rates.reshape(flat), accels.reshape(flat), trig)
         rows = 7 if ground else 6
-        out = (self._C[:rows] @ F).reshape((rows, *shape))
+        out = ((self._C if ground else self._C6) @ F).reshape((rows, *shape))
         return out[:6], (out[6] if ground else None)
 
     def role_impulses(self, angles: np.ndarray, jumps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

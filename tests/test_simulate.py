@@ -124,8 +124,9 @@ def test_source_of_wrong_shape(run_cli, tmp_path):
 
 
 def test_sweep_simulation_files_feed_the_analysis(run_cli, tmp_path):
+    from gaitlab.analysis import simulation_statistics
     from gaitlab.records import PARAM_COLUMNS
-    from gaitlab.sim.results import attach_simulations, simulation_statistics
+    from gaitlab.sim.results import attach_simulations
 
     sweep = tmp_path / "sweep"
     (sweep / "results").mkdir(parents=True)
@@ -138,7 +139,7 @@ def test_sweep_simulation_files_feed_the_analysis(run_cli, tmp_path):
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     assert (sweep / "simulation" / f"{key}.parquet").is_file()
-    runs = pd.DataFrame({"key": [key, "other"], "optimizer": ["sade", "sade"]})
+    runs = pd.DataFrame({"key": [key, "other"], "optimizer": ["sade", "sade"]})  # 1 simulated
     runs = attach_simulations(runs, [sweep])
     stats = simulation_statistics(runs, ["optimizer"]).iloc[0]
     assert stats["n_simulated"] == 1 and stats["fall_rate"] == 0.0

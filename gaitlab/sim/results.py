@@ -4,8 +4,9 @@
 row: the job's key and its simulation summary, see gaitlab.records), the key being that of
 the job's ``results/<key>.parquet``. ``attach_simulations`` adds their columns (prefixed
 ``sim_``) to a runs frame of gaitlab.analysis (matched on its ``key`` column), and
-``simulation_statistics`` gives per group the fall rate with its 95 % Wilson interval and
-the median distance walked.
+``gaitlab.analysis.simulation_statistics`` gives per group the fall rate with its 95 % Wilson
+interval and the median distance walked (``ablation_table`` adds them when the columns are
+there).
 """
 
 from __future__ import annotations
@@ -13,10 +14,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
-
-from gaitlab.analysis import groups, wilson_interval
 
 SIMULATION_DIR = "simulation"
 
@@ -40,29 +38,3 @@ def attach_simulations(runs: pd.DataFrame, sweeps: Sequence[str | Path]) -> pd.D
     columns = {c: f"sim_{c}" for c in sims.columns if c != "key"}
     sims = sims.rename(columns=columns).drop_duplicates("key", keep="last")
     return runs.merge(sims, on="key", how="left")
-
-
-def simulation_statistics(runs: pd.DataFrame, by: Sequence[str]) -> pd.DataFrame:
-    """Per group: simulated runs, falls, fall rate and its Wilson interval, median distance
-    walked and its ratio to the nominal (runs with ``attach_simulations``'s columns)."""
-    rows = []
-    for values, frame in groups(runs, by):
-        simulated = frame[frame["sim_fell"].notna()] if "sim_fell" in frame else frame.iloc[:0]
-        n = len(simulated)
-        falls = int(simulated["sim_fell"].astype(bool).sum()) if n else 0
-        low, high = wilson_interval(falls, n) if n else (np.nan, np.nan)
-        rows.append(
-            {
-                **dict(zip(by, values, strict=True)),
-                "n_simulated": n,
-                "n_fell": falls,
-                "fall_rate": falls / n if n else np.nan,
-                "fall_ci_low": low,
-                "fall_ci_high": high,
-                "distance_median": float(simulated["sim_distance"].median()) if n else np.nan,
-                "distance_ratio_median": float(simulated["sim_distance_ratio"].median())
-                if n
-                else np.nan,
-            }
-        )
-    return pd.DataFrame(rows)
