@@ -52,6 +52,25 @@ longest first, including the fixed rows 0.05 m -> R all 1 and 0 m -> R all 0)
     commanded step and Table 3's band), step_error [m] (achieved - commanded),
     swing_height_lower, swing_height_upper [m], in_band, landing_height [m] (|height| of the
     swing foot at the landing).
+``simulation.parquet`` (task=simulate, one row per recorded sample, every
+``simulate.save_every`` s)
+    t [s]; base_x, base_z [m] (the hip's forward position and height change from the MJCF's
+    0.3 m), base_pitch [rad]; q_j [rad], qdot_j [rad/s], tau_j [N m] (actuator torque) for j
+    in rhs, rks, ras, lhs, lks, las; cop_x [m] (centre of pressure of the foot-floor contact
+    forces, null without contact), normal_force [N], contact_right, contact_left,
+    sole_x_right, sole_x_left [m] (under each ankle), model_zmp_x [m] (the model's ZMP_y
+    placed on the simulated support foot).
+``simulation_summary.parquet`` (task=simulate, one row)
+    source, generator, robot, kp, kv, torque_limit, timeconst, dampratio, friction, inertia,
+    timestep, fell, fall_time [s] (null if none), fall_reason, duration [s], cycles,
+    cycles_completed, distance, nominal_distance [m], distance_ratio, max_abs_pitch [rad],
+    cop_rms [m] (RMS of cop_x - model_zmp_x), energy_per_step [J], peak_tau_hip,
+    peak_tau_knee, peak_tau_ankle [N m], wall_s [s].
+``simulation_steps.parquet`` (task=simulate, one row per landing)
+    step, landing_time [s], commanded_step, model_step, simulated_step, step_error [m].
+``robustness.parquet`` (simulate.robustness=true, one row per variant), sweep
+``simulation/<key>.parquet`` (simulate.sweeps, one row per job, with ``key`` and generator)
+    the settings and summary columns of simulation_summary.parquet.
 """
 
 from __future__ import annotations
