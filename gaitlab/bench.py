@@ -208,23 +208,35 @@ def bench_analyze(work: Path, sweep: Path) -> None:
     print(f"\n## analyze on the 60-job grid: {wall:.1f} s (whole CLI process)")
 
 
+def _min_call_time(fns, rounds: int = 15, calls: int = 10) -> list[float]:
+    """The shortest mean call time (s) of each function over ``rounds`` interleaved rounds of
+    ``calls`` calls: the minimum is robust to other load on a shared machine."""
+    best = [float("inf")] * len(fns)
+    for fn in fns:
+        fn()
+    for _ in range(rounds):
+        for k, fn in enumerate(fns):
+            start = time.perf_counter()
+            for _ in range(calls):
+                fn()
+            best[k] = min(best[k], (time.perf_counter() - start) / calls)
+    return best
+
+
 def bench_torque_objective() -> None:
-    """Evaluations/s of objective=paper_torque against objective=paper (interleaved runs)."""
+    """Evaluation time of objective=paper_torque against objective=paper (interleaved)."""
     from gaitlab.torque import TorqueLimitedObjective
 
     X = np.random.default_rng(0).uniform(-0.5, 0.5, (30, 11))
     print("\n## torque-limited objective against the paper's, population of 30")
-    print("(best of 7 interleaved pairs of 0.4 s runs; objective=paper runs no torque code)")
-    print("| dt (s) | paper (evals/s) | paper_torque (evals/s) | added time |")
+    print("(shortest of 15 interleaved rounds of 10 calls; objective=paper runs no torque code)")
+    print("| dt (s) | paper (ms) | paper_torque (ms) | added time |")
     print("|---|---|---|---|")
     for dt in (0.001, 0.01):
         paper = PaperObjective(robot(), ModifiedCPG(), dt=dt)
         torque = TorqueLimitedObjective(robot(), ModifiedCPG(), dt=dt)
-        a, b = [], []
-        for _ in range(7):
-            a += _rates(lambda paper=paper: paper(X), 1, 0.4)
-            b += _rates(lambda torque=torque: torque(X), 1, 0.4)
-        print(f"| {dt} | {30 * max(a):,.0f} | {30 * max(b):,.0f} | {max(a) / max(b) - 1:.1%} |")
+        a, b = _min_call_time([lambda p=paper: p(X), lambda t=torque: t(X)])
+        print(f"| {dt} | {a * 1e3:.2f} | {b * 1e3:.2f} | {b / a - 1:.1%} |")
 
 
 def bench_simulation() -> None:

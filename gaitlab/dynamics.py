@@ -133,33 +133,41 @@ class InverseDynamics:
             rows.append(sign * np.concatenate([quad.ravel(), lin_acc, lin_sin, c]))
         self._C = np.array(rows)  # (7, 28)
         self._C6 = np.ascontiguousarray(self._C[:6])
+        self._buffers: tuple[np.ndarray, ...] | None = None
         self._C_impulse = self._C.copy()
         self._C_impulse[:, 16 + 4 : 16 + 8] = 0.0  # no gravity in an impulse
 
-    @staticmethod
     def _features(
+        self,
         angles: np.ndarray,
         rates: np.ndarray,
         accels: np.ndarray,
         trig: tuple[np.ndarray, np.ndarray] | None = None,
+        reuse: bool = False,
     ) -> np.ndarray:
         """The 28 features per sample of (4, N) direction arrays, shape (28, N).
 
-        ``trig`` is (sin, cos) of ``angles`` if already computed (they are most of the cost).
+        ``trig`` is (sin, cos) of ``angles`` if already computed (they are most of the cost);
+        ``reuse`` writes into this object's buffers (valid until the next call) instead of
+        fresh arrays, which saves the allocation in a tight loop.
         """
         sin, cos = (np.sin(angles), np.cos(angles)) if trig is None else trig
-        rate_sq = rates * rates
-        acc_y = accels * cos
-        acc_y -= rate_sq * sin
-        neg_acc_z = accels * sin
-        neg_acc_z += rate_sq * cos
-        F = np.empty((_N_FEATURES, angles.shape[1]))
-        tmp = np.empty_like(acc_y)
+        n = angles.shape[1]
+        if reuse and self._buffers is not None and self._buffers[0].shape[1] == n:
+            F, tmp, acc_y, neg_acc_z = self._buffers
+        else:
+            F, tmp, acc_y, neg_acc_z = (np.empty((k, n)) for k in (_N_FEATURES, 4, 4, 4))
+            if reuse:
+                self._buffers = (F, tmp, acc_y, neg_acc_z)
+        rate_sq = np.multiply(rates, rates, out=tmp)
+        np.multiply(accels, cos, out=acc_y)
+        acc_y -= np.multiply(rate_sq, sin, out=F[16:20])
+        np.multiply(accels, sin, out=neg_acc_z)
+        neg_acc_z += np.multiply(rate_sq, cos, out=F[16:20])
         for k in range(len(DIRECTIONS)):  # Q_kl, l = 0..3 (row by row: no broadcasting)
             Q_k = F[4 * k : 4 * k + 4]
             np.multiply(cos[k], acc_y, out=Q_k)
-            np.multiply(sin[k], neg_acc_z, out=tmp)
-            Q_k += tmp
+            Q_k += np.multiply(sin[k], neg_acc_z, out=tmp)
         F[16:20] = acc_y
         F[20:24] = sin
         F[24:28] = accels
@@ -172,20 +180,24 @@ class InverseDynamics:
         accels: np.ndarray,
         trig: tuple[np.ndarray, np.ndarray] | None = None,
         ground: bool = True,
+        reuse: bool = False,
     ) -> tuple[np.ndarray, np.ndarray | None]:
         """Torques of the six joints by role and the ground moment.
 
         ``angles``, ``rates``, ``accels``: (4, P, T) direction arrays as for
         ``PlanarBiped.kinematics``; ``trig`` their (sin, cos) if at hand; ``ground=False``
-        leaves out the ground moment (returned as None). Returns ``(tau, ground)``: tau (6, P, T) in
-        ``ROLE_JOINTS`` order, ground (P, T) the ground's moment on the robot about the
-        support sole (N m); ZMP_y of eq. (1) is -ground / (vertical ground force).
+        leaves out the ground moment (returned as None); ``reuse`` as for ``_features``
+        (the torques are then fresh, the features not). Returns ``(tau, ground)``: tau
+        (6, P, T) in ``ROLE_JOINTS`` order, ground (P, T) the ground's moment on the robot
+        about the support sole (N m); ZMP_y of eq. (1) is -ground / (vertical ground force).
         """
         shape = angles.shape[1:]
         flat = (len(DIRECTIONS), -1)
         if trig is not None:
             trig = (trig[0].reshape(flat), trig[1].reshape(flat))
-        F = self._features(angles.reshape(flat), rates.reshape(flat), accels.reshape(flat), trig)
+        F = self._features(
+            angles.reshape(flat), rates.reshape(flat), accels.reshape(flat), trig, reuse
+        )
         rows = 7 if ground else 6
         out = ((self._C if ground else self._C6) @ F).reshape((rows, *shape))
         return out[:6], (out[6] if ground else None)

@@ -102,7 +102,7 @@ class TorqueLimitedObjective(PaperObjective):
         step (t2, t5] it supports while the left leg (its second half) swings, so the
         step's six torques cover every joint's role in the symmetric cycle.
         """
-        tau, _ = self._dynamics.role_torques(*directions, trig=trig, ground=False)
+        tau, _ = self._dynamics.role_torques(*directions, trig=trig, ground=False, reuse=True)
         abs_tau = np.abs(tau, out=tau)  # (6, P, m) by role
         m = self.n_step
         rates = leg[1]  # (2, P, 2 m): hip, knee velocities; support half, then swing half
