@@ -20,6 +20,7 @@ _MODULES = {
     "analyze": "gaitlab.tasks.analyze",
     "report": "gaitlab.tasks.report",
     "simulate": "gaitlab.tasks.simulate",
+    "config": "gaitlab.tasks.describe",
 }
 
 
