@@ -58,8 +58,9 @@ longest first, including the fixed rows 0.05 m -> R all 1 and 0 m -> R all 0)
     0.3 m), base_pitch [rad]; q_j [rad], qdot_j [rad/s], tau_j [N m] (actuator torque) for j
     in rhs, rks, ras, lhs, lks, las; cop_x [m] (centre of pressure of the foot-floor contact
     forces, null without contact), normal_force [N], contact_right, contact_left,
-    sole_x_right, sole_x_left [m] (under each ankle), model_zmp_x [m] (the model's ZMP_y
-    placed on the simulated support foot).
+    sole_x_right, sole_x_left [m] (under each ankle), support (the model's support foot,
+    "right" or "left"), model_zmp_x [m] (the model's ZMP_y placed on the simulated support
+    foot).
 ``simulation_summary.parquet`` (task=simulate, one row)
     source, generator, robot, kp, kv, torque_limit, timeconst, dampratio, friction, inertia,
     timestep, fell, fall_time [s] (null if none), fall_reason, duration [s], cycles,

@@ -1,5 +1,6 @@
 """Figures of a MuJoCo playback (task=simulate): CoP against the model's ZMP, the base's
-trajectory, and an animated GIF of the simulated robot, from ``simulation.parquet``."""
+trajectory, and an animated GIF of the simulated robot (drawn like gait.gif and walk.gif),
+from ``simulation.parquet``."""
 
 from __future__ import annotations
 
@@ -7,13 +8,11 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from matplotlib.figure import Figure
-from matplotlib.lines import Line2D
 
 from gaitlab.generators.base import JOINTS
-from gaitlab.io import save_figure, write_atomic
+from gaitlab.io import save_figure
+from gaitlab.plots.animation import SIDE_COLOURS, stick_animation
 from gaitlab.plots.common import legend_below, mark_landings, new_figure
-from gaitlab.plots.walk import SIDE_COLOURS, _GifWriter
 from gaitlab.robot import PlanarBiped
 
 
@@ -69,26 +68,31 @@ def base_figure(frame: pd.DataFrame, landings: np.ndarray, path: Path) -> Path:
     return save_figure(fig, path)
 
 
-def stick_points(frame: pd.DataFrame, robot: PlanarBiped, hip_height: float) -> dict:
-    """World (x, z) of the trunk top, hip and each leg's knee, ankle and sole ends, (S, 2)."""
+def stick_positions(frame: pd.DataFrame, robot: PlanarBiped, hip_height: float) -> dict:
+    """World (x, z) joint positions (S, 2) of the simulated robot keyed as
+    ``PlanarBiped.link_positions`` (support_/swing_ sole, ankle, knee; hip; trunk_top), the
+    support leg being the model's (``frame['support']``)."""
     pitch = frame["base_pitch"].to_numpy()
     hip = np.stack([frame["base_x"].to_numpy(), frame["base_z"].to_numpy() + hip_height], -1)
 
-    def unit(psi):
+    def unit(psi: np.ndarray) -> np.ndarray:
         return np.stack([np.sin(psi), np.cos(psi)], -1)
 
     top = robot.segment_length("pelvis") + robot.trunk_length
-    out = {"hip": hip, "trunk_top": hip + top * unit(pitch)}
+    legs = {}
     for side, (h, k, a) in (("right", JOINTS[:3]), ("left", JOINTS[3:])):
         thigh = pitch + frame[f"q_{h}"].to_numpy()
         shank = thigh + frame[f"q_{k}"].to_numpy()
         foot = shank + frame[f"q_{a}"].to_numpy()
         knee = hip - robot.segment_length("thigh") * unit(thigh)
         ankle = knee - robot.segment_length("shank") * unit(shank)
-        sole = ankle - robot.ankle_height * unit(foot)
-        along = np.stack([np.cos(foot), -np.sin(foot)], -1)
-        out[side] = (knee, ankle, sole, along)
-    return out
+        legs[side] = {"knee": knee, "ankle": ankle, "sole": ankle - robot.ankle_height * unit(foot)}
+    right = (frame["support"].to_numpy() == "right")[:, None]
+    pos = {"hip": hip, "trunk_top": hip + top * unit(pitch)}
+    for joint in ("knee", "ankle", "sole"):
+        pos[f"support_{joint}"] = np.where(right, legs["right"][joint], legs["left"][joint])
+        pos[f"swing_{joint}"] = np.where(right, legs["left"][joint], legs["right"][joint])
+    return pos
 
 
 def simulation_animation(
@@ -98,77 +102,22 @@ def simulation_animation(
     hip_height: float,
     foot_length: float = 0.122,
     fps: float = 10.0,
-    width_px: int = 960,
 ) -> Path:
-    """An animated GIF of the simulated robot (one frame every 1 / fps s, played in real
-    time), with the centre of pressure and the model's ZMP on the floor."""
+    """An animated GIF of the simulated robot (``gaitlab.plots.animation.stick_animation``,
+    played in real time) with the model's ZMP on the floor."""
     t = frame["t"].to_numpy()
-    pts = stick_points(frame, robot, hip_height)
-    dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0 / fps
-    frames = np.arange(0, len(t), max(1, int(round(1.0 / (fps * dt)))))
-    xs = np.concatenate([pts["hip"][:, 0], pts["right"][2][:, 0], pts["left"][2][:, 0]])
-    lo, hi = np.nanmin(xs) - foot_length, np.nanmax(xs) + foot_length
-    pad = max(0.0, 0.75 - (hi - lo)) / 2  # at least 0.75 m wide, so the figure stays wide
-    xlim = (lo - pad, hi + pad)
-    ylim = (-0.02, float(np.nanmax(pts["trunk_top"][:, 1])) + 0.03)
-    dpi = 80
-    width = width_px / dpi
-    aspect = (ylim[1] - ylim[0]) / (xlim[1] - xlim[0])
-    fig = Figure(figsize=(width, max(3.0, width * aspect + 0.9)), layout="constrained")
-    ax = fig.add_subplot()
-    ax.set_xlim(*xlim)
-    ax.set_ylim(*ylim)
-    ax.set_aspect("equal")
-    ax.axhline(0.0, color="0.4", lw=1.0)
-    ax.set_xlabel("forward position x (m)")
-    ax.set_ylabel("height z (m)")
-    lines = {
-        side: ax.plot([], [], "-o", color=SIDE_COLOURS[side], lw=2.2, ms=3)[0]
-        for side in ("right", "left")
-    }
-    feet = {side: ax.plot([], [], "-", color=SIDE_COLOURS[side], lw=3.5)[0] for side in lines}
-    trunk = ax.plot([], [], "-", color="k", lw=4.0, solid_capstyle="round")[0]
-    cop = ax.plot([], [], "^", color="tab:orange", ms=9)[0]
-    zmp = ax.plot([], [], "v", color="tab:purple", ms=9)[0]
-    ax.legend(
-        handles=[
-            Line2D([], [], color=SIDE_COLOURS["right"], lw=2.2, label="right leg"),
-            Line2D([], [], color=SIDE_COLOURS["left"], lw=2.2, label="left leg"),
-            Line2D([], [], color="k", lw=4.0, label="trunk"),
-            Line2D([], [], marker="^", ls="", color="tab:orange", label="simulated CoP"),
-            Line2D([], [], marker="v", ls="", color="tab:purple", label="model ZMP"),
-        ],
-        loc="upper right",
-        ncols=5,
-        fontsize=9,
+    x = frame["base_x"].to_numpy()
+    stick_animation(
+        stick_positions(frame, robot, hip_height),
+        frame["support"].to_numpy() == "right",
+        t,
+        Path(path),
+        lambda k: f"MuJoCo playback   t = {t[k]:.1f} s   hip x = {x[k]:.3f} m",
+        zmp_world_y=frame["model_zmp_x"].to_numpy(),
+        half_foot=0.5 * foot_length,
+        fps=fps,
     )
-    title = ax.set_title("")
-    cop_x, zmp_x = frame["cop_x"].to_numpy(), frame["model_zmp_x"].to_numpy()
-    half = 0.5 * foot_length
-
-    def draw(k: int) -> None:
-        hip = pts["hip"][k]
-        for side in ("right", "left"):
-            knee, ankle, sole, along = (v[k] for v in pts[side])
-            chain = np.array([hip, knee, ankle, sole])
-            lines[side].set_data(chain[:, 0], chain[:, 1])
-            ends = np.array([sole - half * along, sole + half * along])
-            feet[side].set_data(ends[:, 0], ends[:, 1])
-        trunk.set_data([hip[0], pts["trunk_top"][k][0]], [hip[1], pts["trunk_top"][k][1]])
-        cop.set_data(
-            [cop_x[k]] if np.isfinite(cop_x[k]) else [], [0.0] if np.isfinite(cop_x[k]) else []
-        )
-        zmp.set_data([zmp_x[k]], [0.0])
-        title.set_text(f"MuJoCo playback   t = {t[k]:.1f} s   hip x = {hip[0]:.3f} m")
-
-    def write(tmp: Path) -> None:
-        writer = _GifWriter(fps=fps)
-        with writer.saving(fig, str(tmp), dpi):
-            for k in frames:
-                draw(int(k))
-                writer.grab_frame()
-
-    return write_atomic(Path(path), write)
+    return Path(path)
 
 
 def simulation_figures(

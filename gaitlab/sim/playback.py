@@ -198,7 +198,8 @@ class SimResult:
     Per-sample arrays (length S): ``t``, ``base`` (3, S: x, z, pitch), ``q``, ``qdot`` and
     ``tau`` (6, S, ``JOINTS`` order; tau the actuator torques), ``cop_x`` (nan without
     contact), ``normal_force`` (total, N), ``contact`` (2, S: right, left foot on the floor),
-    ``sole_x`` (2, S), ``model_zmp_x`` (the model's ZMP on the simulated support foot).
+    ``sole_x`` (2, S), ``support_right`` (the model's support foot), ``model_zmp_x`` (the
+    model's ZMP on the simulated support foot).
     ``summary`` holds the verdict (``summary_row``); ``steps`` the simulated step lengths.
     """
 
@@ -211,6 +212,7 @@ class SimResult:
     normal_force: np.ndarray
     contact: np.ndarray
     sole_x: np.ndarray
+    support_right: np.ndarray
     model_zmp_x: np.ndarray
     fell: bool
     fall_time: float | None
@@ -313,6 +315,7 @@ def simulate(robot: PlanarBiped, reference: GaitReference, settings: SimSettings
     support_sole = np.where(right, rec["sole_x"][0], rec["sole_x"][1])
     model_zmp_x = support_sole + reference.zmp_y[idx]
     result = SimResult(
+        support_right=right,
         t=rec["t"],
         base=rec["base"],
         q=rec["q"],

@@ -311,6 +311,7 @@ def simulation_frame(result: Any) -> pd.DataFrame:
         contact_left=result.contact[1],
         sole_x_right=result.sole_x[0],
         sole_x_left=result.sole_x[1],
+        support=np.where(result.support_right, "right", "left"),
         model_zmp_x=result.model_zmp_x,
     )
     return pd.DataFrame(columns)
