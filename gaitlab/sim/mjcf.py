@@ -185,14 +185,15 @@ class BipedModel:
         default = ""
         if contact is not None:
             default = (
-                f'<default><geom solref="{_fmt(contact.timeconst, contact.dampratio)}" '
+                f'<default><geom condim="3" '
+                f'solref="{_fmt(contact.timeconst, contact.dampratio)}" '
                 f'friction="{_fmt(contact.friction, 0.005, 0.0001)}"/></default>'
             )
         return (
             f'<mujoco model="{self.robot.name}">'
             '<compiler angle="radian" inertiafromgeom="false"/>'
             f'<option timestep="{_fmt(timestep)}" gravity="0 0 {_fmt(-g)}" '
-            'integrator="implicitfast"/>'
+            'integrator="implicitfast" cone="pyramidal"/>'
             f"{default}"
         )
 

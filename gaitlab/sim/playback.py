@@ -37,6 +37,8 @@ from gaitlab.sim.mjcf import LINK_RADIUS, BipedModel, ContactSettings, ServoSett
 
 #: Bodies whose origins are the legs' joints (hip, knee, ankle).
 SEGS = ("thigh", "shank", "foot")
+#: Offsets of a contact's pyramid-edge rows in efc_force (pyramidal cone, condim 3).
+PYRAMID_EDGES = np.arange(4)
 #: Nominal hip height (m) of the trunk body in the MJCF (base_z is measured from it).
 HIP_HEIGHT = 0.3
 
@@ -271,30 +273,38 @@ def simulate(robot: PlanarBiped, reference: GaitReference, settings: SimSettings
         "contact": np.zeros((2, n_save), dtype=bool),
         "sole_x": np.full((2, n_save), np.nan),
     }
-    force = np.zeros(6)
     fell, fall_time, reason = False, None, ""
+    # Views into MjData's memory, fetched once (each attribute access builds a new array).
+    qpos, qvel, force, site_xpos, xpos = (
+        data.qpos, data.qvel, data.actuator_force, data.site_xpos, data.xpos
+    )  # fmt: skip
+    ctrl_in = data.ctrl
+    step = mujoco.mj_step
     k = 0
     for s in range(n_save):
         rec["t"][s] = data.time
-        rec["base"][:, s] = data.qpos[:3]
-        rec["q"][:, s] = data.qpos[3:]
-        rec["qdot"][:, s] = data.qvel[3:]
-        rec["tau"][:, s] = data.actuator_force
-        rec["sole_x"][:, s] = data.site_xpos[sole_site, 0]
-        total, moment = 0.0, 0.0
-        for i in range(data.ncon):
-            c = data.contact[i]
-            other = c.geom2 if c.geom1 == floor else c.geom1
-            foot = foot_geoms.index(other)
-            rec["contact"][foot, s] = True
-            mujoco.mj_contactForce(model, data, i, force)
-            total += force[0]
-            moment += force[0] * c.pos[0]
+        rec["base"][:, s] = qpos[:3]
+        rec["q"][:, s] = qpos[3:]
+        rec["qdot"][:, s] = qvel[3:]
+        rec["tau"][:, s] = force
+        rec["sole_x"][:, s] = site_xpos[sole_site, 0]
+        if data.ncon:
+            # Only the feet collide (with the floor). Pyramidal cone, condim 3: a contact's
+            # normal force is the sum of its 4 pyramid-edge forces (as mj_contactForce).
+            contact = data.contact
+            other = np.where(contact.geom[:, 0] == floor, contact.geom[:, 1], contact.geom[:, 0])
+            normal = data.efc_force[contact.efc_address[:, None] + PYRAMID_EDGES].sum(axis=1)
+            rec["contact"][0, s] = (other == foot_geoms[0]).any()
+            rec["contact"][1, s] = (other == foot_geoms[1]).any()
+            total = float(normal.sum())
+            moment = float(normal @ contact.pos[:, 0])
+        else:
+            total = moment = 0.0
         rec["fn"][s] = total
         if total > 1e-6:
             rec["cop_x"][s] = moment / total
-        pitch, height = data.qpos[2], data.qpos[1] + HIP_HEIGHT
-        lowest = min(data.xpos[ends, 2].min(), data.site_xpos[top_site, 2])
+        pitch, height = qpos[2], qpos[1] + HIP_HEIGHT
+        lowest = min(xpos[ends, 2].min(), site_xpos[top_site, 2])
         if abs(pitch) > settings.pitch_limit:
             reason = f"trunk pitch {pitch:+.2f} rad beyond +-{settings.pitch_limit} rad"
         elif height < settings.height_fraction * hip0:
@@ -306,8 +316,8 @@ def simulate(robot: PlanarBiped, reference: GaitReference, settings: SimSettings
             break
         for _ in range(min(every, n - k)):
             k += 1
-            data.ctrl[:] = ctrl[k]
-            mujoco.mj_step(model, data)
+            ctrl_in[:] = ctrl[k]
+            step(model, data)
     last = s + 1
     rec = {key: v[..., :last] for key, v in rec.items()}
     idx = np.clip(np.rint(rec["t"] / dt).astype(int), 0, n)
