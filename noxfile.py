@@ -23,6 +23,6 @@ def lint(session: nox.Session) -> None:
 @nox.session
 def bench(session: nox.Session) -> None:
     """Benchmark figures for the README (one BLAS thread, so figures are per core)."""
-    session.install(".")
+    session.install(".[sim]")
     env = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
     session.run("python", "-m", "gaitlab.bench", *session.posargs, env=env)
