@@ -180,7 +180,9 @@ def test_every_written_figure_has_a_note(tmp_path, robot, trajectory):
 
 @pytest.fixture(scope="module")
 def short_walk(robot):
-    """A short walk with the FIS fitted on the paper's Table 4: rest, 5 cm, 1.7 cm, rest."""
+    """A short walk with the FIS fitted on the paper's Table 4: rest, 5 cm, 1.7 cm, rest;
+    every joint's transition at the step's start (``start_stop=None``), so that the first
+    step from rest lands prematurely and the figures mark it."""
     from gaitlab.mappers import PAPER_TABLE4, FuzzyMapper
     from gaitlab.tasks.walk import _lower_bounds, steps_frame, walk_frame
     from gaitlab.walking import simulate_walk
@@ -189,7 +191,7 @@ def short_walk(robot):
     mapper = FuzzyMapper().fit(PAPER_TABLE4.step_lengths, PAPER_TABLE4.R)
     commanded = np.array([0.0, 0.05, 0.017, 0.0])
     result = simulate_walk(
-        robot, generator, np.array(generator.paper_params), commanded, mapper, 0.01, 1e-3
+        robot, generator, np.array(generator.paper_params), commanded, mapper, 0.01, 1e-3, None
     )
     lower = _lower_bounds(commanded)
     return walk_frame(result), steps_frame(result, lower), lower
@@ -212,7 +214,7 @@ def test_swing_height_marks_and_legend(short_walk):
     from gaitlab.plots.walk import swing_height_plot
 
     walk, steps, lower = short_walk
-    assert steps["premature_landing"].any()  # the first step from rest dips below ground
+    assert steps["premature_landing"].any()  # without StartStop the first step dips
     fig = swing_height_plot(walk, steps, lower)
     labels = legend_labels(fig)[0]
     for label in (

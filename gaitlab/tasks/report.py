@@ -504,9 +504,14 @@ def differences_section(
             "('50 training cycles') is not given. gaitlab's consequents reproduce Table 4 to "
             "1e-6; the paper's three other FISs reproduce it to 1e-3 in gaitlab's FIS "
             "(tests/test_mappers.py).",
-            "- **Starting and stopping:** from rest (R = 0) the first step's swing foot dips "
-            "below the ground before lifting off, and the step back to rest touches down early; "
-            "the paper shows neither case. The commanded steps of Figs 28-29 land within "
+            "- **Starting and stopping:** "
+            + (
+                "from rest (R = 0) the first step or the step back to rest lands prematurely; "
+                if steps.premature_landing.any()
+                else "the first step from rest and the step back to rest land cleanly "
+                "(gaitlab.walking.StartStop times each joint's transition there); "
+            )
+            + "the paper shows neither case. The commanded steps of Figs 28-29 land within "
             f"{walk_error:.3f} mm"
             + (
                 " with no premature landing."
