@@ -12,7 +12,8 @@ defaults:
   - override hydra/job_logging: gaitlab    # conf/hydra/job_logging/gaitlab.yaml
   - _self_
 
-# optimize (default) | evaluate | step_lengths | walk | mappers | analyze | report | config | list
+# optimize (default) | evaluate | step_lengths | walk | mappers | analyze | report | simulate |
+# config | list
 task: optimize
 seed: 0
 # Sampling period of the evaluation grid (s). 0.01 s gives 200 samples a cycle, the
@@ -47,6 +48,6 @@ hydra:
     header: |
       gaitlab: evolutionary biped gait optimisation after Yu, Fung and Jing (2014).
       Tasks (task=...): optimize (default), evaluate, step_lengths, walk, mappers, analyze,
-      report, config (every key with its help), list. Examples:
+      report, simulate, config (every key with its help), list. Examples:
         gaitlab task=evaluate generator=original plots=true
         gaitlab optimizer=sade generator=modified -m seed=0-9

@@ -5,9 +5,12 @@ beside the numpy path (batched, and one candidate at a time); (2) the search tim
 paper-scale SaDE run with each and the optimiser's own share of a generation; (3) the
 60-job ablation grid through the CLI with the joblib launcher and
 its table, beside scipy.optimize.differential_evolution at the same budget; (4) the
-step_lengths task against one optimisation run; (5) task=analyze on the grid; (6) the
-start-up of a 100-seed sweep and how soon a bad value in it is reported; and with
-``--fine-grid N`` the 60-job grid at dt = 0.001 s, best of N.
+step_lengths task against one optimisation run; (5) task=analyze on the grid; with
+``--fine-grid N`` the 60-job grid at dt = 0.001 s, best of N; and, with ``--physics`` alone or
+as part of the full run, (6) the torque-limited objective against the paper's, (7) a 5-cycle
+MuJoCo playback against real time on one core and (8) the 48-variant robustness grid of both
+published gaits on 2 processes; and (9) the start-up of a 100-seed sweep and how soon a
+bad value in it is reported.
 Run with one BLAS thread (the nox session sets it) so that figures are per core.
 """
 
@@ -29,6 +32,7 @@ from gaitlab.components import load_robot
 from gaitlab.generators import ModifiedCPG, OriginalGAOFSF
 from gaitlab.objective import PaperObjective
 from gaitlab.optim import SaDE
+from gaitlab.torque import TorqueLimitedObjective
 
 
 def robot():
@@ -290,8 +294,98 @@ def bench_sweep_startup(work: Path, repeats: int = 3) -> None:
     )
 
 
+def _min_call_time(fns, rounds: int = 15, calls: int = 10) -> list[float]:
+    """The shortest mean call time (s) of each function over ``rounds`` interleaved rounds of
+    ``calls`` calls: the minimum is robust to other load on a shared machine."""
+    best = [float("inf")] * len(fns)
+    for fn in fns:
+        fn()
+    for _ in range(rounds):
+        for k, fn in enumerate(fns):
+            start = time.perf_counter()
+            for _ in range(calls):
+                fn()
+            best[k] = min(best[k], (time.perf_counter() - start) / calls)
+    return best
+
+
+def bench_torque_objective() -> None:
+    """Evaluation time of objective=paper_torque against objective=paper (interleaved)."""
+
+    X = np.random.default_rng(0).uniform(-0.5, 0.5, (30, 11))
+    print("\n## torque-limited objective against the paper's, population of 30")
+    print("(shortest of 15 interleaved rounds of 10 calls; objective=paper runs no torque code)")
+    print("| dt (s) | paper (ms) | paper_torque (ms) | added time |")
+    print("|---|---|---|---|")
+    for dt in (0.001, 0.01):
+        paper = PaperObjective(robot(), ModifiedCPG(), dt=dt)
+        torque = TorqueLimitedObjective(robot(), ModifiedCPG(), dt=dt)
+        a, b = _min_call_time([lambda p=paper: p(X), lambda t=torque: t(X)])
+        print(f"| {dt} | {a * 1e3:.2f} | {b * 1e3:.2f} | {b / a - 1:.1%} |")
+
+
+def bench_simulation() -> None:
+    """A 5-cycle MuJoCo playback of the paper's modified gait at 0.25 ms, one core."""
+    from gaitlab.sim.playback import SimSettings, simulate, steady_reference
+
+    gen = ModifiedCPG()
+    reference = steady_reference(robot(), gen, np.array(gen.paper_params), None, 5, 0.00025)
+    settings = SimSettings().with_(torque_limit=1.37)
+    walls = []
+    for _ in range(3):
+        start = time.perf_counter()
+        simulate(robot(), reference, settings)
+        walls.append(time.perf_counter() - start)
+    sim_time = float(reference.t[-1])
+    print(
+        f"\n## MuJoCo playback: 5 cycles ({sim_time:g} s) at 0.25 ms, one core: best "
+        f"{min(walls):.2f} s ({sim_time / min(walls):.1f}x real time), slowest {max(walls):.2f} s"
+    )
+
+
+def bench_robustness() -> None:
+    """The 48-variant grid (kp x contact time constant x friction x inertia), both gaits."""
+    from gaitlab.sim.grid import grid_settings, run_many
+    from gaitlab.sim.playback import SimSettings, steady_reference
+
+    variants = grid_settings(
+        SimSettings().with_(torque_limit=1.37),
+        kp=[20, 40, 80, 160],
+        timeconst=[0.002, 0.004, 0.01],
+        friction=[0.5, 1.0],
+        inertia=["rods", "boxes"],
+    )
+    print("\n## robustness grid: 48 variants, 5 cycles each, 2 processes")
+    print("| gait | falls | distance median (m) | min | max | wall (s) | CPU (s) |")
+    print("|---|---|---|---|---|---|---|")
+    for name, gen in (("modified", ModifiedCPG()), ("original", OriginalGAOFSF())):
+        reference = steady_reference(robot(), gen, np.array(gen.paper_params), None, 5, 0.00025)
+        cpu0 = os.times()
+        start = time.perf_counter()
+        rows = run_many([(robot(), reference, v) for v in variants], workers=2)
+        wall = time.perf_counter() - start
+        cpu1 = os.times()
+        cpu = (cpu1.children_user + cpu1.children_system + cpu1.user + cpu1.system) - (
+            cpu0.children_user + cpu0.children_system + cpu0.user + cpu0.system
+        )
+        table = pd.DataFrame(rows)
+        d = table["distance"]
+        print(
+            f"| {name} | {int(table['fell'].sum())}/48 | {d.median():.3f} | {d.min():.3f} "
+            f"| {d.max():.3f} | {wall:.1f} | {cpu:.1f} |"
+        )
+
+
+def bench_physics() -> None:
+    """Sections 6-8 (issue 8)."""
+    bench_torque_objective()
+    bench_simulation()
+    bench_robustness()
+
+
 def main() -> None:
-    """Run the benchmarks (``--quick`` skips the CLI-driven ones)."""
+    """Run the benchmarks (``--quick`` skips the CLI-driven ones, ``--physics`` runs only
+    the physics sections)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="objective and SaDE only")
     parser.add_argument(
@@ -304,7 +398,11 @@ def main() -> None:
     parser.add_argument(
         "--cpu-time", action="store_true", help="objective rates per CPU second, not wall"
     )
+    parser.add_argument("--physics", action="store_true", help="torques and MuJoCo only")
     args = parser.parse_args()
+    if args.physics:
+        bench_physics()
+        return
     bench_objective(args.cpu_time)
     bench_sade()
     if args.quick and not args.fine_grid:
@@ -319,6 +417,7 @@ def main() -> None:
         bench_step_lengths(work)
         bench_analyze(work, sweep)
         bench_sweep_startup(work)
+    bench_physics()
 
 
 if __name__ == "__main__":

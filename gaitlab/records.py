@@ -5,11 +5,16 @@ Every Parquet file and its columns (units in brackets):
 ``evaluation.parquet`` (task=evaluate, one row)
     generator, robot, dt [s], score, f1 [m/s], f2 [m/s], S1..S9, step_length [m],
     max_swing_height [m], zmp_min [m], zmp_max [m], feasible, x1..x11 (eq. 25 order),
-    R_hs_support, R_ks_support, R_hs_swing, R_ks_swing.
+    R_hs_support, R_ks_support, R_hs_swing, R_ks_swing; peak_tau_hip, peak_tau_knee,
+    peak_tau_ankle [N m] (peak |torque| over both legs, gaitlab.dynamics), energy_per_step [J]
+    (sum of |tau omega| dt over the cycle, halved), net_work_per_step [J], velocity_jumps
+    (instants where the joint velocities jump), max_ground_impulse [N m s] (the largest
+    ground-moment impulse a rigid robot needs at them; 0 if none).
 ``trajectory.parquet`` / ``best_trajectory.parquet`` (one row per time sample of a cycle)
     t [s]; theta_j [rad], omega_j [rad/s], alpha_j [rad/s^2] for j in rhs, rks, ras, lhs,
     lks, las; zmp_y [m] (from the support foot's centre), swing_foot_y, swing_foot_z [m]
-    (from the support sole), trunk_vy [m/s], support ("right" or "left").
+    (from the support sole), trunk_vy [m/s], support ("right" or "left"); tau_j [N m] and
+    power_j [W] (tau_j omega_j) for each joint j (task=evaluate).
 ``summary.parquet`` (task=optimize, one row per run; also ``results/`` of a sweep)
     optimizer, generator, robot, seed, status ("complete"), one column per overridden
     config value (its dotted key), config_hash (everything that can change the result),
@@ -49,6 +54,26 @@ longest first, including the fixed rows 0.05 m -> R all 1 and 0 m -> R all 0)
     commanded step and Table 3's band), step_error [m] (achieved - commanded),
     swing_height_lower, swing_height_upper [m], in_band, landing_height [m] (|height| of the
     swing foot at the landing).
+``simulation.parquet`` (task=simulate, one row per recorded sample, every
+``simulate.save_every`` s)
+    t [s]; base_x, base_z [m] (the hip's forward position and height change from the MJCF's
+    0.3 m), base_pitch [rad]; q_j [rad], qdot_j [rad/s], tau_j [N m] (actuator torque) for j
+    in rhs, rks, ras, lhs, lks, las; cop_x [m] (centre of pressure of the foot-floor contact
+    forces, null without contact), normal_force [N], contact_right, contact_left,
+    sole_x_right, sole_x_left [m] (under each ankle), support (the model's support foot,
+    "right" or "left"), model_zmp_x [m] (the model's ZMP_y placed on the simulated support
+    foot).
+``simulation_summary.parquet`` (task=simulate, one row)
+    source, generator, robot, kp, kv, torque_limit, timeconst, dampratio, friction, inertia,
+    timestep, fell, fall_time [s] (null if none), fall_reason, duration [s], cycles,
+    cycles_completed, distance, nominal_distance [m], distance_ratio, max_abs_pitch [rad],
+    cop_rms [m] (RMS of cop_x - model_zmp_x), energy_per_step [J], peak_tau_hip,
+    peak_tau_knee, peak_tau_ankle [N m], wall_s [s].
+``simulation_steps.parquet`` (task=simulate, one row per landing)
+    step, landing_time [s], commanded_step, model_step, simulated_step, step_error [m].
+``robustness.parquet`` (simulate.robustness=true, one row per variant), sweep
+``simulation/<key>.parquet`` (simulate.sweeps, one row per job, with ``key`` and generator)
+    the settings and summary columns of simulation_summary.parquet.
 """
 
 from __future__ import annotations
@@ -56,6 +81,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from gaitlab.dynamics import JointTorques
 from gaitlab.generators.base import JOINTS, R_FACTORS
 from gaitlab.objective import CycleSimulation
 from gaitlab.terms import MEASURES, TERMS, UNITS
@@ -102,6 +128,15 @@ def trajectory_frame(sim: CycleSimulation, index: int = 0) -> pd.DataFrame:
     columns["trunk_vy"] = kin.trunk_vy[index]
     columns["support"] = np.where(sim.support_right, "right", "left")
     return pd.DataFrame(columns)
+
+
+def torque_columns(torques: JointTorques, index: int = 0) -> dict[str, np.ndarray]:
+    """tau_<joint> and power_<joint> columns of one candidate (trajectory.parquet)."""
+    columns: dict[str, np.ndarray] = {}
+    for j, joint in enumerate(JOINTS):
+        columns[f"tau_{joint}"] = torques.tau[j, index]
+        columns[f"power_{joint}"] = torques.power[j, index]
+    return columns
 
 
 def history_frame(history: list[dict[str, object]]) -> pd.DataFrame:

@@ -16,8 +16,17 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "gaitlab"
 #: What a function may import locally: libraries that are slow to import or optional
-#: (gaitlab.kernel is the numba kernel, gaitlab.plots imports matplotlib).
-HEAVY = ("matplotlib", "mujoco", "numba", "gaitlab.kernel", "gaitlab.plots", "tqdm", "PIL")
+#: (gaitlab.kernel is the numba kernel, gaitlab.sim MuJoCo, gaitlab.plots matplotlib).
+HEAVY = (
+    "matplotlib",
+    "mujoco",
+    "numba",
+    "gaitlab.kernel",
+    "gaitlab.sim",
+    "gaitlab.plots",
+    "tqdm",
+    "PIL",
+)
 
 
 def module_name(path: Path) -> str:
