@@ -17,8 +17,10 @@ Every Parquet file and its columns (units in brackets):
     power_j [W] (tau_j omega_j) for each joint j (task=evaluate).
 ``summary.parquet`` (task=optimize, one row per run; also ``results/`` of a sweep)
     optimizer, generator, robot, seed, status ("complete"), one column per overridden
-    config value (its dotted key), config_hash, score and every term as in evaluation,
-    evaluations, generations, wall_s, evaluations_to_feasible (null if never), x1..x11.
+    config value (its dotted key), config_hash (everything that can change the result),
+    setup_hash (the same without the seed: equal across the seeds of one setup), score and
+    every term as in evaluation, evaluations, generations, wall_s, evaluations_to_feasible
+    (null if never), x1..x11.
 ``history.parquet`` (one row per generation)
     generation, evaluations, best, mean, std (of the population's scores),
     best_feasible (the best score so far among feasible gaits, null before one), and the
@@ -81,11 +83,14 @@ import pandas as pd
 
 from gaitlab.dynamics import JointTorques
 from gaitlab.generators.base import JOINTS, R_FACTORS
-from gaitlab.objective import MEASURES, TERMS, CycleSimulation
+from gaitlab.objective import CycleSimulation
+from gaitlab.terms import MEASURES, TERMS, UNITS
 
 PARAM_COLUMNS = tuple(f"x{k}" for k in range(1, 12))
 R_COLUMNS = tuple(f"R_{name}" for name in R_FACTORS)
 TERM_COLUMNS = ("score", *TERMS, *MEASURES)
+#: The unit of each term column (gaitlab.terms); the score has none.
+TERM_UNITS = {"score": "", **UNITS}
 #: Optimiser-specific history columns, present (null where unused) in every history file so
 #: that a sweep's history/ directory reads as one dataset.
 OPTIMIZER_HISTORY = (

@@ -9,7 +9,16 @@ structured configs, made from the components' ``__init__`` signatures (``gaitlab
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any, Optional
+
+
+def _positive(key: str, value: Any, kind: str = "number") -> None:
+    """A one-line ValueError unless ``value`` is a finite positive number."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"{key}={value!r} is not allowed; allowed: a positive {kind}")
+    if value <= 0:
+        raise ValueError(f"{key}={value!r} is not allowed; allowed: a positive {kind}")
 
 
 def _key(default: Any = dataclasses.MISSING, help: str = "", factory: Any = None) -> Any:
@@ -66,6 +75,9 @@ class ReportConfig:
     dir: str = _key("outputs/paper-report", "where the report's parts and report.md go")
     seeds: int = _key(10, "seeds 0 .. seeds-1 of the optimisation grid")
     launcher: str = _key("joblib", "the Hydra launcher of the optimisation grid: joblib or basic")
+
+    def __post_init__(self) -> None:
+        _positive("report.seeds", self.seeds, "integer")
 
 
 @dataclasses.dataclass
@@ -159,7 +171,9 @@ class GaitlabConfig:
         "optimize, evaluate, step_lengths, walk, mappers, analyze, report, simulate, config "
         "or list",
     )
-    seed: int = _key(0, "random seed of a search; picks the job of a sweep for source=")
+    # An integer >= 0, checked in __post_init__ rather than typed, so that a sweep's integer
+    # range (``-m seed=0-9``) reaches gaitlab's sweeper, which expands it.
+    seed: Any = _key(0, "random seed of a search (>= 0); picks the job of a sweep for source=")
     dt: float = _key(0.01, "sampling period of the evaluation grid (s); must divide the period")
     params: Optional[list[float]] = _key(  # noqa: UP045
         None,
@@ -193,3 +207,12 @@ class GaitlabConfig:
     report: ReportConfig = _key(help="task=report", factory=ReportConfig)
     analyze: AnalyzeConfig = _key(help="task=analyze", factory=AnalyzeConfig)
     simulate: SimulateConfig = _key(help="task=simulate", factory=SimulateConfig)
+
+    def __post_init__(self) -> None:
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(
+                f"seed={self.seed!r} is not allowed; allowed: an integer >= 0 "
+                "(or, with -m, a sweep such as 0-9 or 1,2,5)"
+            )
+        _positive("dt", self.dt, "number of seconds")
+        _positive("progress_every", self.progress_every, "integer")

@@ -24,6 +24,7 @@ from matplotlib.lines import Line2D
 
 from gaitlab.generators.base import JOINTS, R_FACTORS
 from gaitlab.io import save_figure
+from gaitlab.mappers import PAPER_TABLE4
 from gaitlab.plots.animation import stick_animation
 from gaitlab.plots.common import (
     LANDING_STYLE,
@@ -34,6 +35,7 @@ from gaitlab.plots.common import (
     zmp_figure,
 )
 from gaitlab.robot import PlanarBiped
+from gaitlab.walking import world_link_positions
 
 R_LABELS = {
     "hs_support": "$R_{hs,support}$",
@@ -57,7 +59,6 @@ def r_factors_plot(table: pd.DataFrame, mapper: Any = None) -> Figure:
 
     Two legends on the right: one colour per R factor (Table 4's column order), then one
     marker per source."""
-    from gaitlab.mappers import PAPER_TABLE4
 
     fig = new_figure(7.5, 4.4)
     ax = fig.add_subplot()
@@ -363,7 +364,6 @@ def zmp_step_changes_figure(
 
 def walk_world_positions(walk: pd.DataFrame, robot: PlanarBiped) -> dict[str, np.ndarray]:
     """World joint positions (T, 2) of the walk: support/swing chains, hip and trunk top."""
-    from gaitlab.walking import world_link_positions
 
     theta = np.stack([walk[f"theta_{j}"].to_numpy(dtype=float) for j in JOINTS])
     return world_link_positions(
