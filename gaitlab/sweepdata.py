@@ -45,6 +45,7 @@ from gaitlab.layout import (
     sweep_files,
 )
 from gaitlab.records import PARAM_COLUMNS, TERM_COLUMNS
+from gaitlab.sim.results import attach_simulations
 
 RESULT_COLUMNS = (
     "optimizer",
@@ -422,6 +423,7 @@ def load_sweeps(sweeps: Sequence[str | Path]) -> SweepData:
             "config and seed); each is counted once, from the first sweep listed"
         )
     runs = runs[~duplicated].drop(columns="complete_first").sort_index().reset_index(drop=True)
+    runs = attach_simulations(runs, list(seen))  # sim_* columns where task=simulate ran
     history["key"] = _keys(history) if len(history) else []
     first_sweep = dict(zip(runs["key"], runs["sweep"], strict=True))
     history = history[history["sweep"] == history["key"].map(first_sweep)]
@@ -430,7 +432,7 @@ def load_sweeps(sweeps: Sequence[str | Path]) -> SweepData:
 
 def grouping_columns(runs: pd.DataFrame) -> list[str]:
     """The columns that describe a run's configuration (offered for ``by``)."""
-    return [c for c in runs.columns if c not in OUTCOME_COLUMNS]
+    return [c for c in runs.columns if c not in OUTCOME_COLUMNS and not c.startswith("sim_")]
 
 
 def check_by(runs: pd.DataFrame, by: Sequence[str]) -> list[str]:

@@ -146,6 +146,24 @@ def test_sweep_simulation_files_feed_the_analysis(run_cli, tmp_path):
     assert stats["distance_median"] == pytest.approx(runs["sim_distance"].iloc[0])
 
 
+def test_analyze_reports_the_fall_rate_of_a_simulated_sweep(run_cli, tmp_path):
+    sweep = run_cli(
+        tmp_path, "-m", "seed=0-1", "optimizer.generations=2", "optimizer.pop_size=6",
+        "progress=false", "hydra.sweep.dir=sweep",
+    )  # fmt: skip
+    assert sweep.returncode == 0, sweep.stderr
+    sim = run_cli(tmp_path, "task=simulate", "simulate.sweeps=[sweep]", "simulate.cycles=1")
+    assert sim.returncode == 0, sim.stderr
+    proc = run_cli(
+        tmp_path, "task=analyze", "analyze.sweeps=[sweep]", "analyze.figures=false",
+        "hydra.run.dir=analysis",
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    table = pd.read_parquet(tmp_path / "analysis" / "ablation.parquet").iloc[0]
+    assert table["n_simulated"] == 2 and 0 <= table["n_fell"] <= 2
+    assert "falls (simulated)" in (tmp_path / "analysis" / "ablation.md").read_text()
+
+
 def test_torque_objective_binds_only_above_the_limit():
     generator = ModifiedCPG()
     paper = PaperObjective(ROBOT, generator, dt=0.01).evaluate(PAPER[None])

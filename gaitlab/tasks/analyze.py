@@ -183,8 +183,23 @@ def ablation_markdown(
         "evals to feasible (n)",
         "wall s",
     ]
+    simulated = "fall_rate" in table
+    if simulated:
+        header += ["falls (simulated)", "fall 95 % CI", "distance / nominal"]
     rows = []
     for r in table.to_dict("records"):
+        falls = []
+        if simulated:
+            done = not isna(r["n_simulated"]) and r["n_simulated"] > 0
+            falls = (
+                [
+                    f"{int(r['n_fell'])}/{int(r['n_simulated'])}",
+                    f"[{r['fall_ci_low']:.2f}, {r['fall_ci_high']:.2f}]",
+                    fmt(r["distance_ratio_median"], 3),
+                ]
+                if done
+                else ["-", "-", "-"]
+            )
         rows.append(
             [
                 *(
@@ -202,6 +217,7 @@ def ablation_markdown(
                 fmt(r["f2_median"]),
                 f"{fmt_count(r['evals_to_feasible_median'])} ({r['n_found_feasible']})",
                 fmt(r["wall_s_median"], 3),
+                *falls,
             ]
         )
     parts = [
