@@ -42,8 +42,6 @@ from omegaconf import DictConfig
 from omegaconf.errors import OmegaConfBaseException
 
 import gaitlab
-import hydra_plugins
-import hydra_plugins.gaitlab_sweeper as gaitlab_sweeper
 from gaitlab.config import config_dir, register_configs
 from gaitlab.errors import Interrupted, SweepIncomplete, UserError
 from gaitlab.io import write_atomic
@@ -118,17 +116,6 @@ def _raise_interrupted(signum: int, frame: Any) -> None:
     raise Interrupted(signum)
 
 
-def _expose_sweeper_plugin() -> None:
-    """Make gaitlab's sweeper visible to Hydra's plug-in scan in an editable install too.
-
-    Hydra lists ``hydra_plugins`` with pkgutil, which does not see packages that
-    setuptools' editable finder maps; a wheel install needs nothing of this.
-    """
-    here = str(Path(gaitlab_sweeper.__file__).resolve().parent.parent)
-    if here not in [str(Path(p).resolve()) for p in hydra_plugins.__path__]:
-        hydra_plugins.__path__.append(here)
-
-
 def _version() -> str:
     return f"gaitlab {gaitlab.__version__} (Hydra {hydra.__version__})"
 
@@ -148,7 +135,6 @@ def main(argv: list[str] | None = None) -> None:
     user_traceback = os.environ.get("HYDRA_FULL_ERROR") == "1"
     os.environ["HYDRA_FULL_ERROR"] = "1"  # let errors reach this function, which words them
     register_configs()
-    _expose_sweeper_plugin()
     signal.signal(signal.SIGTERM, _raise_interrupted)
     version.setbase("1.3")
     parser = get_args_parser()

@@ -25,6 +25,8 @@ from omegaconf import DictConfig, OmegaConf
 import gaitlab.generators  # noqa: F401 - registers the built-in generators
 import gaitlab.mappers  # noqa: F401 - registers the built-in mappers
 import gaitlab.optim  # noqa: F401 - registers the built-in optimisers
+import hydra_plugins
+import hydra_plugins.gaitlab_sweeper as gaitlab_sweeper
 from gaitlab.errors import UserError
 from gaitlab.registry import Registry, generators, mappers, optimizers, robots
 from gaitlab.schema import GaitlabConfig
@@ -94,8 +96,20 @@ def _has_defaults(obj: Any) -> bool:
     )
 
 
+def _expose_sweeper_plugin() -> None:
+    """Make gaitlab's sweeper visible to Hydra's plug-in scan in an editable install too.
+
+    Hydra lists ``hydra_plugins`` with pkgutil, which does not see packages that
+    setuptools' editable finder maps; a wheel install needs nothing of this.
+    """
+    here = str(Path(gaitlab_sweeper.__file__).resolve().parent.parent)
+    if here not in [str(Path(p).resolve()) for p in hydra_plugins.__path__]:
+        hydra_plugins.__path__.append(here)
+
+
 def register_configs() -> None:
-    """Store a structured config for every registered component (idempotent).
+    """Store a structured config for every registered component (idempotent), and make
+    gaitlab's sweeper visible to Hydra.
 
     Robot models need their link table, so only those whose every parameter has a default
     (a plug-in's ready-made robot) become ``robot=<name>`` choices; the YAML robots in
@@ -108,6 +122,7 @@ def register_configs() -> None:
                 continue
             store.store(group=group, name=entry.name, node=structured_config(entry.obj))
     store.store(name="gaitlab_schema", node=GaitlabConfig)
+    _expose_sweeper_plugin()
 
 
 def expand_integer_ranges(overrides: list[str]) -> list[str]:
