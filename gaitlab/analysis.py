@@ -481,6 +481,11 @@ def check_by(runs: pd.DataFrame, by: Sequence[str]) -> list[str]:
     if len(set(by)) != len(by):
         raise AnalysisInputError(f"analyze.by names a column twice: {by}")
     for column in by:
+        if column in OUTCOME_COLUMNS:
+            raise AnalysisInputError(
+                f"analyze.by column {column!r} is an outcome, not a run-describing column; "
+                f"available: {', '.join(grouping_columns(runs))}"
+            )
         if column not in runs.columns:
             raise AnalysisInputError(
                 f"unknown analyze.by column {column!r}; available: "

@@ -26,11 +26,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gaitlab.errors import InvalidValue, check_number, check_numbers
 from gaitlab.generators.base import GaitTrajectories, Generator, RProfile
+from gaitlab.limits import PARAMETER_RANGE
 from gaitlab.robot import Kinematics, PlanarBiped
 
 TERMS = ("f1", "f2", "S1", "S2", "S3", "S4", "S5", "S6", "S7", "S8", "S9")
-MEASURES = ("step_length", "max_swing_height", "zmp_min", "zmp_max", "feasible")
+MEASURES = ("step_length", "max_swing_height", "zmp_min", "zmp_max", "feasible", "finite")
+#: The score of a gait whose evaluation is not finite (NaN or infinite terms): worse than any
+#: finite gait's with weights within ``MAX_WEIGHT``. Such a gait is infeasible, ``finite`` is
+#: False, and its non-finite terms hold this value too, so no result table holds a NaN.
+NONFINITE_SCORE = 1e30
+#: Largest accepted weight of eq. (24) and |offset| of eq. (23).
+MAX_WEIGHT = 1e12
+#: Largest accepted length (m) of the objective's targets, bands and foot.
+MAX_LENGTH = 1.0
 
 
 @dataclass
@@ -67,6 +77,19 @@ def simulate(
     support = type(right)(**{k: v[0] for k, v in pick.items()})
     swing = type(right)(**{k: v[1] for k, v in pick.items()})
     return CycleSimulation(traj, robot.kinematics(*robot.directions(support, swing)), support_right)
+
+
+def finite_terms(terms: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Mark gaits whose terms are not all finite: ``finite`` False, infeasible, and each of
+    their non-finite values (score included) replaced by ``NONFINITE_SCORE``."""
+    values = np.stack([terms[key] for key in ("score", *TERMS, *MEASURES[:4])])
+    finite = np.isfinite(values).all(axis=0)
+    terms["finite"] = finite
+    if not finite.all():
+        for key in ("score", *TERMS, *MEASURES[:4]):
+            terms[key] = np.where(np.isfinite(terms[key]), terms[key], NONFINITE_SCORE)
+        terms["feasible"] = terms["feasible"] & finite
+    return terms
 
 
 class PaperObjective:
@@ -136,40 +159,57 @@ class PaperObjective:
         upper: float = 1.0,
     ) -> None:
         period = generator.period
-        if not (isinstance(dt, (int, float)) and np.isfinite(dt) and 0 < dt <= period / 4):
-            raise ValueError(f"dt must be a number in (0, {period / 4}] s, got {dt}")
+        dt = check_number("dt", dt, 0, period / 4, low_open=True, unit="s")
         steps = period / dt
         if abs(steps - round(steps)) > 1e-6:
             raise ValueError(f"dt must divide the gait period {period} s, got {dt}")
-        if len(fitness_weights) != 2 or len(constraint_weights) != 9:
-            raise ValueError("fitness_weights needs 2 values and constraint_weights 9 (eq. 24)")
-        if not 0 <= swing_height_lower <= swing_height_upper:
-            raise ValueError("swing height band needs 0 <= lower <= upper")
+        m = MAX_LENGTH
+        desired_step_length = check_number("desired_step_length", desired_step_length, 0, m)
+        swing_height_lower = check_number("swing_height_lower", swing_height_lower, 0, m)
+        swing_height_upper = check_number(
+            "swing_height_upper", swing_height_upper, swing_height_lower, m, unit="m (>= lower)"
+        )
+        swing_height_desired = check_number(
+            "swing_height_desired", swing_height_desired, 0, m, optional=True, unit="m"
+        )
+        foot_length = check_number("foot_length", foot_length, 0, m, low_open=True, unit="m")
         if safety_factor is None:
             safety_factor = generator.paper_safety_factor
-        if safety_factor < 0 or foot_length <= 2 * safety_factor:
-            raise ValueError("safety_factor must be >= 0 and below half the foot length")
+        safety_factor = check_number(
+            "safety_factor", safety_factor, 0, foot_length / 2, high_open=True, unit="m"
+        )
+        weights = (0, MAX_WEIGHT)
+        fitness_weights = check_numbers("fitness_weights", fitness_weights, 2, *weights)
+        constraint_weights = check_numbers("constraint_weights", constraint_weights, 9, *weights)
         self.robot = robot
         self.generator = generator
-        self.dt = float(dt)
-        self.desired_step_length = float(desired_step_length)
-        self.swing_height_lower = float(swing_height_lower)
-        self.swing_height_upper = float(swing_height_upper)
+        self.dt = dt
+        self.desired_step_length = desired_step_length
+        self.swing_height_lower = swing_height_lower
+        self.swing_height_upper = swing_height_upper
         self.swing_height_desired = (
             0.5 * (swing_height_lower + swing_height_upper)
             if swing_height_desired is None
-            else float(swing_height_desired)
+            else swing_height_desired
         )
         self._desired_height_is_band_middle = swing_height_desired is None
-        self.safety_factor = float(safety_factor)
-        self.foot_length = float(foot_length)
+        self.safety_factor = safety_factor
+        self.foot_length = foot_length
         self.fitness_weights = np.asarray(fitness_weights, dtype=float)
         self.constraint_weights = np.asarray(constraint_weights, dtype=float)
-        self.offset = float(offset)
-        self.feasibility_tolerance = float(feasibility_tolerance)
-        self.landing_tolerance = float(landing_tolerance)
-        self.lower = np.full(11, float(lower))
-        self.upper = np.full(11, float(upper))
+        self.offset = check_number("offset", offset, -MAX_WEIGHT, MAX_WEIGHT)
+        self.feasibility_tolerance = check_number(
+            "feasibility_tolerance", feasibility_tolerance, 0, 1
+        )
+        self.landing_tolerance = check_number(
+            "landing_tolerance", landing_tolerance, 0, m, unit="m"
+        )
+        lower = check_number("lower", lower, *PARAMETER_RANGE, unit="rad")
+        upper = check_number("upper", upper, *PARAMETER_RANGE, unit="rad")
+        if not lower < upper:
+            raise InvalidValue("lower/upper", [lower, upper], f"lower < upper in {PARAMETER_RANGE}")
+        self.lower = np.full(11, lower)
+        self.upper = np.full(11, upper)
 
         g = generator
         if abs((g.t5 - g.t2) / dt - round((g.t5 - g.t2) / dt)) > 1e-6:
@@ -246,7 +286,7 @@ class PaperObjective:
         # Candidates go through in blocks small enough for the CPU cache.
         block = max(1, self.BLOCK_SAMPLES // self.n_step)
         if X.shape[0] <= block:
-            return self._evaluate_block(X, R, targets)
+            return finite_terms(self._evaluate_block(X, R, targets))
         parts = [
             self._evaluate_block(
                 X[i : i + block],
@@ -255,7 +295,9 @@ class PaperObjective:
             )
             for i in range(0, X.shape[0], block)
         ]
-        return {key: np.concatenate([part[key] for part in parts]) for key in parts[0]}
+        return finite_terms(
+            {key: np.concatenate([part[key] for part in parts]) for key in parts[0]}
+        )
 
     def _targets(
         self, P: int, desired_step_length: object, swing_height_lower: object

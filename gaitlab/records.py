@@ -74,7 +74,7 @@ def terms_row(terms: dict[str, np.ndarray], index: int = 0) -> dict[str, object]
     row: dict[str, object] = {}
     for key in TERM_COLUMNS:
         value = terms[key][index]
-        row[key] = bool(value) if key == "feasible" else float(value)
+        row[key] = bool(value) if key in ("feasible", "finite") else float(value)
     return row
 
 

@@ -19,9 +19,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gaitlab.errors import InvalidValue, check_number
 from gaitlab.registry import robots
 
 SEGMENTS = ("foot", "shank", "thigh", "pelvis")
+#: Accepted ranges: lengths (m) and masses (kg) of links and trunk, gravity (m/s^2).
+MAX_LENGTH = 10.0
+MAX_MASS = 1000.0
+GRAVITY_RANGE = (0.1, 100.0)
+LINK_KEYS = ("name", "segment", "length", "mass", "com")
 # Order of the four varying directions used throughout this module.
 DIRECTIONS = ("support_shank", "support_thigh", "swing_thigh", "swing_shank")
 
@@ -103,16 +109,44 @@ class PlanarBiped:
         gravity: float = 9.81,
     ) -> None:
         self.name = name
-        self.links = tuple(Link(**dict(link)) for link in leg)
-        self.trunk_length = float(trunk_length)
-        self.trunk_mass = float(trunk_mass)
-        self.trunk_com = float(trunk_com)
-        self.gravity = float(gravity)
+        self.links = self._links(leg)
+        self.trunk_length = check_number("trunk_length", trunk_length, 0, MAX_LENGTH, unit="m")
+        self.trunk_mass = check_number("trunk_mass", trunk_mass, 0, MAX_MASS, unit="kg")
+        self.trunk_com = check_number("trunk_com", trunk_com, 0, 1)
+        self.gravity = check_number("gravity", gravity, *GRAVITY_RANGE, unit="m/s^2")
         self._validate()
         self._A, self._height, self._mass = self.point_coefficients()
         self._W = (self._A.T * self._mass) @ self._A  # sum_i m_i a_i a_i^T
         self._b = self._mass @ self._A  # sum_i m_i a_i
         self._e = (self._mass * self._height) @ self._A  # sum_i m_i h_i a_i
+
+    @staticmethod
+    def _links(leg: list) -> tuple[Link, ...]:
+        """The leg's links, each field checked (InvalidValue naming ``leg.<k>.<field>``)."""
+        if isinstance(leg, (str, bytes)) or not isinstance(leg, (list, tuple)) or not leg:
+            raise InvalidValue(
+                "leg", leg, "a list of links, each a mapping of " + ", ".join(LINK_KEYS)
+            )
+        links = []
+        for k, link in enumerate(leg):
+            if not isinstance(link, dict):
+                raise InvalidValue(f"leg.{k}", link, "a mapping of " + ", ".join(LINK_KEYS))
+            unknown = sorted(set(link) - set(LINK_KEYS))
+            missing = [key for key in LINK_KEYS[:4] if key not in link]
+            if unknown or missing:
+                raise InvalidValue(
+                    f"leg.{k}", dict(link), f"the keys {', '.join(LINK_KEYS)} (com optional)"
+                )
+            links.append(
+                Link(
+                    name=str(link["name"]),
+                    segment=str(link["segment"]),
+                    length=check_number(f"leg.{k}.length", link["length"], 0, MAX_LENGTH, unit="m"),
+                    mass=check_number(f"leg.{k}.mass", link["mass"], 0, MAX_MASS, unit="kg"),
+                    com=check_number(f"leg.{k}.com", link.get("com", 0.5), 0, 1),
+                )
+            )
+        return tuple(links)
 
     def _validate(self) -> None:
         order = [
@@ -128,13 +162,11 @@ class PlanarBiped:
                 "leg links must run from the sole upward through foot, shank, thigh, pelvis "
                 "(shank and thigh required)"
             )
-        for link in self.links:
-            if link.length < 0 or link.mass < 0 or not 0 <= link.com <= 1:
-                raise ValueError(
-                    f"link {link.name!r}: length and mass must be >= 0 and com in [0, 1]"
-                )
-        if self.trunk_length < 0 or self.trunk_mass < 0 or self.gravity <= 0:
-            raise ValueError("trunk length and mass must be >= 0 and gravity > 0")
+        for segment in ("shank", "thigh"):
+            if self.segment_length(segment) <= 0:
+                raise ValueError(f"the {segment} links must have a total length > 0 m")
+        if self.total_mass <= 0:
+            raise ValueError("the robot's total mass (both legs and the trunk) must be > 0 kg")
 
     # -- geometry --------------------------------------------------------------------------
 

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gaitlab.errors import check_number
 from gaitlab.robot import LegAngles
 from gaitlab.transitions import smooth_steps
 
@@ -27,6 +28,8 @@ JOINTS = ("rhs", "rks", "ras", "lhs", "lks", "las")
 PARAMETERS = ("A1", "A2", "A3", "B1", "B2", "B3", "C1", "C2", "C3", "ch", "ck")
 R_FACTORS = ("hs_support", "ks_support", "hs_swing", "ks_swing")  # Table 4's column order
 SIDES = ("right", "left")
+#: Longest accepted gait cycle t6 (s).
+MAX_PERIOD = 100.0
 
 
 @dataclass
@@ -88,6 +91,10 @@ class Generator(ABC):
         t6: float = 2.0,
         transition: float = 0.4,
     ) -> None:
+        t2, t3, t5 = (check_number(k, v, 0, MAX_PERIOD, low_open=True, unit="s")
+                      for k, v in (("t2", t2), ("t3", t3), ("t5", t5)))  # fmt: skip
+        t6 = check_number("t6", t6, 0, MAX_PERIOD, low_open=True, unit="s")
+        transition = check_number("transition", transition, 0, MAX_PERIOD, low_open=True, unit="s")
         if not 0 < t2 < t3 < t6 or abs(2 * t3 - t6) > 1e-12:
             raise ValueError(f"timing needs 0 < t2 < t3 = t6/2, got t2={t2}, t3={t3}, t6={t6}")
         if abs((t5 - t2) - t6 / 2) > 1e-12:

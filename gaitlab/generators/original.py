@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from gaitlab.errors import check_number
 from gaitlab.generators.base import Generator, piecewise_hip_basis, sine_basis
 from gaitlab.registry import generators
 
@@ -50,6 +51,7 @@ class OriginalGAOFSF(Generator):
         transition: float = 0.4,
     ) -> None:
         super().__init__(t2=t2, t3=t3, t5=t5, t6=t6, transition=transition)
+        t1 = check_number("t1", t1, 0, self.t2, high_open=True, unit="s")
         if not 0 <= t1 < t2:
             raise ValueError(f"t1 (start of the knee lock) must be in [0, t2), got {t1}")
         self.t1 = float(t1)

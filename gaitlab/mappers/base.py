@@ -17,12 +17,13 @@ from __future__ import annotations
 import inspect
 import json
 import os
-import tempfile
 from abc import ABC, abstractmethod
 from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
+
+from gaitlab.io import write_text
 
 #: Version of the JSON layout written by ``StepLengthMapper.save``.
 FORMAT_VERSION = 1
@@ -187,18 +188,7 @@ class StepLengthMapper(ABC):
         ``repr`` precision, so a loaded mapper predicts bit-for-bit the same values.
         """
         text = json.dumps(self.to_state(), indent=2, allow_nan=False) + "\n"
-        path = Path(path)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as fh:
-                fh.write(text)
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-        return path
+        return write_text(text, Path(path))
 
     @classmethod
     def from_state(cls, params: Any, fitted: Any) -> StepLengthMapper:

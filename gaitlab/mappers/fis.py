@@ -23,6 +23,7 @@ not match it.
 
 import numpy as np
 
+from gaitlab.errors import InvalidValue, check_number, check_numbers
 from gaitlab.mappers.base import N_OUTPUTS, Shape, StepLengthMapper
 from gaitlab.registry import mappers
 
@@ -58,13 +59,11 @@ class FuzzyMapper(StepLengthMapper):
         centres: list[float] = [0.2, 0.4, 0.6, 0.8, 1.0],  # noqa: B006 - copied below
         sigma: float = 0.3,
     ) -> None:
-        if not (np.isfinite(step_scale) and step_scale > 0):
-            raise ValueError(f"step_scale must be a finite number > 0 (metres), got {step_scale}")
-        centres_list = [float(c) for c in centres]
-        if not centres_list or not all(np.isfinite(centres_list)):
-            raise ValueError(f"centres must be a non-empty list of finite numbers, got {centres}")
-        if not (np.isfinite(sigma) and sigma > 0):
-            raise ValueError(f"sigma must be a finite number > 0, got {sigma}")
+        check_number("step_scale", step_scale, 0, 1, low_open=True, unit="m")
+        centres_list = check_numbers("centres", centres, None, -100, 100)
+        if not centres_list:
+            raise InvalidValue("centres", centres, "a non-empty list of finite numbers")
+        check_number("sigma", sigma, 0, 100, low_open=True)
         self.step_scale = float(step_scale)
         self.centres = centres_list
         self.sigma = float(sigma)

@@ -15,6 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from gaitlab.errors import check_number
+
 BatchObjective = Callable[[np.ndarray], np.ndarray]
 
 
@@ -45,6 +47,11 @@ class Optimizer(ABC):
         init_low: float | None = None,
         init_high: float | None = None,
     ) -> None:
+        check_number("pop_size", pop_size, self.min_pop_size(), integer=True)
+        check_number("generations", generations, 1, integer=True)
+        check_number("max_evaluations", max_evaluations, pop_size, integer=True, optional=True)
+        check_number("init_low", init_low, optional=True)
+        check_number("init_high", init_high, optional=True)
         if int(pop_size) != pop_size or pop_size < self.min_pop_size():
             raise ValueError(
                 f"pop_size must be an integer >= {self.min_pop_size()} for "

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from gaitlab.errors import check_number
 from gaitlab.optim import operators as op
 from gaitlab.optim.base import Optimizer
 from gaitlab.registry import optimizers
@@ -36,6 +37,8 @@ class DE(Optimizer):
         init_low: float | None = None,
         init_high: float | None = None,
     ) -> None:
+        check_number("F", F, 0, 2, low_open=True)
+        check_number("CR", CR, 0, 1)
         if not 0 < F <= 2:
             raise ValueError(f"F must be in (0, 2], got {F}")
         if not 0 <= CR <= 1:

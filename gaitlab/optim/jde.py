@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from gaitlab.errors import check_number
 from gaitlab.optim import operators as op
 from gaitlab.optim.base import Optimizer
 from gaitlab.registry import optimizers
@@ -38,6 +39,10 @@ class JDE(Optimizer):
         init_low: float | None = None,
         init_high: float | None = None,
     ) -> None:
+        for name, value in (("tau1", tau1), ("tau2", tau2), ("CR_init", CR_init)):
+            check_number(name, value, 0, 1)
+        for name, value in (("F_l", F_l), ("F_u", F_u), ("F_init", F_init)):
+            check_number(name, value, 0, 2)
         for name, value in (("tau1", tau1), ("tau2", tau2), ("CR_init", CR_init)):
             if not 0 <= value <= 1:
                 raise ValueError(f"{name} must be in [0, 1], got {value}")

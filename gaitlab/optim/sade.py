@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from gaitlab.errors import check_number
 from gaitlab.optim import operators as op
 from gaitlab.optim.base import Optimizer
 from gaitlab.registry import optimizers
@@ -73,6 +74,11 @@ class SaDE(Optimizer):
         init_low: float | None = None,
         init_high: float | None = None,
     ) -> None:
+        check_number("learning_period", learning_period, 1, integer=True)
+        check_number("sigma", sigma, 0, 2)
+        check_number("cr_init", cr_init, 0, 1)
+        check_number("f_init", f_init, F_FLOOR, 2)
+        check_number("epsilon", epsilon, 0, 1, low_open=True)
         if int(learning_period) != learning_period or learning_period < 1:
             raise ValueError(f"learning_period must be an integer >= 1, got {learning_period}")
         if not sigma >= 0:

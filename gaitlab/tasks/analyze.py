@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any
 
 from omegaconf import DictConfig, OmegaConf
 
-from gaitlab.tasks.common import UserError
+from gaitlab.tasks.common import UserError, check_config
 
 if TYPE_CHECKING:  # gaitlab.config imports this module: keep scipy/pyarrow out of its import
     import pandas as pd
@@ -72,6 +72,7 @@ def prepare(cfg: DictConfig) -> AnalyzePlan:
         resolve_baseline,
     )
 
+    check_config(cfg)
     section = cfg.analyze
     sweeps = _strings(section.sweeps, "analyze.sweeps") or []
     if not sweeps:

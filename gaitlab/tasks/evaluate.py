@@ -20,7 +20,7 @@ from gaitlab.records import (
 from gaitlab.tasks.common import (
     Components,
     build_components,
-    check_dt,
+    check_config,
     format_terms,
     gait_parameters,
     r_factors,
@@ -39,7 +39,7 @@ class EvaluatePlan:
 
 def prepare(cfg: DictConfig) -> EvaluatePlan:
     """Validate the config and build what the evaluation needs (no files touched)."""
-    check_dt(cfg)
+    check_config(cfg)
     components = build_components(cfg)
     params = gait_parameters(cfg, components.generator)
     return EvaluatePlan(components, params, r_factors(cfg.R), bool(cfg.plots))

@@ -25,6 +25,7 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
+from gaitlab import limits
 from gaitlab.io import write_atomic, write_parquet
 from gaitlab.records import R_COLUMNS, TERM_COLUMNS
 from gaitlab.tasks.common import (
@@ -32,7 +33,7 @@ from gaitlab.tasks.common import (
     UserError,
     build,
     build_components,
-    check_dt,
+    check_config,
     read_input_table,
 )
 
@@ -100,7 +101,7 @@ def build_mappers(cfg: DictConfig, section: Any, x: np.ndarray, y: np.ndarray) -
             f"mappers.names is empty and no mappers.mapper_file given; allowed: names from "
             f"{', '.join(mappers.names())}"
         )
-    configured = build(cfg.mapper) if cfg.mapper is not None else None
+    configured = build(cfg.mapper, "mapper") if cfg.mapper is not None else None
     configured_name = mappers.name_of(configured) if configured is not None else None
     out: dict[str, Any] = {}
     for name in names:
@@ -110,7 +111,7 @@ def build_mappers(cfg: DictConfig, section: Any, x: np.ndarray, y: np.ndarray) -
             cls = mappers.get(str(name))
         except UnknownComponentError as exc:
             raise UserError(f"mappers.names: {exc}") from None
-        mapper = build(cfg.mapper) if name == configured_name else cls()
+        mapper = build(cfg.mapper, "mapper") if name == configured_name else cls()
         try:
             out[name] = mapper.fit(x, y)
         except ValueError as exc:
@@ -128,13 +129,20 @@ def prepare(cfg: DictConfig) -> MappersPlan:
     """Validate the config, fit the mappers and predict every commanded step (no files)."""
     from gaitlab.tasks.step_lengths import base_vector
 
-    check_dt(cfg)
+    check_config(cfg)
     if "mappers" not in cfg:
         raise UserError(
             "the mappers: config section is missing; GaitlabConfig needs "
             "mappers: MappersConfig (gaitlab.schema)"
         )
     section = cfg.mappers
+    points = (RANGE[1] - RANGE[0]) / section.step + 2
+    rows = points * (len(section.names) + (section.mapper_file is not None))
+    limits.check_memory(
+        limits.grid_bytes(rows),
+        f"mappers.step={section.step:g} needs about {{need}} GB for {int(points)} commanded steps",
+        cfg.memory_limit_gb,
+    )
     commanded = commanded_grid(section.step)
     components = build_components(cfg)
     X = base_vector(cfg, section.base, components, "mappers.base")
@@ -165,7 +173,7 @@ def compare(plan: MappersPlan) -> pd.DataFrame:
         for k, column in enumerate(R_COLUMNS):
             frame[column] = R[:, k]
         for key in TERM_COLUMNS:
-            frame[key] = terms[key].astype(bool) if key == "feasible" else terms[key]
+            frame[key] = terms[key].astype(bool) if key in ("feasible", "finite") else terms[key]
         frame["step_error"] = frame["step_length"] - frame["commanded_step"]
         frame["swing_height_lower"] = lower
         frame["swing_height_upper"] = objective.swing_height_upper

@@ -37,10 +37,10 @@ from gaitlab.records import (
     vector_columns,
 )
 from gaitlab.registry import optimizers
-from gaitlab.tasks.common import Components, UserError, build, build_components, check_dt
+from gaitlab.tasks.common import Components, build, build_components, check_config
 
 #: Config keys that do not change a run's result (left out of its hash).
-PRESENTATION_KEYS = ("progress", "progress_every", "plots")
+PRESENTATION_KEYS = ("progress", "progress_every", "plots", "memory_limit_gb")
 
 
 @dataclass
@@ -88,13 +88,11 @@ def overridden_columns(cfg: DictConfig) -> dict[str, Any]:
 
 def prepare(cfg: DictConfig) -> OptimizePlan:
     """Validate the config and build the components and the optimiser (no files touched)."""
-    check_dt(cfg)
-    if cfg.seed < 0:
-        raise UserError(f"seed must be a non-negative integer, got {cfg.seed}")
-    if cfg.progress_every <= 0:
-        raise UserError(f"progress_every must be a positive integer, got {cfg.progress_every}")
-    components = build_components(cfg)
-    optimizer = build(cfg.optimizer)
+    check_config(cfg)
+    optimizer = build(cfg.optimizer, "optimizer")
+    components = build_components(
+        cfg, optimizer.pop_size, optimizer.generations, "optimizer.pop_size"
+    )
     return OptimizePlan(
         components=components,
         optimizer=optimizer,

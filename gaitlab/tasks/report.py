@@ -20,7 +20,7 @@ import pandas as pd
 from omegaconf import DictConfig
 
 from gaitlab.io import write_atomic
-from gaitlab.tasks.common import UserError, load_robot
+from gaitlab.tasks.common import UserError, check_config, load_robot
 
 #: The paper's printed results (Sections 6.1 and 6.5): score, f1, f2 and S1..S9.
 PAPER_RESULTS = {
@@ -43,6 +43,7 @@ class ReportPlan:
 
 def prepare(cfg: DictConfig) -> ReportPlan:
     """Check the settings (nothing is run or written)."""
+    check_config(cfg)
     section = cfg.report
     if section.seeds < 1:
         raise UserError(f"report.seeds must be a positive integer, got {section.seeds}")

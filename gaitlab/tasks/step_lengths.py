@@ -42,7 +42,7 @@ from gaitlab.tasks.common import (
     UserError,
     build,
     build_components,
-    check_dt,
+    check_config,
     gait_parameters,
     read_input_table,
 )
@@ -160,21 +160,22 @@ def prepare(cfg: DictConfig) -> StepLengthsPlan:
     """Validate the config and build objectives, optimiser and mapper (no files touched)."""
     from gaitlab.walking import swing_height_lower
 
-    check_dt(cfg)
-    if cfg.seed < 0:
-        raise UserError(f"seed must be a non-negative integer, got {cfg.seed}")
+    check_config(cfg)
     section = cfg.step_lengths
-    components = build_components(cfg)
+    optimizer = build(cfg.optimizer, "optimizer")
+    components = build_components(
+        cfg, optimizer.pop_size, optimizer.generations, "optimizer.pop_size"
+    )
     full = components.objective.desired_step_length
     lengths = _lengths(section.lengths, full)
     X = base_vector(cfg, section.base, components, "step_lengths.base")
-    optimizer = build(cfg.optimizer)
     lower, upper = _box(section, optimizer)
-    mapper = build(cfg.mapper)
+    mapper = build(cfg.mapper, "mapper")
 
     def objective(step: float, band_lower: float) -> PaperObjective:
         return build(
             cfg.objective,
+            "objective",
             robot=components.robot,
             generator=components.generator,
             dt=float(cfg.dt),

@@ -25,10 +25,11 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
+from gaitlab import limits
 from gaitlab.generators.base import JOINTS
 from gaitlab.io import write_parquet
 from gaitlab.records import R_COLUMNS
-from gaitlab.tasks.common import Components, UserError, build, build_components, check_dt
+from gaitlab.tasks.common import Components, UserError, build, build_components, check_config
 
 #: Fig 27's step changes from rest (m).
 STEP_CHANGES = (0.01, 0.02, 0.03, 0.04, 0.05)
@@ -59,7 +60,7 @@ def load_walk_mapper(cfg: DictConfig, mapper_file: Any) -> tuple[Any, str]:
         except MapperFileError as exc:
             raise UserError(str(exc)) from None
         return mapper, f"{mapper.name} mapper loaded from {mapper_file}"
-    mapper = build(cfg.mapper)
+    mapper = build(cfg.mapper, "mapper")
     try:
         mapper.fit(PAPER_TABLE4.step_lengths, PAPER_TABLE4.R)
     except ValueError as exc:
@@ -86,14 +87,21 @@ def prepare(cfg: DictConfig) -> WalkPlan:
     from gaitlab.tasks.step_lengths import base_vector
     from gaitlab.walking import walk_samples
 
-    check_dt(cfg)
+    check_config(cfg)
     section = cfg.walk
     steps = commanded_steps(section.steps)
     components = build_components(cfg)
     try:
-        walk_samples(components.generator, float(cfg.dt))
+        n0, m = walk_samples(components.generator, float(cfg.dt))
     except ValueError as exc:
         raise UserError(str(exc)) from None
+    samples = n0 + (steps.size - 1) * m + 1
+    limits.check_memory(
+        limits.walk_bytes(samples),
+        f"a walk of {steps.size} steps at dt={cfg.dt:g} ({samples} samples) needs about "
+        "{need} GB",
+        cfg.memory_limit_gb,
+    )
     X = base_vector(cfg, section.base, components, "walk.base")
     mapper, source = load_walk_mapper(cfg, section.mapper_file)
     try:
