@@ -23,11 +23,14 @@ from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.errors import HydraException
 from omegaconf import DictConfig
 from omegaconf.errors import OmegaConfBaseException
+from yaml import YAMLError
 
 import gaitlab.generators  # noqa: F401 - registers the built-in generators
 import gaitlab.mappers  # noqa: F401 - registers the built-in mappers
 import gaitlab.optim  # noqa: F401 - registers the built-in optimisers
 from gaitlab.config import config_dir, group_options, register_configs
+from gaitlab.errors import one_line
+from gaitlab.io import check_output_dir
 from gaitlab.registry import ALL
 from gaitlab.tasks.common import UserError
 
@@ -94,7 +97,7 @@ def _variants(overrides: list[str]) -> list[list[str]]:
     try:
         parsed = parser.parse_overrides(overrides)
     except HydraException as exc:
-        raise UserError(str(exc).splitlines()[0]) from None
+        raise UserError(one_line(exc)) from None
     fixed, sweeps = [], []
     for text, override in zip(overrides, parsed, strict=True):
         if override.key_or_group.startswith("hydra"):
@@ -115,6 +118,8 @@ def _variants(overrides: list[str]) -> list[list[str]]:
 def _check_groups(overrides: list[str]) -> None:
     """Unknown group choices (``optimizer=foo``) are named with the available ones."""
     for text in overrides:
+        if text.startswith("~"):
+            continue  # a deleted group is reported by the task that needs it
         key, _, value = text.partition("=")
         key = key.lstrip("+~")
         if key in GROUPS:
@@ -128,9 +133,9 @@ def _check_groups(overrides: list[str]) -> None:
 def _compose(overrides: list[str]) -> DictConfig:
     try:
         return compose(config_name="config", overrides=overrides)
-    except (HydraException, OmegaConfBaseException) as exc:
+    except (HydraException, OmegaConfBaseException, YAMLError) as exc:
         cause = exc.__cause__ or exc
-        message = str(cause).splitlines()[0]
+        message = one_line(cause)
         if "is not a ListConfig, list or tuple" in message:
             message += " (write a list as [a, b, ...])"
         key = getattr(cause, "full_key", None)
@@ -139,18 +144,28 @@ def _compose(overrides: list[str]) -> DictConfig:
         raise UserError(message) from None
 
 
-def preflight(overrides: list[str]) -> None:
+def preflight(overrides: list[str], multirun: bool = False) -> None:
     """Compose and prepare every variant of the command line; raise UserError on bad input."""
     _check_groups(overrides)
     tasks = _tasks()
     GlobalHydra.instance().clear()
     with initialize_config_dir(config_dir=str(config_dir()), version_base="1.3"):
+        hydra_cfg = _compose_hydra([o for o in overrides if o.startswith("hydra")])
+        check_output_dir(Path(hydra_cfg.sweep.dir if multirun else hydra_cfg.run.dir))
         for variant in _variants(overrides):
             cfg = _compose(variant)
             if cfg.task not in tasks:
                 raise UserError(f"unknown task {cfg.task!r}; available: {', '.join(tasks)}")
             tasks[cfg.task].prepare(cfg)
     GlobalHydra.instance().clear()
+
+
+def _compose_hydra(overrides: list[str]) -> DictConfig:
+    """The ``hydra`` node of the config with the command line's hydra overrides."""
+    try:
+        return compose(config_name="config", overrides=overrides, return_hydra_config=True).hydra
+    except (HydraException, OmegaConfBaseException, YAMLError, ValueError) as exc:
+        raise UserError(one_line(exc.__cause__ or exc)) from None
 
 
 def list_components() -> str:
@@ -191,7 +206,7 @@ def run_job(cfg: DictConfig) -> Any:
         return task.run(plan, out_dir)
     except (UserError, FileNotFoundError) as exc:
         _clean_failed_run(out_dir, before)
-        print(f"gaitlab: error: {exc}", file=sys.stderr)
+        print(f"gaitlab: error: {one_line(exc)}", file=sys.stderr)
         raise SystemExit(2) from None
     except BaseException:
         _clean_failed_run(out_dir, before)
@@ -215,9 +230,9 @@ def main(argv: list[str] | None = None) -> None:
             print(list_components())
             return
         if not any(a in ("--help", "-h", "--hydra-help", "--info", "-c", "--cfg") for a in args):
-            preflight(overrides)
+            preflight(overrides, multirun=any(a in ("-m", "--multirun") for a in flags))
     except (UserError, FileNotFoundError) as exc:
-        print(f"gaitlab: error: {exc}", file=sys.stderr)
+        print(f"gaitlab: error: {one_line(exc)}", file=sys.stderr)
         raise SystemExit(2) from None
     # Flags first: argparse takes no overrides after ``-m`` otherwise.
     sys.argv = [sys.argv[0], *flags, *overrides]

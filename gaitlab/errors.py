@@ -147,7 +147,7 @@ def one_line(exc: BaseException) -> str:
     text = str(exc).strip()
     name = type(exc).__name__
     if name == "LexerNoViableAltException" or "LexerNoViableAltException" in text:
-        override = text.split(":", 1)[-1].strip()
+        override = text.splitlines()[0].split(":", 1)[-1].strip()
         return (
             f"cannot parse the override {override!r}: quote values with spaces or non-ASCII "
             "characters, e.g. 'hydra.run.dir=\"outputs/é\"'"

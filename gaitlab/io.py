@@ -26,6 +26,8 @@ from gaitlab.errors import OutputError, os_problem
 
 #: Temporary files of another host older than this (s) are stale.
 STALE_AFTER_S = 3600.0
+#: Longest file or directory name (bytes) accepted: the limit of ext4, XFS, btrfs, tmpfs.
+NAME_MAX = 255
 
 
 def _host() -> str:
@@ -83,27 +85,27 @@ def ensure_directory(directory: Path) -> Path:
 def check_output_dir(directory: Path) -> None:
     """OutputError unless ``directory`` can be created and written (nothing is created).
 
-    Checks every component's length against the file system's limit and write permission on
-    the deepest existing ancestor (or the directory itself).
+    Checks every component's length against the file system's limit (255 bytes on most),
+    then makes and removes a probe directory in the deepest existing ancestor.
     """
     directory = Path(directory).absolute()
+    for part in directory.parts:
+        if len(os.fsencode(part)) > NAME_MAX:
+            code = errno.ENAMETOOLONG
+            raise OutputError(
+                f"cannot create {os_problem(OSError(code, os.strerror(code)), directory)}"
+            )
     existing = directory
     while not existing.exists():
         existing = existing.parent
-    try:
-        name_max = os.pathconf(existing, "PC_NAME_MAX")
-    except (OSError, ValueError):
-        name_max = 255
-    for part in directory.parts:
-        if len(os.fsencode(part)) > name_max:
-            raise OutputError(
-                os_problem(OSError(errno.ENAMETOOLONG, os.strerror(errno.ENAMETOOLONG)), directory)
-            )
     if not existing.is_dir():
-        raise OutputError(f"cannot write into {directory}: {existing} is not a directory")
-    if not os.access(existing, os.W_OK | os.X_OK):
-        code = errno.EROFS if _read_only_fs(existing) else errno.EACCES
-        raise OutputError(os_problem(OSError(code, os.strerror(code)), directory))
+        raise OutputError(f"cannot create {directory}: {existing} is not a directory")
+    try:
+        tempfile.TemporaryDirectory(dir=existing, prefix=".gaitlab-probe-").cleanup()
+    except OSError as exc:
+        code = errno.EROFS if _read_only_fs(existing) else (exc.errno or errno.EACCES)
+        problem = os_problem(OSError(code, os.strerror(code)), existing)
+        raise OutputError(f"cannot create {directory}: {problem}") from None
 
 
 def _read_only_fs(path: Path) -> bool:

@@ -4,7 +4,8 @@ Every Parquet file and its columns (units in brackets):
 
 ``evaluation.parquet`` (task=evaluate, one row)
     generator, robot, dt [s], score, f1 [m/s], f2 [m/s], S1..S9, step_length [m],
-    max_swing_height [m], zmp_min [m], zmp_max [m], feasible, x1..x11 (eq. 25 order),
+    max_swing_height [m], zmp_min [m], zmp_max [m], feasible, finite (False: the evaluation
+    was not finite; the score and the non-finite terms hold 1e30), x1..x11 (eq. 25 order),
     R_hs_support, R_ks_support, R_hs_swing, R_ks_swing.
 ``trajectory.parquet`` / ``best_trajectory.parquet`` (one row per time sample of a cycle)
     t [s]; theta_j [rad], omega_j [rad/s], alpha_j [rad/s^2] for j in rhs, rks, ras, lhs,
