@@ -28,14 +28,15 @@ class OutputError(UserError):
 class InvalidValue(ValueError):
     """A configurable value out of its type or range: ``key = value; allowed: allowed``."""
 
-    def __init__(self, key: str, value: Any, allowed: str) -> None:
-        self.key, self.value, self.allowed = key, value, allowed
+    def __init__(self, key: str, value: Any, allowed: str, note: str = "") -> None:
+        self.key, self.value, self.allowed, self.note = key, value, allowed, note
         super().__init__(self.message())
 
     def message(self, prefix: str = "") -> str:
         """The one-line message, with ``prefix`` (a config section) before the key."""
         key = f"{prefix}.{self.key}" if prefix else self.key
-        return f"{key} = {_show(self.value)}; allowed: {self.allowed}"
+        note = f" ({self.note})" if self.note else ""
+        return f"{key} = {_show(self.value)}{note}; allowed: {self.allowed}"
 
 
 def _show(value: Any) -> str:
@@ -122,7 +123,7 @@ def check_numbers(
     if isinstance(values, (str, bytes)) or not isinstance(values, Sequence):
         raise InvalidValue(key, values, allowed)
     if length is not None and len(values) != length:
-        raise InvalidValue(key, list(values), allowed)
+        raise InvalidValue(key, list(values), allowed, f"{len(values)} values")
     for k, item in enumerate(values):
         try:
             check_number(f"{key}[{k}]", item, low, high)

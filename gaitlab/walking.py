@@ -298,12 +298,18 @@ def walk_R_rows(mapper_or_R_rows: Any, steps: np.ndarray) -> np.ndarray:
     return rows
 
 
+#: Samples per block of ``walk_profile``: a block sees only the transitions near it, so a
+#: long walk needs memory in proportion to its length, not to length x steps.
+PROFILE_BLOCK = 4096
+
+
 def walk_profile(generator: Generator, t: np.ndarray, R_rows: np.ndarray) -> RProfile:
     """R(t) of right hip, right knee, left hip and left knee over a walk (shape (4, 1, T)).
 
     Step j's support leg takes (R_hs_support, R_ks_support) of row j, its swing leg
     (R_hs_swing, R_ks_swing); the right leg supports in odd steps. At the start of every step
-    j >= 1 (t2 + (j - 1) T/2) each leg moves along the quintic to its new values.
+    j >= 1 (t2 + (j - 1) T/2) each leg moves along the quintic to its new values. ``t`` is
+    increasing; it is processed in blocks of ``PROFILE_BLOCK`` samples.
     """
     n = R_rows.shape[0]
     odd = (np.arange(n) % 2 == 1)[:, None]
@@ -311,13 +317,18 @@ def walk_profile(generator: Generator, t: np.ndarray, R_rows: np.ndarray) -> RPr
     right = np.where(odd, support, swing)  # (n, 2): hip, knee
     left = np.where(odd, swing, support)
     switches = generator.t2 + 0.5 * generator.period * np.arange(n - 1)
-    rows = [
-        smooth_steps(t, switches, leg[:, k][None, :], generator.transition)
-        for leg in (right, left)
-        for k in (0, 1)
-    ]
-    value, d1, d2 = (np.stack([row[k] for row in rows]) for k in range(3))
-    return RProfile(value, d1, d2)
+    values = np.stack([leg[:, k] for leg in (right, left) for k in (0, 1)])  # (4, n)
+    out = np.empty((3, 4, 1, t.size))
+    for start in range(0, t.size, PROFILE_BLOCK):
+        block = t[start : start + PROFILE_BLOCK]
+        # Transitions over before the block only set its starting value; later ones none.
+        done = int(np.searchsorted(switches + generator.transition, block[0], side="right"))
+        begun = int(np.searchsorted(switches, block[-1], side="right"))
+        parts = smooth_steps(
+            block, switches[done:begun], values[:, done : begun + 1], generator.transition
+        )
+        out[:, :, 0, start : start + block.size] = parts
+    return RProfile(out[0], out[1], out[2])
 
 
 def simulate_walk(

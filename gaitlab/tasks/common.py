@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import typing
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -27,9 +28,15 @@ def check_config(cfg: DictConfig) -> None:
     """The composed config against the schema (``gaitlab.schema``), or a one-line UserError.
 
     Refuses unknown top-level keys (``+foo=1``), deleted ones (``~dt``) and any value the
-    schema's ``__post_init__`` checks refuse (type, finiteness, range).
+    schema's ``__post_init__`` checks refuse (type, finiteness, range). A config not made
+    from the schema (e.g. ``OmegaConf.create`` in Python) has each of its sections checked.
     """
     fields = {f.name: f for f in dataclasses.fields(GaitlabConfig)}
+    if OmegaConf.get_type(cfg) is not GaitlabConfig:
+        hints = typing.get_type_hints(GaitlabConfig)
+        for name in (n for n in cfg if dataclasses.is_dataclass(hints.get(n))):
+            _to_object(OmegaConf.merge(OmegaConf.structured(hints[name]), cfg[name]))
+        return
     unknown = sorted(set(cfg.keys()) - set(fields) - {"hydra"})
     if unknown:
         raise UserError(
@@ -40,6 +47,11 @@ def check_config(cfg: DictConfig) -> None:
             raise UserError(
                 f"{name} was deleted (~{name}); set a value instead (default {spec.default!r})"
             )
+    _to_object(cfg)
+
+
+def _to_object(cfg: DictConfig) -> None:
+    """Instantiate the schema's dataclasses (running their ``__post_init__`` checks)."""
     try:
         OmegaConf.to_object(cfg)
     except InvalidValue as exc:
