@@ -201,8 +201,10 @@ def read_input_table(path: Any, where: str, needed: list[str], allowed: str) -> 
         bad = ~(np.isfinite(values) & (values >= low) & (values <= high))
         if bad.any():
             row = int(np.argmax(bad))
+            value = frame[column].iloc[row]
+            value = value.item() if isinstance(value, np.generic) else value
             raise UserError(
-                f"{where} {file}: {column} = {frame[column].iloc[row]!r} in row {row}; "
+                f"{where} {file}: {column} = {value!r} in row {row}; "
                 f"allowed: finite numbers in [{low:g}, {high:g}]"
             )
     return frame

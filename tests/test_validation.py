@@ -1,0 +1,191 @@
+"""Every configurable number is checked where it is declared; bad input is one line, exit 2.
+
+The CLI is called in-process here (``gaitlab.cli.main``): bad input stops in its preflight,
+before Hydra runs, so each case takes milliseconds.
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from omegaconf import OmegaConf
+
+from gaitlab import cli
+from gaitlab.errors import InvalidValue, UserError, check_number, one_line
+from gaitlab.generators import ModifiedCPG
+from gaitlab.objective import NONFINITE_SCORE, PaperObjective
+
+PAPER_VECTOR = "[0.229,0.0257,0.0016,-0.3161,-0.0199,-0.0001,0.2892,0.0861,0.0004,-0.1786,0.0619]"
+
+
+def cli_error(tmp_path: Path, monkeypatch, capsys, *args: str) -> str:
+    """Run the CLI in-process; assert exit 2, one ``gaitlab: error:`` line, no files."""
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as info:
+        cli.main([*args, "hydra.run.dir=run"])
+    assert info.value.code == 2
+    captured = capsys.readouterr()
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1, captured.err
+    assert lines[0].startswith("gaitlab: error: "), lines[0]
+    assert "Traceback" not in captured.err + captured.out
+    assert not (tmp_path / "run").exists() and not (tmp_path / "outputs").exists()
+    return lines[0]
+
+
+# Each case: the command line and words the message must hold (key, value, what is allowed).
+CASES = {
+    "link_length_nan": (["robot.leg.2.length=nan"], ["robot.leg.2.length = nan", "[0, 10] m"]),
+    "link_length_inf": (["robot.leg.2.length=inf"], ["robot.leg.2.length = inf"]),
+    "link_length_abc": (["robot.leg.0.length=abc"], ["robot.leg.0.length = 'abc'", "number"]),
+    "link_mass_negative": (["robot.leg.1.mass=-1"], ["robot.leg.1.mass = -1", "[0, 1000] kg"]),
+    "gravity_zero": (["robot.gravity=0"], ["robot.gravity = 0", "m/s^2"]),
+    "trunk_mass_nan": (["robot.trunk_mass=nan"], ["robot.trunk_mass = nan"]),
+    "fitness_weight_nan": (
+        ["objective.fitness_weights=[nan,1]"],
+        ["objective.fitness_weights[0] = nan", "finite numbers in [0, 1e+12]"],
+    ),
+    "constraint_weights_short": (
+        ["objective.constraint_weights=[1,2]"],
+        ["objective.constraint_weights", "2 values", "9 finite numbers"],
+    ),
+    "params_huge": (["params=[1e300,0,0,0,0,0,0,0,0,0,0]"], ["params[0] = 1e+300", "rad"]),
+    "R_huge": (["R=[1e300,1,1,1]"], ["R[0] = 1e+300", "[0, 2]"]),
+    "R_negative": (["R=[-1,-1,-1,-1]"], ["R[0] = -1", "[0, 2]"]),
+    "swing_height_desired_nan": (
+        ["objective.swing_height_desired=nan"],
+        ["objective.swing_height_desired = nan", "null or"],
+    ),
+    "landing_tolerance_nan": (
+        ["objective.landing_tolerance=nan"],
+        ["objective.landing_tolerance = nan", "[0, 1] m"],
+    ),
+    "feasibility_tolerance_negative": (
+        ["objective.feasibility_tolerance=-1"],
+        ["objective.feasibility_tolerance = -1", "[0, 1]"],
+    ),
+    "safety_factor_abc": (
+        ["objective.safety_factor=abc"],
+        ["objective.safety_factor = 'abc'", "[0, 0.061) m"],
+    ),
+    "search_box_huge": (["objective.upper=1e300"], ["objective.upper = 1e+300"]),
+    "seed_huge": (["seed=99999999999999999999"], ["seed = 99999999999999999999", "integer"]),
+    "dt_deleted": (["~dt"], ["dt was deleted", "default 0.01"]),
+    "optimizer_deleted": (["task=optimize", "~optimizer"], ["optimizer is missing", "sade"]),
+    "unknown_key": (["+foo=1"], ["unknown config key 'foo'", "known keys:", "dt"]),
+    "generator_t2_nan": (["generator.t2=nan"], ["generator.t2 = nan"]),
+    "memory_limit_negative": (["memory_limit_gb=-1"], ["memory_limit_gb = -1", "null or"]),
+    "non_ascii_run_dir": (["hydra.run.dir=outé"], ["cannot parse the override", "quote"]),
+    "sade_sigma_inf": (
+        ["task=optimize", "optimizer.sigma=inf"],
+        ["optimizer.sigma = inf", "[0, 2]"],
+    ),
+    "de_F_nan": (
+        ["task=optimize", "optimizer=de", "optimizer.F=nan"],
+        ["optimizer.F = nan", "(0, 2]"],
+    ),
+    "jde_tau_inf": (
+        ["task=step_lengths", "optimizer=jde", "optimizer.tau1=inf"],
+        ["optimizer.tau1 = inf"],
+    ),
+    "fis_sigma_inf": (["task=walk", "mapper.sigma=inf"], ["mapper.sigma = inf"]),
+    "walk_step_nan": (["task=walk", "walk.steps=[0.0,nan]"], ["walk.steps[1] = nan"]),
+    "mappers_step_nan": (["task=mappers", "mappers.step=nan"], ["mappers.step = nan"]),
+    "step_lengths_box_huge": (
+        ["task=step_lengths", "step_lengths.lower=-1e308", "step_lengths.upper=1e308"],
+        ["step_lengths.lower = -1e+308", "[0, 2]"],
+    ),
+    "step_lengths_box_empty": (
+        ["task=step_lengths", "step_lengths.lower=0.5", "step_lengths.upper=0.5"],
+        ["step_lengths.lower/upper", "lower < upper"],
+    ),
+    "report_seeds_zero": (["task=report", "report.seeds=0"], ["report.seeds = 0"]),
+}
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_bad_value_is_one_line(tmp_path, monkeypatch, capsys, case):
+    args, words = CASES[case]
+    task = [] if any(a.startswith("task=") for a in args) else ["task=evaluate"]
+    line = cli_error(tmp_path, monkeypatch, capsys, *task, *args)
+    for word in words:
+        assert word in line, (word, line)
+
+
+def test_input_files_are_checked_for_range(tmp_path, monkeypatch, capsys):
+    base = tmp_path / "summary.parquet"
+    row = {"generator": "modified", **{f"x{k}": 0.1 for k in range(1, 12)}, "x3": 1e308}
+    pd.DataFrame([row]).to_parquet(base)
+    line = cli_error(
+        tmp_path, monkeypatch, capsys, "task=step_lengths", f"step_lengths.base={base}"
+    )
+    assert "x3 = 1e+308 in row 0" in line and "[-6.28319, 6.28319]" in line
+    table = tmp_path / "table.parquet"
+    R = {"R_hs_support": [1, 0.5], "R_ks_support": [1, np.nan]}
+    pd.DataFrame(
+        {"desired_step_length": [0.05, 0.0], **R, "R_hs_swing": 1, "R_ks_swing": 1}
+    ).to_parquet(table)
+    line = cli_error(tmp_path, monkeypatch, capsys, "task=mappers", f"mappers.table={table}")
+    assert "R_ks_support = nan in row 1" in line and "[0, 2]" in line
+
+
+def test_malformed_robot_yaml_is_one_line(tmp_path, monkeypatch, capsys):
+    conf = tmp_path / "conf"
+    shutil.copytree(cli.config_dir(), conf)
+    (conf / "robot" / "broken.yaml").write_text("name: broken\nleg: [\n  - {name: a\n")
+    monkeypatch.setattr(cli, "config_dir", lambda: conf)
+    monkeypatch.setattr("gaitlab.config.config_dir", lambda: conf)
+    line = cli_error(tmp_path, monkeypatch, capsys, "task=evaluate", "robot=broken")
+    assert "broken.yaml: invalid YAML" in line and "line 3 column 3" in line
+
+
+def test_robot_yaml_with_a_text_length(tmp_path):
+    from gaitlab.tasks.common import build
+
+    robot = OmegaConf.load(cli.config_dir() / "robot" / "kondo_khr3hv.yaml")
+    robot.leg[2].length = "abc"
+    with pytest.raises(UserError, match=r"^robot.leg.2.length = 'abc'; allowed: a finite number"):
+        build(robot, "robot")
+
+
+def test_analyze_by_refuses_outcome_columns():
+    from gaitlab.analysis import AnalysisInputError, check_by
+
+    runs = pd.DataFrame({"optimizer": ["de"], "generator": ["modified"], "score": [1.0]})
+    with pytest.raises(AnalysisInputError, match="'score' is an outcome, not a run-describing"):
+        check_by(runs, ["score"])
+
+
+def test_check_number():
+    assert check_number("k", 3, 1, 5, integer=True) == 3
+    assert check_number("k", None, optional=True) is None
+    for bad in (True, "1", float("nan"), float("inf"), 0.5, 7):
+        with pytest.raises(InvalidValue, match=r"^k = .*; allowed: an integer in \[1, 5\]$"):
+            check_number("k", bad, 1, 5, integer=True)
+    with pytest.raises(InvalidValue, match=r"allowed: a finite number in \(0, 1\) s$"):
+        check_number("k", 1.0, 0, 1, low_open=True, high_open=True, unit="s")
+
+
+def test_one_line_of_os_errors():
+    error = PermissionError(13, "Permission denied", "/x/results")
+    assert one_line(error) == (
+        "/x/results: Permission denied (no permission to write there; choose another directory)"
+    )
+
+
+def test_nonfinite_gait_is_flagged_infeasible_with_a_finite_score(robot, paper_modified):
+    objective = PaperObjective(robot, ModifiedCPG())
+    X = np.stack([paper_modified, np.full(11, np.nan), paper_modified])
+    terms = objective.evaluate(X)
+    assert terms["finite"].tolist() == [True, False, True]
+    assert terms["feasible"].tolist() == [True, False, True]
+    assert terms["score"][1] == NONFINITE_SCORE
+    for key, values in terms.items():
+        assert np.all(np.isfinite(values.astype(float))), key
+    np.testing.assert_array_equal(
+        terms["score"][[0, 2]], objective.evaluate(paper_modified)["score"][0]
+    )
