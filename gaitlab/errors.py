@@ -163,7 +163,7 @@ def os_problem(exc: OSError, path: Any = None) -> str:
     problem = exc.strerror or str(exc) or type(exc).__name__
     hints = {
         errno.EACCES: "no permission to write there; choose another directory",
-        errno.EROFS: "the file system is read-only; choose another directory",
+        errno.EROFS: "choose another directory",
         errno.ENOSPC: "the disk is full; free space or choose another directory",
         errno.EFBIG: "the file exceeds the allowed size (disk quota or file-size limit)",
         errno.EDQUOT: "the disk quota is exhausted",

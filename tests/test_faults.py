@@ -1,0 +1,264 @@
+"""Faults of the machine: memory caps, read-only or missing directories, a full disk, long
+names and writes killed half-way. Each ends in one line and a non-zero exit, never a
+traceback, an exhausted machine or a partial file."""
+
+from __future__ import annotations
+
+import os
+import resource
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from gaitlab import limits
+from gaitlab.errors import OutputError
+from gaitlab.io import STALE_AFTER_S, _host, write_atomic, write_parquet
+
+#: Address-space cap of the capped runs: about 0.4 GB of it is taken by the interpreter,
+#: numpy, pandas, pyarrow and Hydra, so the tasks must plan within the rest.
+MEMORY_CAP = 3 * 2**30
+
+
+def run_capped(tmp_path: Path, *args: str, fsize: int | None = None, prefix: tuple = ()):
+    """The CLI in a subprocess under an address-space cap (and optionally a file-size cap,
+    which makes writes fail as on a full disk)."""
+
+    def limit() -> None:
+        resource.setrlimit(resource.RLIMIT_AS, (MEMORY_CAP, MEMORY_CAP))
+        if fsize is not None:
+            signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+            resource.setrlimit(resource.RLIMIT_FSIZE, (fsize, fsize))
+
+    env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
+    env.update(MPLBACKEND="Agg", OPENBLAS_NUM_THREADS="1")
+    return subprocess.run(
+        [*prefix, sys.executable, "-m", "gaitlab.cli", *args],
+        cwd=tmp_path,
+        env=env,
+        preexec_fn=limit,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+
+
+def one_error_line(proc: subprocess.CompletedProcess) -> str:
+    assert proc.returncode == 2, (proc.returncode, proc.stderr[-2000:])
+    assert "Traceback" not in proc.stderr + proc.stdout
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith("gaitlab: error: "), lines[0]
+    return lines[0]
+
+
+def result_files(root: Path) -> list[Path]:
+    """Everything but Hydra's own records (.hydra/, the log) under ``root``."""
+    if not root.exists():
+        return []
+    return [
+        p for p in root.rglob("*") if p.is_file() and ".hydra" not in p.parts and p.suffix != ".log"
+    ]
+
+
+# -- memory ----------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "args, culprit",
+    [
+        (["dt=1e-9"], "dt=1e-09 needs about"),
+        (["task=evaluate", "dt=1e-9"], "dt=1e-09 needs about"),
+        (["optimizer.pop_size=1000000000000"], "optimizer.pop_size=1000000000000 needs about"),
+        (["task=mappers", "mappers.step=1e-9"], "mappers.step=1e-09 needs about"),
+    ],
+)
+def test_memory_is_refused_before_allocating(tmp_path, args, culprit):
+    start = time.perf_counter()
+    line = one_error_line(run_capped(tmp_path, *args))
+    assert culprit in line and " GB for " in line and "; the limit is " in line, line
+    assert "set memory_limit_gb" in line
+    assert not (tmp_path / "outputs").exists()
+    assert time.perf_counter() - start < 60
+
+
+def test_memory_limit_is_configurable(tmp_path):
+    line = one_error_line(run_capped(tmp_path, "task=evaluate", "memory_limit_gb=0.0001"))
+    assert "needs about" in line and "the limit is 0.0001 GB, set by memory_limit_gb" in line
+
+
+def test_work_within_the_cap_runs(tmp_path):
+    proc = run_capped(tmp_path, "task=evaluate", "dt=0.001", "hydra.run.dir=run")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    row = pd.read_parquet(tmp_path / "run" / "evaluation.parquet").iloc[0]
+    assert row["finite"] and np.isfinite(row["score"])
+
+
+def test_default_limit_follows_the_address_space_cap():
+    code = (
+        "import resource; resource.setrlimit(resource.RLIMIT_AS, (2**31, 2**31)); "
+        "from gaitlab import limits; print(limits.memory_limit(None)[0])"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert 0 < float(out.stdout) < 0.5 * 2**31
+    assert limits.memory_limit(2.5) == (2.5e9, "set by memory_limit_gb")
+
+
+def test_long_walk_profile_is_computed_in_blocks(robot):
+    import tracemalloc
+
+    from gaitlab.generators import ModifiedCPG
+    from gaitlab.transitions import smooth_steps
+    from gaitlab.walking import walk_profile
+
+    generator = ModifiedCPG()
+    rng = np.random.default_rng(0)
+    rows = rng.uniform(0, 1, (2001, 4))
+    t = 0.01 * np.arange(70 + 2000 * 100 + 1)
+    tracemalloc.start()
+    profile = walk_profile(generator, t, rows)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 200e6  # all transitions at once would take 3 x 8 x 2000 x 200071 B = 9.6 GB
+    # The blocks agree with all transitions at once (on a short walk).
+    short = 0.01 * np.arange(70 + 30 * 100 + 1)
+    odd = (np.arange(31) % 2 == 1)[:, None]
+    right = np.where(odd, rows[:31, :2], rows[:31, 2:])
+    switches = generator.t2 + 0.5 * generator.period * np.arange(30)
+    whole = smooth_steps(short, switches, right[:, 0][None, :], generator.transition)
+    np.testing.assert_allclose(profile.value[0, 0, : short.size], whole[0][0], atol=1e-12)
+    np.testing.assert_allclose(profile.d2[0, 0, : short.size], whole[2][0], atol=1e-9)
+
+
+# -- file-system faults ------------------------------------------------------------------------
+
+
+def read_only(directory: Path) -> tuple:
+    """Make ``directory`` read-only for the CLI: chmod, or (as root, who ignores modes) a
+    read-only bind mount in a private mount namespace. Returns the command prefix."""
+    if os.geteuid() != 0:
+        directory.chmod(0o555)
+        return ()
+    if shutil.which("unshare") is None:
+        pytest.skip("running as root without unshare: cannot make a directory read-only")
+    probe = subprocess.run(["unshare", "-m", "true"], capture_output=True, check=False)
+    if probe.returncode != 0:
+        pytest.skip("running as root where mount namespaces are not allowed")
+    script = 'mount --bind "$0" "$0" && mount -o remount,bind,ro "$0" && exec "$@"'
+    return ("unshare", "-m", "sh", "-c", script, str(directory))
+
+
+@pytest.mark.parametrize("where", ["cwd", "run_dir", "sweep_dir"])
+def test_read_only_directories(tmp_path, where):
+    target = tmp_path / "locked"
+    target.mkdir()
+    prefix = read_only(target)
+    args = {
+        "cwd": ["task=evaluate"],
+        "run_dir": ["task=evaluate", f"hydra.run.dir={target}/run"],
+        "sweep_dir": ["-m", "seed=0,1", f"hydra.sweep.dir={target}"],
+    }[where]
+    cwd = target if where == "cwd" else tmp_path
+    line = one_error_line(run_capped(cwd, *args, prefix=prefix))
+    assert f"cannot create {target}" in line, line
+    assert "Read-only file system" in line or "Permission denied" in line, line
+    assert result_files(target) == []
+
+
+def test_name_too_long(tmp_path):
+    long = "d" * 300
+    line = one_error_line(run_capped(tmp_path, "task=evaluate", f"hydra.run.dir={long}/run"))
+    assert "File name too long" in line and "255 bytes" in line
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_full_disk_leaves_no_partial_files(tmp_path):
+    # A 20 kB file-size cap: Hydra's records fit, the trajectory does not.
+    line = one_error_line(run_capped(tmp_path, "task=evaluate", "hydra.run.dir=run", fsize=20_000))
+    assert "cannot write" in line and "trajectory.parquet" in line and "File too large" in line
+    assert result_files(tmp_path / "run") == []
+    assert not list((tmp_path / "run").glob(".*.tmp"))
+
+
+def test_unwritable_results_dir_stops_the_sweep(tmp_path):
+    sweep = tmp_path / "sweep"
+    (sweep / "results").mkdir(parents=True)
+    prefix = read_only(sweep / "results")
+    proc = run_capped(
+        tmp_path,
+        "-m",
+        "seed=0,1",
+        "optimizer.generations=2",
+        "optimizer.pop_size=6",
+        f"hydra.sweep.dir={sweep}",
+        prefix=prefix,
+    )
+    assert proc.returncode != 0
+    assert "Traceback" not in proc.stderr
+    errors = [line for line in proc.stderr.splitlines() if line.startswith("gaitlab: error:")]
+    assert errors and f"cannot write {sweep / 'results'}" in errors[0], proc.stderr[-2000:]
+    assert list((sweep / "results").iterdir()) == []
+
+
+# -- write_atomic ----------------------------------------------------------------------------
+
+
+def test_write_atomic_errors_name_the_path(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    with pytest.raises(OutputError, match=f"^cannot create {blocker}/sub: Not a directory"):
+        write_parquet(pd.DataFrame({"a": [1]}), blocker / "sub" / "out.parquet")
+
+    def fail(tmp: Path) -> None:
+        tmp.write_text("partial")
+        raise OSError(28, "No space left on device")
+
+    with pytest.raises(OutputError, match="out.txt: No space left on device .the disk is full"):
+        write_atomic(tmp_path / "out.txt", fail)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
+
+
+def _dead_pid() -> int:
+    proc = subprocess.Popen([sys.executable, "-c", "pass"])
+    proc.wait()
+    return proc.pid
+
+
+def test_stale_temporaries_are_removed_by_the_next_write(tmp_path):
+    host = _host()
+    dead = tmp_path / f".out.parquet.{host}.{_dead_pid()}.abc.tmp"
+    alive = tmp_path / f".out.parquet.{host}.{os.getpid()}.def.tmp"
+    old_remote = tmp_path / ".out.parquet.otherhost.1.ghi.tmp"
+    new_remote = tmp_path / ".out.parquet.otherhost.2.jkl.tmp"
+    other_name = tmp_path / f".other.parquet.{host}.{_dead_pid()}.mno.tmp"
+    for path in (dead, alive, old_remote, new_remote, other_name):
+        path.write_bytes(b"")
+    past = time.time() - STALE_AFTER_S - 60
+    os.utime(old_remote, (past, past))
+    write_parquet(pd.DataFrame({"a": [1]}), tmp_path / "out.parquet")
+    left = {p.name for p in tmp_path.iterdir()}
+    assert left == {"out.parquet", alive.name, new_remote.name, other_name.name}
+
+
+def test_sigkill_during_a_write_is_cleaned_by_the_rerun(tmp_path):
+    target = tmp_path / "results" / "job.parquet"
+    code = (
+        "import sys, time; from pathlib import Path; from gaitlab.io import write_atomic\n"
+        "def slow(tmp):\n"
+        "    tmp.write_bytes(b'half'); print('writing', flush=True); time.sleep(60)\n"
+        f"write_atomic(Path({str(target)!r}), slow)\n"
+    )
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "writing"
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert len(list(target.parent.glob(".job.parquet.*.tmp"))) == 1 and not target.exists()
+    write_parquet(pd.DataFrame({"a": [1]}), target)
+    assert [p.name for p in target.parent.iterdir()] == ["job.parquet"]
