@@ -1,4 +1,4 @@
-"""Developer sessions: ``nox -s tests``, ``nox -s lint``, ``nox -s bench``."""
+"""Developer sessions: ``nox -s tests``, ``nox -s lint``, ``nox -s bench``, ``nox -s fuzz``."""
 
 import nox
 
@@ -10,6 +10,14 @@ def tests(session: nox.Session) -> None:
     """The test suite against an installed (non-editable) gaitlab."""
     session.install(".[test]")
     session.run("pytest", *session.posargs)
+
+
+@nox.session
+def fuzz(session: nox.Session) -> None:
+    """The command-line fuzz test with its long Hypothesis profile (a few hundred runs)."""
+    session.install(".[test]")
+    env = {"GAITLAB_FUZZ_PROFILE": "long", "OPENBLAS_NUM_THREADS": "1"}
+    session.run("pytest", "-q", "tests/test_fuzz.py", *session.posargs, env=env)
 
 
 @nox.session

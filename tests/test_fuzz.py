@@ -1,0 +1,178 @@
+"""Fuzzing the command line: whatever values the config keys get, a run either succeeds with
+finite results or stops with one line (exit 2) and writes no result file.
+
+Hypothesis draws a task and one to three overrides of numeric config keys, each a finite,
+non-finite, huge or tiny number, a wrong type or an empty list, and runs the CLI in-process
+(``gaitlab.cli.main``) with tiny budgets. The suite uses a few examples; ``nox -s fuzz`` sets
+``GAITLAB_FUZZ_PROFILE=long`` for a few hundred.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import math
+import os
+import tempfile
+from pathlib import Path
+
+import pandas as pd
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from gaitlab import cli
+from gaitlab.records import TERM_COLUMNS
+
+settings.register_profile(
+    "suite",
+    max_examples=12,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.too_slow],
+)
+settings.register_profile(
+    "long", max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow]
+)
+settings.load_profile(os.environ.get("GAITLAB_FUZZ_PROFILE", "suite"))
+
+#: Budgets that keep every successful run well under a few seconds; the memory limit makes
+#: the memory estimate refuse large populations, long histories and fine grids quickly.
+BASE = [
+    "optimizer.generations=2",
+    "optimizer.pop_size=6",
+    "progress=false",
+    "memory_limit_gb=0.05",
+    "step_lengths.lengths=[0.03]",
+    "mappers.step=0.01",
+    "walk.animation=false",
+    "plots=false",
+]
+TASKS = ["evaluate", "optimize", "step_lengths", "mappers", "walk"]
+SCALAR_KEYS = [
+    "dt",
+    "seed",
+    "progress_every",
+    "memory_limit_gb",
+    "optimizer.pop_size",
+    "optimizer.generations",
+    "optimizer.sigma",
+    "optimizer.epsilon",
+    "optimizer.learning_period",
+    "optimizer.cr_init",
+    "optimizer.f_init",
+    "optimizer.init_low",
+    "optimizer.init_high",
+    "optimizer.max_evaluations",
+    "objective.desired_step_length",
+    "objective.swing_height_lower",
+    "objective.swing_height_upper",
+    "objective.swing_height_desired",
+    "objective.safety_factor",
+    "objective.foot_length",
+    "objective.offset",
+    "objective.feasibility_tolerance",
+    "objective.landing_tolerance",
+    "objective.lower",
+    "objective.upper",
+    "robot.trunk_length",
+    "robot.trunk_mass",
+    "robot.trunk_com",
+    "robot.gravity",
+    "robot.leg.2.length",
+    "robot.leg.3.mass",
+    "robot.leg.1.com",
+    "generator.t2",
+    "generator.transition",
+    "mapper.sigma",
+    "mapper.step_scale",
+    "mappers.step",
+    "step_lengths.lower",
+    "step_lengths.upper",
+]
+LIST_KEYS = [
+    "params",
+    "R",
+    "objective.fitness_weights",
+    "objective.constraint_weights",
+    "step_lengths.lengths",
+    "walk.steps",
+    "mapper.centres",
+]
+
+special = st.sampled_from(
+    [0, -1, 1, 1e300, -1e308, 1e-300, 5e-324, 2**64, 1e-9, 0.5, 0.01, 0.05, 0.001]
+)
+numbers = st.one_of(
+    special,
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.floats(-2.0, 2.0),
+    st.integers(-(2**70), 2**70),
+)
+wrong = st.sampled_from(["abc", "''", "[]", "null", "true", "[1,abc]"])
+
+
+def _text(value: object) -> str:
+    return repr(value) if isinstance(value, float) else str(value)
+
+
+scalar_override = st.tuples(st.sampled_from(SCALAR_KEYS), st.one_of(numbers, wrong)).map(
+    lambda kv: f"{kv[0]}={_text(kv[1])}"
+)
+list_override = st.tuples(
+    st.sampled_from(LIST_KEYS), st.lists(st.one_of(numbers, st.floats(0, 0.05)), max_size=12)
+).map(lambda kv: f"{kv[0]}=[{','.join(_text(v) for v in kv[1])}]")
+command = st.tuples(
+    st.sampled_from(TASKS),
+    st.lists(st.one_of(scalar_override, list_override), min_size=1, max_size=3),
+)
+
+
+def run_in_process(directory: Path, args: list[str]) -> tuple[int, str, str]:
+    """``gaitlab ARGS`` in this process, in ``directory``: exit code, stdout and stderr."""
+    out, err = io.StringIO(), io.StringIO()
+    cwd = Path.cwd()
+    os.chdir(directory)
+    code = 0
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            cli.main(args)
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else 1
+    finally:
+        os.chdir(cwd)
+    return code, out.getvalue(), err.getvalue()
+
+
+def result_files(run: Path) -> list[Path]:
+    if not run.exists():
+        return []
+    return [p for p in run.rglob("*") if p.is_file() and ".hydra" not in p.parts]
+
+
+def assert_finite_results(run: Path) -> None:
+    """Every score and term in the run's tables is a finite number."""
+    tables = list(run.glob("*.parquet"))
+    assert tables, "a successful run writes its tables"
+    for table in tables:
+        frame = pd.read_parquet(table)
+        for column in [c for c in TERM_COLUMNS if c in frame.columns] + ["best"]:
+            if column in frame.columns:
+                values = frame[column].astype(float)
+                assert values.map(math.isfinite).all(), (table.name, column, values.tolist())
+
+
+@given(command)
+def test_any_config_value_succeeds_finitely_or_fails_in_one_line(drawn):
+    task, overrides = drawn
+    with tempfile.TemporaryDirectory() as tmp:
+        directory = Path(tmp)
+        args = [f"task={task}", *BASE, *overrides, "hydra.run.dir=run"]
+        code, out, err = run_in_process(directory, args)
+        assert "Traceback" not in out + err, (args, err[-3000:])
+        if code == 0:
+            assert_finite_results(directory / "run")
+            return
+        lines = [line for line in err.splitlines() if line.strip()]
+        assert code == 2, (args, code, err[-3000:])
+        assert len(lines) == 1 and lines[0].startswith("gaitlab: error: "), (args, err)
+        assert [p.name for p in result_files(directory / "run")] in ([], ["gaitlab.log"]), args
