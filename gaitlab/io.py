@@ -104,6 +104,9 @@ def check_output_dir(directory: Path) -> None:
         tempfile.TemporaryDirectory(dir=existing, prefix=".gaitlab-probe-").cleanup()
     except OSError as exc:
         code = errno.EROFS if _read_only_fs(existing) else (exc.errno or errno.EACCES)
+        if existing == directory:
+            problem = os_problem(OSError(code, os.strerror(code)), "")
+            raise OutputError(f"cannot write into {directory}: {problem}") from None
         problem = os_problem(OSError(code, os.strerror(code)), existing)
         raise OutputError(f"cannot create {directory}: {problem}") from None
 

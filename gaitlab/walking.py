@@ -18,7 +18,9 @@ from typing import Any
 
 import numpy as np
 
+from gaitlab.errors import check_number
 from gaitlab.generators.base import Generator, RProfile
+from gaitlab.limits import R_RANGE
 from gaitlab.objective import PaperObjective, simulate
 from gaitlab.robot import LegAngles, PlanarBiped
 from gaitlab.transitions import smooth_steps
@@ -91,8 +93,10 @@ class RFactorProblem:
         X = np.asarray(X, dtype=float)
         if X.shape != (11,) or not np.all(np.isfinite(X)):
             raise ValueError(f"X must hold 11 finite gait parameters, got shape {X.shape}")
-        if not (np.isfinite(lower) and np.isfinite(upper) and lower < upper):
-            raise ValueError(f"the R search box needs finite lower < upper, got [{lower}, {upper}]")
+        lower = check_number("lower", lower, *R_RANGE)
+        upper = check_number("upper", upper, *R_RANGE)
+        if not lower < upper:
+            raise ValueError(f"the R search box needs lower < upper, got [{lower}, {upper}]")
         self.objective = objective
         self.X = X
         self.lower = np.full(4, float(lower))
@@ -360,8 +364,9 @@ def simulate_walk(
     ``min_clearance`` reports the margin.
     """
     X = np.asarray(X, dtype=float)
-    if X.shape != (11,):
-        raise ValueError(f"X must hold the 11 gait parameters, got shape {X.shape}")
+    if X.shape != (11,) or not np.all(np.isfinite(X)):
+        raise ValueError(f"X must hold 11 finite gait parameters, got {X.tolist()}")
+    check_number("landing_tolerance", landing_tolerance, 0, 1, unit="m")
     steps = np.atleast_1d(np.asarray(steps, dtype=float))
     if steps.ndim != 1 or steps.size == 0:
         raise ValueError("the walk needs at least one commanded step")

@@ -167,7 +167,8 @@ def test_read_only_directories(tmp_path, where):
     }[where]
     cwd = target if where == "cwd" else tmp_path
     line = one_error_line(run_capped(cwd, *args, prefix=prefix))
-    assert f"cannot create {target}" in line, line
+    verb = "write into" if where == "sweep_dir" else "create"
+    assert f"cannot {verb} {target}" in line, line
     assert "Read-only file system" in line or "Permission denied" in line, line
     assert result_files(target) == []
 
