@@ -151,13 +151,13 @@ def preflight(overrides: list[str], multirun: bool = False) -> None:
     GlobalHydra.instance().clear()
     with initialize_config_dir(config_dir=str(config_dir()), version_base="1.3"):
         variants = _variants(overrides)
-        hydra_cfg = _compose_hydra(variants[0] + [o for o in overrides if o.startswith("hydra")])
-        check_output_dir(Path(hydra_cfg.sweep.dir if multirun else hydra_cfg.run.dir))
         for variant in variants:
             cfg = _compose(variant)
             if cfg.task not in tasks:
                 raise UserError(f"unknown task {cfg.task!r}; available: {', '.join(tasks)}")
             tasks[cfg.task].prepare(cfg)
+        hydra_cfg = _compose_hydra(variants[0] + [o for o in overrides if o.startswith("hydra")])
+        check_output_dir(Path(hydra_cfg.sweep.dir if multirun else hydra_cfg.run.dir))
     GlobalHydra.instance().clear()
 
 
