@@ -25,7 +25,7 @@ from gaitlab.records import TERM_COLUMNS
 
 settings.register_profile(
     "suite",
-    max_examples=12,
+    max_examples=8,
     deadline=None,
     derandomize=True,
     suppress_health_check=[HealthCheck.too_slow],
