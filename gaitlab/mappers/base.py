@@ -184,8 +184,9 @@ class StepLengthMapper(ABC):
         """Write the fitted mapper to ``path`` as JSON, atomically; returns the path.
 
         The text goes to a temporary file in the same directory, which then replaces ``path``
-        (``os.replace``), so a reader never sees a half-written file. Floats are written with
-        ``repr`` precision, so a loaded mapper predicts bit-for-bit the same values.
+        (``gaitlab.io.write_atomic``), so a reader never sees a half-written file; the file
+        gets the permissions of gaitlab's other outputs (0666 less the umask). Floats are
+        written with ``repr`` precision, so a loaded mapper predicts bit-for-bit the same values.
         """
         text = json.dumps(self.to_state(), indent=2, allow_nan=False) + "\n"
         return write_text(text, Path(path))

@@ -103,11 +103,15 @@ class Components:
 
 
 def build_components(
-    cfg: DictConfig, candidates: int = 1, generations: int = 0, population_key: str = ""
+    cfg: DictConfig,
+    candidates: int = 1,
+    generations: int = 0,
+    population_key: str = "",
+    **objective_overrides: Any,
 ) -> Components:
     """Robot, generator and objective from the config (config -> instantiate).
 
-    Before the objective allocates its time grid, the memory of one evaluation of
+    ``objective_overrides`` replace keys of the objective's config. Before the objective allocates its time grid, the memory of one evaluation of
     ``candidates`` gaits (the population, whose key ``population_key`` names) and of a
     history of ``generations`` rows is checked against the limit (``gaitlab.limits``).
     """
@@ -115,7 +119,12 @@ def build_components(
     generator = build(cfg.generator, "generator")
     check_search_memory(cfg, generator, candidates, generations, population_key)
     objective = build(
-        cfg.objective, "objective", robot=robot, generator=generator, dt=float(cfg.dt)
+        cfg.objective,
+        "objective",
+        robot=robot,
+        generator=generator,
+        dt=float(cfg.dt),
+        **objective_overrides,
     )
     return Components(robot, generator, objective, generators.name_of(generator))
 
@@ -210,6 +219,16 @@ def read_input_table(path: Any, where: str, needed: list[str], allowed: str) -> 
     return frame
 
 
+def format_number(value: float, spec: str) -> str:
+    """``format(value, spec)`` with no negative zero: a value printed as zero has no sign
+    ("-0.000" becomes "0.000", or "+0.000" with a "+" spec)."""
+    text = format(value, spec)
+    bare = text.strip()
+    if bare.startswith("-") and bare.lstrip("-").strip("0.e+-") == "":
+        return format(0.0, spec)
+    return text
+
+
 def format_terms(row: dict[str, Any]) -> str:
     """A readable two-column table of score, fitness, constraint and gait measures."""
     units = {
@@ -234,6 +253,6 @@ def format_terms(row: dict[str, Any]) -> str:
     lines = []
     for key in TERM_COLUMNS:
         value = row[key]
-        text = str(value) if isinstance(value, bool) else f"{value:.6g}"
+        text = str(value) if isinstance(value, bool) else format_number(value, ".6g")
         lines.append(f"  {key:<17} {text:>12} {units.get(key, '')}")
     return "\n".join(lines)

@@ -25,11 +25,18 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
-from gaitlab import limits
+from gaitlab import limits, progress
 from gaitlab.generators.base import JOINTS
 from gaitlab.io import write_parquet
 from gaitlab.records import R_COLUMNS
-from gaitlab.tasks.common import Components, UserError, build, build_components, check_config
+from gaitlab.tasks.common import (
+    Components,
+    UserError,
+    build,
+    build_components,
+    check_config,
+    format_number,
+)
 
 #: Fig 27's step changes from rest (m).
 STEP_CHANGES = (0.01, 0.02, 0.03, 0.04, 0.05)
@@ -47,6 +54,7 @@ class WalkPlan:
     mapper_source: str
     dt: float
     animation: bool
+    show_progress: bool = True
 
 
 def load_walk_mapper(cfg: DictConfig, mapper_file: Any) -> tuple[Any, str]:
@@ -59,6 +67,13 @@ def load_walk_mapper(cfg: DictConfig, mapper_file: Any) -> tuple[Any, str]:
             mapper = load_mapper(Path(str(mapper_file)).expanduser())
         except MapperFileError as exc:
             raise UserError(str(exc)) from None
+        configured = mappers.name_of(build(cfg.mapper, "mapper"))
+        if mapper.name != configured:
+            raise UserError(
+                f"walk.mapper_file {mapper_file} holds a {mapper.name} mapper but mapper="
+                f"{configured}; allowed: mapper={mapper.name} with this file, or no "
+                "walk.mapper_file"
+            )
         return mapper, f"{mapper.name} mapper loaded from {mapper_file}"
     mapper = build(cfg.mapper, "mapper")
     try:
@@ -109,7 +124,15 @@ def prepare(cfg: DictConfig) -> WalkPlan:
     except ValueError as exc:
         raise UserError(f"walk.steps: {exc}") from None
     return WalkPlan(
-        components, X, steps, R_rows, mapper, source, float(cfg.dt), bool(section.animation)
+        components,
+        X,
+        steps,
+        R_rows,
+        mapper,
+        source,
+        float(cfg.dt),
+        bool(section.animation),
+        bool(cfg.progress),
     )
 
 
@@ -187,9 +210,11 @@ def format_steps(frame: pd.DataFrame) -> str:
         low = "-" if not np.isfinite(r["swing_height_lower"]) else f"{r['swing_height_lower']:.4f}"
         lines.append(
             f"{int(r['step']):>4} {r['support']:>7} {r['commanded_step']:9.4f} "
-            f"{r['achieved_step']:9.5f} {r['step_error'] * 1000:+6.3f}mm "
-            f"{r['max_swing_height']:7.5f} {low:>6} {r['min_clearance'] * 1000:+6.3f}mm "
-            f"[{r['zmp_min']:+.4f}, {r['zmp_max']:+.4f}] "
+            f"{format_number(r['achieved_step'], '9.5f')} "
+            f"{format_number(r['step_error'] * 1000, '+6.3f')}mm "
+            f"{r['max_swing_height']:7.5f} {low:>6} "
+            f"{format_number(r['min_clearance'] * 1000, '+6.3f')}mm "
+            f"[{format_number(r['zmp_min'], '+.4f')}, {format_number(r['zmp_max'], '+.4f')}] "
             f"{'yes' if r['premature_landing'] else 'no':>9}"
         )
     return "\n".join(lines)
@@ -231,6 +256,8 @@ def run(plan: WalkPlan, out_dir: Path) -> list[Path]:
         f"walk of {len(plan.steps)} step(s) with the {plan.mapper_source}; "
         f"{comp.generator_name} gait on {comp.robot.name}, dt = {plan.dt} s"
     )
+    parts = progress.Steps(3, "walk", plan.show_progress)
+    parts.start("simulating")
     result = simulate_walk(
         comp.robot,
         comp.generator,
@@ -243,16 +270,12 @@ def run(plan: WalkPlan, out_dir: Path) -> list[Path]:
     walk = walk_frame(result)
     lower = _lower_bounds(plan.steps)
     steps = steps_frame(result, lower)
-    print(format_steps(steps))
     half_foot = objective.support_half_length
-    print(
-        f"max |ZMP_y| {result.max_abs_zmp:.4f} m (support polygon +-{half_foot:g} m); "
-        f"premature landing: {'yes' if result.premature_landing else 'no'}"
-    )
     written = [
         write_parquet(walk, out_dir / "walk.parquet"),
         write_parquet(steps, out_dir / "walk_steps.parquet"),
     ]
+    parts.start("figures" + (" and walk.gif" if plan.animation else ""))
     written += walk_figures(
         walk,
         steps,
@@ -263,6 +286,7 @@ def run(plan: WalkPlan, out_dir: Path) -> list[Path]:
         lower_bounds=lower,
         animation=plan.animation,
     )
+    parts.start("Fig 27's step changes from rest")
     changes = step_change_walks(plan)
     if changes:
         written.append(
@@ -270,6 +294,13 @@ def run(plan: WalkPlan, out_dir: Path) -> list[Path]:
                 changes, out_dir / "zmp_step_changes.png", half_foot, comp.generator.t2
             )
         )
+    parts.close()
+    print(format_steps(steps))
+    print(
+        f"max |ZMP_y| {result.max_abs_zmp:.4f} m (support polygon +-{half_foot:g} m); "
+        f"premature landing: {'yes' if result.premature_landing else 'no'}"
+    )
+    if changes:
         peaks = ", ".join(f"{k}: {np.abs(v['zmp_y']).max():.4f} m" for k, v in changes.items())
         print(f"Fig 27, max |ZMP_y| when the step changes from rest: {peaks}")
     print(f"results in {out_dir}")
