@@ -111,9 +111,10 @@ def build_components(
 ) -> Components:
     """Robot, generator and objective from the config (config -> instantiate).
 
-    ``objective_overrides`` replace keys of the objective's config. Before the objective allocates its time grid, the memory of one evaluation of
-    ``candidates`` gaits (the population, whose key ``population_key`` names) and of a
-    history of ``generations`` rows is checked against the limit (``gaitlab.limits``).
+    ``objective_overrides`` replace keys of the objective's config. Before the objective
+    allocates its time grid, the memory of one evaluation of ``candidates`` gaits (the
+    population, whose key ``population_key`` names) and of a history of ``generations`` rows
+    is checked against the limit (``gaitlab.limits``).
     """
     robot = build(cfg.robot, "robot")
     generator = build(cfg.generator, "generator")

@@ -38,7 +38,7 @@ from gaitlab.records import (
     vector_columns,
 )
 from gaitlab.registry import optimizers
-from gaitlab.tasks.common import Components, build, build_components, check_config
+from gaitlab.tasks.common import Components, UserError, build, build_components, check_config
 
 #: Config keys that do not change a run's result (left out of its hash).
 PRESENTATION_KEYS = ("progress", "progress_every", "plots", "memory_limit_gb")
