@@ -89,13 +89,13 @@ def overridden_columns(cfg: DictConfig) -> dict[str, Any]:
 
 def prepare(cfg: DictConfig) -> OptimizePlan:
     """Validate the config and build the components and the optimiser (no files touched)."""
-    check_config(cfg)
     for key in ("params", "source", "step_length"):  # task=evaluate's keys: name the mistake
         if cfg.get(key) is not None:
             raise UserError(
                 f"{key} is set but the optimize task searches the gait; allowed: {key} with "
                 "task=evaluate (gaitlab task=evaluate ...)"
             )
+    check_config(cfg)
     optimizer = build(cfg.optimizer, "optimizer")
     components = build_components(
         cfg, optimizer.pop_size, optimizer.generations, "optimizer.pop_size"
