@@ -129,12 +129,62 @@ class WalkConfig:
 
 
 @dataclasses.dataclass
+class SimulateConfig:
+    """Settings of ``task=simulate`` (the ``simulate:`` config section, gaitlab.sim)."""
+
+    source: Optional[str] = _key(  # noqa: UP045 - OmegaConf needs typing.Optional
+        None,
+        "the gait: a summary.parquet, step_lengths.parquet (row nearest step_length) or "
+        "walk_steps.parquet (a walk); null: params or the generator's published vector",
+    )
+    step_length: Optional[float] = _key(  # noqa: UP045
+        None, "the row of a step_lengths source (m); null: its first row"
+    )
+    walk: bool = _key(False, "play the walk of the walk: section (walk.steps, mapper) instead")
+    cycles: int = _key(5, "gait cycles of a steady gait (>= 1)")
+    timestep: float = _key(0.00025, "MuJoCo timestep (s); must divide t2 and the step")
+    kp: float = _key(40.0, "servo stiffness (N m/rad)")
+    kv: float = _key(0.5, "servo damping (N m s/rad)")
+    torque_limit: Optional[float] = _key(  # noqa: UP045
+        None, "servo torque limit (N m); null: the robot's servo_torque_limit"
+    )
+    timeconst: float = _key(0.004, "floor contact time constant (s), MuJoCo's solref")
+    dampratio: float = _key(1.0, "floor contact damping ratio")
+    friction: float = _key(1.0, "sliding friction coefficient of the floor contact")
+    inertia: str = _key("rods", "link inertia model: point (the YAML's, 0 in eq. 1), rods, boxes")
+    save_every: float = _key(0.001, "seconds between the samples of simulation.parquet")
+    pitch_limit: float = _key(0.5, "a |trunk pitch| beyond this (rad) is a fall")
+    height_fraction: float = _key(0.5, "the hip below this fraction of its start height is a fall")
+    figures: bool = _key(True, "write simulation_cop.png and simulation_base.png")
+    animation: bool = _key(True, "write simulation.gif")
+    robustness: bool = _key(False, "play the gait over the grid of the grid_* lists instead")
+    grid_kp: list[float] = _key(
+        help="robustness grid: servo stiffnesses", factory=lambda: [20.0, 40.0, 80.0, 160.0]
+    )
+    grid_timeconst: list[float] = _key(
+        help="robustness grid: contact time constants (s)", factory=lambda: [0.002, 0.004, 0.01]
+    )
+    grid_friction: list[float] = _key(
+        help="robustness grid: friction coefficients", factory=lambda: [0.5, 1.0]
+    )
+    grid_inertia: list[str] = _key(
+        help="robustness grid: link inertia models", factory=lambda: ["rods", "boxes"]
+    )
+    workers: int = _key(2, "processes for the robustness grid and for sweeps")
+    sweeps: list[str] = _key(
+        help="sweep directories: simulate every job's best gait into DIR/simulation/",
+        factory=list,
+    )
+
+
+@dataclasses.dataclass
 class GaitlabConfig:
     """Top-level keys shared by the tasks (component groups are typed by their own schemas)."""
 
     task: str = _key(
         "optimize",
-        "optimize, evaluate, step_lengths, walk, mappers, analyze, report, config or list",
+        "optimize, evaluate, step_lengths, walk, mappers, analyze, report, simulate, config "
+        "or list",
     )
     seed: int = _key(0, "random seed of a search; picks the job of a sweep for source=")
     dt: float = _key(0.01, "sampling period of the evaluation grid (s); must divide the period")
@@ -169,6 +219,7 @@ class GaitlabConfig:
     mappers: MappersConfig = _key(help="task=mappers", factory=MappersConfig)
     report: ReportConfig = _key(help="task=report", factory=ReportConfig)
     analyze: AnalyzeConfig = _key(help="task=analyze", factory=AnalyzeConfig)
+    simulate: SimulateConfig = _key(help="task=simulate", factory=SimulateConfig)
     memory_limit_gb: Optional[float] = _key(  # noqa: UP045
         None, "memory (GB) a task may plan to use; null: half of what is available"
     )

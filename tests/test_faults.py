@@ -181,9 +181,9 @@ def test_name_too_long(tmp_path):
 
 
 def test_full_disk_leaves_no_partial_files(tmp_path):
-    # A 20 kB file-size cap: Hydra's records fit, the trajectory does not.
+    # A 20 kB file-size cap: Hydra's records fit, the Parquet tables do not.
     line = one_error_line(run_capped(tmp_path, "task=evaluate", "hydra.run.dir=run", fsize=20_000))
-    assert "cannot write" in line and "trajectory.parquet" in line and "File too large" in line
+    assert "cannot write" in line and ".parquet: " in line and "File too large" in line
     assert result_files(tmp_path / "run") == []
     assert not list((tmp_path / "run").glob(".*.tmp"))
 
