@@ -111,7 +111,8 @@ def test_default_limit_follows_the_address_space_cap():
     assert limits.memory_limit(2.5) == (2.5e9, "set by memory_limit_gb")
 
 
-def test_long_walk_profile_is_computed_in_blocks(robot):
+def test_long_walk_profile_needs_memory_linear_in_its_length(robot):
+    """A walk of 2001 steps (200,071 samples): its R profile stays within 200 MB."""
     import tracemalloc
 
     from gaitlab.generators import ModifiedCPG
@@ -127,7 +128,7 @@ def test_long_walk_profile_is_computed_in_blocks(robot):
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     assert peak < 200e6  # all transitions at once would take 3 x 8 x 2000 x 200071 B = 9.6 GB
-    # The blocks agree with all transitions at once (on a short walk).
+    # It agrees with all transitions at once (on a short walk).
     short = 0.01 * np.arange(70 + 30 * 100 + 1)
     odd = (np.arange(31) % 2 == 1)[:, None]
     right = np.where(odd, rows[:31, :2], rows[:31, 2:])

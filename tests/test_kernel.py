@@ -18,10 +18,10 @@ import pytest
 import gaitlab
 from gaitlab import objective as objective_module
 from gaitlab.generators import ModifiedCPG, OriginalGAOFSF
-from gaitlab.objective import MEASURES, TERMS, PaperObjective
+from gaitlab.objective import MEASURES, NONFINITE_SCORE, TERMS, PaperObjective
 
 GENERATORS = {"modified": ModifiedCPG, "original": OriginalGAOFSF}
-KEYS = ("score", *TERMS, *MEASURES[:-1])
+KEYS = ("score", *TERMS, *MEASURES[:4])
 ZMP_KEYS = ("score", "S1", "zmp_min", "zmp_max")
 
 
@@ -45,6 +45,7 @@ def assert_agree(got: dict, want: dict) -> None:
         bad = ~((error <= allowed) | same_nan | (got[key] == want[key]))
         assert not bad.any(), f"{key}: {got[key][bad][:3]} against {want[key][bad][:3]}"
     np.testing.assert_array_equal(got["feasible"], want["feasible"])
+    np.testing.assert_array_equal(got["finite"], want["finite"])
 
 
 @pytest.mark.parametrize("kind", ["modified", "original"])
@@ -94,7 +95,9 @@ def test_non_finite_and_huge_inputs_give_numpys_outputs(robot, paper_modified):
     step[7] = np.nan
     got = kernel.evaluate(X, R, desired_step_length=step)
     want = reference.evaluate(X, R, desired_step_length=step)
-    assert not np.isfinite(want["score"][1:5]).any() and np.isfinite(want["score"][5])
+    # Non-finite evaluations are flagged, with a finite penalty score (gaitlab.objective).
+    assert (want["score"][1:5] == NONFINITE_SCORE).all() and not want["finite"][1:5].any()
+    assert want["finite"][5] and np.isfinite(want["score"][5])
     assert_agree(got, want)
     for key in KEYS:  # the flagged candidates come from numpy itself
         np.testing.assert_array_equal(got[key][1:5], want[key][1:5], err_msg=key)

@@ -81,7 +81,7 @@ def build(node: Any, config_key: str, **kwargs: Any) -> Any:
         if isinstance(cause, InvalidValue):
             raise UserError(cause.message(config_key)) from None
         if isinstance(cause, (ValueError, TypeError)):
-            raise UserError(f"{config_key}: {one_line(cause)}") from None
+            raise UserError(one_line(cause)) from None
         raise UserError(f"{config_key}: {one_line(exc)}") from None
 
 
