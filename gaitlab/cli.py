@@ -40,10 +40,11 @@ from hydra.errors import HydraException
 from hydra.types import RunMode
 from omegaconf import DictConfig
 from omegaconf.errors import OmegaConfBaseException
+from yaml import YAMLError
 
 import gaitlab
 from gaitlab.config import config_dir, register_configs
-from gaitlab.errors import Interrupted, SweepIncomplete, UserError
+from gaitlab.errors import Interrupted, SweepIncomplete, UserError, one_line
 from gaitlab.io import write_atomic
 from gaitlab.layout import SweepPaths, config_job_key
 from gaitlab.tasks.validation import composition_message, prepare, task_module
@@ -105,8 +106,11 @@ def job(cfg: DictConfig) -> Any:
     except BaseException as exc:
         _clean_failed_run(out_dir, before)
         _record_failure(cfg, exc)
-        if hydra_cfg.mode == RunMode.MULTIRUN and isinstance(exc, (UserError, OSError)):
-            line = f"gaitlab: error: {job_label(cfg)}: {exc}"
+        if isinstance(exc, (UserError, OSError)):
+            if hydra_cfg.mode != RunMode.MULTIRUN:  # one line, not Hydra's report of the job
+                log.debug("gaitlab: error: %s", one_line(exc))
+                _fail(f"error: {one_line(exc)}", 2 if isinstance(exc, UserError) else 1)
+            line = f"gaitlab: error: {job_label(cfg)}: {one_line(exc)}"
             log.debug(line)  # into the job's gaitlab.log
             print(line, file=sys.stderr, flush=True)
         raise
@@ -134,6 +138,15 @@ def main(argv: list[str] | None = None) -> None:
         return
     user_traceback = os.environ.get("HYDRA_FULL_ERROR") == "1"
     os.environ["HYDRA_FULL_ERROR"] = "1"  # let errors reach this function, which words them
+    try:
+        _main(user_traceback)
+    finally:
+        if not user_traceback:
+            os.environ.pop("HYDRA_FULL_ERROR", None)
+
+
+def _main(user_traceback: bool) -> None:
+    """Run Hydra and turn whatever ends the command into one line and an exit code."""
     register_configs()
     signal.signal(signal.SIGTERM, _raise_interrupted)
     version.setbase("1.3")
@@ -157,10 +170,10 @@ def main(argv: list[str] | None = None) -> None:
         _fail(f"interrupted; {counts} complete, rerun the same command to resume", 128 + signum)
     except SweepIncomplete as exc:
         _fail(f"error: {exc}", 2 if exc.bad_input else 1)
-    except (UserError, FileNotFoundError) as exc:
+    except (UserError, FileNotFoundError, YAMLError) as exc:
         if user_traceback:
             raise
-        _fail(f"error: {exc}", 2)
+        _fail(f"error: {one_line(exc)}", 2)
     except (HydraException, OmegaConfBaseException) as exc:
         if user_traceback:
             raise
@@ -170,7 +183,7 @@ def main(argv: list[str] | None = None) -> None:
     except OSError as exc:
         if user_traceback:
             raise
-        _fail(f"error: {exc.filename or ''}: {exc.strerror or exc}".replace("error: : ", ""), 1)
+        _fail(f"error: {one_line(exc)}", 1)
 
 
 if __name__ == "__main__":

@@ -9,34 +9,54 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+from hydra.core.global_hydra import GlobalHydra
 from hydra.errors import InstantiationException
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
+from gaitlab import limits
 from gaitlab.config import config_dir
-from gaitlab.errors import UserError
-from gaitlab.generators.base import Generator
+from gaitlab.errors import InvalidValue, UserError, one_line
+from gaitlab.generators.base import PARAMETERS, Generator
 from gaitlab.objective import PaperObjective
 from gaitlab.registry import generators
 from gaitlab.robot import PlanarBiped
 
 
-def build(node: Any, **kwargs: Any) -> Any:
-    """``hydra.utils.instantiate`` that surfaces the component's own validation message."""
+def build(node: Any, config_key: str = "", **kwargs: Any) -> Any:
+    """``hydra.utils.instantiate`` that surfaces the component's own validation message.
+
+    ``config_key`` (e.g. ``objective``) names the config group in the messages.
+    """
+    if node is None:
+        hydra = GlobalHydra.instance()
+        names = (
+            sorted(set(hydra.config_loader().get_group_options(config_key)))
+            if (config_key and hydra.is_initialized())
+            else []
+        )
+        allowed = ", ".join(names) or f"{config_key}=<name> (gaitlab task=list shows the names)"
+        raise UserError(
+            f"{config_key or 'a component'} is missing (deleted with ~{config_key}?); "
+            f"allowed: {allowed}"
+        )
     try:
         return instantiate(node, _convert_="all", **kwargs)
     except InstantiationException as exc:
         cause = exc.__cause__
         while isinstance(cause, InstantiationException) and cause.__cause__ is not None:
             cause = cause.__cause__
+        if isinstance(cause, InvalidValue):
+            raise UserError(cause.message(config_key)) from None
         if isinstance(cause, (ValueError, TypeError)):
-            raise UserError(str(cause).splitlines()[0]) from exc
-        raise UserError(str(exc).splitlines()[0]) from exc
+            raise UserError(one_line(cause)) from None
+        prefix = f"{config_key}: " if config_key else ""
+        raise UserError(f"{prefix}{one_line(exc)}") from None
 
 
 def load_robot(name: str = "kondo_khr3hv") -> PlanarBiped:
     """A robot straight from its YAML in conf/robot (no Hydra composition)."""
-    return build(OmegaConf.load(config_dir() / "robot" / f"{name}.yaml"))
+    return build(OmegaConf.load(config_dir() / "robot" / f"{name}.yaml"), "robot")
 
 
 @dataclass
@@ -49,11 +69,40 @@ class Components:
     generator_name: str
 
 
-def build_components(cfg: DictConfig, **objective_overrides: Any) -> Components:
-    """Robot, generator and objective from the config (config -> instantiate)."""
-    robot = build(cfg.robot)
-    generator = build(cfg.generator)
+def build_components(
+    cfg: DictConfig,
+    candidates: int = 1,
+    generations: int = 0,
+    population_key: str = "",
+    **objective_overrides: Any,
+) -> Components:
+    """Robot, generator and objective from the config (config -> instantiate).
+
+    ``objective_overrides`` replace keys of the objective's config. Before the objective
+    allocates its time grid, the memory of one evaluation of ``candidates`` gaits (the
+    population, whose key ``population_key`` names) and of a history of ``generations`` rows
+    is checked against the limit (``gaitlab.limits``).
+    """
+    robot = build(cfg.robot, "robot")
+    generator = build(cfg.generator, "generator")
+    check_search_memory(cfg, generator, candidates, generations, population_key)
     objective = build(
-        cfg.objective, robot=robot, generator=generator, dt=float(cfg.dt), **objective_overrides
+        cfg.objective,
+        "objective",
+        robot=robot,
+        generator=generator,
+        dt=float(cfg.dt),
+        **objective_overrides,
     )
     return Components(robot, generator, objective, generators.name_of(generator))
+
+
+def check_search_memory(
+    cfg: DictConfig, generator: Generator, candidates: int, generations: int, population_key: str
+) -> None:
+    """UserError when a search's evaluation, population or history would exceed the limit."""
+    dt = float(cfg.dt)
+    samples = limits.cycle_samples(generator.period, dt)
+    parts = limits.search_bytes(samples, candidates, len(PARAMETERS), generations)
+    message = limits.search_message(parts, dt, candidates, generations, population_key)
+    limits.check_memory(sum(parts.values()), message, cfg.get("memory_limit_gb"))

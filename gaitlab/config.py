@@ -21,13 +21,14 @@ from typing import Any, Optional
 from hydra.core.config_store import ConfigStore
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 
 import gaitlab.generators  # noqa: F401 - registers the built-in generators
 import gaitlab.mappers  # noqa: F401 - registers the built-in mappers
 import gaitlab.optim  # noqa: F401 - registers the built-in optimisers
 import hydra_plugins
 import hydra_plugins.gaitlab_sweeper as gaitlab_sweeper
-from gaitlab.errors import UserError
+from gaitlab.errors import UserError, one_line
 from gaitlab.registry import Registry, generators, mappers, optimizers, robots
 from gaitlab.schema import GaitlabConfig
 
@@ -166,5 +167,5 @@ def check_schema(cfg: DictConfig, key: str | None = None) -> None:
             elif not OmegaConf.is_dict(node) or section in (None, spec.name):
                 values[spec.name] = OmegaConf.to_object(node)  # runs its __post_init__
         GaitlabConfig(**values)
-    except ValueError as exc:
-        raise UserError(str(exc).splitlines()[0]) from None
+    except (ValueError, TypeError, OmegaConfBaseException) as exc:
+        raise UserError(one_line(exc.__cause__ or exc)) from None

@@ -26,7 +26,7 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf
 
 #: Config keys that do not change a run's result (left out of its hash).
-PRESENTATION_KEYS = ("progress", "progress_every", "plots")
+PRESENTATION_KEYS = ("progress", "progress_every", "plots", "memory_limit_gb")
 #: The columns naming a run, in the order of its key.
 IDENTITY = ("optimizer", "generator", "seed", "config_hash")
 

@@ -37,10 +37,20 @@ from types import ModuleType
 
 import numpy as np
 
+from gaitlab.errors import InvalidValue, check_number, check_numbers
 from gaitlab.generators.base import GaitTrajectories, Generator, RProfile
+from gaitlab.limits import PARAMETER_RANGE
 from gaitlab.robot import Kinematics, PlanarBiped
 from gaitlab.terms import CONSTRAINT_WEIGHTS, FITNESS_WEIGHTS, MEASURES, TERMS
 
+#: The score of a gait whose evaluation is not finite (NaN or infinite terms): worse than any
+#: finite gait's with weights within ``MAX_WEIGHT``. Such a gait is infeasible, ``finite`` is
+#: False, and its non-finite terms hold this value too, so no result table holds a NaN.
+NONFINITE_SCORE = 1e30
+#: Largest accepted weight of eq. (24) and |offset| of eq. (23).
+MAX_WEIGHT = 1e12
+#: Largest accepted length (m) of the objective's targets, bands and foot.
+MAX_LENGTH = 1.0
 #: What ``PaperObjective(backend=...)`` accepts.
 BACKENDS = ("auto", "numba", "numpy")
 #: ``backend="auto"`` compiles from this many samples a cycle (dt <= 0.002 s) on.
@@ -94,6 +104,19 @@ def simulate(
     support = type(right)(**{k: v[0] for k, v in pick.items()})
     swing = type(right)(**{k: v[1] for k, v in pick.items()})
     return CycleSimulation(traj, robot.kinematics(*robot.directions(support, swing)), support_right)
+
+
+def finite_terms(terms: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Mark gaits whose terms are not all finite: ``finite`` False, infeasible, and each of
+    their non-finite values (score included) replaced by ``NONFINITE_SCORE``."""
+    values = np.stack([terms[key] for key in ("score", *TERMS, *MEASURES[:4])])
+    finite = np.isfinite(values).all(axis=0)
+    terms["finite"] = finite
+    if not finite.all():
+        for key in ("score", *TERMS, *MEASURES[:4]):
+            terms[key] = np.where(np.isfinite(terms[key]), terms[key], NONFINITE_SCORE)
+        terms["feasible"] = terms["feasible"] & finite
+    return terms
 
 
 class PaperObjective:
@@ -165,40 +188,57 @@ class PaperObjective:
         if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
             raise ValueError(f"threads must be an integer >= 1, got {threads!r}")
         period = generator.period
-        if not (isinstance(dt, (int, float)) and np.isfinite(dt) and 0 < dt <= period / 4):
-            raise ValueError(f"dt must be a number in (0, {period / 4}] s, got {dt}")
+        dt = check_number("dt", dt, 0, period / 4, low_open=True, unit="s")
         steps = period / dt
         if abs(steps - round(steps)) > 1e-6:
             raise ValueError(f"dt must divide the gait period {period} s, got {dt}")
-        if len(fitness_weights) != 2 or len(constraint_weights) != 9:
-            raise ValueError("fitness_weights needs 2 values and constraint_weights 9 (eq. 24)")
-        if not 0 <= swing_height_lower <= swing_height_upper:
-            raise ValueError("swing height band needs 0 <= lower <= upper")
+        m = MAX_LENGTH
+        desired_step_length = check_number("desired_step_length", desired_step_length, 0, m)
+        swing_height_lower = check_number("swing_height_lower", swing_height_lower, 0, m)
+        swing_height_upper = check_number(
+            "swing_height_upper", swing_height_upper, swing_height_lower, m, unit="m (>= lower)"
+        )
+        swing_height_desired = check_number(
+            "swing_height_desired", swing_height_desired, 0, m, optional=True, unit="m"
+        )
+        foot_length = check_number("foot_length", foot_length, 0, m, low_open=True, unit="m")
         if safety_factor is None:
             safety_factor = generator.paper_safety_factor
-        if safety_factor < 0 or foot_length <= 2 * safety_factor:
-            raise ValueError("safety_factor must be >= 0 and below half the foot length")
+        safety_factor = check_number(
+            "safety_factor", safety_factor, 0, foot_length / 2, high_open=True, unit="m"
+        )
+        weights = (0, MAX_WEIGHT)
+        fitness_weights = check_numbers("fitness_weights", fitness_weights, 2, *weights)
+        constraint_weights = check_numbers("constraint_weights", constraint_weights, 9, *weights)
         self.robot = robot
         self.generator = generator
-        self.dt = float(dt)
-        self.desired_step_length = float(desired_step_length)
-        self.swing_height_lower = float(swing_height_lower)
-        self.swing_height_upper = float(swing_height_upper)
+        self.dt = dt
+        self.desired_step_length = desired_step_length
+        self.swing_height_lower = swing_height_lower
+        self.swing_height_upper = swing_height_upper
         self.swing_height_desired = (
             0.5 * (swing_height_lower + swing_height_upper)
             if swing_height_desired is None
-            else float(swing_height_desired)
+            else swing_height_desired
         )
         self._desired_height_is_band_middle = swing_height_desired is None
-        self.safety_factor = float(safety_factor)
-        self.foot_length = float(foot_length)
+        self.safety_factor = safety_factor
+        self.foot_length = foot_length
         self.fitness_weights = np.asarray(fitness_weights, dtype=float)
         self.constraint_weights = np.asarray(constraint_weights, dtype=float)
-        self.offset = float(offset)
-        self.feasibility_tolerance = float(feasibility_tolerance)
-        self.landing_tolerance = float(landing_tolerance)
-        self.lower = np.full(11, float(lower))
-        self.upper = np.full(11, float(upper))
+        self.offset = check_number("offset", offset, -MAX_WEIGHT, MAX_WEIGHT)
+        self.feasibility_tolerance = check_number(
+            "feasibility_tolerance", feasibility_tolerance, 0, 1
+        )
+        self.landing_tolerance = check_number(
+            "landing_tolerance", landing_tolerance, 0, m, unit="m"
+        )
+        lower = check_number("lower", lower, *PARAMETER_RANGE, unit="rad")
+        upper = check_number("upper", upper, *PARAMETER_RANGE, unit="rad")
+        if not lower < upper:
+            raise InvalidValue("lower/upper", [lower, upper], f"lower < upper in {PARAMETER_RANGE}")
+        self.lower = np.full(11, lower)
+        self.upper = np.full(11, upper)
         self.backend = backend
         self.threads = threads
         self._kernel_inputs: dict[str, np.ndarray] | None = None
@@ -279,7 +319,7 @@ class PaperObjective:
             terms = self._kernel_terms(X, R, targets)
         else:
             terms = self._numpy_terms(X, R, targets)
-        return self._finish(terms)
+        return finite_terms(self._finish(terms))
 
     def _finish(self, terms: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         """The score (eq. 23) and feasibility from the raw terms, alike for both paths."""
@@ -295,7 +335,7 @@ class PaperObjective:
         )
         out = {"score": score}
         out.update({key: terms[key] for key in TERMS})
-        out.update({key: terms[key] for key in MEASURES[:-1]})
+        out.update({key: terms[key] for key in MEASURES[:4]})
         out["feasible"] = feasible
         return out
 

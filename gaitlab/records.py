@@ -4,7 +4,8 @@ Every Parquet file and its columns (units in brackets):
 
 ``evaluation.parquet`` (task=evaluate, one row)
     generator, robot, dt [s], score, f1 [m/s], f2 [m/s], S1..S9, step_length [m],
-    max_swing_height [m], zmp_min [m], zmp_max [m], feasible, x1..x11 (eq. 25 order),
+    max_swing_height [m], zmp_min [m], zmp_max [m], feasible, finite (False: the evaluation
+    was not finite; the score and the non-finite terms hold 1e30), x1..x11 (eq. 25 order),
     R_hs_support, R_ks_support, R_hs_swing, R_ks_swing; peak_tau_hip, peak_tau_knee,
     peak_tau_ankle [N m] (peak |torque| over both legs, gaitlab.dynamics), energy_per_step [J]
     (sum of |tau omega| dt over the cycle, halved), net_work_per_step [J], velocity_jumps
@@ -105,7 +106,7 @@ def terms_row(terms: dict[str, np.ndarray], index: int = 0) -> dict[str, object]
     row: dict[str, object] = {}
     for key in TERM_COLUMNS:
         value = terms[key][index]
-        row[key] = bool(value) if key == "feasible" else float(value)
+        row[key] = bool(value) if key in ("feasible", "finite") else float(value)
     return row
 
 

@@ -1,7 +1,10 @@
 """The typed config schema: the top-level keys and each task's section (Hydra structured configs).
 
 This is the config layer of gaitlab's flow (config -> instantiate -> run -> records -> Parquet
--> analysis): it imports nothing of gaitlab's, and every task reads its section from here.
+-> analysis): it imports only gaitlab's leaf modules (errors, limits), and every task reads its
+section from here. Each dataclass checks its numbers in ``__post_init__`` (type, finiteness,
+range) and raises ``gaitlab.errors.InvalidValue`` naming the dotted key; the tasks run these
+checks on the composed config (``OmegaConf.to_object``) before building anything.
 Component groups (robot, generator, objective, optimizer, mapper) are typed by their own
 structured configs, made from the components' ``__init__`` signatures (``gaitlab.config``).
 """
@@ -9,16 +12,13 @@ structured configs, made from the components' ``__init__`` signatures (``gaitlab
 from __future__ import annotations
 
 import dataclasses
-import math
 from typing import Any, Optional
 
+from gaitlab.errors import InvalidValue, check_number, check_numbers
+from gaitlab.limits import PARAMETER_RANGE, R_RANGE, SEED_RANGE
 
-def _positive(key: str, value: Any, kind: str = "number") -> None:
-    """A one-line ValueError unless ``value`` is a finite positive number."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ValueError(f"{key}={value!r} is not allowed; allowed: a positive {kind}")
-    if value <= 0:
-        raise ValueError(f"{key}={value!r} is not allowed; allowed: a positive {kind}")
+#: Longest commanded step length (m): Table 3's range.
+MAX_STEP = 0.05
 
 
 def _key(default: Any = dataclasses.MISSING, help: str = "", factory: Any = None) -> Any:
@@ -67,6 +67,9 @@ class MappersConfig:
     )
     step: float = _key(0.001, "spacing of the commanded step lengths 0 .. 0.05 m (m)")
 
+    def __post_init__(self) -> None:
+        check_number("mappers.step", self.step, 0, MAX_STEP, low_open=True, unit="m")
+
 
 @dataclasses.dataclass
 class ReportConfig:
@@ -77,7 +80,7 @@ class ReportConfig:
     launcher: str = _key("joblib", "the Hydra launcher of the optimisation grid: joblib or basic")
 
     def __post_init__(self) -> None:
-        _positive("report.seeds", self.seeds, "integer")
+        check_number("report.seeds", self.seeds, 1, 1000, integer=True)
 
 
 @dataclasses.dataclass
@@ -93,6 +96,15 @@ class StepLengthsConfig:
     )
     lower: float = _key(0.0, "lower end of every R factor's search box (Table 4 lies in [0, 1])")
     upper: float = _key(1.0, "upper end of every R factor's search box")
+
+    def __post_init__(self) -> None:
+        check_numbers("step_lengths.lengths", self.lengths, None, 0, MAX_STEP, unit="m")
+        lower = check_number("step_lengths.lower", self.lower, *R_RANGE)
+        upper = check_number("step_lengths.upper", self.upper, *R_RANGE)
+        if not lower < upper:
+            raise InvalidValue(
+                "step_lengths.lower/upper", [lower, upper], f"lower < upper, both in {R_RANGE}"
+            )
 
 
 @dataclasses.dataclass
@@ -111,6 +123,9 @@ class WalkConfig:
         None, "the base gait: a summary.parquet; null: params or the generator's published vector"
     )
     animation: bool = _key(True, "write walk.gif")
+
+    def __post_init__(self) -> None:
+        check_numbers("walk.steps", self.steps, unit="m")
 
 
 @dataclasses.dataclass
@@ -207,12 +222,16 @@ class GaitlabConfig:
     report: ReportConfig = _key(help="task=report", factory=ReportConfig)
     analyze: AnalyzeConfig = _key(help="task=analyze", factory=AnalyzeConfig)
     simulate: SimulateConfig = _key(help="task=simulate", factory=SimulateConfig)
+    memory_limit_gb: Optional[float] = _key(  # noqa: UP045
+        None, "memory (GB) a task may plan to use; null: half of what is available"
+    )
 
     def __post_init__(self) -> None:
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ValueError(
-                f"seed={self.seed!r} is not allowed; allowed: an integer >= 0 "
-                "(or, with -m, a sweep such as 0-9 or 1,2,5)"
-            )
-        _positive("dt", self.dt, "number of seconds")
-        _positive("progress_every", self.progress_every, "integer")
+        check_number("seed", self.seed, *SEED_RANGE, integer=True)
+        check_number("dt", self.dt, 0, 0.5, low_open=True, unit="s")
+        check_number("progress_every", self.progress_every, 1, 10**9, integer=True)
+        check_number("memory_limit_gb", self.memory_limit_gb, 0, 1e6, low_open=True, optional=True)
+        check_number("step_length", self.step_length, 0, 1, optional=True, unit="m")
+        if self.params is not None:
+            check_numbers("params", self.params, 11, *PARAMETER_RANGE, unit="rad")
+        check_numbers("R", self.R, 4, *R_RANGE)

@@ -46,6 +46,8 @@ DECLARED: tuple[Term, ...] = (
     Term("zmp_min", "m", "measure"),
     Term("zmp_max", "m", "measure"),
     Term("feasible", "", "measure"),
+    # False where the evaluation was not finite (the gait then scores NONFINITE_SCORE).
+    Term("finite", "", "measure"),
 )
 
 FITNESS = tuple(t for t in DECLARED if t.kind == "fitness")

@@ -91,7 +91,7 @@ def test_group_choice_sweep_and_bad_choice(tmp_path, run_cli) -> None:
 def test_value_wrong_for_every_job_stops_the_sweep_before_any_job(tmp_path, run_cli) -> None:
     seeds = ",".join(str(k) for k in range(99)) + ",-1"
     proc = run_cli(tmp_path, "-m", f"seed={seeds}", *QUICK)
-    assert "seed=-1" in one_error_line(proc)
+    assert "seed = -1; allowed: an integer in [0," in one_error_line(proc)
     assert not (tmp_path / "outputs").exists()
 
 
@@ -109,7 +109,7 @@ def test_value_wrong_for_some_jobs_fails_only_those(tmp_path, run_cli) -> None:
     )
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     errors = [line for line in proc.stderr.splitlines() if line.startswith("gaitlab: error:")]
-    assert errors[0].startswith("gaitlab: error: sade/modified/seed0: pop_size")
+    assert errors[0].startswith("gaitlab: error: sade/modified/seed0: optimizer.pop_size = 4;")
     assert "1 of 2 jobs failed" in errors[-1]
     assert results(sweep).optimizer.tolist() == ["de"]
     (failed,) = (sweep / "failed").glob("*.json")

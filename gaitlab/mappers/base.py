@@ -23,7 +23,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from gaitlab.io import write_atomic
+from gaitlab.io import write_text
 
 #: Version of the JSON layout written by ``StepLengthMapper.save``.
 FORMAT_VERSION = 1
@@ -189,7 +189,7 @@ class StepLengthMapper(ABC):
         written with ``repr`` precision, so a loaded mapper predicts bit-for-bit the same values.
         """
         text = json.dumps(self.to_state(), indent=2, allow_nan=False) + "\n"
-        return write_atomic(Path(path), lambda tmp: tmp.write_text(text, encoding="utf-8"))
+        return write_text(text, Path(path))
 
     @classmethod
     def from_state(cls, params: Any, fitted: Any) -> StepLengthMapper:

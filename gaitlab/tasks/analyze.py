@@ -49,7 +49,7 @@ from gaitlab.sweepdata import (
     isna,
     load_sweeps,
 )
-from gaitlab.tasks.common import UserError
+from gaitlab.tasks.common import UserError, check_config
 
 log = logging.getLogger(__name__)
 
@@ -81,6 +81,7 @@ def _absolute(path: str) -> Path:
 def prepare(cfg: DictConfig) -> AnalyzePlan:
     """Read the sweeps and check the grouping, the pooling and the baseline (no files
     written)."""
+    check_config(cfg)
     section = cfg.analyze
     sweeps = _strings(section.sweeps, "analyze.sweeps") or []
     if not sweeps:

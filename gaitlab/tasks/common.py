@@ -3,6 +3,7 @@ re-exported here), checking user input, reading input tables and progress lines.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 from pathlib import Path
@@ -12,17 +13,27 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
-from gaitlab.components import Components, build, build_components, load_robot
+from gaitlab import limits
+from gaitlab.components import (
+    Components,
+    build,
+    build_components,
+    check_search_memory,
+    load_robot,
+)
+from gaitlab.config import check_schema
 from gaitlab.errors import UserError
 from gaitlab.generators.base import PARAMETERS, R_FACTORS, Generator
 from gaitlab.records import TERM_COLUMNS, TERM_UNITS
+from gaitlab.schema import GaitlabConfig
 
 __all__ = [
     "Components",
     "UserError",
     "build",
     "build_components",
-    "check_dt",
+    "check_config",
+    "check_search_memory",
     "format_terms",
     "gait_parameters",
     "load_robot",
@@ -44,8 +55,33 @@ def progress_line(label: str, message: str) -> None:
     _progress_log.info("[%s] %s", label, message)
 
 
-def number_vector(value: Any, length: int, what: str, allowed: str) -> np.ndarray:
-    """A finite float vector of the given length from a config value, or a UserError."""
+def check_config(cfg: DictConfig) -> None:
+    """The composed config against the schema (``gaitlab.schema``), or a one-line UserError.
+
+    Refuses unknown top-level keys (``+foo=1``), deleted ones (``~dt``) and any value the
+    schema's ``__post_init__`` checks refuse (type, finiteness, range; ``check_schema``).
+    """
+    fields = {f.name: f for f in dataclasses.fields(GaitlabConfig)}
+    if OmegaConf.get_type(cfg) is GaitlabConfig:
+        unknown = sorted(set(cfg.keys()) - set(fields) - {"hydra"})
+        if unknown:
+            raise UserError(
+                f"unknown config key {unknown[0]!r}; known keys: {', '.join(sorted(fields))}"
+            )
+        for name, spec in fields.items():
+            if name not in cfg and spec.default is not dataclasses.MISSING:
+                raise UserError(
+                    f"{name} was deleted (~{name}); set a value instead (default {spec.default!r})"
+                )
+    check_schema(cfg)
+
+
+def number_vector(
+    value: Any, length: int, what: str, names: tuple[str, ...], bounds: tuple[float, float]
+) -> np.ndarray:
+    """A float vector of ``length`` numbers in ``bounds`` from a config value, or a UserError."""
+    low, high = bounds
+    allowed = f"{length} finite numbers in [{low:g}, {high:g}] [{', '.join(names)}]"
     if value is None:
         raise UserError(f"{what} is missing; allowed: {allowed}")
     items = OmegaConf.to_container(value) if OmegaConf.is_config(value) else value
@@ -57,8 +93,8 @@ def number_vector(value: Any, length: int, what: str, allowed: str) -> np.ndarra
     for item in items:
         if isinstance(item, bool) or not isinstance(item, (int, float)):
             raise UserError(f"{what} holds {item!r}, not a number; allowed: {allowed}")
-        if not math.isfinite(item):
-            raise UserError(f"{what} holds {item}, not a finite number; allowed: {allowed}")
+        if not (math.isfinite(item) and low <= item <= high):
+            raise UserError(f"{what} holds {item}; allowed: {allowed}")
         numbers.append(float(item))
     return np.array(numbers)
 
@@ -67,26 +103,27 @@ def gait_parameters(cfg: DictConfig, generator: Generator) -> np.ndarray:
     """The ``params`` vector (eq. 25), defaulting to the generator's published one."""
     if cfg.params is None:
         return np.array(generator.paper_params, dtype=float)
-    return number_vector(
-        cfg.params, len(PARAMETERS), "params", f"11 finite numbers [{', '.join(PARAMETERS)}]"
-    )
+    return number_vector(cfg.params, len(PARAMETERS), "params", PARAMETERS, limits.PARAMETER_RANGE)
 
 
 def r_factors(value: Any) -> np.ndarray:
     """The four R factors in Table 4's order."""
-    return number_vector(value, 4, "R", f"4 finite numbers [{', '.join(R_FACTORS)}]")
+    return number_vector(value, 4, "R", R_FACTORS, limits.R_RANGE)
 
 
-def check_dt(cfg: DictConfig) -> None:
-    """dt must be a positive number (the objective checks that it divides the period)."""
-    if not (isinstance(cfg.dt, (int, float)) and math.isfinite(cfg.dt) and cfg.dt > 0):
-        raise UserError(f"dt must be a positive number of seconds, got {cfg.dt}")
+#: Ranges of the numeric columns gaitlab reads back from user-given files.
+INPUT_RANGES: dict[str, tuple[float, float]] = {
+    **{f"x{k + 1}": limits.PARAMETER_RANGE for k in range(len(PARAMETERS))},
+    **{f"R_{name}": limits.R_RANGE for name in R_FACTORS},
+    "desired_step_length": (0.0, 0.05),
+}
 
 
 def read_input_table(path: Any, where: str, needed: list[str], allowed: str) -> Any:
     """A user-given Parquet file with the ``needed`` columns, or a one-line UserError.
 
-    ``where`` names the config key and ``allowed`` says what the file should be.
+    ``where`` names the config key and ``allowed`` says what the file should be. Needed
+    columns listed in ``INPUT_RANGES`` must hold finite numbers in their ranges.
     """
     file = Path(str(path)).expanduser()
     if not file.is_file():
@@ -101,6 +138,18 @@ def read_input_table(path: Any, where: str, needed: list[str], allowed: str) -> 
         raise UserError(
             f"{where} {file}: column(s) {', '.join(missing)} missing; allowed: {allowed}"
         )
+    for column in (c for c in needed if c in INPUT_RANGES):
+        low, high = INPUT_RANGES[column]
+        values = pd.to_numeric(frame[column], errors="coerce").to_numpy(dtype=float)
+        bad = ~(np.isfinite(values) & (values >= low) & (values <= high))
+        if bad.any():
+            row = int(np.argmax(bad))
+            value = frame[column].iloc[row]
+            value = value.item() if isinstance(value, np.generic) else value
+            raise UserError(
+                f"{where} {file}: {column} = {value!r} in row {row}; "
+                f"allowed: finite numbers in [{low:g}, {high:g}]"
+            )
     return frame
 
 

@@ -60,7 +60,7 @@ from gaitlab.tasks.common import (
     UserError,
     build,
     build_components,
-    check_dt,
+    check_config,
     format_terms,
     gait_parameters,
     r_factors,
@@ -130,7 +130,7 @@ def source_row(cfg: DictConfig, components: Components) -> tuple[np.ndarray, str
             results = pd.read_parquet(path / "results")
         except Exception as exc:  # pyarrow raises several types for unreadable datasets
             raise UserError(f"source {path}: results/ is not readable ({exc})") from None
-        optimizer = optimizers.name_of(build(cfg.optimizer))
+        optimizer = optimizers.name_of(build(cfg.optimizer, "optimizer"))
         wanted = {"seed": int(cfg.seed), "generator": components.generator_name}
         wanted["optimizer"] = optimizer
         rows = results
@@ -167,7 +167,7 @@ def source_row(cfg: DictConfig, components: Components) -> tuple[np.ndarray, str
 
 def prepare(cfg: DictConfig) -> EvaluatePlan:
     """Validate the config and build what the evaluation needs (no files touched)."""
-    check_dt(cfg)
+    check_config(cfg)
     if cfg.source is not None and cfg.params is not None:
         raise UserError("params and source are both set; allowed: one of them (the gait)")
     R = r_factors(cfg.R)

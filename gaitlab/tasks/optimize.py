@@ -52,6 +52,7 @@ from gaitlab.tasks.common import (
     UserError,
     build,
     build_components,
+    check_config,
     format_terms,
     progress_line,
 )
@@ -105,9 +106,12 @@ def prepare(cfg: DictConfig) -> OptimizePlan:
                 f"{key} is set but the optimize task searches the gait; allowed: {key} with "
                 "task=evaluate (gaitlab task=evaluate ...)"
             )
-    components = build_components(cfg)
-    optimizer = build(cfg.optimizer)
+    check_config(cfg)
+    optimizer = build(cfg.optimizer, "optimizer")
     name = optimizers.name_of(optimizer)
+    components = build_components(
+        cfg, optimizer.pop_size, optimizer.generations, "optimizer.pop_size"
+    )
     return OptimizePlan(
         components=components,
         optimizer=optimizer,

@@ -38,7 +38,7 @@ from gaitlab.mappers import PAPER_TABLE4, PAPER_TABLE5, FuzzyMapper
 from gaitlab.objective import PaperObjective
 from gaitlab.paper import PRINTED_RESULTS, PRINTED_ZMP_MARGIN, TABLE5_MISPRINT
 from gaitlab.plots.notes import figure_note
-from gaitlab.tasks.common import UserError, load_robot
+from gaitlab.tasks.common import UserError, check_config, load_robot
 
 log = logging.getLogger(__name__)
 
@@ -60,6 +60,7 @@ class ReportPlan:
 
 def prepare(cfg: DictConfig) -> ReportPlan:
     """Check the settings (nothing is run or written)."""
+    check_config(cfg)
     section = cfg.report
     if section.launcher not in ("joblib", "basic"):
         raise UserError(f"report.launcher must be joblib or basic, got {section.launcher!r}")

@@ -36,6 +36,7 @@ from gaitlab.registry import generators
 from gaitlab.tasks.common import (
     Components,
     build_components,
+    check_config,
     gait_parameters,
     read_input_table,
 )
@@ -233,6 +234,7 @@ def prepare(cfg: DictConfig) -> SimulatePlan:
     """Validate the config and the gait source (no files written, nothing simulated)."""
     from gaitlab.sim import require_mujoco
 
+    check_config(cfg)
     try:
         require_mujoco()
     except ImportError as exc:

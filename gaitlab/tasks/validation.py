@@ -22,6 +22,7 @@ import itertools
 import sys
 from collections.abc import Callable
 from contextlib import nullcontext
+from pathlib import Path
 from typing import Any
 
 from hydra import compose
@@ -32,10 +33,12 @@ from hydra.errors import HydraException
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 from omegaconf.errors import OmegaConfBaseException
+from yaml import YAMLError
 
 from gaitlab.components import build, build_components
 from gaitlab.config import COMPONENT_GROUPS, check_schema, expand_integer_ranges
-from gaitlab.errors import UserError
+from gaitlab.errors import UserError, one_line
+from gaitlab.io import check_output_dir
 from gaitlab.registry import ALL
 from gaitlab.tasks import TASKS
 
@@ -51,8 +54,8 @@ def task_module(cfg: DictConfig) -> Any:
 
 
 def prepare(cfg: DictConfig) -> Any:
-    """The schema's checks, then the task's ``prepare`` (validates and builds, no files)."""
-    check_schema(cfg)
+    """The task's ``prepare``: the schema's checks (``check_config``), then the components
+    are built (no files)."""
     return task_module(cfg).prepare(cfg)
 
 
@@ -194,9 +197,15 @@ def check_sweep(config: DictConfig, config_name: str | None) -> None:
             _set(cfg, override, values[0])
 
 
+def _is_yaml_error(exc: BaseException) -> bool:
+    return any(isinstance(e, YAMLError) for e in (exc, exc.__cause__, exc.__context__))
+
+
 def composition_message(exc: BaseException) -> str:
     """One line for an error Hydra or OmegaConf raised while composing the config."""
     cause = exc.__cause__ if exc.__cause__ is not None else exc
+    if "LexerNoViableAlt" in str(cause) or _is_yaml_error(cause):
+        return one_line(cause)
     text = str(cause)
     lines = [line.strip() for line in text.splitlines() if line.strip()]
     if "Could not find" in text and "Available options in" in text:
@@ -225,8 +234,8 @@ def _rejecting(check: Callable[[], Any]) -> None:
     """
     try:
         check()
-    except (UserError, FileNotFoundError) as exc:
-        message = str(exc)
+    except (UserError, FileNotFoundError, YAMLError) as exc:
+        message = one_line(exc)
     except (HydraException, OmegaConfBaseException) as exc:
         message = composition_message(exc)
     else:
@@ -242,7 +251,12 @@ class Validation(Callback):
         if config.task == "list":
             print(list_components(), flush=True)
             raise SystemExit(0)
-        _rejecting(lambda: prepare(config))
+        _rejecting(lambda: (check_output_dir(Path(config.hydra.run.dir)), prepare(config)))
 
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
-        _rejecting(lambda: check_sweep(config, kwargs.get("config_name")))
+        _rejecting(
+            lambda: (
+                check_output_dir(Path(config.hydra.sweep.dir)),
+                check_sweep(config, kwargs.get("config_name")),
+            )
+        )

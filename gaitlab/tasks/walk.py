@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
-from gaitlab import progress
+from gaitlab import limits, progress
 from gaitlab.generators.base import JOINTS
 from gaitlab.io import write_parquet
 from gaitlab.mappers import PAPER_TABLE4, MapperFileError, load_mapper
@@ -36,7 +36,7 @@ from gaitlab.tasks.common import (
     UserError,
     build,
     build_components,
-    check_dt,
+    check_config,
     format_number,
 )
 from gaitlab.tasks.step_lengths import base_vector
@@ -69,7 +69,7 @@ def load_walk_mapper(cfg: DictConfig, mapper_file: Any) -> tuple[Any, str]:
             mapper = load_mapper(Path(str(mapper_file)).expanduser())
         except MapperFileError as exc:
             raise UserError(str(exc)) from None
-        configured = mappers.name_of(build(cfg.mapper))
+        configured = mappers.name_of(build(cfg.mapper, "mapper"))
         if mapper.name != configured:
             raise UserError(
                 f"walk.mapper_file {mapper_file} holds a {mapper.name} mapper but mapper="
@@ -77,7 +77,7 @@ def load_walk_mapper(cfg: DictConfig, mapper_file: Any) -> tuple[Any, str]:
                 "walk.mapper_file"
             )
         return mapper, f"{mapper.name} mapper loaded from {mapper_file}"
-    mapper = build(cfg.mapper)
+    mapper = build(cfg.mapper, "mapper")
     try:
         mapper.fit(PAPER_TABLE4.step_lengths, PAPER_TABLE4.R)
     except ValueError as exc:
@@ -102,14 +102,21 @@ def commanded_steps(values: Any) -> np.ndarray:
 def prepare(cfg: DictConfig) -> WalkPlan:
     """Validate the config, load or fit the mapper and predict every step's R (no files)."""
 
-    check_dt(cfg)
+    check_config(cfg)
     section = cfg.walk
     steps = commanded_steps(section.steps)
     components = build_components(cfg)
     try:
-        walk_samples(components.generator, float(cfg.dt))
+        n0, m = walk_samples(components.generator, float(cfg.dt))
     except ValueError as exc:
         raise UserError(str(exc)) from None
+    samples = n0 + (steps.size - 1) * m + 1
+    limits.check_memory(
+        limits.walk_bytes(samples),
+        f"a walk of {steps.size} steps at dt={cfg.dt:g} ({samples} samples) needs about "
+        "{need} GB",
+        cfg.memory_limit_gb,
+    )
     X = base_vector(cfg, section.base, components, "walk.base")
     mapper, source = load_walk_mapper(cfg, section.mapper_file)
     try:

@@ -12,7 +12,8 @@ uses it unless another sweeper is chosen). Against Hydra's basic sweeper it
   "job k of n done" as results come back, then a count of complete, skipped and failed
   jobs;
 * keeps going when a job fails on its own input (it has written its ``failed/`` record),
-  stops launching after a job fails to write its files (an OSError), and reports both as
+  stops launching after a job fails to write its files (an OSError or OutputError), and
+  reports both as
   :class:`gaitlab.errors.SweepIncomplete` at the end;
 * reports a launcher that cannot launch (Slurm's without Slurm) as SweepIncomplete;
 * on SIGINT/SIGTERM raises :class:`gaitlab.errors.Interrupted` with the count of
@@ -35,7 +36,7 @@ from hydra.core.utils import JobReturn, JobStatus
 from omegaconf import OmegaConf
 
 from gaitlab.config import expand_integer_ranges
-from gaitlab.errors import Interrupted, SweepIncomplete, UserError
+from gaitlab.errors import Interrupted, OutputError, SweepIncomplete, UserError
 from gaitlab.layout import JobScore
 
 log = logging.getLogger(__name__)
@@ -105,8 +106,9 @@ class GaitlabSweeper(BasicSweeper):
                     counts[status] += 1
                     if status == "failed":
                         error = result._return_value
-                        bad_input = bad_input and isinstance(error, UserError)
-                        if isinstance(error, OSError) and write_failure is None:
+                        written = isinstance(error, (OSError, OutputError))
+                        bad_input = bad_input and isinstance(error, UserError) and not written
+                        if written and write_failure is None:
                             write_failure = f"{type(error).__name__}: {error}"
                     log.info(
                         "job %d of %d done (%s): %s",
