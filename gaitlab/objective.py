@@ -105,6 +105,8 @@ class PaperObjective:
 
     #: Candidates x samples per block of ``evaluate`` (keeps the arrays in cache).
     BLOCK_SAMPLES = 4096
+    #: The objective's name in summary.parquet.
+    name = "paper"
 
     def __init__(
         self,

@@ -11,14 +11,24 @@ Every Parquet file and its columns (units in brackets):
     lks, las; zmp_y [m] (from the support foot's centre), swing_foot_y, swing_foot_z [m]
     (from the support sole), trunk_vy [m/s], support ("right" or "left").
 ``summary.parquet`` (task=optimize, one row per run; also ``results/`` of a sweep)
-    optimizer, generator, robot, seed, status ("complete"), one column per overridden
-    config value (its dotted key), config_hash, score and every term as in evaluation,
-    evaluations, generations, wall_s, evaluations_to_feasible (null if never), x1..x11.
+    optimizer, generator, robot, objective (``paper``, or a benchmark's name such as
+    ``rastrigin`` or ``bbob_f3_i1``; generator and robot are ``none`` for benchmarks),
+    seed, status ("complete"), one column per overridden config value (its dotted key),
+    config_hash, score and every term as in evaluation, evaluations, generations, wall_s,
+    evaluations_to_feasible (null if never), x1..x11, best_score, best_score_feasible,
+    best_x1..best_x11.
+    The main columns (score, the terms, feasible, x1..x11) describe the *reported* gait: the
+    best feasible gait evaluated during the run when one was found (feasible True), else the
+    best-scoring one (feasible False). best_score and best_x* are the best-scoring gait
+    evaluated, feasible or not (best_score_feasible says which); when it is feasible it is
+    the reported gait. Benchmark objectives have every candidate feasible, null gait terms
+    and x1..xD for their dimension D; their score is the error f - f_opt.
 ``history.parquet`` (one row per generation)
-    generation, evaluations, best, mean, std (of the population's scores),
-    best_feasible (the best score so far among feasible gaits, null before one), and the
-    optimiser's own columns: p1..p4, CR1..CR4, F1..F4 for SaDE (null for others),
-    F_mean, CR_mean for jDE.
+    generation, evaluations, best (the best score evaluated so far), mean, std (of the
+    optimiser's current scores), best_feasible (the best score so far among feasible
+    gaits, null before one), and the optimiser's own columns: p1..p4, CR1..CR4, F1..F4 for
+    SaDE (p, CR for sade_qin2009; null for others), F_mean, CR_mean for jDE (the memories'
+    means for SHADE and L-SHADE), population (L-SHADE's population size).
 ``step_lengths.parquet`` (task=step_lengths, Table 4: one row per desired step length,
 longest first, including the fixed rows 0.05 m -> R all 1 and 0 m -> R all 0)
     desired_step_length [m], R_hs_support, R_ks_support, R_hs_swing, R_ks_swing, score and
@@ -66,13 +76,23 @@ OPTIMIZER_HISTORY = (
     *(f"{k}{j}" for k in ("p", "CR", "F") for j in range(1, 5)),
     "F_mean",
     "CR_mean",
+    "population",
 )
 
 
+def param_columns(n: int, prefix: str = "x") -> tuple[str, ...]:
+    """Column names of an n-vector: x1..xn (PARAM_COLUMNS for the gait's 11)."""
+    return tuple(f"{prefix}{k}" for k in range(1, n + 1))
+
+
 def terms_row(terms: dict[str, np.ndarray], index: int = 0) -> dict[str, object]:
-    """One candidate's score, terms and measures as plain Python values."""
+    """One candidate's score, terms and measures as plain Python values (NaN for a term the
+    objective does not have, such as f1 of a benchmark function)."""
     row: dict[str, object] = {}
     for key in TERM_COLUMNS:
+        if key not in terms:
+            row[key] = float("nan")
+            continue
         value = terms[key][index]
         row[key] = bool(value) if key == "feasible" else float(value)
     return row

@@ -1,14 +1,27 @@
 """Population-based optimisers behind one ask/tell interface.
 
 Importing this package registers the built-in optimisers in ``gaitlab.registry.optimizers``:
-``sade`` (Yu, Fung and Jing 2014, Section 4), ``de`` (DE/rand/1/bin, Storn and Price 1997) and
-``jde`` (Brest et al. 2006). Other packages add optimisers through the ``gaitlab.optimizers``
-entry-point group.
+``sade`` (Yu, Fung and Jing 2014, Section 4), ``sade_qin2009`` (the original SaDE of Qin,
+Huang and Suganthan 2009), ``de`` (DE/rand/1/bin, Storn and Price 1997), ``jde`` (Brest et
+al. 2006), ``shade`` (Tanabe and Fukunaga 2013) and ``lshade`` (Tanabe and Fukunaga 2014).
+Other packages add optimisers through the ``gaitlab.optimizers`` entry-point group.
 """
 
-from gaitlab.optim.base import Optimizer, OptimizeResult
+from gaitlab.optim.base import Incumbents, Optimizer, OptimizeResult
 from gaitlab.optim.de import DE
 from gaitlab.optim.jde import JDE
 from gaitlab.optim.sade import SaDE
+from gaitlab.optim.sade_qin2009 import SaDEQin2009
+from gaitlab.optim.shade import LSHADE, SHADE
 
-__all__ = ["DE", "JDE", "OptimizeResult", "Optimizer", "SaDE"]
+__all__ = [
+    "DE",
+    "JDE",
+    "LSHADE",
+    "SHADE",
+    "Incumbents",
+    "OptimizeResult",
+    "Optimizer",
+    "SaDE",
+    "SaDEQin2009",
+]

@@ -1,32 +1,88 @@
 """The optimiser interface: ask/tell over a box, minimisation of a batched objective.
 
 An objective here is any function from a P x D array of candidates to P scores (lower is
-better), in the style of pymoo's ``Problem._evaluate``. An optimiser proposes a whole
-population with ``ask``, receives its scores with ``tell``, and ``minimize`` runs that loop
-for a budget of generations (and optionally evaluations), keeping one record per generation.
+better), in the style of pymoo's ``Problem._evaluate``, or to a mapping of arrays with at least
+``"score"`` and optionally ``"feasible"`` (what ``PaperObjective.evaluate`` returns). An
+optimiser proposes a whole population with ``ask``, receives its scores with ``tell``, and
+``minimize`` runs that loop for a budget of generations (and optionally evaluations), keeping
+one record per generation. While it runs, ``minimize`` keeps the incumbents (``Incumbents``):
+the best-scoring candidate evaluated so far and the best feasible one, whatever the
+optimiser's own population holds; without ``"feasible"`` every candidate counts as feasible.
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-BatchObjective = Callable[[np.ndarray], np.ndarray]
+BatchObjective = Callable[[np.ndarray], "np.ndarray | Mapping[str, np.ndarray]"]
 
 
 @dataclass
 class OptimizeResult:
-    """What ``minimize`` returns: the best point, its score and the per-generation records."""
+    """What ``minimize`` returns.
+
+    ``x`` and ``score`` are the reported solution: the best feasible candidate evaluated when
+    one was found (``feasible`` True), else the best-scoring one (``feasible`` False).
+    ``best_x`` and ``best_score`` are the best-scoring candidate whether feasible or not
+    (``best_feasible`` says which); for an unconstrained objective both pairs are the same.
+    ``evaluations_to_feasible`` counts the evaluations up to and including the first feasible
+    candidate (None if none was found).
+    """
 
     x: np.ndarray
     score: float
     evaluations: int
     generations: int
     history: list[dict[str, Any]] = field(default_factory=list)
+    feasible: bool = True
+    best_x: np.ndarray | None = None
+    best_score: float = np.inf
+    best_feasible: bool = True
+    evaluations_to_feasible: int | None = None
+
+
+class Incumbents:
+    """Observer of every evaluated batch: the best candidate and the best feasible one so far.
+
+    ``observe(X, scores, feasible)`` is called by ``Optimizer.minimize`` after each
+    evaluation, in order; ``feasible`` None means an unconstrained objective (all feasible).
+    Ties keep the earlier candidate.
+    """
+
+    def __init__(self) -> None:
+        self.evaluations = 0
+        self.best_x: np.ndarray | None = None
+        self.best_score = np.inf
+        self.best_is_feasible = False
+        self.feasible_x: np.ndarray | None = None
+        self.feasible_score = np.inf
+        self.first_feasible: int | None = None
+
+    def observe(self, X: np.ndarray, scores: np.ndarray, feasible: np.ndarray | None) -> None:
+        """Update the incumbents with one evaluated batch (scores with NaN already as inf)."""
+        ok = np.ones(len(X), dtype=bool) if feasible is None else np.asarray(feasible, bool)
+        k = int(np.argmin(scores))
+        if self.best_x is None or scores[k] < self.best_score:
+            self.best_x, self.best_score = np.array(X[k], dtype=float), float(scores[k])
+            self.best_is_feasible = bool(ok[k])
+        if ok.any():
+            if self.first_feasible is None:
+                self.first_feasible = self.evaluations + int(np.argmax(ok)) + 1
+            masked = np.where(ok, scores, np.inf)
+            j = int(np.argmin(masked))
+            if self.feasible_x is None or masked[j] < self.feasible_score:
+                self.feasible_x, self.feasible_score = np.array(X[j], dtype=float), float(masked[j])
+        self.evaluations += len(X)
+
+    @property
+    def found_feasible(self) -> bool:
+        """True once a feasible candidate has been evaluated."""
+        return self.feasible_x is not None
 
 
 class Optimizer(ABC):
@@ -96,6 +152,7 @@ class Optimizer(ABC):
         self.population: np.ndarray | None = None
         self.scores: np.ndarray | None = None
         self.generation = 0
+        self.evaluations = 0
         self._start()
 
     def _start(self) -> None:  # noqa: B027 (an optional hook, empty by default)
@@ -116,13 +173,18 @@ class Optimizer(ABC):
     def ask(self) -> np.ndarray:
         """The next population to evaluate (P x D)."""
         if self.population is None:
-            return self.sample((self.pop_size, self.lower.size))
+            return self.sample((self.initial_size(), self.lower.size))
         return self._ask()
+
+    def initial_size(self) -> int:
+        """Size of the initial population (``pop_size``; L-SHADE's depends on the dimension)."""
+        return self.pop_size
 
     def tell(self, candidates: np.ndarray, scores: np.ndarray) -> None:
         """Scores (lower is better) for the candidates of the last ``ask``."""
         scores = np.asarray(scores, dtype=float)
         scores = np.where(np.isnan(scores), np.inf, scores)
+        self.evaluations += len(scores)
         if self.population is None:
             self.population, self.scores = np.array(candidates, dtype=float), scores
         else:
@@ -141,6 +203,10 @@ class Optimizer(ABC):
         """Optimiser-specific values to store with the current generation (e.g. SaDE's p_j)."""
         return {}
 
+    def finished(self) -> bool:
+        """True when the run's budget is spent (by default: ``generations`` generations)."""
+        return self.generation >= self.generations
+
     # -- the loop --------------------------------------------------------------------------
 
     def minimize(
@@ -153,41 +219,59 @@ class Optimizer(ABC):
     ) -> OptimizeResult:
         """Minimise ``fun`` over the box for ``generations`` generations (or the evaluation cap).
 
-        ``fun`` takes a P x D array and returns P scores. ``callback`` receives each
-        generation's record as it is made.
+        ``fun`` takes a P x D array and returns P scores, or a mapping with ``"score"`` and
+        optionally ``"feasible"`` (see the module docstring). ``callback`` receives each
+        generation's record as it is made: generation, evaluations, best (the best score
+        evaluated so far), mean and std (of the optimiser's current scores), best_feasible
+        (the best feasible score so far, NaN before one) and the optimiser's ``record()``.
         """
         rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         self.start(lower, upper, rng)
         history: list[dict[str, Any]] = []
-        evaluations = 0
+        seen = Incumbents()
         while True:
             candidates = self.ask()
             if self.max_evaluations is not None:
-                room = self.max_evaluations - evaluations
+                room = self.max_evaluations - seen.evaluations
                 if room < len(candidates):
                     break
-            scores = np.asarray(fun(candidates), dtype=float)
-            evaluations += len(candidates)
+            out = fun(candidates)
+            feasible = None
+            if isinstance(out, Mapping):
+                out, feasible = out["score"], out.get("feasible")
+            scores = np.asarray(out, dtype=float)
+            scores = np.where(np.isnan(scores), np.inf, scores)
+            seen.observe(candidates, scores, feasible)
             self.tell(candidates, scores)
             finite = self.scores[np.isfinite(self.scores)]
             row: dict[str, Any] = {
                 "generation": self.generation,
-                "evaluations": evaluations,
-                "best": float(self.scores.min()),
+                "evaluations": seen.evaluations,
+                "best": seen.best_score,
                 "mean": float(finite.mean()) if finite.size else float("nan"),
                 "std": float(finite.std()) if finite.size else float("nan"),
+                "best_feasible": seen.feasible_score if seen.found_feasible else float("nan"),
                 **self.record(),
             }
             history.append(row)
             if callback is not None:
                 callback(row)
-            if self.generation >= self.generations:
+            if self.finished():
                 break
-        best = int(np.argmin(self.scores))
+        x, score = (
+            (seen.feasible_x, seen.feasible_score)
+            if seen.found_feasible
+            else (seen.best_x, seen.best_score)
+        )
         return OptimizeResult(
-            x=self.population[best].copy(),
-            score=float(self.scores[best]),
-            evaluations=evaluations,
+            x=x.copy(),
+            score=score,
+            evaluations=seen.evaluations,
             generations=self.generation,
             history=history,
+            feasible=seen.found_feasible,
+            best_x=seen.best_x.copy(),
+            best_score=seen.best_score,
+            best_feasible=seen.best_is_feasible,
+            evaluations_to_feasible=seen.first_feasible,
         )

@@ -1,9 +1,11 @@
-"""Variation operators shared by the differential-evolution optimisers (DE, jDE, SaDE).
+"""Variation operators shared by the differential-evolution optimisers.
 
 Every function works on a whole population at once: row ``k`` of each result belongs to the
 target vector ``targets[k]``. Mutation strategies are written exactly as Yu, Fung and Jing
 (2014) print them in eqs. (27)-(30); the binomial crossover is their eq. (31), which is the one
-of Storn and Price (1997).
+of Storn and Price (1997). ``current_to_pbest_1``, ``midpoint_repair`` and
+``weighted_lehmer_mean`` are those of JADE (Zhang and Sanderson 2009) and SHADE (Tanabe and
+Fukunaga 2013).
 """
 
 from __future__ import annotations
@@ -92,3 +94,43 @@ def greedy_selection(
     population[won] = trials[won]
     scores[won] = trial_scores[won]
     return won
+
+
+def current_to_pbest_1(
+    x: np.ndarray, pbest: np.ndarray, xr1: np.ndarray, xr2: np.ndarray, f: np.ndarray | float
+) -> np.ndarray:
+    """DE/current-to-pbest/1 (JADE, SHADE): v = X_i + F (X_pbest - X_i) + F (X_r1 - X~_r2).
+
+    ``pbest`` is one of the best p-fraction per row, ``xr1`` from the population and ``xr2``
+    from the population joined with the archive.
+    """
+    return x + _col(f) * (pbest - x + xr1 - xr2)
+
+
+def midpoint_repair(
+    trial: np.ndarray, parent: np.ndarray, lower: np.ndarray, upper: np.ndarray
+) -> np.ndarray:
+    """JADE's bound handling: a component below (above) its bound moves half way from the
+    parent's component to that bound."""
+    trial = np.where(trial < lower, 0.5 * (lower + parent), trial)
+    return np.where(trial > upper, 0.5 * (upper + parent), trial)
+
+
+def weighted_lehmer_mean(values: np.ndarray, weights: np.ndarray) -> float:
+    """mean_WL(S) = sum w s^2 / sum w s (SHADE's update of M_F; L-SHADE's of M_F and M_CR)."""
+    den = float(np.dot(weights, values))
+    return float(np.dot(weights, values**2)) / den if den > 0 else 0.0
+
+
+def other_indices(rng: np.random.Generator, size: int, exclude: list[np.ndarray]) -> np.ndarray:
+    """One uniform index in ``range(size)`` per row, different from each of ``exclude``
+    (arrays of per-row indices), by redrawing the rows that collide."""
+    rows = exclude[0].size
+    out = rng.integers(size, size=rows)
+    while True:
+        bad = np.zeros(rows, dtype=bool)
+        for taken in exclude:
+            bad |= out == taken
+        if not bad.any():
+            return out
+        out[bad] = rng.integers(size, size=int(bad.sum()))

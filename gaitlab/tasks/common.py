@@ -9,9 +9,10 @@ from typing import Any
 
 import numpy as np
 from hydra.errors import InstantiationException
-from hydra.utils import instantiate
+from hydra.utils import get_class, instantiate
 from omegaconf import DictConfig, OmegaConf
 
+from gaitlab.benchmarks import Benchmark
 from gaitlab.errors import UserError
 from gaitlab.generators.base import PARAMETERS, R_FACTORS, Generator
 from gaitlab.objective import PaperObjective
@@ -41,16 +42,39 @@ def load_robot(name: str = "kondo_khr3hv") -> PlanarBiped:
 
 @dataclass
 class Components:
-    """The instantiated robot, generator and objective of one config."""
+    """The instantiated robot, generator and objective of one config (robot and generator
+    None, generator_name "none", for a benchmark objective)."""
 
-    robot: PlanarBiped
-    generator: Generator
-    objective: PaperObjective
+    robot: PlanarBiped | None
+    generator: Generator | None
+    objective: PaperObjective | Benchmark
     generator_name: str
 
 
-def build_components(cfg: DictConfig, **objective_overrides: Any) -> Components:
-    """Robot, generator and objective from the config (config -> instantiate)."""
+def _is_benchmark(node: Any) -> bool:
+    """True when the objective config targets a benchmark function (gaitlab.benchmarks)."""
+    try:
+        target = get_class(str(node._target_))
+    except Exception:  # not a class: the build below reports it
+        return False
+    return issubclass(target, Benchmark)
+
+
+def build_components(
+    cfg: DictConfig, benchmarks: bool = False, **objective_overrides: Any
+) -> Components:
+    """Robot, generator and objective from the config (config -> instantiate).
+
+    A benchmark objective (``objective=sphere``, ``objective=bbob``, ...) needs no robot or
+    generator; only tasks that pass ``benchmarks=True`` (task=optimize) accept one.
+    """
+    if _is_benchmark(cfg.objective):
+        if not benchmarks:
+            raise UserError(
+                f"objective {cfg.objective._target_} is a benchmark function, for "
+                f"task=optimize only; task={cfg.task} needs a gait objective (objective=paper)"
+            )
+        return Components(None, None, build(cfg.objective), "none")
     robot = build(cfg.robot)
     generator = build(cfg.generator)
     objective = build(

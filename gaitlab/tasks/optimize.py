@@ -28,10 +28,10 @@ from omegaconf import DictConfig, OmegaConf
 
 from gaitlab.io import write_atomic, write_parquet
 from gaitlab.objective import PaperObjective
-from gaitlab.optim.base import Optimizer
+from gaitlab.optim.base import Optimizer, OptimizeResult
 from gaitlab.records import (
-    PARAM_COLUMNS,
     history_frame,
+    param_columns,
     terms_row,
     trajectory_frame,
     vector_columns,
@@ -93,7 +93,7 @@ def prepare(cfg: DictConfig) -> OptimizePlan:
         raise UserError(f"seed must be a non-negative integer, got {cfg.seed}")
     if cfg.progress_every <= 0:
         raise UserError(f"progress_every must be a positive integer, got {cfg.progress_every}")
-    components = build_components(cfg)
+    components = build_components(cfg, benchmarks=True)
     optimizer = build(cfg.optimizer)
     return OptimizePlan(
         components=components,
@@ -107,49 +107,32 @@ def prepare(cfg: DictConfig) -> OptimizePlan:
     )
 
 
-class FeasibilityTracker:
-    """Wraps the objective for an optimiser: scores, plus when the first feasible gait came."""
-
-    def __init__(self, objective: PaperObjective) -> None:
-        self.objective = objective
-        self.evaluations = 0
-        self.first_feasible: int | None = None
-        self.best_feasible = np.inf
-
-    def __call__(self, X: np.ndarray) -> np.ndarray:
-        terms = self.objective.evaluate(X)
-        feasible = terms["feasible"]
-        if feasible.any():
-            if self.first_feasible is None:
-                self.first_feasible = self.evaluations + int(np.argmax(feasible)) + 1
-            self.best_feasible = min(self.best_feasible, float(terms["score"][feasible].min()))
-        self.evaluations += len(X)
-        return terms["score"]
-
-
 @dataclass
 class OptimizeOutcome:
-    """What a search produced, before anything is written."""
+    """What a search produced, before anything is written: the optimiser's result and the
+    terms of its reported candidate (the best feasible one when found, see OptimizeResult)."""
 
-    x: np.ndarray
+    result: OptimizeResult
     terms: dict[str, np.ndarray]
     history: pd.DataFrame
-    evaluations: int
-    generations: int
-    evaluations_to_feasible: int | None
     wall_s: float
+
+    @property
+    def x(self) -> np.ndarray:
+        """The reported candidate."""
+        return self.result.x
 
 
 def search(plan: OptimizePlan, echo: bool = True) -> OptimizeOutcome:
-    """Run the optimiser on the objective (no files); progress lines every few generations."""
+    """Run the optimiser on the objective (no files); progress lines every few generations.
+
+    The optimiser sees the objective's terms (score and feasible), so its result holds the
+    best feasible candidate as well as the best-scoring one (``Optimizer.minimize``).
+    """
     objective = plan.components.objective
-    tracker = FeasibilityTracker(objective)
     total = plan.optimizer.generations
 
     def report(row: dict[str, Any]) -> None:
-        row["best_feasible"] = (
-            tracker.best_feasible if np.isfinite(tracker.best_feasible) else np.nan
-        )
         gen = row["generation"]
         if echo and plan.progress_every and (gen % plan.progress_every == 0 or gen == total):
             print(
@@ -160,16 +143,13 @@ def search(plan: OptimizePlan, echo: bool = True) -> OptimizeOutcome:
 
     start = time.perf_counter()
     result = plan.optimizer.minimize(
-        tracker, objective.lower, objective.upper, seed=plan.seed, callback=report
+        objective.evaluate, objective.lower, objective.upper, seed=plan.seed, callback=report
     )
     wall = time.perf_counter() - start
     return OptimizeOutcome(
-        x=result.x,
+        result=result,
         terms=objective.evaluate(result.x[None, :]),
         history=history_frame(result.history),
-        evaluations=result.evaluations,
-        generations=result.generations,
-        evaluations_to_feasible=tracker.first_feasible,
         wall_s=wall,
     )
 
@@ -180,23 +160,28 @@ def summary_row(plan: OptimizePlan, outcome: OptimizeOutcome) -> dict[str, Any]:
     row: dict[str, Any] = {
         "optimizer": plan.optimizer_name,
         "generator": comp.generator_name,
-        "robot": comp.robot.name,
+        "robot": comp.robot.name if comp.robot is not None else "none",
+        "objective": comp.objective.name,
         "seed": plan.seed,
         "status": "complete",
-        "dt": comp.objective.dt,
+        "dt": comp.objective.dt if isinstance(comp.objective, PaperObjective) else np.nan,
         "pop_size": plan.optimizer.pop_size,
         "config_hash": plan.config_hash,
     }
     for key, value in plan.extra_columns.items():
         row.setdefault(key, value)
+    result = outcome.result
     row.update(terms_row(outcome.terms))
     row.update(
-        evaluations=outcome.evaluations,
-        generations=outcome.generations,
+        evaluations=result.evaluations,
+        generations=result.generations,
         wall_s=outcome.wall_s,
-        evaluations_to_feasible=outcome.evaluations_to_feasible,
+        evaluations_to_feasible=result.evaluations_to_feasible,
+        best_score=result.best_score,
+        best_score_feasible=result.best_feasible,
     )
-    row.update(vector_columns(PARAM_COLUMNS, outcome.x))
+    row.update(vector_columns(param_columns(result.x.size), result.x))
+    row.update(vector_columns(param_columns(result.x.size, "best_x"), result.best_x))
     return row
 
 
@@ -234,9 +219,12 @@ def run(plan: OptimizePlan, out_dir: Path) -> list[Path]:
         print(f"skipping {paths[0].stem}: a complete result for this config exists")
         return [paths[0]]
     comp = plan.components
+    gait = isinstance(comp.objective, PaperObjective)
+    where = f"{comp.generator_name} ({comp.robot.name})" if gait else comp.objective.name
     print(
-        f"{plan.optimizer_name} on {comp.generator_name} ({comp.robot.name}), seed {plan.seed}, "
-        f"{plan.optimizer.pop_size} x {plan.optimizer.generations}, dt = {comp.objective.dt} s"
+        f"{plan.optimizer_name} on {where}, seed {plan.seed}, "
+        f"{plan.optimizer.pop_size} x {plan.optimizer.generations}"
+        + (f", dt = {comp.objective.dt} s" if gait else "")
     )
     try:
         outcome = search(plan)
@@ -248,17 +236,16 @@ def run(plan: OptimizePlan, out_dir: Path) -> list[Path]:
     row = summary_row(plan, outcome)
     # A nullable integer, so that files with and without a feasible gait share one schema.
     summary = pd.DataFrame([row]).astype({"evaluations_to_feasible": "Int64"})
-    sim = comp.objective.simulate(outcome.x[None, :])
-    trajectory = trajectory_frame(sim)
-    written = [
-        write_parquet(outcome.history, out_dir / "history.parquet"),
-        write_parquet(trajectory, out_dir / "best_trajectory.parquet"),
-    ]
+    written = [write_parquet(outcome.history, out_dir / "history.parquet")]
+    if gait:  # the reported gait's cycle (the best feasible one when found)
+        trajectory = trajectory_frame(comp.objective.simulate(outcome.x[None, :]))
+        written.append(write_parquet(trajectory, out_dir / "best_trajectory.parquet"))
     if plan.plots:
         from gaitlab.plots import gait_figures, optimization_figures
 
         written += optimization_figures(outcome.history, out_dir)
-        written += gait_figures(trajectory, comp.robot, out_dir, prefix="best_")
+        if gait:
+            written += gait_figures(trajectory, comp.robot, out_dir, prefix="best_")
     written.append(write_parquet(summary, out_dir / "summary.parquet"))
     if paths is not None:
         history = outcome.history.assign(
@@ -270,8 +257,9 @@ def run(plan: OptimizePlan, out_dir: Path) -> list[Path]:
         written.append(write_parquet(history, paths[1]))
         written.append(write_parquet(summary, paths[0]))  # last: marks the job complete
         paths[2].unlink(missing_ok=True)
-    print(f"best gait after {outcome.evaluations} evaluations ({outcome.wall_s:.2f} s):")
-    print(format_terms(row))
+    what = "best feasible" if outcome.result.feasible else "best (none feasible)"
+    print(f"{what} after {outcome.result.evaluations} evaluations ({outcome.wall_s:.2f} s):")
+    print(format_terms(row) if gait else f"  score {row['score']:.6g}")
     print("x = [" + ", ".join(f"{v:.4f}" for v in outcome.x) + "]")
     print(f"results in {out_dir}" + (f" and {paths[0]}" if paths is not None else ""))
     sys.stdout.flush()

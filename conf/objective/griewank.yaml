@@ -1,0 +1,5 @@
+# Benchmark function (gaitlab/benchmarks.py): score = f(x) - f_opt, every point feasible.
+# task=optimize only; gaitlab objective=griewank objective.dim=30
+_target_: gaitlab.benchmarks.StandardFunction
+function: griewank
+dim: 10

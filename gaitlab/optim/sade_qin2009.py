@@ -1,0 +1,153 @@
+"""The original SaDE of Qin, Huang and Suganthan (2009), beside the paper's variant (``sade``).
+
+Qin, A. K., Huang, V. L. and Suganthan, P. N. (2009), "Differential evolution algorithm with
+strategy adaptation for global numerical optimization", IEEE Trans. Evol. Comput. 13(2).
+Yu, Fung and Jing (2014) change it in three ways, which ``SaDE`` follows and this class does
+not: their F adapts per strategy (here F ~ N(0.5, 0.3), fixed), their CR means are the means
+of a learning period's successes (here medians of a sliding memory of the last LP
+generations), and their learning period is 5 generations (here LP = 50) with counts cleared
+after each period (here a sliding window). The strategy pools differ too (see below).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gaitlab.optim import operators as op
+from gaitlab.optim.base import Optimizer
+from gaitlab.registry import optimizers
+
+N_STRATEGIES = 4
+
+
+@optimizers.register("sade_qin2009")
+class SaDEQin2009(Optimizer):
+    """SaDE as Qin, Huang and Suganthan (2009) define it.
+
+    Per generation G and target x_i (population ``pop_size``):
+
+    1. Strategy k is drawn with probability p_k (1/4 each for the first LP generations):
+
+       1. DE/rand/1/bin:          v = x_r1 + F (x_r2 - x_r3)
+       2. DE/rand-to-best/2/bin:  v = x_i + F (x_best - x_i) + F (x_r1 - x_r2) + F (x_r3 - x_r4)
+       3. DE/rand/2/bin:          v = x_r1 + F (x_r2 - x_r3) + F (x_r4 - x_r5)
+       4. DE/current-to-rand/1:   u = x_i + K (x_r1 - x_i) + F (x_r2 - x_r3), K ~ U(0, 1),
+          with no crossover.
+
+    2. F_i ~ N(``f_mean``, ``f_sigma``) = N(0.5, 0.3), not truncated (as in the paper);
+       CR_i ~ N(CRm_k, 0.1), redrawn until it lies in [0, 1]. CRm_k starts at 0.5; from
+       generation LP on it is the median of the CR values of strategy k's successful trials
+       in the last LP generations (unchanged while there are none).
+    3. Binomial crossover (strategies 1-3), reset of components outside the bounds
+       uniformly in the initialisation box (``repair``), selection: the trial replaces x_i
+       if its score is <= x_i's (a success of its strategy, else a failure).
+    4. From generation LP = ``learning_period`` (50) on, over the last LP generations:
+       S_k = sum ns_k / (sum ns_k + sum nf_k) + epsilon (epsilon = 0.01; S_k = epsilon if
+       strategy k was not tried), p_k = S_k / sum S.
+
+    ``record()`` reports p1..p4 and CR1..CR4 (CRm_k in force); F1..F4 are left null.
+    """
+
+    def __init__(
+        self,
+        learning_period: int = 50,
+        f_mean: float = 0.5,
+        f_sigma: float = 0.3,
+        cr_sigma: float = 0.1,
+        epsilon: float = 0.01,
+        pop_size: int = 30,
+        generations: int = 200,
+        max_evaluations: int | None = None,
+        init_low: float | None = None,
+        init_high: float | None = None,
+    ) -> None:
+        if int(learning_period) != learning_period or learning_period < 1:
+            raise ValueError(f"learning_period must be an integer >= 1, got {learning_period}")
+        for name, value in (("f_sigma", f_sigma), ("cr_sigma", cr_sigma)):
+            if not 0 <= value < np.inf:
+                raise ValueError(f"{name} must be a finite number >= 0, got {value}")
+        if not 0 < f_mean <= 2:
+            raise ValueError(f"f_mean must be in (0, 2], got {f_mean}")
+        if not epsilon > 0:
+            raise ValueError(f"epsilon must be > 0, got {epsilon}")
+        super().__init__(
+            pop_size=pop_size,
+            generations=generations,
+            max_evaluations=max_evaluations,
+            init_low=init_low,
+            init_high=init_high,
+        )
+        self.learning_period = int(learning_period)
+        self.f_mean = float(f_mean)
+        self.f_sigma = float(f_sigma)
+        self.cr_sigma = float(cr_sigma)
+        self.epsilon = float(epsilon)
+
+    @classmethod
+    def min_pop_size(cls) -> int:
+        """DE/rand/2 needs five vectors besides the target."""
+        return 6
+
+    def _start(self) -> None:
+        self.p = np.full(N_STRATEGIES, 1.0 / N_STRATEGIES)
+        self.cr_m = np.full(N_STRATEGIES, 0.5)
+        lp = self.learning_period
+        self._ns = np.zeros((lp, N_STRATEGIES), dtype=np.int64)  # success memory (ring)
+        self._nf = np.zeros((lp, N_STRATEGIES), dtype=np.int64)  # failure memory (ring)
+        self._cr_memory: list[list[np.ndarray]] = [[] for _ in range(lp)]  # per generation
+
+    def _draw_cr(self, means: np.ndarray) -> np.ndarray:
+        cr = means + self.cr_sigma * self.rng.standard_normal(means.size)
+        while (out := (cr < 0) | (cr > 1)).any():
+            cr[out] = means[out] + self.cr_sigma * self.rng.standard_normal(int(out.sum()))
+        return cr
+
+    def _ask(self) -> np.ndarray:
+        rng, n, pop = self.rng, self.pop_size, self.population
+        cum = np.cumsum(self.p)
+        strategy = np.minimum(
+            np.searchsorted(cum / cum[-1], rng.random(n), side="right"), N_STRATEGIES - 1
+        )
+        f = self.f_mean + self.f_sigma * rng.standard_normal(n)
+        cr = self._draw_cr(self.cr_m[strategy])
+        rows = np.arange(n)
+        xr = pop[op.distinct_indices(rng, n, rows, 5)]
+        best = pop[np.argmin(self.scores)]
+        k = rng.random(n)[:, None]
+        candidates = np.stack(
+            [
+                op.rand_1(xr, f),
+                op.current_to_best_2(pop, best, xr, f),
+                op.rand_2(xr, f),
+                pop + k * (xr[:, 0] - pop) + f[:, None] * (xr[:, 1] - xr[:, 2]),
+            ]
+        )
+        mutants = candidates[strategy, rows]
+        trials = op.binomial_crossover(rng, pop, mutants, cr)
+        no_crossover = strategy == 3
+        trials[no_crossover] = mutants[no_crossover]
+        self._strategy, self._cr = strategy, cr
+        return self.repair(trials)
+
+    def _tell(self, trials: np.ndarray, scores: np.ndarray) -> None:
+        won = op.greedy_selection(self.population, self.scores, trials, scores)
+        s, slot = self._strategy, self.generation % self.learning_period
+        self._ns[slot] = np.bincount(s[won], minlength=N_STRATEGIES)
+        self._nf[slot] = np.bincount(s[~won], minlength=N_STRATEGIES)
+        self._cr_memory[slot] = [self._cr[won & (s == k)] for k in range(N_STRATEGIES)]
+        if self.generation + 1 >= self.learning_period:  # G >= LP from the next generation
+            ns, nf = self._ns.sum(axis=0), self._nf.sum(axis=0)
+            tries = ns + nf
+            rate = np.divide(ns, tries, out=np.zeros(N_STRATEGIES), where=tries > 0)
+            rate += self.epsilon
+            self.p = rate / rate.sum()
+            for k in range(N_STRATEGIES):
+                values = np.concatenate([gen[k] for gen in self._cr_memory if gen])
+                if values.size:
+                    self.cr_m[k] = float(np.median(values))
+
+    def record(self) -> dict[str, float]:
+        """p1..p4 and CR1..CR4 (the medians CRm_k in force)."""
+        row = {f"p{j + 1}": float(v) for j, v in enumerate(self.p)}
+        row.update({f"CR{j + 1}": float(v) for j, v in enumerate(self.cr_m)})
+        return row

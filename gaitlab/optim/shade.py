@@ -1,0 +1,244 @@
+"""SHADE (Tanabe and Fukunaga 2013) and L-SHADE (Tanabe and Fukunaga 2014).
+
+Success-history based adaptive DE: the scale factor F and crossover rate CR of each trial are
+drawn around one of H remembered pairs (M_F, M_CR), the mutation is DE/current-to-pbest/1
+with an external archive of replaced parents (JADE, Zhang and Sanderson 2009), and after each
+generation one memory slot (in turn) takes the weighted means of the values that produced
+strictly better trials. L-SHADE adds a linear population-size reduction (LPSR) over the
+evaluation budget.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gaitlab.optim import operators as op
+from gaitlab.optim.base import Optimizer
+from gaitlab.registry import optimizers
+
+
+@optimizers.register("shade")
+class SHADE(Optimizer):
+    """SHADE, Tanabe and Fukunaga (2013), "Success-history based parameter adaptation for DE".
+
+    Per generation, for each target x_i of the N = ``pop_size`` vectors:
+
+    1. A memory slot r is drawn uniformly from the H = ``memory_size`` slots (all 0.5 at
+       the start). CR_i ~ N(M_CR[r], 0.1) clipped to [0, 1]; F_i ~ Cauchy(M_F[r], 0.1),
+       redrawn while <= 0 and cut to 1 above 1.
+    2. Mutation DE/current-to-pbest/1: v = x_i + F_i (x_pbest - x_i) + F_i (x_r1 - x~_r2),
+       x_pbest one of the max(2, round(p_i N)) best targets with p_i ~ U[2/N, ``p_best``]
+       per trial, x_r1 from the population (r1 != i), x~_r2 from the population joined
+       with the archive (r2 != i, r1). A component outside the bounds moves half way from
+       x_i's to the bound (JADE); binomial crossover with CR_i (one component from v).
+    3. Selection: the trial replaces x_i if its score is <= x_i's. A strictly better trial
+       is a success: its F_i, CR_i enter S_F, S_CR with weight w = |f(x_i) - f(u_i)|
+       (normalised), and the replaced parent enters the archive, whose size is kept at
+       round(``archive_rate`` N) by random removal.
+    4. If there were successes, slot k (k = 0, 1, ..., H - 1, 0, ... in turn) becomes
+       M_CR[k] = sum w S_CR (weighted arithmetic mean) and M_F[k] = sum w S_F^2 / sum w S_F
+       (weighted Lehmer mean).
+
+    ``record()`` reports F_mean and CR_mean, the means of the memories in force.
+    """
+
+    #: p is drawn per trial in [2/N, p_best] (SHADE); L-SHADE fixes it to p_best.
+    random_p = True
+
+    def __init__(
+        self,
+        memory_size: int = 10,
+        p_best: float = 0.2,
+        archive_rate: float = 1.0,
+        pop_size: int = 30,
+        generations: int = 200,
+        max_evaluations: int | None = None,
+        init_low: float | None = None,
+        init_high: float | None = None,
+    ) -> None:
+        if int(memory_size) != memory_size or memory_size < 1:
+            raise ValueError(f"memory_size must be an integer >= 1, got {memory_size}")
+        if not 0 < p_best <= 1:
+            raise ValueError(
+                f"p_best must be in (0, 1] (a fraction of the population), got {p_best}"
+            )
+        if not 0 <= archive_rate < np.inf:
+            raise ValueError(f"archive_rate must be a finite number >= 0, got {archive_rate}")
+        super().__init__(
+            pop_size=pop_size,
+            generations=generations,
+            max_evaluations=max_evaluations,
+            init_low=init_low,
+            init_high=init_high,
+        )
+        self.memory_size = int(memory_size)
+        self.p_best = float(p_best)
+        self.archive_rate = float(archive_rate)
+
+    def _start(self) -> None:
+        self.M_F = np.full(self.memory_size, 0.5)
+        self.M_CR = np.full(self.memory_size, 0.5)
+        self.slot = 0
+        self.archive = np.empty((0, self.lower.size))
+
+    def _draw_cr(self, r: np.ndarray) -> np.ndarray:
+        return np.clip(self.M_CR[r] + 0.1 * self.rng.standard_normal(r.size), 0.0, 1.0)
+
+    def _draw_f(self, r: np.ndarray) -> np.ndarray:
+        loc = self.M_F[r]
+        f = loc + 0.1 * self.rng.standard_cauchy(r.size)
+        while (low := f <= 0).any():
+            f[low] = loc[low] + 0.1 * self.rng.standard_cauchy(int(low.sum()))
+        return np.minimum(f, 1.0)
+
+    def _ask(self) -> np.ndarray:
+        rng, pop = self.rng, self.population
+        n = len(pop)
+        rows = np.arange(n)
+        r = rng.integers(self.memory_size, size=n)
+        cr, f = self._draw_cr(r), self._draw_f(r)
+        p = rng.uniform(2.0 / n, max(self.p_best, 2.0 / n), n) if self.random_p else self.p_best
+        top = np.maximum(np.rint(np.broadcast_to(p, (n,)) * n).astype(int), 2)
+        pbest = np.argsort(self.scores, kind="stable")[(rng.random(n) * top).astype(int)]
+        r1 = op.other_indices(rng, n, [rows])
+        union = np.concatenate([pop, self.archive]) if len(self.archive) else pop
+        r2 = op.other_indices(rng, len(union), [rows, r1])
+        mutants = op.current_to_pbest_1(pop, pop[pbest], pop[r1], union[r2], f)
+        mutants = op.midpoint_repair(mutants, pop, self.lower, self.upper)
+        self._cr, self._f = cr, f
+        return op.binomial_crossover(rng, pop, mutants, cr)
+
+    def _tell(self, trials: np.ndarray, scores: np.ndarray) -> None:
+        m = len(trials)  # L-SHADE's last generation may evaluate fewer trials than targets
+        parents = self.scores[:m]
+        better = scores < parents
+        if better.any():
+            gain = parents[better] - scores[better]
+            infinite = np.isinf(gain)
+            weights = infinite.astype(float) if infinite.any() else gain
+            weights = weights / weights.sum()
+            self._update_memory(self._cr[:m][better], self._f[:m][better], weights)
+            self.archive = np.concatenate([self.archive, self.population[:m][better]])
+        won = np.flatnonzero(scores <= parents)
+        self.population[won], self.scores[won] = trials[won], scores[won]
+        self._trim_archive(len(self.population))
+
+    def _update_memory(self, s_cr: np.ndarray, s_f: np.ndarray, w: np.ndarray) -> None:
+        """Step 4: slot ``slot`` takes mean_WA(S_CR) and mean_WL(S_F)."""
+        self.M_CR[self.slot] = float(np.dot(w, s_cr))
+        self.M_F[self.slot] = op.weighted_lehmer_mean(s_f, w)
+        self.slot = (self.slot + 1) % self.memory_size
+
+    def _trim_archive(self, n: int) -> None:
+        size = int(round(self.archive_rate * n))
+        if len(self.archive) > size:
+            keep = self.rng.choice(len(self.archive), size=size, replace=False)
+            self.archive = self.archive[np.sort(keep)]
+
+    def record(self) -> dict[str, float]:
+        """F_mean and CR_mean: the means of the memories M_F and M_CR in force."""
+        return {"F_mean": float(self.M_F.mean()), "CR_mean": float(np.nan_to_num(self.M_CR).mean())}
+
+
+@optimizers.register("lshade")
+class LSHADE(SHADE):
+    """L-SHADE, Tanabe and Fukunaga (2014): SHADE with linear population-size reduction.
+
+    Differences from ``SHADE``: p is fixed (``p_best``, 0.11 in the paper); M_CR[k] takes the
+    weighted Lehmer mean of S_CR, or the terminal value (CR = 0 from then on for that slot)
+    when max S_CR = 0; and the population starts at N_init = round(``init_pop_factor`` D)
+    (18 D in the paper) and shrinks after each generation to
+
+        N_{g+1} = round(N_init + (N_min - N_init) NFE / MAX_NFE)
+
+    with N_min = ``final_pop_size`` (4), NFE the evaluations so far and MAX_NFE the budget,
+    by removing the worst targets; the archive holds round(``archive_rate`` N) vectors (2.6 N).
+    The budget is ``max_evaluations`` if set, else ``pop_size x (generations + 1)``: the
+    evaluations that every other optimiser with the same settings spends, so the default
+    30 x 200 gives 6,030 evaluations. ``pop_size`` and ``generations`` matter only through
+    that product; the run ends when the budget is spent (the last generation evaluates only as
+    many trials as fit, for the first targets).
+
+    ``record()`` adds population, the number of targets in force.
+    """
+
+    random_p = False
+
+    def __init__(
+        self,
+        memory_size: int = 6,
+        p_best: float = 0.11,
+        archive_rate: float = 2.6,
+        init_pop_factor: float = 18.0,
+        final_pop_size: int = 4,
+        pop_size: int = 30,
+        generations: int = 200,
+        max_evaluations: int | None = None,
+        init_low: float | None = None,
+        init_high: float | None = None,
+    ) -> None:
+        if not 0 < init_pop_factor < np.inf:
+            raise ValueError(f"init_pop_factor must be a number > 0, got {init_pop_factor}")
+        if int(final_pop_size) != final_pop_size or final_pop_size < 4:
+            raise ValueError(
+                f"final_pop_size must be an integer >= 4 (current-to-pbest/1 needs x_i, two "
+                f"p-best candidates and r1), got {final_pop_size}"
+            )
+        super().__init__(
+            memory_size=memory_size,
+            p_best=p_best,
+            archive_rate=archive_rate,
+            pop_size=pop_size,
+            generations=generations,
+            max_evaluations=max_evaluations,
+            init_low=init_low,
+            init_high=init_high,
+        )
+        self.init_pop_factor = float(init_pop_factor)
+        self.final_pop_size = int(final_pop_size)
+        self.budget = int(max_evaluations or pop_size * (generations + 1))
+
+    def initial_size(self) -> int:
+        """N_init = round(init_pop_factor D), at least N_min."""
+        size = max(int(round(self.init_pop_factor * self.lower.size)), self.final_pop_size)
+        if size > self.budget:
+            raise ValueError(
+                f"L-SHADE's initial population of {size} (init_pop_factor x {self.lower.size} "
+                f"dimensions) exceeds the budget of {self.budget} evaluations"
+            )
+        return size
+
+    def _start(self) -> None:
+        super()._start()
+        self.n_init = self.initial_size()
+
+    def _ask(self) -> np.ndarray:
+        trials = super()._ask()
+        return trials[: self.budget - self.evaluations]
+
+    def _update_memory(self, s_cr: np.ndarray, s_f: np.ndarray, w: np.ndarray) -> None:
+        """M_CR[k] = mean_WL(S_CR), or terminal (NaN) once max S_CR = 0; M_F[k] = mean_WL(S_F)."""
+        terminal = np.isnan(self.M_CR[self.slot]) or s_cr.max() == 0
+        self.M_CR[self.slot] = np.nan if terminal else op.weighted_lehmer_mean(s_cr, w)
+        self.M_F[self.slot] = op.weighted_lehmer_mean(s_f, w)
+        self.slot = (self.slot + 1) % self.memory_size
+
+    def _draw_cr(self, r: np.ndarray) -> np.ndarray:
+        return np.where(np.isnan(self.M_CR[r]), 0.0, super()._draw_cr(r))
+
+    def _tell(self, trials: np.ndarray, scores: np.ndarray) -> None:
+        super()._tell(trials, scores)
+        progress = min(self.evaluations / self.budget, 1.0)
+        target = int(round(self.n_init + (self.final_pop_size - self.n_init) * progress))
+        if target < len(self.population):
+            keep = np.sort(np.argsort(self.scores, kind="stable")[:target])
+            self.population, self.scores = self.population[keep], self.scores[keep]
+            self._trim_archive(target)
+
+    def finished(self) -> bool:
+        """The budget of evaluations is spent."""
+        return self.evaluations >= self.budget
+
+    def record(self) -> dict[str, float]:
+        """F_mean, CR_mean (terminal slots as 0) and the population size in force."""
+        return {**super().record(), "population": float(len(self.population))}
