@@ -7,7 +7,7 @@ al. 2006), ``shade`` (Tanabe and Fukunaga 2013) and ``lshade`` (Tanabe and Fukun
 Other packages add optimisers through the ``gaitlab.optimizers`` entry-point group.
 """
 
-from gaitlab.optim.base import Incumbents, Optimizer, OptimizeResult
+from gaitlab.optim.base import Incumbents, LibraryOptimizer, Optimizer, OptimizeResult
 from gaitlab.optim.de import DE
 from gaitlab.optim.jde import JDE
 from gaitlab.optim.sade import SaDE
@@ -20,6 +20,7 @@ __all__ = [
     "LSHADE",
     "SHADE",
     "Incumbents",
+    "LibraryOptimizer",
     "OptimizeResult",
     "Optimizer",
     "SaDE",

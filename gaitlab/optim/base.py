@@ -275,3 +275,26 @@ class Optimizer(ABC):
             best_feasible=seen.best_is_feasible,
             evaluations_to_feasible=seen.first_feasible,
         )
+
+
+class LibraryOptimizer(Optimizer):
+    """An optimiser whose sampling lives in another library (CMA-ES, Nevergrad, ...).
+
+    Every batch, the first too, comes from ``_ask`` and goes back through ``_tell``; the
+    library keeps its own state, and ``population`` and ``scores`` hold the last batch (for
+    the per-generation records). ``minimize`` keeps the best candidates (``Incumbents``).
+    """
+
+    def ask(self) -> np.ndarray:
+        """The library's next batch (P x D)."""
+        return self._ask()
+
+    def tell(self, candidates: np.ndarray, scores: np.ndarray) -> None:
+        """Hand the batch's scores to the library (NaN as inf, as for every optimiser)."""
+        scores = np.asarray(scores, dtype=float)
+        scores = np.where(np.isnan(scores), np.inf, scores)
+        self._tell(candidates, scores)
+        self.evaluations += len(scores)
+        if self.population is not None:
+            self.generation += 1
+        self.population, self.scores = np.array(candidates, dtype=float), scores
