@@ -1,4 +1,4 @@
-"""Tests of the optimisers: SaDE, DE, jDE and the example PSO plugin.
+"""Tests of the optimisers: SaDE, SaDE (Qin 2009), DE, jDE, SHADE, L-SHADE and the PSO plugin.
 
 Benchmark targets (10-D, seed 0, ``TARGETS`` below). Each budget is pop_size x (generations + 1)
 evaluations. Every target lies above the worst result of seeds 0-19 at the same budget, so none
@@ -17,7 +17,16 @@ jde        rosenbrock  30   3000  1e-10    6.3e-19 (3.3e-23)
 sade       rastrigin   30   1000  3        1.99 (0)
 de         rastrigin   30   1000  10       8.8 (2.0)
 jde        rastrigin   30   1000  1e-8     0 (0)
+qin        sphere      30   300   1e-12    6.4e-15 (5.8e-16)
+shade      sphere      30   300   1e-12    5.1e-16 (2.6e-18)
+lshade     sphere      30   300   1e-6     6.1e-8 (8.3e-9)
+qin        rosenbrock  30   1000  3        1.2 (0.012)
+shade      rosenbrock  30   1000  1e-10    0 (0)
+lshade     rosenbrock  30   1000  1e-10    3.1e-14 (3.2e-16)
 =========  ==========  ===  ====  =======  ==========================================
+
+qin is sade_qin2009. L-SHADE spends the same budget with its default population, 18 x 10 =
+180 shrinking to 4, so fewer generations; its gait defaults differ (see gaitlab.optim.shade).
 
 Bounds: sphere and Rastrigin [-5.12, 5.12], Rosenbrock [-2.048, 2.048]. SaDE as the paper
 specifies it (means of CR and F set to the means of the successful values) loses F towards
@@ -40,7 +49,17 @@ import numpy as np
 import pytest
 
 import gaitlab.optim as optim
-from gaitlab.optim import DE, JDE, Optimizer, OptimizeResult, SaDE
+from gaitlab.optim import (
+    DE,
+    JDE,
+    LSHADE,
+    SHADE,
+    Incumbents,
+    Optimizer,
+    OptimizeResult,
+    SaDE,
+    SaDEQin2009,
+)
 from gaitlab.optim import operators as op
 from gaitlab.registry import optimizers
 
@@ -73,7 +92,17 @@ FUNCTIONS = {
     "rosenbrock": (rosenbrock, 2.048),
     "rastrigin": (rastrigin, 5.12),
 }
-CLASSES: dict[str, type[Optimizer]] = {"sade": SaDE, "de": DE, "jde": JDE, "pso": ParticleSwarm}
+CLASSES: dict[str, type[Optimizer]] = {
+    "sade": SaDE,
+    "de": DE,
+    "jde": JDE,
+    "pso": ParticleSwarm,
+    "qin": SaDEQin2009,
+    "shade": SHADE,
+    "lshade": LSHADE,
+}
+#: The optimisers whose every generation is pop_size evaluations (not L-SHADE's).
+FIXED = [name for name in CLASSES if name != "lshade"]
 
 # (optimiser, function): (pop_size, generations, target) -- see the module docstring
 TARGETS = {
@@ -87,6 +116,12 @@ TARGETS = {
     ("sade", "rastrigin"): (30, 1000, 3.0),
     ("de", "rastrigin"): (30, 1000, 10.0),
     ("jde", "rastrigin"): (30, 1000, 1e-8),
+    ("qin", "sphere"): (30, 300, 1e-12),
+    ("shade", "sphere"): (30, 300, 1e-12),
+    ("lshade", "sphere"): (30, 300, 1e-6),
+    ("qin", "rosenbrock"): (30, 1000, 3.0),
+    ("shade", "rosenbrock"): (30, 1000, 1e-10),
+    ("lshade", "rosenbrock"): (30, 1000, 1e-10),
 }
 
 
@@ -106,7 +141,8 @@ def test_reaches_target(name: str, function: str) -> None:
     )
     assert isinstance(result, OptimizeResult)
     assert result.evaluations == pop_size * (generations + 1)
-    assert result.generations == generations
+    if name != "lshade":  # L-SHADE spends the same budget in fewer, larger generations
+        assert result.generations == generations
     assert result.score < target
     assert result.score == pytest.approx(float(fun(result.x[None])[0]), rel=1e-12, abs=1e-300)
 
@@ -256,7 +292,7 @@ def test_same_seed_same_result_different_seed_differs(name: str) -> None:
     assert a.history != c.history
 
 
-@pytest.mark.parametrize("name", list(CLASSES))
+@pytest.mark.parametrize("name", FIXED)
 @pytest.mark.parametrize("cap", [30, 100, 150])
 def test_max_evaluations_caps_the_budget(name: str, cap: int) -> None:
     calls: list[int] = []
@@ -273,7 +309,7 @@ def test_max_evaluations_caps_the_budget(name: str, cap: int) -> None:
     assert len(result.history) == cap // 30
 
 
-@pytest.mark.parametrize("name", list(CLASSES))
+@pytest.mark.parametrize("name", FIXED)
 @pytest.mark.parametrize("init", [None, (0.0, 1.0)])
 @pytest.mark.parametrize("pull", [3.0, -3.0])
 def test_every_asked_population_is_inside_the_bounds(
@@ -330,6 +366,22 @@ def test_every_asked_population_is_inside_the_bounds(
         (ParticleSwarm, {"inertia": 1.0}),
         (ParticleSwarm, {"v_max": 0.0}),
         (ParticleSwarm, {"c1": -1.0}),
+        (SHADE, {"p_best": 0.0}),
+        (SHADE, {"p_best": 1.5}),
+        (SHADE, {"memory_size": 0}),
+        (SHADE, {"memory_size": 2.5}),
+        (SHADE, {"archive_rate": -1.0}),
+        (SHADE, {"pop_size": 3}),
+        (LSHADE, {"p_best": -0.1}),
+        (LSHADE, {"memory_size": 0}),
+        (LSHADE, {"init_pop_factor": 0.0}),
+        (LSHADE, {"final_pop_size": 3}),
+        (SaDEQin2009, {"learning_period": 0}),
+        (SaDEQin2009, {"f_mean": 0.0}),
+        (SaDEQin2009, {"f_sigma": -0.3}),
+        (SaDEQin2009, {"cr_sigma": float("inf")}),
+        (SaDEQin2009, {"epsilon": 0.0}),
+        (SaDEQin2009, {"pop_size": 5}),
     ],
 )
 def test_invalid_hyperparameters_raise(cls: type[Optimizer], kwargs: dict) -> None:
@@ -384,11 +436,183 @@ def test_signature_is_hydra_friendly(name: str) -> None:
 
 def test_registry_and_package_exports() -> None:
     names = optimizers.names()
-    assert {"sade", "de", "jde"} <= set(names)
+    assert {"sade", "de", "jde", "sade_qin2009", "shade", "lshade"} <= set(names)
+    assert optimizers.get("sade_qin2009") is SaDEQin2009
+    assert optimizers.get("shade") is SHADE
+    assert optimizers.get("lshade") is LSHADE
     assert optimizers.get("sade") is SaDE
     assert optimizers.get("de") is DE
     assert optimizers.get("jde") is JDE
-    assert set(optim.__all__) >= {"Optimizer", "OptimizeResult", "SaDE", "DE", "JDE"}
+    assert set(optim.__all__) >= {"Optimizer", "OptimizeResult", "SaDE", "DE", "JDE", "SHADE"}
+
+
+# -- SHADE and L-SHADE --------------------------------------------------------------------
+
+
+def test_shade_memory_takes_weighted_means_of_successes() -> None:
+    opt = SHADE(memory_size=3)
+    opt.start(*box(5.12, 6), np.random.default_rng(0))
+    x = opt.ask()
+    opt.tell(x, sphere(x))
+    for g in range(6):
+        parents, slot = opt.scores.copy(), opt.slot
+        m_f, m_cr = opt.M_F.copy(), opt.M_CR.copy()
+        trials = opt.ask()
+        assert np.all((opt._f > 0) & (opt._f <= 1)) and np.all((opt._cr >= 0) & (opt._cr <= 1))
+        scores = sphere(trials)
+        opt.tell(trials, scores)
+        better = scores < parents
+        assert better.any(), g
+        w = (parents - scores)[better] / (parents - scores)[better].sum()
+        s_f, s_cr = opt._f[better], opt._cr[better]
+        assert opt.M_F[slot] == pytest.approx((w * s_f**2).sum() / (w * s_f).sum(), rel=1e-12)
+        assert opt.M_CR[slot] == pytest.approx((w * s_cr).sum(), rel=1e-12)
+        others = np.arange(3) != slot
+        assert np.array_equal(opt.M_F[others], m_f[others])
+        assert np.array_equal(opt.M_CR[others], m_cr[others])
+        assert opt.slot == (slot + 1) % 3
+        assert len(opt.archive) <= 30
+
+
+def test_shade_archive_holds_replaced_parents() -> None:
+    opt = SHADE(archive_rate=1.0)
+    opt.start(*box(5.12, 4), np.random.default_rng(1))
+    x = opt.ask()
+    opt.tell(x, sphere(x))
+    parents = opt.population.copy()
+    trials = opt.ask()
+    scores = sphere(trials)
+    better = scores < opt.scores
+    opt.tell(trials, scores)
+    np.testing.assert_array_equal(opt.archive, parents[better])
+    for _ in range(30):
+        t = opt.ask()
+        opt.tell(t, sphere(t))
+        assert len(opt.archive) <= 30
+
+
+def test_lshade_population_shrinks_linearly_and_spends_the_budget() -> None:
+    dim, budget = 5, 2000
+    opt = LSHADE(init_pop_factor=10, max_evaluations=budget)
+    sizes: list[int] = []
+    result = opt.minimize(sphere, *box(5.12, dim), seed=0, callback=lambda r: sizes.append(r))
+    populations = [int(row["population"]) for row in result.history]
+    evaluations = [row["evaluations"] for row in result.history]
+    assert result.evaluations == evaluations[-1] == budget
+    # generation 0 is the initial population; each later generation ends with the reduction
+    expected = [50] + [int(round(50 + (4 - 50) * e / budget)) for e in evaluations[1:]]
+    assert populations == expected
+    assert populations[-1] == 4
+    assert len(opt.archive) <= round(2.6 * 4)
+    assert all(a >= b for a, b in zip(populations, populations[1:], strict=False))
+
+
+def test_lshade_terminal_crossover_memory() -> None:
+    opt = LSHADE(memory_size=2)
+    opt.start(*box(1.0, 3), np.random.default_rng(0))
+    opt._update_memory(np.zeros(3), np.full(3, 0.5), np.full(3, 1 / 3))
+    assert np.isnan(opt.M_CR[0]) and opt.M_F[0] == pytest.approx(0.5)
+    opt._update_memory(np.array([0.2, 0.6]), np.array([0.4, 0.8]), np.array([0.5, 0.5]))
+    assert opt.M_CR[1] == pytest.approx((0.04 + 0.36) / (0.2 + 0.6))  # weighted Lehmer mean
+    opt._update_memory(np.array([0.9]), np.array([0.9]), np.array([1.0]))
+    assert np.isnan(opt.M_CR[0])  # terminal stays terminal
+    assert np.all(opt._draw_cr(np.zeros(50, dtype=int)) == 0.0)
+    assert np.all(opt._draw_cr(np.ones(50, dtype=int)) > 0.0)
+
+
+def test_lshade_initial_population_beyond_the_budget_is_rejected() -> None:
+    with pytest.raises(ValueError, match="exceeds the budget"):
+        LSHADE(max_evaluations=40).minimize(sphere, *box(1.0, 10), seed=0)
+
+
+# -- SaDE of Qin, Huang and Suganthan (2009) ------------------------------------------------
+
+
+def test_qin_probabilities_fixed_during_the_first_learning_period() -> None:
+    result = SaDEQin2009(learning_period=10, generations=30).minimize(rastrigin, *box(5.12), seed=0)
+    p = np.array([[row[k] for k in P_KEYS] for row in result.history])
+    assert np.all(p[:10] == 0.25)
+    assert not np.array_equal(p[10], p[9])
+    assert np.all(p > 0)
+    np.testing.assert_allclose(p.sum(axis=1), 1.0, rtol=0, atol=1e-12)
+    assert all(np.isnan(row.get("F1", np.nan)) for row in result.history)
+
+
+def test_qin_draws_and_current_to_rand_has_no_crossover() -> None:
+    opt = SaDEQin2009(cr_sigma=0.0)
+    opt.start(*box(5.12, 8), np.random.default_rng(0))
+    x = opt.ask()
+    opt.tell(x, sphere(x))
+    opt.cr_m[:] = 0.0  # binomial crossover keeps only the guaranteed component
+    trials = opt.ask()
+    changed = (trials != opt.population).sum(axis=1)
+    s = opt._strategy
+    assert np.all(changed[s < 3] <= 1)
+    assert np.all(changed[s == 3] >= 7)  # current-to-rand/1 changes (almost) every component
+    fs = []
+    for _ in range(100):
+        t = opt.ask()
+        fs.append(opt._f)
+        opt.tell(t, sphere(t))
+        assert np.all((opt._cr >= 0) & (opt._cr <= 1))
+    fs = np.concatenate(fs)  # F ~ N(0.5, 0.3), not truncated
+    assert abs(fs.mean() - 0.5) < 0.03 and abs(fs.std() - 0.3) < 0.03 and fs.min() < 0
+
+
+# -- best feasible --------------------------------------------------------------------------
+
+
+def constrained(x: np.ndarray) -> dict[str, np.ndarray]:
+    """Sphere whose unconstrained minimum (0) is infeasible: feasible only for x_0 >= 0.5."""
+    return {"score": sphere(x), "feasible": x[:, 0] >= 0.5}
+
+
+@pytest.mark.parametrize("name", list(CLASSES))
+def test_result_is_the_best_feasible_candidate(name: str) -> None:
+    seen: list[tuple[np.ndarray, np.ndarray]] = []
+
+    def observed(x: np.ndarray) -> dict[str, np.ndarray]:
+        out = constrained(x)
+        seen.append((x.copy(), out["score"]))
+        return out
+
+    result = CLASSES[name](generations=40).minimize(observed, *box(1.0, 4), seed=0)
+    X = np.concatenate([x for x, _ in seen])
+    scores = np.concatenate([s for _, s in seen])
+    ok = X[:, 0] >= 0.5
+    assert result.feasible and result.x[0] >= 0.5
+    assert result.score == scores[ok].min()
+    assert result.best_score == scores.min() < result.score
+    assert not result.best_feasible
+    assert result.evaluations_to_feasible == int(np.argmax(ok)) + 1
+    feasible_curve = [row["best_feasible"] for row in result.history]
+    assert feasible_curve[-1] == result.score
+    assert [row["best"] for row in result.history][-1] == result.best_score
+
+
+def test_no_feasible_candidate_reports_the_best_one() -> None:
+    result = DE(generations=5).minimize(
+        lambda x: {"score": sphere(x), "feasible": np.zeros(len(x), bool)}, *box(1.0, 3), seed=0
+    )
+    assert not result.feasible and result.evaluations_to_feasible is None
+    assert result.score == result.best_score
+    np.testing.assert_array_equal(result.x, result.best_x)
+    assert all(np.isnan(row["best_feasible"]) for row in result.history)
+
+
+def test_unconstrained_objective_counts_as_feasible() -> None:
+    result = DE(generations=5).minimize(sphere, *box(1.0, 3), seed=0)
+    assert result.feasible and result.best_feasible and result.evaluations_to_feasible == 1
+    np.testing.assert_array_equal(result.x, result.best_x)
+
+
+def test_incumbents_keep_the_first_of_equal_scores() -> None:
+    seen = Incumbents()
+    seen.observe(np.eye(3), np.array([2.0, 1.0, 1.0]), np.array([False, True, True]))
+    seen.observe(np.ones((2, 3)), np.array([1.0, 0.5]), np.array([True, False]))
+    np.testing.assert_array_equal(seen.feasible_x, np.eye(3)[1])
+    assert seen.best_score == 0.5 and not seen.best_is_feasible
+    assert seen.first_feasible == 2 and seen.evaluations == 5
 
 
 # -- operators ----------------------------------------------------------------------------

@@ -126,7 +126,7 @@ class SaDEQin2009(Optimizer):
         trials = op.binomial_crossover(rng, pop, mutants, cr)
         no_crossover = strategy == 3
         trials[no_crossover] = mutants[no_crossover]
-        self._strategy, self._cr = strategy, cr
+        self._strategy, self._cr, self._f = strategy, cr, f
         return self.repair(trials)
 
     def _tell(self, trials: np.ndarray, scores: np.ndarray) -> None:
