@@ -1,5 +1,7 @@
 """Developer sessions: ``nox -s tests``, ``nox -s lint``, ``nox -s bench``."""
 
+from pathlib import Path
+
 import nox
 
 nox.options.sessions = ["tests", "lint"]
@@ -7,8 +9,8 @@ nox.options.sessions = ["tests", "lint"]
 
 @nox.session
 def tests(session: nox.Session) -> None:
-    """The test suite against an installed (non-editable) gaitlab."""
-    session.install(".[test]")
+    """The test suite against an installed (non-editable) gaitlab and every plug-in."""
+    session.install(".[test]", *(str(p) for p in Path("plugins").iterdir() if p.is_dir()))
     session.run("pytest", *session.posargs)
 
 

@@ -150,7 +150,12 @@ class BBOB(Benchmark):
             raise ValueError(f"dim must be one of {', '.join(map(str, self.DIMS))}, got {dim}")
         if isinstance(instance, bool) or int(instance) != instance or instance < 1:
             raise ValueError(f"instance must be an integer >= 1, got {instance}")
-        import cocoex  # optional: pip install coco-experiment
+        try:
+            import cocoex  # optional, and slow to import: pip install coco-experiment
+        except ImportError:
+            raise ValueError(
+                "objective=bbob needs the coco-experiment package: pip install coco-experiment"
+            ) from None
 
         options = f"function_indices:{function} dimensions:{dim} instance_indices:{instance}"
         self.problem = cocoex.Suite("bbob", "", options)[0]

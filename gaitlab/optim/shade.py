@@ -39,6 +39,11 @@ class SHADE(Optimizer):
        M_CR[k] = sum w S_CR (weighted arithmetic mean) and M_F[k] = sum w S_F^2 / sum w S_F
        (weighted Lehmer mean).
 
+    Defaults: H = 10 (the paper uses H = N = 100 for its population of 100), p_i up to
+    0.2, archive of N, and gaitlab's 30 x 200. On the gait, H = 5, 10 or 30 and p_best = 0.1
+    or 0.2 gave medians within 5 of each other over seeds 100-109 (H = 10, p_best = 0.2:
+    -1190.3; -1188.5 over seeds 110-119), N = 40 or 50 at the same budget no better.
+
     ``record()`` reports F_mean and CR_mean, the means of the memories in force.
     """
 
@@ -159,6 +164,13 @@ class LSHADE(SHADE):
     that product; the run ends when the budget is spent (the last generation evaluates only as
     many trials as fit, for the first targets).
 
+    Defaults: the paper's H = 6, p = 0.11, archive rate 2.6 and N_min = 4, but N_init = 4 D
+    rather than 18 D (44 rather than 198 on the gait). The paper tuned 18 D for budgets of
+    10,000 D evaluations (CEC 2014); the gait's 6,030 are 548 D, and with 198 initial
+    vectors L-SHADE spends a third of them on a near-random start (median -1172.7 over
+    seeds 100-109 against -1182.4 with 4 D, and -1185.1 over seeds 110-119; seeds 0-9,
+    the README's, were not used for tuning). Pass ``init_pop_factor=18`` for the paper's.
+
     ``record()`` adds population, the number of targets in force.
     """
 
@@ -169,7 +181,7 @@ class LSHADE(SHADE):
         memory_size: int = 6,
         p_best: float = 0.11,
         archive_rate: float = 2.6,
-        init_pop_factor: float = 18.0,
+        init_pop_factor: float = 4.0,
         final_pop_size: int = 4,
         pop_size: int = 30,
         generations: int = 200,

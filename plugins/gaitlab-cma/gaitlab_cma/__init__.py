@@ -1,14 +1,14 @@
 """CMA-ES (Hansen and Ostermeier 2001) from Hansen's ``cma`` package as a gaitlab optimiser.
 
 Registered through the ``gaitlab.optimizers`` entry point as ``cma``:
-``gaitlab optimizer=cma optimizer.sigma=0.3``.
+``gaitlab optimizer=cma optimizer.sigma=0.3``. ``cma`` takes over 2 s to import, so it is
+imported when a run starts, not when gaitlab reads its registry.
 """
 
 from __future__ import annotations
 
 import warnings
 
-import cma
 import numpy as np
 
 from gaitlab.optim.base import LibraryOptimizer
@@ -49,6 +49,8 @@ class CMAES(LibraryOptimizer):
         return 2
 
     def _start(self) -> None:
+        import cma  # heavy: only when a run starts
+
         options = {
             "popsize": self.pop_size,
             "bounds": [list(self.lower), list(self.upper)],

@@ -2,14 +2,14 @@
 
 ``gaitlab optimizer=nevergrad optimizer.name=NGOpt`` (or ``CMA``, ``TwoPointsDE``, ``PSO``,
 ``DE``, ``OnePlusOne``, ... any name in ``nevergrad.optimizers.registry``). Registered
-through the ``gaitlab.optimizers`` entry point only.
+through the ``gaitlab.optimizers`` entry point only. Nevergrad takes over 2 s to import, so
+it is imported when this optimiser is built, not when gaitlab reads its registry.
 """
 
 from __future__ import annotations
 
 import warnings
 
-import nevergrad as ng
 import numpy as np
 
 from gaitlab.optim.base import LibraryOptimizer
@@ -31,17 +31,24 @@ class Nevergrad(LibraryOptimizer):
     pop_size``, so that it may propose a whole generation before any score returns; each
     generation asks ``pop_size`` candidates, then tells all their scores. Its random state
     is seeded from the run's generator. Non-finite scores are told as 1e300.
+
+    The default is ``CMA``: ``NGOpt`` chooses CMA on the gait (the same results), but on
+    small problems it picks a meta-model variant that fails with numpy 2.4 in Nevergrad
+    1.0.12 (``TypeError: only 0-dimensional arrays can be converted to Python scalars`` in
+    nevergrad/optimization/metamodel.py).
     """
 
     def __init__(
         self,
-        name: str = "NGOpt",
+        name: str = "CMA",
         pop_size: int = 30,
         generations: int = 200,
         max_evaluations: int | None = None,
         init_low: float | None = None,
         init_high: float | None = None,
     ) -> None:
+        import nevergrad as ng  # heavy: only when this optimiser is used
+
         if name not in ng.optimizers.registry:
             raise ValueError(
                 f"name {name!r} is not a Nevergrad optimiser; allowed: any name in "
@@ -56,6 +63,8 @@ class Nevergrad(LibraryOptimizer):
         return 1
 
     def _start(self) -> None:
+        import nevergrad as ng
+
         centre = 0.5 * (self.sample_low + self.sample_high)
         param = ng.p.Array(init=centre, lower=self.lower, upper=self.upper)
         param.random_state = np.random.RandomState(int(self.rng.integers(2**32 - 1)))

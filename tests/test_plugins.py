@@ -1,0 +1,142 @@
+"""The optimiser plug-ins under plugins/: CMA-ES (gaitlab-cma), Nevergrad (gaitlab-nevergrad)
+and the PSO example (gaitlab-pso), registered through entry points only.
+
+The README's test command installs every plugins/* package, so these import them directly.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import gaitlab_cma
+import gaitlab_nevergrad
+import gaitlab_pso
+import numpy as np
+import pandas as pd
+import pytest
+import tomllib
+
+from gaitlab.generators import ModifiedCPG
+from gaitlab.objective import PaperObjective
+from gaitlab.optim.base import LibraryOptimizer, Optimizer
+from gaitlab.registry import optimizers
+
+PLUGINS = Path(__file__).resolve().parents[1] / "plugins"
+PACKAGES = {
+    "cma": ("gaitlab-cma", gaitlab_cma, gaitlab_cma.CMAES),
+    "nevergrad": ("gaitlab-nevergrad", gaitlab_nevergrad, gaitlab_nevergrad.Nevergrad),
+    "pso": ("gaitlab-pso", gaitlab_pso, gaitlab_pso.ParticleSwarm),
+}
+QUICK = ("optimizer.generations=3", "optimizer.pop_size=8", "progress=false")
+
+
+def sphere(x: np.ndarray) -> np.ndarray:
+    return (x**2).sum(axis=1)
+
+
+def box(half: float, dim: int) -> tuple[np.ndarray, np.ndarray]:
+    return -half * np.ones(dim), half * np.ones(dim)
+
+
+@pytest.mark.parametrize("name", list(PACKAGES))
+def test_registered_by_entry_point_only(name: str) -> None:
+    folder, module, cls = PACKAGES[name]
+    project = tomllib.loads((PLUGINS / folder / "pyproject.toml").read_text())["project"]
+    target = f"{module.__name__}:{cls.__name__}"
+    assert project["entry-points"]["gaitlab.optimizers"] == {name: target}
+    source = Path(module.__file__).read_text()
+    calls = [n for n in ast.walk(ast.parse(source)) if isinstance(n, ast.Attribute)]
+    assert not any(c.attr == "register" for c in calls)  # no registry decorator in the code
+    assert optimizers.get(name) is cls
+    entry = next(e for e in optimizers.entries() if e.name == name)
+    assert "entry point gaitlab.optimizers" in entry.origin
+    assert issubclass(cls, Optimizer)
+
+
+def test_cma_solves_the_sphere_within_the_bounds() -> None:
+    asked: list[np.ndarray] = []
+
+    def recorded(x: np.ndarray) -> np.ndarray:
+        asked.append(x.copy())
+        return sphere(x - 4.5)  # the minimum lies on the edge of the box, at 4.5 of [-5, 5]
+
+    cls = gaitlab_cma.CMAES
+    assert issubclass(cls, LibraryOptimizer)
+    result = cls(pop_size=10, generations=80).minimize(recorded, *box(5.0, 5), seed=0)
+    assert result.evaluations == 810 and len(asked) == 81
+    assert all(x.shape == (10, 5) and np.all(np.abs(x) <= 5.0) for x in asked)
+    assert result.score < 1e-5  # 6.8e-8 when written
+    again = cls(pop_size=10, generations=80).minimize(recorded, *box(5.0, 5), seed=0)
+    assert again.score == result.score
+    other = cls(pop_size=10, generations=80).minimize(recorded, *box(5.0, 5), seed=1)
+    assert not np.array_equal(other.x, result.x)
+
+
+@pytest.mark.parametrize("name", ["TwoPointsDE", "PSO", "CMA"])
+def test_nevergrad_asks_whole_generations(name: str) -> None:
+    sizes: list[int] = []
+
+    def recorded(x: np.ndarray) -> np.ndarray:
+        sizes.append(len(x))
+        assert np.all(np.abs(x) <= 5.0)
+        return sphere(x)
+
+    opt = gaitlab_nevergrad.Nevergrad(name=name, pop_size=10, generations=15)
+    result = opt.minimize(recorded, *box(5.0, 4), seed=0)
+    assert sizes == [10] * 16 and result.evaluations == 160
+    assert result.score < float(sphere(np.full((1, 4), 2.5))[0])  # beats a random guess
+    assert result.history[-1]["best"] == result.score
+    again = gaitlab_nevergrad.Nevergrad(name=name, pop_size=10, generations=15)
+    assert again.minimize(sphere, *box(5.0, 4), seed=0).score == result.score
+
+
+@pytest.mark.parametrize(
+    ("cls", "kwargs", "expected"),
+    [
+        (gaitlab_nevergrad.Nevergrad, {"name": "NoSuchOptimizer"}, "NGOpt"),
+        (gaitlab_cma.CMAES, {"sigma": 0.0}, "sigma"),
+        (gaitlab_cma.CMAES, {"sigma": -0.5}, "sigma"),
+        (gaitlab_cma.CMAES, {"pop_size": 1}, "pop_size"),
+    ],
+)
+def test_bad_hyperparameters_are_one_line(cls: type, kwargs: dict, expected: str) -> None:
+    with pytest.raises(ValueError) as info:
+        cls(**kwargs)
+    assert "\n" not in str(info.value) and expected in str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        (("optimizer=nevergrad", "optimizer.name=Nope"), "'Nope' is not a Nevergrad optimiser"),
+        (("optimizer=cma", "optimizer.sigma=0"), "sigma must be a number > 0"),
+    ],
+)
+def test_cli_rejects_bad_plugin_settings(tmp_path, run_cli, args, expected) -> None:
+    proc = run_cli(tmp_path, *args)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    (line,) = proc.stderr.strip().splitlines()
+    assert line.startswith("gaitlab: error:") and expected in line
+    assert not (tmp_path / "outputs").exists()
+
+
+@pytest.mark.parametrize("args", [("optimizer=cma",), ("optimizer=nevergrad",)])
+def test_cli_runs_the_plugins(tmp_path, run_cli, args) -> None:
+    proc = run_cli(tmp_path, *args, *QUICK)
+    assert proc.returncode == 0, proc.stderr
+    (out,) = (tmp_path / "outputs" / "optimize").iterdir()
+    summary = pd.read_parquet(out / "summary.parquet")
+    assert summary.optimizer.item() == args[0].split("=")[1]
+    assert summary.evaluations.item() == 32
+    history = pd.read_parquet(out / "history.parquet")
+    assert history.generation.tolist() == [0, 1, 2, 3]
+
+
+def test_pso_finds_a_feasible_gait(robot) -> None:
+    """Seed 0 found no feasible gait with the former velocity clamp of 0.5 (score 4,585)."""
+    objective = PaperObjective(robot, ModifiedCPG(), dt=0.01)
+    result = gaitlab_pso.ParticleSwarm().minimize(
+        objective.evaluate, objective.lower, objective.upper, seed=0
+    )
+    assert result.feasible and result.score < -1100
