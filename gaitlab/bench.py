@@ -6,6 +6,13 @@ of a generation; (3) the 60-job ablation grid through the CLI with the joblib la
 its table, beside scipy.optimize.differential_evolution at the same budget; (4) the
 step_lengths task against one optimisation run; (5) task=analyze on the grid.
 Run with one BLAS thread (the nox session sets it) so that figures are per core.
+
+Optimiser sections, each behind its own flag: ``--overhead`` (every registered optimiser's
+own time per generation against the objective's at dt = 0.001 s), ``--optimizer-grid``
+(every optimiser at the paper's budget, seeds 0-9, through the CLI and task=analyze, scipy's
+differential_evolution beside them, and the winner again at dt = 0.001 s) and
+``--functions`` (L-SHADE against pygmo's de1220 on the six standard functions at D = 10 and
+30 with 10,000 D evaluations; pygmo is imported only there and is not a gaitlab dependency).
 """
 
 from __future__ import annotations
@@ -22,9 +29,11 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import differential_evolution
 
+from gaitlab.benchmarks import FUNCTIONS, StandardFunction
 from gaitlab.generators import ModifiedCPG, OriginalGAOFSF
 from gaitlab.objective import PaperObjective
-from gaitlab.optim import SaDE
+from gaitlab.optim import LSHADE, Incumbents, SaDE
+from gaitlab.registry import optimizers
 from gaitlab.tasks.common import load_robot
 
 
@@ -205,11 +214,193 @@ def bench_analyze(work: Path, sweep: Path) -> None:
     print(f"\n## analyze on the 60-job grid: {wall:.1f} s (whole CLI process)")
 
 
+# -- optimiser sections ---------------------------------------------------------------------
+
+#: The ablation grid's optimisers through the CLI (nevergrad with its default, CMA).
+GRID_OPTIMIZERS = ("sade", "sade_qin2009", "de", "jde", "shade", "lshade", "cma", "nevergrad")
+
+
+def bench_overhead() -> None:
+    """Each registered optimiser's own time per generation (ask, tell and record with fixed
+    scores) against one evaluation of its population at dt = 0.001 s, population 30."""
+    objective = PaperObjective(robot(), ModifiedCPG(), dt=0.001)
+    X = np.random.default_rng(1).uniform(-1, 1, (30, 11))
+    eval_ms = 1e3 / rate(lambda: objective(X))
+    print("\n## optimisers' own time per generation, population 30, dt = 0.001 s")
+    print(f"(evaluating 30 gaits: {eval_ms:.2f} ms)")
+    print("| optimizer | optimiser per generation (ms) | share of a generation |")
+    print("|---|---|---|")
+    for name in optimizers.names():
+        opt = optimizers.get(name)()
+        opt.start(objective.lower, objective.upper, np.random.default_rng(0))
+        first = opt.ask()
+        opt.tell(first, np.random.default_rng(2).normal(size=len(first)))
+
+        def generation(opt=opt) -> None:
+            trials = opt.ask()
+            opt.tell(trials, np.random.default_rng(3).normal(size=len(trials)))
+            opt.record()
+
+        opt_ms = 1e3 / rate(generation, repeats=3, min_time=0.2)
+        print(f"| {name} | {opt_ms:.3f} | {opt_ms / (opt_ms + eval_ms):.1%} |")
+
+
+def scipy_results(seeds: range, dt: float) -> list[pd.DataFrame]:
+    """scipy's differential_evolution (30 x 200, modified CPG) as sweep result rows, with the
+    best feasible gait it evaluated (an Incumbents observer on its vectorised calls)."""
+    objective = PaperObjective(robot(), ModifiedCPG(), dt=dt)
+    bounds = list(zip(objective.lower, objective.upper, strict=True))
+    rows = []
+    for seed in seeds:
+        seen = Incumbents()
+
+        def fun(x: np.ndarray, seen: Incumbents = seen) -> np.ndarray:
+            X = np.atleast_2d(x.T)
+            terms = objective.evaluate(X)
+            seen.observe(X, terms["score"], terms["feasible"])
+            return terms["score"]
+
+        init = np.random.default_rng(seed).uniform(-1, 1, (30, 11))
+        start = time.perf_counter()
+        differential_evolution(
+            fun, bounds, maxiter=200, init=init, polish=False, seed=seed,
+            vectorized=True, updating="deferred", tol=0,
+        )  # fmt: skip
+        wall = time.perf_counter() - start
+        x = seen.feasible_x if seen.found_feasible else seen.best_x
+        terms = objective.evaluate(x[None])
+        row = {
+            "optimizer": "scipy_de",
+            "generator": "modified",
+            "seed": seed,
+            "config_hash": f"scipy{dt:g}",
+            "status": "complete",
+            "dt": dt,
+            **{k: float(terms[k][0]) for k in ("score", "f1", "f2")},
+            "feasible": bool(terms["feasible"][0]),
+            "evaluations": seen.evaluations,
+            "wall_s": wall,
+            "evaluations_to_feasible": seen.first_feasible,
+            "best_score": seen.best_score,
+        }
+        rows.append(pd.DataFrame([row]).astype({"evaluations_to_feasible": "Int64"}))
+    return rows
+
+
+def grid_sweep(work: Path, name: str, optimizer_list: str, dt: float) -> Path:
+    """One CLI sweep of seeds 0-9 (joblib launcher) plus scipy's rows in its results/."""
+    sweep = work / name
+    wall = gaitlab_cli(
+        "-m", f"optimizer={optimizer_list}", "seed=0-9", f"dt={dt}", "hydra/launcher=joblib",
+        "progress=false", f"hydra.sweep.dir={sweep}", cwd=work,
+    )  # fmt: skip
+    for frame in scipy_results(range(10), dt):
+        seed = int(frame.seed.iloc[0])
+        frame.to_parquet(sweep / "results" / f"scipy_de-modified-seed{seed}-scipy.parquet")
+    print(f"\n{name}: {optimizer_list} + scipy_de, seeds 0-9, dt = {dt} s: {wall:.1f} s")
+    return sweep
+
+
+def analyze_markdown(work: Path, sweep: Path, out: str) -> str:
+    """task=analyze by optimizer against sade; its ablation.md."""
+    gaitlab_cli(
+        "task=analyze", f"analyze.sweeps=[{sweep}]", "analyze.by=[optimizer]",
+        "analyze.baseline=[sade]", "analyze.figures=false", f"hydra.run.dir={work / out}",
+        cwd=work,
+    )  # fmt: skip
+    return (work / out / "ablation.md").read_text()
+
+
+def bench_optimizer_grid(work: Path) -> None:
+    """Every optimiser at the paper's budget (modified CPG, dt = 0.01 s, seeds 0-9, the best
+    feasible gait of each run), then the winner and SaDE again at dt = 0.001 s."""
+    sweep = grid_sweep(work, "optimizers", ",".join(GRID_OPTIMIZERS), 0.01)
+    print(analyze_markdown(work, sweep, "optimizers_analysis"))
+    results = pd.read_parquet(sweep / "results")
+    feasible = results.groupby("optimizer").feasible.mean()
+    medians = results.groupby("optimizer").score.median()
+    winner = medians[feasible == feasible.max()].idxmin()
+    print(f"winner at dt = 0.01 s: {winner} (median {medians[winner]:.2f})")
+    fine = grid_sweep(work, "winner_dt0.001", f"sade,{winner}", 0.001)
+    print(analyze_markdown(work, fine, "winner_analysis"))
+
+
+def pygmo_de1220(function: str, dim: int, budget: int, seed: int) -> float:
+    """pygmo 2.20's de1220 (self-adaptive, pygmo's default variant pool) on gaitlab's function:
+    population 20, ftol = xtol = 0 so it spends the whole budget; returns the error."""
+    import pygmo as pg  # only in the bench environment
+
+    problem = StandardFunction(function, dim)
+
+    class Problem:
+        def fitness(self, x: np.ndarray) -> list[float]:
+            return [float(problem(x[None])[0])]
+
+        def get_bounds(self) -> tuple[list[float], list[float]]:
+            return list(problem.lower), list(problem.upper)
+
+    pop = pg.population(pg.problem(Problem()), size=20, seed=seed)
+    algo = pg.algorithm(pg.de1220(gen=budget // 20 - 1, ftol=0, xtol=0, seed=seed))
+    return float(algo.evolve(pop).champion_f[0])
+
+
+def bench_functions(seeds: range = range(10)) -> None:
+    """L-SHADE (the paper's settings, N_init = 18 D) against pygmo's de1220: median error over
+    seeds at 10,000 D evaluations on the six standard functions, D = 10 and 30."""
+    try:
+        import pygmo  # noqa: F401
+    except ImportError:
+        pygmo = None
+    print("\n## standard functions, 10,000 x D evaluations, median error over 10 seeds")
+    print(
+        "| function | D | L-SHADE (18 D) | L-SHADE (defaults, 4 D) | pygmo de1220 "
+        "| L-SHADE (18 D) no worse |"
+    )
+    print("|---|---|---|---|---|---|")
+    for dim in (10, 30):
+        budget = 10_000 * dim
+        for function in FUNCTIONS:
+            problem = StandardFunction(function, dim)
+            paper, default = (
+                np.median(
+                    [
+                        LSHADE(max_evaluations=budget, **kw)
+                        .minimize(problem, problem.lower, problem.upper, seed=seed)
+                        .score
+                        for seed in seeds
+                    ]
+                )
+                for kw in ({"init_pop_factor": 18.0}, {})
+            )
+            if pygmo is None:
+                theirs, verdict = "pygmo not installed", "-"
+            else:
+                ref = np.median([pygmo_de1220(function, dim, budget, s) for s in seeds])
+                theirs, verdict = f"{ref:.3g}", "yes" if paper <= ref else "no"
+            print(f"| {function} | {dim} | {paper:.3g} | {default:.3g} | {theirs} | {verdict} |")
+
+
 def main() -> None:
     """Run the benchmarks (``--quick`` skips the CLI-driven ones)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="objective and SaDE only")
+    parser.add_argument("--overhead", action="store_true", help="every optimiser's own time")
+    parser.add_argument(
+        "--optimizer-grid", action="store_true", help="every optimiser, seeds 0-9, and analyze"
+    )
+    parser.add_argument(
+        "--functions", action="store_true", help="L-SHADE against pygmo's de1220 (needs pygmo)"
+    )
     args = parser.parse_args()
+    if args.overhead or args.optimizer_grid or args.functions:
+        if args.overhead:
+            bench_overhead()
+        if args.functions:
+            bench_functions()
+        if args.optimizer_grid:
+            with tempfile.TemporaryDirectory() as tmp:
+                bench_optimizer_grid(Path(tmp))
+        return
     bench_objective()
     bench_sade()
     if args.quick:

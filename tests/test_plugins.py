@@ -73,6 +73,13 @@ def test_cma_solves_the_sphere_within_the_bounds() -> None:
     assert not np.array_equal(other.x, result.x)
 
 
+def test_cma_mirror_folds_samples_into_the_box() -> None:
+    lower, upper = np.array([-1.0, 0.0]), np.array([1.0, 2.0])
+    X = np.array([[0.5, 1.0], [1.25, -0.5], [-3.5, 4.5], [5.0, 2.0]])
+    expected = np.array([[0.5, 1.0], [0.75, 0.5], [0.5, 0.5], [1.0, 2.0]])
+    np.testing.assert_allclose(gaitlab_cma.mirror(X, lower, upper), expected)
+
+
 @pytest.mark.parametrize("name", ["TwoPointsDE", "PSO", "CMA"])
 def test_nevergrad_asks_whole_generations(name: str) -> None:
     sizes: list[int] = []
