@@ -302,13 +302,15 @@ def grid_sweep(work: Path, name: str, optimizer_list: str, dt: float) -> Path:
 
 
 def analyze_markdown(work: Path, sweep: Path, out: str) -> str:
-    """task=analyze by optimizer against sade; its ablation.md."""
+    """task=analyze by optimizer against sade: its ablation.md, then the medians and IQRs to
+    one decimal (``ablation_table``)."""
     gaitlab_cli(
         "task=analyze", f"analyze.sweeps=[{sweep}]", "analyze.by=[optimizer]",
         "analyze.baseline=[sade]", "analyze.figures=false", f"hydra.run.dir={work / out}",
         cwd=work,
     )  # fmt: skip
-    return (work / out / "ablation.md").read_text()
+    results = pd.read_parquet(sweep / "results")
+    return (work / out / "ablation.md").read_text() + "\n" + ablation_table(results)
 
 
 def bench_optimizer_grid(work: Path) -> None:
