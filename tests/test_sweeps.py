@@ -178,7 +178,7 @@ def test_same_seed_same_score_with_joblib_launcher(tmp_path, run_cli) -> None:
 @pytest.mark.parametrize(
     ("args", "expected"),
     [
-        (("optimizer=nope",), "available: de, jde"),
+        (("optimizer=nope",), "de, jde, lshade"),
         (("optimizer=sade", "optimizer.pop_size=4"), "pop_size"),
         (("optimizer.generations=0",), "generations"),
         (("optimizer=de", "optimizer.F=2.5"), "F"),

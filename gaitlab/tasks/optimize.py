@@ -257,8 +257,11 @@ def run(plan: OptimizePlan, out_dir: Path) -> list[Path]:
         written.append(write_parquet(history, paths[1]))
         written.append(write_parquet(summary, paths[0]))  # last: marks the job complete
         paths[2].unlink(missing_ok=True)
-    what = "best feasible" if outcome.result.feasible else "best (none feasible)"
-    print(f"{what} after {outcome.result.evaluations} evaluations ({outcome.wall_s:.2f} s):")
+    what = "the best feasible one" if outcome.result.feasible else "none was feasible"
+    print(
+        f"best gait after {outcome.result.evaluations} evaluations ({outcome.wall_s:.2f} s), "
+        f"{what}:"
+    )
     print(format_terms(row) if gait else f"  score {row['score']:.6g}")
     print("x = [" + ", ".join(f"{v:.4f}" for v in outcome.x) + "]")
     print(f"results in {out_dir}" + (f" and {paths[0]}" if paths is not None else ""))
