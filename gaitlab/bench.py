@@ -1,10 +1,15 @@
 """Benchmarks behind the README's figures: ``nox -s bench`` or ``python -m gaitlab.bench``.
 
-Prints (1) objective evaluations per second, batched and one candidate at a time, at two
-sampling periods; (2) the wall time of a paper-scale SaDE run and the optimiser's own share
-of a generation; (3) the 60-job ablation grid through the CLI with the joblib launcher and
+Prints (1) objective evaluations per second at two sampling periods, the compiled kernel
+beside the numpy path (batched, and one candidate at a time); (2) the search time of a
+paper-scale SaDE run with each and the optimiser's own share of a generation; (3) the
+60-job ablation grid through the CLI with the joblib launcher and
 its table, beside scipy.optimize.differential_evolution at the same budget; (4) the
-step_lengths task against one optimisation run; (5) task=analyze on the grid.
+step_lengths task against one optimisation run; (5) task=analyze on the grid; with
+``--fine-grid N`` the 60-job grid at dt = 0.001 s, best of N; and, with ``--physics`` alone or
+as part of the full run, (6) the torque-limited objective against the paper's, (7) a 5-cycle
+MuJoCo playback against real time on one core and (8) the 48-variant robustness grid of both
+published gaits on 2 processes.
 Run with one BLAS thread (the nox session sets it) so that figures are per core.
 
 Optimiser sections, each behind its own flag: ``--overhead`` (every registered optimiser's
@@ -51,67 +56,87 @@ def rate(fn, repeats: int = 5, min_time: float = 0.4) -> float:
     return max(_rates(fn, repeats, min_time))
 
 
-def _rates(fn, repeats: int, min_time: float) -> list[float]:
+def _rates(fn, repeats: int, min_time: float, clock=time.perf_counter) -> list[float]:
     fn()
     rates = []
     for _ in range(repeats):
-        calls, start = 0, time.perf_counter()
-        while (elapsed := time.perf_counter() - start) < min_time:
+        calls, start = 0, clock()
+        while (elapsed := clock() - start) < min_time:
             fn()
             calls += 1
         rates.append(calls / elapsed)
     return rates
 
 
-def bench_objective() -> None:
-    """Evaluations per second for a population of 30, batched vs a per-candidate loop."""
+def bench_objective(cpu_time: bool = False) -> None:
+    """Evaluations per second for a population of 30: the compiled kernel beside numpy.
+
+    The two paths are timed alternately (kernel, numpy, kernel, ...) so that both see the
+    same load on a shared machine; the ratio is of the best runs. ``cpu_time`` counts the
+    process's CPU time instead of wall time (time spent waiting for a core left out).
+    """
+    clock = time.process_time if cpu_time else time.perf_counter
     rng = np.random.default_rng(0)
     X = rng.uniform(-0.5, 0.5, (30, 11))
-    print("## objective: evaluations/s, population of 30, modified generator")
-    print("(best of 5 runs of 0.4 s; the range over the runs in brackets)")
-    print("| dt (s) | batched | one at a time | ratio |")
-    print("|---|---|---|---|")
+    print("## objective: evaluations/s, population of 30, modified generator, one thread")
+    what = "CPU" if cpu_time else "wall"
+    print(f"(best of 5 runs of 0.4 s {what} time, the paths alternately; the range over the runs)")
+    print("| dt (s) | compiled kernel (numba) | numpy, batched | ratio | numpy, one at a time |")
+    print("|---|---|---|---|---|")
     for dt in (0.001, 0.01):
-        objective = PaperObjective(robot(), ModifiedCPG(), dt=dt)
-        batched = [30 * r for r in _rates(lambda objective=objective: objective(X), 5, 0.4)]
-        looped = [
-            30 * r
-            for r in _rates(lambda objective=objective: [objective(x[None]) for x in X], 5, 0.4)
-        ]
-        print(
-            f"| {dt} | {max(batched):,.0f} [{min(batched):,.0f}-{max(batched):,.0f}] "
-            f"| {max(looped):,.0f} [{min(looped):,.0f}-{max(looped):,.0f}] "
-            f"| {max(batched) / max(looped):.1f} |"
-        )
+        kernel = PaperObjective(robot(), ModifiedCPG(), dt=dt, backend="numba")
+        numpy = PaperObjective(robot(), ModifiedCPG(), dt=dt, backend="numpy")
+        rates: dict[str, list[float]] = {"kernel": [], "numpy": [], "looped": []}
+        calls = {
+            "kernel": lambda kernel=kernel: kernel(X),
+            "numpy": lambda numpy=numpy: numpy(X),
+            "looped": lambda numpy=numpy: [numpy(x[None]) for x in X],
+        }
+        for _ in range(5):
+            for name, fn in calls.items():
+                rates[name] += [30 * r for r in _rates(fn, 1, 0.4, clock)]
+
+        def cell(name: str, rates: dict = rates) -> str:
+            runs = rates[name]
+            return f"{max(runs):,.0f} [{min(runs):,.0f}-{max(runs):,.0f}]"
+
+        ratio = max(rates["kernel"]) / max(rates["numpy"])
+        print(f"| {dt} | {cell('kernel')} | {cell('numpy')} | {ratio:.1f} | {cell('looped')} |")
 
 
 def bench_sade() -> None:
-    """A paper-scale SaDE run (30 x 200) and the optimiser's overhead per generation."""
+    """A paper-scale SaDE run (30 x 200) and the optimiser's overhead per generation.
+
+    Each backend's objective evaluates once before the clock starts, so the run's time is
+    the search alone (the kernel is loaded, or compiled on a first run, before it).
+    """
     print("\n## SaDE, 30 x 200 on the modified generator")
     print(
-        "| dt (s) | wall time of the run (s) | evaluation per generation (ms) "
+        "| dt (s) | objective | search time of the run (s) | evaluation per generation (ms) "
         "| optimiser per generation (ms) | optimiser share |"
     )
-    print("|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|")
     for dt in (0.01, 0.001):
-        objective = PaperObjective(robot(), ModifiedCPG(), dt=dt)
-        start = time.perf_counter()
-        SaDE().minimize(objective, objective.lower, objective.upper, seed=0)
-        wall = time.perf_counter() - start
-        X = np.random.default_rng(1).uniform(-1, 1, (30, 11))
-        eval_ms = 1e3 / rate(lambda objective=objective, X=X: objective(X))
-        opt = SaDE()
-        opt.start(objective.lower, objective.upper, np.random.default_rng(0))
-        scores = np.random.default_rng(2).normal(size=30)
-        opt.tell(opt.ask(), scores)
-
-        def generation(opt=opt, scores=scores) -> None:
+        for backend in ("numba", "numpy"):
+            objective = PaperObjective(robot(), ModifiedCPG(), dt=dt, backend=backend)
+            X = np.random.default_rng(1).uniform(-1, 1, (30, 11))
+            objective(X)
+            start = time.perf_counter()
+            SaDE().minimize(objective, objective.lower, objective.upper, seed=0)
+            wall = time.perf_counter() - start
+            eval_ms = 1e3 / rate(lambda objective=objective, X=X: objective(X))
+            opt = SaDE()
+            opt.start(objective.lower, objective.upper, np.random.default_rng(0))
+            scores = np.random.default_rng(2).normal(size=30)
             opt.tell(opt.ask(), scores)
-            opt.record()
 
-        opt_ms = 1e3 / rate(generation)
-        share = opt_ms / (opt_ms + eval_ms)
-        print(f"| {dt} | {wall:.2f} | {eval_ms:.2f} | {opt_ms:.3f} | {share:.1%} |")
+            def generation(opt=opt, scores=scores) -> None:
+                opt.tell(opt.ask(), scores)
+                opt.record()
+
+            opt_ms = 1e3 / rate(generation)
+            share = opt_ms / (opt_ms + eval_ms)
+            print(f"| {dt} | {backend} | {wall:.2f} | {eval_ms:.2f} | {opt_ms:.3f} | {share:.1%} |")
 
 
 def scipy_baseline(generator: str, seeds: range) -> pd.DataFrame:
@@ -198,6 +223,30 @@ def bench_grid(work: Path) -> Path:
     return sweep
 
 
+def bench_fine_grid(work: Path, repeats: int) -> None:
+    """The 60-job grid at dt = 0.001 s (compiled kernel), joblib launcher: best of ``repeats``."""
+    walls = []
+    for k in range(repeats):
+        walls.append(
+            gaitlab_cli(
+                "-m",
+                "optimizer=sade,de,jde",
+                "generator=original,modified",
+                "seed=0-9",
+                "dt=0.001",
+                "hydra/launcher=joblib",
+                "progress=false",
+                f"hydra.sweep.dir={work / f'fine-grid-{k}'}",
+                cwd=work,
+            )
+        )
+    runs = ", ".join(f"{w:.1f}" for w in walls)
+    print(
+        f"\n## 60-job grid at dt = 0.001 s, joblib launcher, {os.cpu_count()} cores: "
+        f"best {min(walls):.1f} s of {repeats} ({runs} s)"
+    )
+
+
 def bench_step_lengths(work: Path) -> None:
     """task=step_lengths at the paper's budget against one paper-scale optimisation."""
     one = gaitlab_cli("progress=false", cwd=work)
@@ -212,6 +261,96 @@ def bench_analyze(work: Path, sweep: Path) -> None:
     """task=analyze on the 60-job grid."""
     wall = gaitlab_cli("task=analyze", f"analyze.sweeps=[{sweep}]", cwd=work)
     print(f"\n## analyze on the 60-job grid: {wall:.1f} s (whole CLI process)")
+
+
+def _min_call_time(fns, rounds: int = 15, calls: int = 10) -> list[float]:
+    """The shortest mean call time (s) of each function over ``rounds`` interleaved rounds of
+    ``calls`` calls: the minimum is robust to other load on a shared machine."""
+    best = [float("inf")] * len(fns)
+    for fn in fns:
+        fn()
+    for _ in range(rounds):
+        for k, fn in enumerate(fns):
+            start = time.perf_counter()
+            for _ in range(calls):
+                fn()
+            best[k] = min(best[k], (time.perf_counter() - start) / calls)
+    return best
+
+
+def bench_torque_objective() -> None:
+    """Evaluation time of objective=paper_torque against objective=paper (interleaved)."""
+    from gaitlab.torque import TorqueLimitedObjective
+
+    X = np.random.default_rng(0).uniform(-0.5, 0.5, (30, 11))
+    print("\n## torque-limited objective against the paper's, population of 30")
+    print("(shortest of 15 interleaved rounds of 10 calls; objective=paper runs no torque code)")
+    print("| dt (s) | paper (ms) | paper_torque (ms) | added time |")
+    print("|---|---|---|---|")
+    for dt in (0.001, 0.01):
+        paper = PaperObjective(robot(), ModifiedCPG(), dt=dt)
+        torque = TorqueLimitedObjective(robot(), ModifiedCPG(), dt=dt)
+        a, b = _min_call_time([lambda p=paper: p(X), lambda t=torque: t(X)])
+        print(f"| {dt} | {a * 1e3:.2f} | {b * 1e3:.2f} | {b / a - 1:.1%} |")
+
+
+def bench_simulation() -> None:
+    """A 5-cycle MuJoCo playback of the paper's modified gait at 0.25 ms, one core."""
+    from gaitlab.sim.playback import SimSettings, simulate, steady_reference
+
+    gen = ModifiedCPG()
+    reference = steady_reference(robot(), gen, np.array(gen.paper_params), None, 5, 0.00025)
+    settings = SimSettings().with_(torque_limit=1.37)
+    walls = []
+    for _ in range(3):
+        start = time.perf_counter()
+        simulate(robot(), reference, settings)
+        walls.append(time.perf_counter() - start)
+    sim_time = float(reference.t[-1])
+    print(
+        f"\n## MuJoCo playback: 5 cycles ({sim_time:g} s) at 0.25 ms, one core: best "
+        f"{min(walls):.2f} s ({sim_time / min(walls):.1f}x real time), slowest {max(walls):.2f} s"
+    )
+
+
+def bench_robustness() -> None:
+    """The 48-variant grid (kp x contact time constant x friction x inertia), both gaits."""
+    from gaitlab.sim.grid import grid_settings, run_many
+    from gaitlab.sim.playback import SimSettings, steady_reference
+
+    variants = grid_settings(
+        SimSettings().with_(torque_limit=1.37),
+        kp=[20, 40, 80, 160],
+        timeconst=[0.002, 0.004, 0.01],
+        friction=[0.5, 1.0],
+        inertia=["rods", "boxes"],
+    )
+    print("\n## robustness grid: 48 variants, 5 cycles each, 2 processes")
+    print("| gait | falls | distance median (m) | min | max | wall (s) | CPU (s) |")
+    print("|---|---|---|---|---|---|---|")
+    for name, gen in (("modified", ModifiedCPG()), ("original", OriginalGAOFSF())):
+        reference = steady_reference(robot(), gen, np.array(gen.paper_params), None, 5, 0.00025)
+        cpu0 = os.times()
+        start = time.perf_counter()
+        rows = run_many([(robot(), reference, v) for v in variants], workers=2)
+        wall = time.perf_counter() - start
+        cpu1 = os.times()
+        cpu = (cpu1.children_user + cpu1.children_system + cpu1.user + cpu1.system) - (
+            cpu0.children_user + cpu0.children_system + cpu0.user + cpu0.system
+        )
+        table = pd.DataFrame(rows)
+        d = table["distance"]
+        print(
+            f"| {name} | {int(table['fell'].sum())}/48 | {d.median():.3f} | {d.min():.3f} "
+            f"| {d.max():.3f} | {wall:.1f} | {cpu:.1f} |"
+        )
+
+
+def bench_physics() -> None:
+    """Sections 6-8 (issue 8)."""
+    bench_torque_objective()
+    bench_simulation()
+    bench_robustness()
 
 
 # -- optimiser sections ---------------------------------------------------------------------
@@ -383,9 +522,21 @@ def bench_functions(seeds: range = range(10)) -> None:
 
 
 def main() -> None:
-    """Run the benchmarks (``--quick`` skips the CLI-driven ones)."""
+    """Run the benchmarks (``--quick`` skips the CLI-driven ones, ``--physics`` runs only
+    the physics sections)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="objective and SaDE only")
+    parser.add_argument(
+        "--fine-grid",
+        type=int,
+        default=0,
+        metavar="N",
+        help="also run the 60-job grid at dt = 0.001 s N times (about a minute each)",
+    )
+    parser.add_argument(
+        "--cpu-time", action="store_true", help="objective rates per CPU second, not wall"
+    )
+    parser.add_argument("--physics", action="store_true", help="torques and MuJoCo only")
     parser.add_argument("--overhead", action="store_true", help="every optimiser's own time")
     parser.add_argument(
         "--optimizer-grid", action="store_true", help="every optimiser, seeds 0-9, and analyze"
@@ -403,15 +554,23 @@ def main() -> None:
             with tempfile.TemporaryDirectory() as tmp:
                 bench_optimizer_grid(Path(tmp))
         return
-    bench_objective()
+    if args.physics:
+        bench_physics()
+        return
+    bench_objective(args.cpu_time)
     bench_sade()
-    if args.quick:
+    if args.quick and not args.fine_grid:
         return
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
+        if args.fine_grid:
+            bench_fine_grid(work, args.fine_grid)
+        if args.quick:
+            return
         sweep = bench_grid(work)
         bench_step_lengths(work)
         bench_analyze(work, sweep)
+    bench_physics()
 
 
 if __name__ == "__main__":

@@ -26,6 +26,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
+from gaitlab import progress
 from gaitlab.io import write_atomic, write_parquet
 from gaitlab.objective import PaperObjective
 from gaitlab.optim.base import Optimizer, OptimizeResult
@@ -89,6 +90,12 @@ def overridden_columns(cfg: DictConfig) -> dict[str, Any]:
 def prepare(cfg: DictConfig) -> OptimizePlan:
     """Validate the config and build the components and the optimiser (no files touched)."""
     check_dt(cfg)
+    for key in ("params", "source", "step_length"):  # task=evaluate's keys: name the mistake
+        if cfg.get(key) is not None:
+            raise UserError(
+                f"{key} is set but the optimize task searches the gait; allowed: {key} with "
+                "task=evaluate (gaitlab task=evaluate ...)"
+            )
     if cfg.seed < 0:
         raise UserError(f"seed must be a non-negative integer, got {cfg.seed}")
     if cfg.progress_every <= 0:
@@ -131,10 +138,14 @@ def search(plan: OptimizePlan, echo: bool = True) -> OptimizeOutcome:
     """
     objective = plan.components.objective
     total = plan.optimizer.generations
+    gens = progress.bar(total, plan.optimizer_name, echo and bool(plan.progress_every), "gen")
 
     def report(row: dict[str, Any]) -> None:
         gen = row["generation"]
-        if echo and plan.progress_every and (gen % plan.progress_every == 0 or gen == total):
+        if gens is not None:
+            gens.set_postfix(best=f"{row['best']:.3f}", refresh=False)
+            gens.update(gen - gens.n)
+        elif echo and plan.progress_every and (gen % plan.progress_every == 0 or gen == total):
             print(
                 f"gen {gen:>4}/{total}  evals {row['evaluations']:>6}  "
                 f"best {row['best']:.3f}  mean {row['mean']:.3f}",
@@ -142,9 +153,13 @@ def search(plan: OptimizePlan, echo: bool = True) -> OptimizeOutcome:
             )
 
     start = time.perf_counter()
-    result = plan.optimizer.minimize(
-        objective.evaluate, objective.lower, objective.upper, seed=plan.seed, callback=report
-    )
+    try:
+        result = plan.optimizer.minimize(
+            objective.evaluate, objective.lower, objective.upper, seed=plan.seed, callback=report
+        )
+    finally:
+        if gens is not None:
+            gens.close()
     wall = time.perf_counter() - start
     return OptimizeOutcome(
         result=result,
@@ -245,7 +260,7 @@ def run(plan: OptimizePlan, out_dir: Path) -> list[Path]:
 
         written += optimization_figures(outcome.history, out_dir)
         if gait:
-            written += gait_figures(trajectory, comp.robot, out_dir, prefix="best_")
+            written += gait_figures(trajectory, comp.robot, out_dir, prefix="best_", animation=True)
     written.append(write_parquet(summary, out_dir / "summary.parquet"))
     if paths is not None:
         history = outcome.history.assign(

@@ -9,6 +9,7 @@ with the difference, and prints its total time.
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 import time
@@ -19,7 +20,9 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
+from gaitlab import progress
 from gaitlab.io import write_atomic
+from gaitlab.plots.notes import figure_note
 from gaitlab.tasks.common import UserError, load_robot
 
 #: The paper's printed results (Sections 6.1 and 6.5): score, f1, f2 and S1..S9.
@@ -39,6 +42,8 @@ class ReportPlan:
     seeds: int
     launcher: str
     seed: int
+    show_progress: bool = True
+    steps: progress.Steps | None = None  # set by run: the parts as they start
 
 
 def prepare(cfg: DictConfig) -> ReportPlan:
@@ -51,7 +56,9 @@ def prepare(cfg: DictConfig) -> ReportPlan:
     root = Path(section.dir)
     if root.exists() and not root.is_dir():
         raise UserError(f"report.dir {root} exists and is not a directory")
-    return ReportPlan(root.resolve(), int(section.seeds), section.launcher, int(cfg.seed))
+    return ReportPlan(
+        root.resolve(), int(section.seeds), section.launcher, int(cfg.seed), bool(cfg.progress)
+    )
 
 
 def gaitlab(*args: str) -> None:
@@ -65,6 +72,8 @@ def gaitlab(*args: str) -> None:
 def part(plan: ReportPlan, name: str, marker: str, *args: str) -> Path:
     """Run one part into ``root/name`` unless its ``marker`` file is already there."""
     out = plan.root / name
+    if plan.steps is not None:
+        plan.steps.start(name)
     if (out / marker).is_file():
         print(f"  {name}: reusing {out / marker}")
     else:
@@ -77,6 +86,8 @@ def part(plan: ReportPlan, name: str, marker: str, *args: str) -> Path:
 def run_grid(plan: ReportPlan) -> Path:
     """The 3 x 2 x seeds optimisation grid at the paper's budget (resumed job by job)."""
     sweep = plan.root / "grid"
+    if plan.steps is not None:
+        plan.steps.start("grid")
     expected = len(OPTIMIZERS) * len(GENERATORS) * plan.seeds
     results = sweep / "results"
     if results.is_dir() and len(list(results.glob("*.parquet"))) >= expected:
@@ -108,10 +119,20 @@ def table(header: list[str], rows: list[list[object]]) -> str:
 
 
 def figure(path: Path, root: Path, caption: str) -> str:
-    """A Markdown image (relative to the report) or a note that it is missing."""
+    """A Markdown image (relative to the report) with its one-line note, or a note that it is
+    missing."""
     if not path.is_file():
         return f"*({caption}: not produced)*"
-    return f"![{caption}]({path.relative_to(root).as_posix()})"
+    note = figure_note(path)
+    image = f"![{caption}]({path.relative_to(root).as_posix()})"
+    return f"{image}\n\n*{caption}.* {note}\n" if note else image
+
+
+def demote(markdown: str, below: int) -> str:
+    """Headings of an embedded Markdown file moved under a level-``below`` heading."""
+    levels = [len(h) for h in re.findall(r"^(#+) ", markdown, flags=re.M)]
+    shift = below + 1 - min(levels, default=below + 1)
+    return re.sub(r"^(#+) ", lambda m: "#" * (len(m[1]) + shift) + " ", markdown, flags=re.M)
 
 
 def fmt(value: float, digits: int = 4) -> str:
@@ -235,7 +256,7 @@ def grid_section(plan: ReportPlan, analysis: Path) -> str:
     """The ablation over optimisers and generators (beyond the paper)."""
     root = plan.root
     text = (
-        (analysis / "ablation.md").read_text()
+        demote((analysis / "ablation.md").read_text(), 2)
         if (analysis / "ablation.md").is_file()
         else "*(ablation.md not produced)*"
     )
@@ -355,7 +376,7 @@ def table5_section(plan: ReportPlan, walk_fis: Path, mappers: Path) -> str:
         for r in steps.itertuples()
     ]
     comparison = (
-        (mappers / "mappers.md").read_text()
+        demote((mappers / "mappers.md").read_text(), 3)
         if (mappers / "mappers.md").is_file()
         else "*(mappers.md not produced)*"
     )
@@ -443,7 +464,8 @@ def differences_section(
             f"- **Agrees:** the paper's modified vector gives score {mod.score:.2f} (paper "
             f"-1163.5, printed from its rounded f1 = 0.018; gaitlab's f1 is {mod.f1:.5f}), a "
             f"{mod.step_length:.5f} m step, f2 = {mod.f2:.5f} m/s (paper 0.0369) and every S term "
-            f"below 2e-6; the original vector gives {orig.score:.2f} (paper -1105.9), f1 = "
+            f"at most {max(mod[f'S{k}'] for k in range(1, 10)):.3g}; the original vector gives "
+            f"{orig.score:.2f} (paper -1105.9), f1 = "
             f"{orig.f1:.4f} (0.0694) and f2 = {orig.f2:.4f} (0.0484). The modified CPG is C2 "
             "and the original's velocity jumps at t3, t6 and the knee lock's ends, as Section 3 "
             "says.",
@@ -482,9 +504,14 @@ def differences_section(
             "('50 training cycles') is not given. gaitlab's consequents reproduce Table 4 to "
             "1e-6; the paper's three other FISs reproduce it to 1e-3 in gaitlab's FIS "
             "(tests/test_mappers.py).",
-            "- **Starting and stopping:** from rest (R = 0) the first step's swing foot dips "
-            "below the ground before lifting off, and the step back to rest touches down early; "
-            "the paper shows neither case. The commanded steps of Figs 28-29 land within "
+            "- **Starting and stopping:** "
+            + (
+                "from rest (R = 0) the first step or the step back to rest lands prematurely; "
+                if steps.premature_landing.any()
+                else "the first step from rest and the step back to rest land cleanly "
+                "(gaitlab.walking.StartStop times each joint's transition there); "
+            )
+            + "the paper shows neither case. The commanded steps of Figs 28-29 land within "
             f"{walk_error:.3f} mm"
             + (
                 " with no premature landing."
@@ -525,6 +552,7 @@ def run(plan: ReportPlan, out_dir: Path) -> list[Path]:
     root = plan.root
     root.mkdir(parents=True, exist_ok=True)
     print(f"building the paper report in {root}")
+    plan.steps = progress.Steps(9, "report", plan.show_progress)
     evaluations = {
         g: part(
             plan,
@@ -557,6 +585,7 @@ def run(plan: ReportPlan, out_dir: Path) -> list[Path]:
     )
     walk_fis = part(plan, "walk_fis", "walk_steps.parquet", "task=walk", "mapper=fis")
     mappers = part(plan, "mappers", "mappers.md", "task=mappers")
+    plan.steps.start("report.md")
     sections = [
         "# gaitlab's reproduction of Yu, Fung and Jing (2014), Sections 6.1-6.7\n",
         "Made by `gaitlab task=report`; every number and figure below was computed by the "
@@ -571,5 +600,6 @@ def run(plan: ReportPlan, out_dir: Path) -> list[Path]:
     elapsed = time.perf_counter() - start
     sections.append(f"Report built in {elapsed:.0f} s.\n")
     report = write_atomic(root / "report.md", lambda tmp: tmp.write_text("\n".join(sections)))
+    plan.steps.close()
     print(f"report: {report} ({elapsed:.1f} s)")
     return [report]
