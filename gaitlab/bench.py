@@ -361,14 +361,20 @@ GRID_OPTIMIZERS = ("sade", "sade_qin2009", "de", "jde", "shade", "lshade", "cma"
 
 def bench_overhead() -> None:
     """Each registered optimiser's own time per generation (ask, tell and record with fixed
-    scores) against one evaluation of its population at dt = 0.001 s, population 30."""
-    objective = PaperObjective(robot(), ModifiedCPG(), dt=0.001)
+    scores) against one evaluation of its population at dt = 0.001 s, population 30, with
+    the numpy objective and with the numba kernel."""
     X = np.random.default_rng(1).uniform(-1, 1, (30, 11))
-    eval_ms = 1e3 / rate(lambda: objective(X))
+    eval_ms = {}
+    for backend in ("numpy", "numba"):
+        objective = PaperObjective(robot(), ModifiedCPG(), dt=0.001, backend=backend)
+        eval_ms[backend] = 1e3 / rate(lambda objective=objective: objective(X))
     print("\n## optimisers' own time per generation, population 30, dt = 0.001 s")
-    print(f"(evaluating 30 gaits: {eval_ms:.2f} ms)")
-    print("| optimizer | optimiser per generation (ms) | share of a generation |")
-    print("|---|---|---|")
+    print(
+        f"(evaluating 30 gaits: {eval_ms['numpy']:.2f} ms with numpy, "
+        f"{eval_ms['numba']:.2f} ms with the numba kernel)"
+    )
+    print("| optimizer | optimiser per generation (ms) | share (numpy) | share (numba) |")
+    print("|---|---|---|---|")
     for name in optimizers.names():
         opt = optimizers.get(name)()
         opt.start(objective.lower, objective.upper, np.random.default_rng(0))
@@ -381,7 +387,8 @@ def bench_overhead() -> None:
             opt.record()
 
         opt_ms = 1e3 / rate(generation, repeats=3, min_time=0.2)
-        print(f"| {name} | {opt_ms:.3f} | {opt_ms / (opt_ms + eval_ms):.1%} |")
+        shares = " | ".join(f"{opt_ms / (opt_ms + eval_ms[b]):.1%}" for b in ("numpy", "numba"))
+        print(f"| {name} | {opt_ms:.3f} | {shares} |")
 
 
 def scipy_results(seeds: range, dt: float) -> list[pd.DataFrame]:
@@ -466,6 +473,10 @@ def bench_optimizer_grid(work: Path) -> None:
     print(analyze_markdown(work, fine, "winner_analysis"))
 
 
+#: Errors at or below this count as solved when L-SHADE and de1220 are compared.
+SOLVED = 1e-8
+
+
 def pygmo_de1220(function: str, dim: int, budget: int, seed: int) -> float:
     """pygmo 2.20's de1220 (self-adaptive, pygmo's default variant pool) on gaitlab's function:
     population 20, ftol = xtol = 0 so it spends the whole budget; returns the error."""
@@ -517,7 +528,9 @@ def bench_functions(seeds: range = range(10)) -> None:
                 theirs, verdict = "pygmo not installed", "-"
             else:
                 ref = np.median([pygmo_de1220(function, dim, budget, s) for s in seeds])
-                theirs, verdict = f"{ref:.3g}", "yes" if paper <= ref else "no"
+                # errors below SOLVED count as 0 (COCO's final target; Schwefel's f_opt is
+                # only known to about 1e-12, so its errors of +-1e-12 are rounding)
+                theirs, verdict = f"{ref:.3g}", "yes" if paper <= max(ref, SOLVED) else "no"
             print(f"| {function} | {dim} | {paper:.3g} | {default:.3g} | {theirs} | {verdict} |")
 
 
