@@ -46,6 +46,17 @@ class SaDEQin2009(Optimizer):
        strategy k was not tried), p_k = S_k / sum S.
 
     ``record()`` reports p1..p4 and CR1..CR4 (CRm_k in force); F1..F4 are left null.
+
+    Parameters
+    ----------
+    learning_period:
+        LP, the generations of the sliding success/failure and CR memories (paper 50).
+    f_mean, f_sigma:
+        F ~ N(f_mean, f_sigma) per trial (paper 0.5 and 0.3).
+    cr_sigma:
+        Standard deviation of CR around CRm_k (paper 0.1).
+    epsilon:
+        Added to every success rate so that no strategy's probability vanishes (0.01).
     """
 
     def __init__(

@@ -45,6 +45,15 @@ class SHADE(Optimizer):
     -1190.3; -1188.5 over seeds 110-119), N = 40 or 50 at the same budget no better.
 
     ``record()`` reports F_mean and CR_mean, the means of the memories in force.
+
+    Parameters
+    ----------
+    memory_size:
+        H, the number of (M_F, M_CR) pairs in the success history (>= 1).
+    p_best:
+        Upper end of the per-trial p-best rate p_i ~ U[2/N, p_best], in (0, 1].
+    archive_rate:
+        Archive size as a multiple of the population (>= 0; 1 in SHADE, 2.6 in L-SHADE).
     """
 
     #: p is drawn per trial in [2/N, p_best] (SHADE); L-SHADE fixes it to p_best.
@@ -172,6 +181,19 @@ class LSHADE(SHADE):
     the README's, were not used for tuning). Pass ``init_pop_factor=18`` for the paper's.
 
     ``record()`` adds population, the number of targets in force.
+
+    Parameters
+    ----------
+    memory_size:
+        H, the number of (M_F, M_CR) pairs in the success history (>= 1; paper 6).
+    p_best:
+        The fixed p-best rate, in (0, 1] (paper 0.11).
+    archive_rate:
+        Archive size as a multiple of the current population (>= 0; paper 2.6).
+    init_pop_factor:
+        N_init = round(init_pop_factor x D) (> 0; paper 18, default 4 for the gait's budget).
+    final_pop_size:
+        N_min, the population at the end of the budget (>= 4).
     """
 
     random_p = False
