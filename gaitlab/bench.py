@@ -9,7 +9,8 @@ step_lengths task against one optimisation run; (5) task=analyze on the grid; wi
 ``--fine-grid N`` the 60-job grid at dt = 0.001 s, best of N; and, with ``--physics`` alone or
 as part of the full run, (6) the torque-limited objective against the paper's, (7) a 5-cycle
 MuJoCo playback against real time on one core and (8) the 48-variant robustness grid of both
-published gaits on 2 processes.
+published gaits on 2 processes; and (9) the start-up of a 100-seed sweep and how soon a
+bad value in it is reported.
 Run with one BLAS thread (the nox session sets it) so that figures are per core.
 
 Optimiser sections, each behind its own flag: ``--overhead`` (every registered optimiser's
@@ -35,11 +36,12 @@ import pandas as pd
 from scipy.optimize import differential_evolution
 
 from gaitlab.benchmarks import FUNCTIONS, StandardFunction
+from gaitlab.components import load_robot
 from gaitlab.generators import ModifiedCPG, OriginalGAOFSF
 from gaitlab.objective import PaperObjective
 from gaitlab.optim import LSHADE, Incumbents, SaDE
 from gaitlab.registry import optimizers
-from gaitlab.tasks.common import load_robot
+from gaitlab.torque import TorqueLimitedObjective
 
 
 def robot():
@@ -263,6 +265,44 @@ def bench_analyze(work: Path, sweep: Path) -> None:
     print(f"\n## analyze on the 60-job grid: {wall:.1f} s (whole CLI process)")
 
 
+def bench_sweep_startup(work: Path, repeats: int = 3) -> None:
+    """A 100-seed sweep: time to its first job's first line, and to the one-line error for a
+    bad last seed (whole CLI processes, best and worst of ``repeats``)."""
+    first, bad = [], []
+    seeds = ",".join(str(k) for k in range(99)) + ",-1"
+    for k in range(repeats):
+        start = time.perf_counter()
+        command = [
+            sys.executable,
+            "-m",
+            "gaitlab.cli",
+            "-m",
+            "seed=0-99",
+            "progress=false",
+            "optimizer.generations=2",
+            f"hydra.sweep.dir={work / f'startup{k}'}",
+        ]
+        proc = subprocess.Popen(command, cwd=work, stdout=subprocess.PIPE, text=True)
+        for line in proc.stdout:
+            if " on modified " in line:  # the first job's first line
+                first.append(time.perf_counter() - start)
+                break
+        proc.kill()
+        proc.wait()
+        start = time.perf_counter()
+        subprocess.run(
+            [sys.executable, "-m", "gaitlab.cli", "-m", f"seed={seeds}"],
+            cwd=work,
+            capture_output=True,
+            check=False,
+        )
+        bad.append(time.perf_counter() - start)
+    print(
+        f"\n## 100-seed sweep: first job after {min(first):.2f} s [{max(first):.2f}], a bad "
+        f"last seed reported after {min(bad):.2f} s [{max(bad):.2f}] (target 2 s)"
+    )
+
+
 def _min_call_time(fns, rounds: int = 15, calls: int = 10) -> list[float]:
     """The shortest mean call time (s) of each function over ``rounds`` interleaved rounds of
     ``calls`` calls: the minimum is robust to other load on a shared machine."""
@@ -280,7 +320,6 @@ def _min_call_time(fns, rounds: int = 15, calls: int = 10) -> list[float]:
 
 def bench_torque_objective() -> None:
     """Evaluation time of objective=paper_torque against objective=paper (interleaved)."""
-    from gaitlab.torque import TorqueLimitedObjective
 
     X = np.random.default_rng(0).uniform(-0.5, 0.5, (30, 11))
     print("\n## torque-limited objective against the paper's, population of 30")
@@ -583,6 +622,7 @@ def main() -> None:
         sweep = bench_grid(work)
         bench_step_lengths(work)
         bench_analyze(work, sweep)
+        bench_sweep_startup(work)
     bench_physics()
 
 

@@ -19,9 +19,10 @@ Every Parquet file and its columns (units in brackets):
     optimizer, generator, robot, objective (``paper``, or a benchmark's name such as
     ``rastrigin`` or ``bbob_f3_i1``; generator and robot are ``none`` for benchmarks),
     seed, status ("complete"), one column per overridden config value (its dotted key),
-    config_hash, score and every term as in evaluation, evaluations, generations, wall_s,
-    evaluations_to_feasible (null if never), x1..x11, best_score, best_score_feasible,
-    best_x1..best_x11.
+    config_hash (everything that can change the result), setup_hash (the same without the
+    seed: equal across the seeds of one setup), score and every term as in evaluation,
+    evaluations, generations, wall_s, evaluations_to_feasible (null if never), x1..x11,
+    best_score, best_score_feasible, best_x1..best_x11.
     The main columns (score, the terms, feasible, x1..x11) describe the *reported* gait: the
     best feasible gait evaluated during the run when one was found (feasible True), else the
     best-scoring one (feasible False). best_score and best_x* are the best-scoring gait
@@ -91,11 +92,14 @@ import pandas as pd
 
 from gaitlab.dynamics import JointTorques
 from gaitlab.generators.base import JOINTS, R_FACTORS
-from gaitlab.objective import MEASURES, TERMS, CycleSimulation
+from gaitlab.objective import CycleSimulation
+from gaitlab.terms import MEASURES, TERMS, UNITS
 
 PARAM_COLUMNS = tuple(f"x{k}" for k in range(1, 12))
 R_COLUMNS = tuple(f"R_{name}" for name in R_FACTORS)
 TERM_COLUMNS = ("score", *TERMS, *MEASURES)
+#: The unit of each term column (gaitlab.terms); the score has none.
+TERM_UNITS = {"score": "", **UNITS}
 #: Optimiser-specific history columns, present (null where unused) in every history file so
 #: that a sweep's history/ directory reads as one dataset.
 OPTIMIZER_HISTORY = (

@@ -1,86 +1,47 @@
-"""What the tasks share: building components from a config and checking user input."""
+"""What the tasks share: building components from a config (``gaitlab.components``,
+re-exported here), checking user input, reading input tables and progress lines."""
 
 from __future__ import annotations
 
+import logging
 import math
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from hydra.errors import InstantiationException
-from hydra.utils import get_class, instantiate
+import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
-from gaitlab.benchmarks import Benchmark
+from gaitlab.components import Components, build, build_components, load_robot
 from gaitlab.errors import UserError
 from gaitlab.generators.base import PARAMETERS, R_FACTORS, Generator
-from gaitlab.objective import PaperObjective
-from gaitlab.registry import generators
-from gaitlab.robot import PlanarBiped
+from gaitlab.records import TERM_COLUMNS, TERM_UNITS
+
+__all__ = [
+    "Components",
+    "UserError",
+    "build",
+    "build_components",
+    "check_dt",
+    "format_terms",
+    "gait_parameters",
+    "load_robot",
+    "number_vector",
+    "progress_line",
+    "r_factors",
+    "read_input_table",
+]
+
+_progress_log = logging.getLogger("gaitlab.progress")
 
 
-def build(node: Any, **kwargs: Any) -> Any:
-    """``hydra.utils.instantiate`` that surfaces the component's own validation message."""
-    try:
-        return instantiate(node, _convert_="all", **kwargs)
-    except InstantiationException as exc:
-        cause = exc.__cause__
-        while isinstance(cause, InstantiationException) and cause.__cause__ is not None:
-            cause = cause.__cause__
-        if isinstance(cause, (ValueError, TypeError)):
-            raise UserError(str(cause).splitlines()[0]) from exc
-        raise UserError(str(exc).splitlines()[0]) from exc
+def progress_line(label: str, message: str) -> None:
+    """One progress line of the job ``label`` (optimizer/generator/seed), through logging.
 
-
-def load_robot(name: str = "kondo_khr3hv") -> PlanarBiped:
-    """A robot straight from its YAML in conf/robot (no Hydra composition)."""
-    from gaitlab.config import config_dir
-
-    return build(OmegaConf.load(config_dir() / "robot" / f"{name}.yaml"))
-
-
-@dataclass
-class Components:
-    """The instantiated robot, generator and objective of one config (robot and generator
-    None, generator_name "none", for a benchmark objective)."""
-
-    robot: PlanarBiped | None
-    generator: Generator | None
-    objective: PaperObjective | Benchmark
-    generator_name: str
-
-
-def _is_benchmark(node: Any) -> bool:
-    """True when the objective config targets a benchmark function (gaitlab.benchmarks)."""
-    try:
-        target = get_class(str(node._target_))
-    except Exception:  # not a class: the build below reports it
-        return False
-    return issubclass(target, Benchmark)
-
-
-def build_components(
-    cfg: DictConfig, benchmarks: bool = False, **objective_overrides: Any
-) -> Components:
-    """Robot, generator and objective from the config (config -> instantiate).
-
-    A benchmark objective (``objective=sphere``, ``objective=bbob``, ...) needs no robot or
-    generator; only tasks that pass ``benchmarks=True`` (task=optimize) accept one.
+    Every task's plain progress line goes through here (a terminal gets a bar from
+    ``gaitlab.progress`` instead).
     """
-    if _is_benchmark(cfg.objective):
-        if not benchmarks:
-            raise UserError(
-                f"objective {cfg.objective._target_} is a benchmark function, for "
-                f"task=optimize only; task={cfg.task} needs a gait objective (objective=paper)"
-            )
-        return Components(None, None, build(cfg.objective), "none")
-    robot = build(cfg.robot)
-    generator = build(cfg.generator)
-    objective = build(
-        cfg.objective, robot=robot, generator=generator, dt=float(cfg.dt), **objective_overrides
-    )
-    return Components(robot, generator, objective, generators.name_of(generator))
+    _progress_log.info("[%s] %s", label, message)
 
 
 def number_vector(value: Any, length: int, what: str, allowed: str) -> np.ndarray:
@@ -127,8 +88,6 @@ def read_input_table(path: Any, where: str, needed: list[str], allowed: str) -> 
 
     ``where`` names the config key and ``allowed`` says what the file should be.
     """
-    import pandas as pd
-
     file = Path(str(path)).expanduser()
     if not file.is_file():
         raise UserError(f"{where} {file}: no such file; allowed: {allowed}")
@@ -157,28 +116,9 @@ def format_number(value: float, spec: str) -> str:
 
 def format_terms(row: dict[str, Any]) -> str:
     """A readable two-column table of score, fitness, constraint and gait measures."""
-    units = {
-        "f1": "m/s",
-        "f2": "m/s",
-        "S1": "m",
-        "S2": "m/s",
-        "S3": "m/s",
-        "S4": "rad",
-        "S5": "rad",
-        "S6": "m",
-        "S7": "m",
-        "S8": "m",
-        "S9": "m",
-        "step_length": "m",
-        "max_swing_height": "m",
-        "zmp_min": "m",
-        "zmp_max": "m",
-    }
-    from gaitlab.records import TERM_COLUMNS
-
     lines = []
     for key in TERM_COLUMNS:
         value = row[key]
         text = str(value) if isinstance(value, bool) else format_number(value, ".6g")
-        lines.append(f"  {key:<17} {text:>12} {units.get(key, '')}")
+        lines.append(f"  {key:<17} {text:>12} {TERM_UNITS.get(key, '')}")
     return "\n".join(lines)

@@ -32,12 +32,16 @@ from gaitlab.errors import UserError
 from gaitlab.generators.base import JOINTS
 from gaitlab.io import write_parquet
 from gaitlab.records import PARAM_COLUMNS, R_COLUMNS
+from gaitlab.registry import generators
 from gaitlab.tasks.common import (
     Components,
     build_components,
     gait_parameters,
     read_input_table,
 )
+from gaitlab.tasks.step_lengths import base_vector, load_base
+from gaitlab.tasks.walk import prepare as prepare_walk
+from gaitlab.walking import simulate_walk
 
 WALK_COLUMNS = ["step", "commanded_step", *R_COLUMNS]
 
@@ -165,13 +169,10 @@ def _grid(section: Any) -> dict[str, list]:
 
 def _source_gait(cfg: DictConfig, components: Components) -> Gait:
     """The gait named by simulate.source / simulate.walk / params."""
-    from gaitlab.tasks.step_lengths import base_vector, load_base
 
     section = cfg.simulate
     source = section.source
     if section.walk:
-        from gaitlab.tasks.walk import prepare as prepare_walk
-
         walk = prepare_walk(cfg)
         return Gait("walk.steps", walk.X, walk_steps=walk.steps, walk_R=walk.R_rows)
     if source is None:
@@ -273,7 +274,6 @@ def prepare(cfg: DictConfig) -> SimulatePlan:
 def reference_of(plan: SimulatePlan, gait: Gait, generator: Any = None) -> Any:
     """The GaitReference of a gait at the simulation timestep."""
     from gaitlab.sim.playback import steady_reference, walk_reference
-    from gaitlab.walking import simulate_walk
 
     comp = plan.components
     generator = generator or comp.generator
@@ -439,7 +439,6 @@ def _run_robustness(plan: SimulatePlan, out_dir: Path) -> list[Path]:
 
 
 def _run_sweeps(plan: SimulatePlan, out_dir: Path) -> list[Path]:
-    from gaitlab.registry import generators
     from gaitlab.sim.grid import run_many, settings_columns
 
     comp = plan.components
