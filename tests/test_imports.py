@@ -16,8 +16,11 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "gaitlab"
 #: What a function may import locally: libraries that are slow to import or optional
-#: (gaitlab.kernel is the numba kernel, gaitlab.sim MuJoCo, gaitlab.plots matplotlib).
+#: (gaitlab.kernel is the numba kernel, gaitlab.sim MuJoCo, gaitlab.plots matplotlib; cocoex
+#: is optional, for objective=bbob, and pygmo exists only in the bench's environment).
 HEAVY = (
+    "cocoex",
+    "pygmo",
     "matplotlib",
     "mujoco",
     "numba",
