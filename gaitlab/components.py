@@ -11,10 +11,11 @@ from typing import Any
 
 from hydra.core.global_hydra import GlobalHydra
 from hydra.errors import InstantiationException
-from hydra.utils import instantiate
+from hydra.utils import get_class, instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from gaitlab import limits
+from gaitlab.benchmarks import Benchmark
 from gaitlab.config import config_dir
 from gaitlab.errors import InvalidValue, UserError, one_line
 from gaitlab.generators.base import PARAMETERS, Generator
@@ -61,12 +62,22 @@ def load_robot(name: str = "kondo_khr3hv") -> PlanarBiped:
 
 @dataclass
 class Components:
-    """The instantiated robot, generator and objective of one config."""
+    """The instantiated robot, generator and objective of one config (robot and generator
+    None, generator_name "none", for a benchmark objective)."""
 
-    robot: PlanarBiped
-    generator: Generator
-    objective: PaperObjective
+    robot: PlanarBiped | None
+    generator: Generator | None
+    objective: PaperObjective | Benchmark
     generator_name: str
+
+
+def _is_benchmark(node: Any) -> bool:
+    """True when the objective config targets a benchmark function (gaitlab.benchmarks)."""
+    try:
+        target = get_class(str(node._target_))
+    except Exception:  # not a class: the build below reports it
+        return False
+    return issubclass(target, Benchmark)
 
 
 def build_components(
@@ -81,8 +92,17 @@ def build_components(
     ``objective_overrides`` replace keys of the objective's config. Before the objective
     allocates its time grid, the memory of one evaluation of ``candidates`` gaits (the
     population, whose key ``population_key`` names) and of a history of ``generations`` rows
-    is checked against the limit (``gaitlab.limits``).
+    is checked against the limit (``gaitlab.limits``). A benchmark objective
+    (``objective=sphere``, ``objective=bbob``, ...) needs no robot or generator, and only
+    task=optimize accepts one.
     """
+    if _is_benchmark(cfg.objective):
+        if cfg.get("task", "optimize") != "optimize":
+            raise UserError(
+                f"objective {cfg.objective._target_} is a benchmark function, for "
+                f"task=optimize only; task={cfg.task} needs a gait objective (objective=paper)"
+            )
+        return Components(None, None, build(cfg.objective, "objective"), "none")
     robot = build(cfg.robot, "robot")
     generator = build(cfg.generator, "generator")
     check_search_memory(cfg, generator, candidates, generations, population_key)

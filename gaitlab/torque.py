@@ -43,6 +43,9 @@ class TorqueLimitedObjective(PaperObjective):
         Weight of the energy per step (score per J); 0 leaves it out of the score.
     """
 
+    #: The objective's name in summary.parquet.
+    name = "paper_torque"
+
     def __init__(
         self,
         robot: PlanarBiped,
