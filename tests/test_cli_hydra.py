@@ -356,3 +356,15 @@ def test_sweeper_plugin_and_logging_config_are_shipped() -> None:
     data = setuptools["package-data"]["gaitlab.conf"]
     assert any(fnmatch.fnmatch("hydra/job_logging/gaitlab.yaml", g) for g in data)
     assert not (root / "hydra_plugins" / "__init__.py").exists()  # a namespace package
+
+
+def test_a_key_of_a_swept_group_is_set_with_double_plus(tmp_path, run_cli) -> None:
+    plain = run_cli(tmp_path, "-m", "objective=sphere,rastrigin", "objective.dim=3")
+    assert "++objective.dim=<value>" in one_error_line(plain)
+    forced = run_cli(
+        tmp_path, "-m", "objective=sphere,rastrigin", "++objective.dim=3", *QUICK,
+        "hydra.sweep.dir=s",
+    )  # fmt: skip
+    assert forced.returncode == 0, forced.stderr
+    results = pd.read_parquet(tmp_path / "s" / "results")
+    assert sorted(results["objective"]) == ["rastrigin", "sphere"]

@@ -203,6 +203,14 @@ def _is_yaml_error(exc: BaseException) -> bool:
 
 def composition_message(exc: BaseException) -> str:
     """One line for an error Hydra or OmegaConf raised while composing the config."""
+    own = str(exc)
+    if own.startswith("Could not override '") and "To append to your config use" in own:
+        key = own.split("'", 2)[1]
+        return (
+            f"cannot set {key}: the config as composed has no such key; allowed: a key of the "
+            f"chosen {key.split('.', 1)[0]}, or, when a sweep switches that group (e.g. "
+            f"objective=sphere,rastrigin), ++{key}=<value>"
+        )
     cause = exc.__cause__ if exc.__cause__ is not None else exc
     if "LexerNoViableAlt" in str(cause) or _is_yaml_error(cause):
         return one_line(cause)
