@@ -368,3 +368,27 @@ def test_a_key_of_a_swept_group_is_set_with_double_plus(tmp_path, run_cli) -> No
     assert forced.returncode == 0, forced.stderr
     results = pd.read_parquet(tmp_path / "s" / "results")
     assert sorted(results["objective"]) == ["rastrigin", "sphere"]
+
+
+def test_list_piped_into_head_ends_quietly(tmp_path, monkeypatch) -> None:
+    """``gaitlab task=list | head``: a reader that closed the pipe ends the listing, exit 0."""
+    from gaitlab import cli
+
+    class ClosedPipe:
+        def __init__(self) -> None:
+            self.file = open(tmp_path / "stdout", "w")  # noqa: SIM115 - a real descriptor
+
+        def write(self, text: str) -> int:
+            raise BrokenPipeError(32, "Broken pipe")
+
+        def flush(self) -> None:
+            pass
+
+        def fileno(self) -> int:
+            return self.file.fileno()
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "stdout", ClosedPipe())
+    with pytest.raises(SystemExit) as info:
+        cli.main(["task=list"])
+    assert info.value.code == 0

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import copy
 import itertools
+import os
 import sys
 from collections.abc import Callable
 from contextlib import nullcontext
@@ -257,7 +258,10 @@ class Validation(Callback):
 
     def on_run_start(self, config: DictConfig, **kwargs: Any) -> None:
         if config.task == "list":
-            print(list_components(), flush=True)
+            try:
+                print(list_components(), flush=True)
+            except BrokenPipeError:  # ``gaitlab task=list | head``: the reader has enough
+                os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
             raise SystemExit(0)
         _rejecting(lambda: (check_output_dir(Path(config.hydra.run.dir)), prepare(config)))
 
