@@ -1,6 +1,6 @@
 """Every configurable number is checked where it is declared; bad input is one line, exit 2.
 
-The CLI is called in-process here (``gaitlab.cli.main``): bad input stops in its preflight,
+The CLI is called in-process here (``gaitlab.cli.main``): bad input stops in its validation callback,
 before Hydra runs, so each case takes milliseconds.
 """
 
