@@ -1,7 +1,7 @@
 """Every configurable number is checked where it is declared; bad input is one line, exit 2.
 
-The CLI is called in-process here (``gaitlab.cli.main``): bad input stops in its validation callback,
-before Hydra runs, so each case takes milliseconds.
+The CLI is called in-process here (``gaitlab.cli.main``): bad input stops in gaitlab's
+validation callback, before Hydra makes any directory, so each case takes milliseconds.
 """
 
 from __future__ import annotations
