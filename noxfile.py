@@ -26,15 +26,14 @@ def fuzz(session: nox.Session) -> None:
 def lint(session: nox.Session) -> None:
     """ruff, lint and format."""
     session.install("ruff")
-    session.run("ruff", "check", "gaitlab", "hydra_plugins", "tests", "plugins", "noxfile.py")
-    session.run(
-        "ruff", "format", "--check", "gaitlab", "hydra_plugins", "tests", "plugins", "noxfile.py"
-    )
+    paths = ("gaitlab", "hydra_plugins", "tests", "plugins", "examples", "noxfile.py")
+    session.run("ruff", "check", *paths)
+    session.run("ruff", "format", "--check", *paths)
 
 
 @nox.session
 def bench(session: nox.Session) -> None:
     """Benchmark figures for the README (one BLAS thread, so figures are per core)."""
-    session.install(".[sim]")
+    session.install(".[sim,bbob]", *(str(p) for p in Path("plugins").iterdir() if p.is_dir()))
     env = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
     session.run("python", "-m", "gaitlab.bench", *session.posargs, env=env)
