@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from gaitlab.errors import check_number
 from gaitlab.optim import operators as op
 from gaitlab.optim.base import Optimizer
 from gaitlab.registry import optimizers
@@ -72,15 +73,11 @@ class SaDEQin2009(Optimizer):
         init_low: float | None = None,
         init_high: float | None = None,
     ) -> None:
-        if int(learning_period) != learning_period or learning_period < 1:
-            raise ValueError(f"learning_period must be an integer >= 1, got {learning_period}")
-        for name, value in (("f_sigma", f_sigma), ("cr_sigma", cr_sigma)):
-            if not 0 <= value < np.inf:
-                raise ValueError(f"{name} must be a finite number >= 0, got {value}")
-        if not 0 < f_mean <= 2:
-            raise ValueError(f"f_mean must be in (0, 2], got {f_mean}")
-        if not epsilon > 0:
-            raise ValueError(f"epsilon must be > 0, got {epsilon}")
+        check_number("learning_period", learning_period, 1, integer=True)
+        check_number("f_sigma", f_sigma, 0)
+        check_number("cr_sigma", cr_sigma, 0)
+        check_number("f_mean", f_mean, 0, 2, low_open=True)
+        check_number("epsilon", epsilon, 0, low_open=True)
         super().__init__(
             pop_size=pop_size,
             generations=generations,

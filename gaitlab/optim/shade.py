@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from gaitlab.errors import check_number
 from gaitlab.optim import operators as op
 from gaitlab.optim.base import Optimizer
 from gaitlab.registry import optimizers
@@ -70,14 +71,9 @@ class SHADE(Optimizer):
         init_low: float | None = None,
         init_high: float | None = None,
     ) -> None:
-        if int(memory_size) != memory_size or memory_size < 1:
-            raise ValueError(f"memory_size must be an integer >= 1, got {memory_size}")
-        if not 0 < p_best <= 1:
-            raise ValueError(
-                f"p_best must be in (0, 1] (a fraction of the population), got {p_best}"
-            )
-        if not 0 <= archive_rate < np.inf:
-            raise ValueError(f"archive_rate must be a finite number >= 0, got {archive_rate}")
+        check_number("memory_size", memory_size, 1, integer=True)
+        check_number("p_best", p_best, 0, 1, low_open=True)
+        check_number("archive_rate", archive_rate, 0)
         super().__init__(
             pop_size=pop_size,
             generations=generations,
@@ -211,13 +207,9 @@ class LSHADE(SHADE):
         init_low: float | None = None,
         init_high: float | None = None,
     ) -> None:
-        if not 0 < init_pop_factor < np.inf:
-            raise ValueError(f"init_pop_factor must be a number > 0, got {init_pop_factor}")
-        if int(final_pop_size) != final_pop_size or final_pop_size < 4:
-            raise ValueError(
-                f"final_pop_size must be an integer >= 4 (current-to-pbest/1 needs x_i, two "
-                f"p-best candidates and r1), got {final_pop_size}"
-            )
+        check_number("init_pop_factor", init_pop_factor, 0, low_open=True)
+        # current-to-pbest/1 needs x_i, two p-best candidates and r1
+        check_number("final_pop_size", final_pop_size, 4, integer=True)
         super().__init__(
             memory_size=memory_size,
             p_best=p_best,
