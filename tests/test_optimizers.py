@@ -415,6 +415,75 @@ def test_nan_scores_lose() -> None:
         assert np.isfinite(result.score) and result.x[0] <= 0
 
 
+# -- compiled steps -------------------------------------------------------------------------
+
+#: The optimisers with compiled generation steps (gaitlab.optim.compiled).
+COMPILED = [name for name in CLASSES if name != "pso"]
+
+
+def rugged(x: np.ndarray) -> dict[str, np.ndarray]:
+    """Rastrigin with NaN for some candidates and a feasibility flag: exercises resets at
+    the bounds (the box is tight), lost NaN trials and the best feasible candidate."""
+    score = rastrigin(x)
+    score[x[:, 1] > 0.9] = np.nan
+    return {"score": score, "feasible": x[:, 0] > -0.5}
+
+
+@pytest.mark.parametrize("name", COMPILED)
+def test_compiled_steps_give_bit_identical_runs(name: str) -> None:
+    runs = []
+    for compiled in (False, True):
+        opt = CLASSES[name](generations=60)
+        opt.compiled = compiled
+        runs.append(opt.minimize(rugged, *box(1.0, 6), seed=4))
+        assert (opt.steps is not None) == compiled
+    numpy_run, compiled_run = runs
+    np.testing.assert_array_equal(numpy_run.x, compiled_run.x)
+    assert numpy_run.score == compiled_run.score
+    assert numpy_run.evaluations == compiled_run.evaluations
+    # every record alike (repr, so that NaN equals NaN)
+    assert repr(numpy_run.history) == repr(compiled_run.history)
+
+
+def test_compiled_steps_are_used_when_numba_is_loaded(monkeypatch: pytest.MonkeyPatch) -> None:
+    import numba  # noqa: F401 (loaded: the default takes the compiled steps)
+
+    from gaitlab.optim import compiled
+
+    assert SaDE()._compiled_steps() is compiled
+    opt = SaDE()
+    opt.compiled = False
+    assert opt._compiled_steps() is None
+    monkeypatch.setitem(sys.modules, "numba", None)  # not loaded (nor importable)
+    assert SaDE()._compiled_steps() is None
+    opt = SaDE()
+    opt.compiled = True  # asked for, but numba is missing: the numpy steps
+    monkeypatch.delitem(sys.modules, "gaitlab.optim.compiled")
+    monkeypatch.delattr(optim, "compiled")
+    assert opt._compiled_steps() is None
+
+
+def test_compiled_helpers_match_numpy_operators() -> None:
+    from gaitlab.optim import compiled
+
+    rng = np.random.default_rng(7)
+    keys = rng.random((30, 29))
+    np.testing.assert_array_equal(
+        compiled.smallest_keys(keys, 5),
+        op.distinct_indices(np.random.default_rng(7), 30, np.arange(30), 5),
+    )
+    p = rng.random(4)
+    u = rng.random(1000)
+    np.testing.assert_array_equal(compiled.strategies(p, u), op.strategies(p, u))
+    # Optimizer.sample's uniform: Generator.uniform's numbers exactly
+    opt = DE()
+    opt.start(np.array([-3.0, -1.0]), np.array([2.0, 7.5]), np.random.default_rng(1))
+    np.testing.assert_array_equal(
+        opt.sample((50, 2)),
+        np.random.default_rng(1).uniform(opt.lower, opt.upper, size=(50, 2)),
+    )
+
+
 HYDRA_TYPES = {int, float, bool, str}
 
 

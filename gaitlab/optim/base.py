@@ -12,14 +12,18 @@ optimiser's own population holds; without ``"feasible"`` every candidate counts 
 
 from __future__ import annotations
 
+import math
+import sys
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from types import ModuleType
 from typing import Any
 
 import numpy as np
 
 from gaitlab.errors import check_number
+from gaitlab.optim import operators as op
 
 BatchObjective = Callable[[np.ndarray], "np.ndarray | Mapping[str, np.ndarray]"]
 
@@ -48,6 +52,31 @@ class OptimizeResult:
     evaluations_to_feasible: int | None = None
 
 
+def nan_as_inf(scores: np.ndarray) -> np.ndarray:
+    """Scores as a float array with NaN (a failed evaluation) as +inf, the worst score.
+
+    Without NaN this may be the caller's own array: whatever keeps it copies it.
+    """
+    scores = np.asarray(scores, dtype=float)
+    nan = np.isnan(scores)
+    return np.where(nan, np.inf, scores) if nan.any() else scores
+
+
+def finite_mean_std(scores: np.ndarray) -> tuple[float, float]:
+    """Mean and (population) standard deviation of the finite scores, NaN if there are none.
+
+    The arithmetic of ``np.mean`` and ``np.std`` (sum / n, then the sum of squared
+    deviations / n), without their per-call overhead.
+    """
+    finite = scores[np.isfinite(scores)]
+    n = finite.size
+    if n == 0:
+        return float("nan"), float("nan")
+    mean = finite.sum() / n
+    deviation = finite - mean
+    return float(mean), math.sqrt((deviation * deviation).sum() / n)
+
+
 class Incumbents:
     """Observer of every evaluated batch: the best candidate and the best feasible one so far.
 
@@ -67,16 +96,21 @@ class Incumbents:
 
     def observe(self, X: np.ndarray, scores: np.ndarray, feasible: np.ndarray | None) -> None:
         """Update the incumbents with one evaluated batch (scores with NaN already as inf)."""
-        ok = np.ones(len(X), dtype=bool) if feasible is None else np.asarray(feasible, bool)
-        k = int(np.argmin(scores))
+        k = int(scores.argmin())
         if self.best_x is None or scores[k] < self.best_score:
             self.best_x, self.best_score = np.array(X[k], dtype=float), float(scores[k])
-            self.best_is_feasible = bool(ok[k])
-        if ok.any():
+            self.best_is_feasible = True if feasible is None else bool(feasible[k])
+        if feasible is None:  # every candidate is feasible: the best is the best feasible
+            masked, ok_any = scores, True
+        else:
+            ok = np.asarray(feasible, dtype=bool)
+            ok_any = bool(ok.any())
+            masked = np.where(ok, scores, np.inf) if ok_any else scores
+        if ok_any:
             if self.first_feasible is None:
-                self.first_feasible = self.evaluations + int(np.argmax(ok)) + 1
-            masked = np.where(ok, scores, np.inf)
-            j = int(np.argmin(masked))
+                first = 0 if feasible is None else int(ok.argmax())
+                self.first_feasible = self.evaluations + first + 1
+            j = int(masked.argmin())
             if self.feasible_x is None or masked[j] < self.feasible_score:
                 self.feasible_x, self.feasible_score = np.array(X[j], dtype=float), float(masked[j])
         self.evaluations += len(X)
@@ -93,6 +127,11 @@ class Optimizer(ABC):
     Subclasses set hyperparameters in ``__init__`` (validated there, no other work), create
     their state in ``_start`` and implement ``ask`` / ``tell``. Generation 0 is the initial
     population; each later generation is one ask/tell round of ``pop_size`` evaluations.
+
+    ``compiled`` chooses the generation steps of the optimisers that have compiled ones
+    (``gaitlab.optim.compiled``; ``steps`` is that module or None): None (default) uses them
+    when numba is already loaded in the process, True whenever numba imports, False never.
+    Both give bit-identical runs.
 
     Parameters
     ----------
@@ -143,10 +182,24 @@ class Optimizer(ABC):
         self.init_low = init_low
         self.init_high = init_high
 
+    #: None: compiled steps when numba is loaded already; True: whenever it imports; False: never.
+    compiled: bool | None = None
+
     @classmethod
     def min_pop_size(cls) -> int:
         """The smallest population the variation operators can work with."""
         return 4
+
+    def _compiled_steps(self) -> ModuleType | None:
+        """gaitlab.optim.compiled if this run is to use it (see ``compiled``), else None."""
+        wanted = sys.modules.get("numba") is not None if self.compiled is None else self.compiled
+        if not wanted:
+            return None
+        try:
+            from gaitlab.optim import compiled
+        except ImportError:  # numba missing or broken: the numpy steps
+            return None
+        return compiled
 
     # -- the ask/tell protocol -------------------------------------------------------------
 
@@ -167,18 +220,40 @@ class Optimizer(ABC):
                 "the bounds, or initial and reset components would fall outside them"
             )
         self.sample_low, self.sample_high = low, high
+        self._sample_span = high - low
         self.population: np.ndarray | None = None
         self.scores: np.ndarray | None = None
         self.generation = 0
         self.evaluations = 0
+        self.steps = self._compiled_steps()
         self._start()
 
     def _start(self) -> None:  # noqa: B027 (an optional hook, empty by default)
         """Create the optimiser's own state (called at the end of ``start``)."""
 
     def sample(self, shape: tuple[int, ...]) -> np.ndarray:
-        """Uniform samples in the initialisation box (also used to reset stray components)."""
-        return self.rng.uniform(self.sample_low, self.sample_high, size=shape)
+        """Uniform samples in the initialisation box (also used to reset stray components).
+
+        ``low + (high - low) u`` with u from ``Generator.random``: the very numbers and
+        arithmetic of ``Generator.uniform(low, high, shape)``, at a third of its cost.
+        """
+        return self.sample_low + self._sample_span * self.rng.random(shape)
+
+    def crossover_draws(self, before: int = 0, between: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """For the compiled steps, in one array: ``before`` uniforms, the keys of
+        ``operators.distinct_indices`` (P x P - 1), ``between`` uniforms and those of
+        ``operators.binomial_crossover`` (P x D); then its forced component per row.
+        Consecutive ``Generator.random`` calls give the numbers of one call of their total
+        size, so the draws are the numpy steps' own."""
+        n, d = self.population.shape
+        uniforms = self.rng.random(before + n * (n - 1) + between + n * d)
+        return uniforms, self.rng.integers(d, size=n)
+
+    def reset_outside(self, trials: np.ndarray, outside: bool) -> np.ndarray:
+        """``repair`` for the compiled steps, which say whether any component is outside."""
+        if outside:
+            self.steps.reset(trials, self.lower, self.upper, self.sample(trials.shape))
+        return trials
 
     def repair(self, trial: np.ndarray) -> np.ndarray:
         """Reset components outside the bounds by uniform resampling (Section 4.5)."""
@@ -187,6 +262,12 @@ class Optimizer(ABC):
             trial = trial.copy()
             trial[outside] = self.sample(trial.shape)[outside]
         return trial
+
+    def select(self, trials: np.ndarray, scores: np.ndarray) -> np.ndarray:
+        """One-to-one selection, eq. (32), of the population in place (``operators``'
+        ``greedy_selection``, or its compiled twin); returns the mask of replacements."""
+        step = op.greedy_selection if self.steps is None else self.steps.greedy_selection
+        return step(self.population, self.scores, trials, scores)
 
     def ask(self) -> np.ndarray:
         """The next population to evaluate (P x D)."""
@@ -200,11 +281,13 @@ class Optimizer(ABC):
 
     def tell(self, candidates: np.ndarray, scores: np.ndarray) -> None:
         """Scores (lower is better) for the candidates of the last ``ask``."""
-        scores = np.asarray(scores, dtype=float)
-        scores = np.where(np.isnan(scores), np.inf, scores)
+        self._receive(candidates, nan_as_inf(scores))
+
+    def _receive(self, candidates: np.ndarray, scores: np.ndarray) -> None:
+        """``tell`` with the scores already as a float array with NaN as inf."""
         self.evaluations += len(scores)
         if self.population is None:
-            self.population, self.scores = np.array(candidates, dtype=float), scores
+            self.population, self.scores = np.array(candidates, dtype=float), scores.copy()
         else:
             self._tell(candidates, scores)
             self.generation += 1
@@ -257,17 +340,16 @@ class Optimizer(ABC):
             feasible = None
             if isinstance(out, Mapping):
                 out, feasible = out["score"], out.get("feasible")
-            scores = np.asarray(out, dtype=float)
-            scores = np.where(np.isnan(scores), np.inf, scores)
+            scores = nan_as_inf(out)
             seen.observe(candidates, scores, feasible)
-            self.tell(candidates, scores)
-            finite = self.scores[np.isfinite(self.scores)]
+            self._receive(candidates, scores)
+            mean, std = finite_mean_std(self.scores)
             row: dict[str, Any] = {
                 "generation": self.generation,
                 "evaluations": seen.evaluations,
                 "best": seen.best_score,
-                "mean": float(finite.mean()) if finite.size else float("nan"),
-                "std": float(finite.std()) if finite.size else float("nan"),
+                "mean": mean,
+                "std": std,
                 "best_feasible": seen.feasible_score if seen.found_feasible else float("nan"),
                 **self.record(),
             }
@@ -307,12 +389,10 @@ class LibraryOptimizer(Optimizer):
         """The library's next batch (P x D)."""
         return self._ask()
 
-    def tell(self, candidates: np.ndarray, scores: np.ndarray) -> None:
-        """Hand the batch's scores to the library (NaN as inf, as for every optimiser)."""
-        scores = np.asarray(scores, dtype=float)
-        scores = np.where(np.isnan(scores), np.inf, scores)
+    def _receive(self, candidates: np.ndarray, scores: np.ndarray) -> None:
+        """Hand the batch's scores to the library; keep the batch as the population."""
         self._tell(candidates, scores)
         self.evaluations += len(scores)
         if self.population is not None:
             self.generation += 1
-        self.population, self.scores = np.array(candidates, dtype=float), scores
+        self.population, self.scores = np.array(candidates, dtype=float), scores.copy()

@@ -53,13 +53,20 @@ class DE(Optimizer):
         self.F = float(F)
         self.CR = float(CR)
 
+    def _start(self) -> None:
+        self._F = np.full(self.pop_size, self.F)
+        self._CR = np.full(self.pop_size, self.CR)
+
     def _ask(self) -> np.ndarray:
-        pop = self.population
-        rows = np.arange(self.pop_size)
-        r = op.distinct_indices(self.rng, self.pop_size, rows, 3)
-        mutants = op.rand_1(pop[r], self.F)
-        trials = op.binomial_crossover(self.rng, pop, mutants, self.CR)
-        return self.repair(trials)
+        pop, n = self.population, self.pop_size
+        if self.steps is not None:
+            bounds = (self.lower, self.upper)
+            trials, outside = self.steps.rand_1_trials(
+                pop, self._F, self._CR, *self.crossover_draws(), *bounds
+            )
+            return self.reset_outside(trials, outside)
+        mutants = op.rand_1(pop[op.distinct_indices(self.rng, n, np.arange(n), 3)], self.F)
+        return self.repair(op.binomial_crossover(self.rng, pop, mutants, self.CR))
 
     def _tell(self, trials: np.ndarray, scores: np.ndarray) -> None:
-        op.greedy_selection(self.population, self.scores, trials, scores)
+        self.select(trials, scores)

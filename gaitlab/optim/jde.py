@@ -83,19 +83,25 @@ class JDE(Optimizer):
 
     def _ask(self) -> np.ndarray:
         rng, n, pop = self.rng, self.pop_size, self.population
+        if self.steps is not None:  # the draws below, in their order
+            uniforms, forced = self.crossover_draws(before=4 * n)
+            rates = (self.tau1, self.tau2, self.F_l, self.F_u)
+            trials, outside, self._trial_F, self._trial_CR = self.steps.jde_trials(
+                pop, self.F, self.CR, *rates, uniforms, forced, self.lower, self.upper
+            )
+            return self.reset_outside(trials, outside)
         u = rng.random((4, n))
-        self._trial_F = np.where(u[1] < self.tau1, self.F_l + u[0] * self.F_u, self.F)
-        self._trial_CR = np.where(u[3] < self.tau2, u[2], self.CR)
-        r = op.distinct_indices(rng, n, np.arange(n), 3)
-        mutants = op.rand_1(pop[r], self._trial_F)
-        trials = op.binomial_crossover(rng, pop, mutants, self._trial_CR)
-        return self.repair(trials)
+        f = self._trial_F = np.where(u[1] < self.tau1, self.F_l + u[0] * self.F_u, self.F)
+        cr = self._trial_CR = np.where(u[3] < self.tau2, u[2], self.CR)
+        mutants = op.rand_1(pop[op.distinct_indices(rng, n, np.arange(n), 3)], f)
+        return self.repair(op.binomial_crossover(rng, pop, mutants, cr))
 
     def _tell(self, trials: np.ndarray, scores: np.ndarray) -> None:
-        won = op.greedy_selection(self.population, self.scores, trials, scores)
+        won = self.select(trials, scores)
         self.F = np.where(won, self._trial_F, self.F)
         self.CR = np.where(won, self._trial_CR, self.CR)
 
     def record(self) -> dict[str, float]:
         """Population means of the self-adapted parameters."""
-        return {"F_mean": float(self.F.mean()), "CR_mean": float(self.CR.mean())}
+        n = self.F.size  # sum / n: the arithmetic of mean() without its overhead
+        return {"F_mean": float(self.F.sum() / n), "CR_mean": float(self.CR.sum() / n)}

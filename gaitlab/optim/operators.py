@@ -32,6 +32,13 @@ def distinct_indices(
     return picks + (picks >= targets[:, None])
 
 
+def strategies(p: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Strategy index per trial with probabilities p (SaDE's Step 5) from uniforms u in
+    [0, 1): the position of each in the normalised cumulative sum of p."""
+    cum = np.cumsum(p)
+    return np.minimum(np.searchsorted(cum / cum[-1], u, side="right"), p.size - 1)
+
+
 def binomial_crossover(
     rng: np.random.Generator, targets: np.ndarray, mutants: np.ndarray, cr: np.ndarray | float
 ) -> np.ndarray:

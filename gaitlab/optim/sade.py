@@ -19,6 +19,8 @@ from gaitlab.registry import optimizers
 N_STRATEGIES = 4
 F_FLOOR = 0.01
 """Smallest scale factor a trial may use; draws of F below it are raised to it."""
+#: The keys of ``SaDE.record``: p_j, then mean CR_j, then mean F_j.
+RECORD_KEYS = tuple(f"{name}{j + 1}" for name in ("p", "CR", "F") for j in range(N_STRATEGIES))
 
 
 @optimizers.register("sade")
@@ -125,17 +127,21 @@ class SaDE(Optimizer):
         self._clear_period()
 
     def _clear_period(self) -> None:
-        self.successes = np.zeros(N_STRATEGIES, dtype=np.int64)
-        self.failures = np.zeros(N_STRATEGIES, dtype=np.int64)
-        self._cr_sum = np.zeros(N_STRATEGIES)
-        self._f_sum = np.zeros(N_STRATEGIES)
+        # per strategy: successes ST_j, failures FT_j, sums of the successful CR and F
+        self.tallies = np.zeros((4, N_STRATEGIES))
 
     def _ask(self) -> np.ndarray:
         rng, n, pop = self.rng, self.pop_size, self.population
-        # strategy per trial with probabilities p_j (Step 5)
-        cum = np.cumsum(self.p)
-        strategy = np.searchsorted(cum / cum[-1], rng.random(n), side="right")
-        strategy = np.minimum(strategy, N_STRATEGIES - 1)
+        best = int(np.argmin(self.scores))
+        if self.steps is not None:  # the draws below, in their order
+            u, normal = rng.random(n), rng.standard_normal((2, n))
+            means = (self.p, self.cr_mean, self.f_mean, self.sigma, F_FLOOR)
+            draws = (*self.crossover_draws(), self.lower, self.upper)
+            trials, outside, self._strategy, self._cr, self._f = self.steps.sade_trials(
+                pop, best, *means, u, normal, *draws
+            )
+            return self.reset_outside(trials, outside)
+        strategy = op.strategies(self.p, rng.random(n))  # Step 5
         # CR and F per trial, eq. (26)
         normal = rng.standard_normal((2, n)) * self.sigma
         cr = np.clip(self.cr_mean[strategy] + normal[0], 0.0, 1.0)
@@ -143,46 +149,49 @@ class SaDE(Optimizer):
         # mutation, eqs. (27)-(30)
         rows = np.arange(n)
         xr = pop[op.distinct_indices(rng, n, rows, 5)]
-        best = pop[np.argmin(self.scores)]
-        # every strategy for every row costs less than masking at this size; row k keeps its own
+        # every strategy for every row costs less than masking at this size
         candidates = np.stack(
             [
                 op.rand_1(xr, f),
                 op.rand_2(xr, f),
-                op.current_to_best_2(pop, best, xr, f),
+                op.current_to_best_2(pop, pop[best], xr, f),
                 op.current_to_rand_2(pop, xr, f),
             ]
         )
-        mutants = candidates[strategy, rows]
-        # crossover, eq. (31), then reset of out-of-range components (Section 4.5)
-        trials = op.binomial_crossover(rng, pop, mutants, cr)
         self._strategy, self._cr, self._f = strategy, cr, f
-        return self.repair(trials)
+        # crossover, eq. (31), then reset of out-of-range components (Section 4.5)
+        return self.repair(op.binomial_crossover(rng, pop, candidates[strategy, rows], cr))
 
     def _tell(self, trials: np.ndarray, scores: np.ndarray) -> None:
-        won = op.greedy_selection(self.population, self.scores, trials, scores)  # eq. (32)
-        s = self._strategy
-        self.successes += np.bincount(s[won], minlength=N_STRATEGIES)
-        self.failures += np.bincount(s[~won], minlength=N_STRATEGIES)
-        self._cr_sum += np.bincount(s[won], weights=self._cr[won], minlength=N_STRATEGIES)
-        self._f_sum += np.bincount(s[won], weights=self._f[won], minlength=N_STRATEGIES)
+        """Selection, eq. (32), counting each trial's success or failure for its strategy
+        and summing the CR and F of the successes."""
+        s, cr, f = self._strategy, self._cr, self._f
+        if self.steps is not None:
+            self.steps.sade_tally(
+                self.population, self.scores, trials, scores, s, cr, f, self.tallies
+            )
+        else:
+            won = self.select(trials, scores)
+            self.tallies[0] += np.bincount(s[won], minlength=N_STRATEGIES)
+            self.tallies[1] += np.bincount(s[~won], minlength=N_STRATEGIES)
+            self.tallies[2] += np.bincount(s[won], weights=cr[won], minlength=N_STRATEGIES)
+            self.tallies[3] += np.bincount(s[won], weights=f[won], minlength=N_STRATEGIES)
         if (self.generation + 1) % self.learning_period == 0:  # this generation ends an LP
             self._adapt()
 
     def _adapt(self) -> None:
         """End of a learning period: eq. (33) with epsilon, new means, cleared stores."""
-        tries = self.successes + self.failures
-        rate = np.divide(self.successes, tries, out=np.zeros(N_STRATEGIES), where=tries > 0)
+        successes, failures, cr_sum, f_sum = self.tallies
+        tries = successes + failures
+        rate = np.divide(successes, tries, out=np.zeros(N_STRATEGIES), where=tries > 0)
         rate += self.epsilon
         self.p = rate / rate.sum()
-        had = self.successes > 0
-        self.cr_mean[had] = self._cr_sum[had] / self.successes[had]
-        self.f_mean[had] = self._f_sum[had] / self.successes[had]
+        had = successes > 0
+        self.cr_mean[had] = cr_sum[had] / successes[had]
+        self.f_mean[had] = f_sum[had] / successes[had]
         self._clear_period()
 
     def record(self) -> dict[str, float]:
         """p1..p4, CR1..CR4 and F1..F4: the probabilities and means in force."""
-        row = {f"p{j + 1}": float(v) for j, v in enumerate(self.p)}
-        row.update({f"CR{j + 1}": float(v) for j, v in enumerate(self.cr_mean)})
-        row.update({f"F{j + 1}": float(v) for j, v in enumerate(self.f_mean)})
-        return row
+        values = [*self.p.tolist(), *self.cr_mean.tolist(), *self.f_mean.tolist()]
+        return dict(zip(RECORD_KEYS, values, strict=True))

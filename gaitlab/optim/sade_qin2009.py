@@ -19,6 +19,8 @@ from gaitlab.optim.base import Optimizer
 from gaitlab.registry import optimizers
 
 N_STRATEGIES = 4
+#: The keys of ``SaDEQin2009.record``: p_k, then CRm_k.
+RECORD_KEYS = tuple(f"{name}{k + 1}" for name in ("p", "CR") for k in range(N_STRATEGIES))
 
 
 @optimizers.register("sade_qin2009")
@@ -100,9 +102,13 @@ class SaDEQin2009(Optimizer):
         self.p = np.full(N_STRATEGIES, 1.0 / N_STRATEGIES)
         self.cr_m = np.full(N_STRATEGIES, 0.5)
         lp = self.learning_period
-        self._ns = np.zeros((lp, N_STRATEGIES), dtype=np.int64)  # success memory (ring)
-        self._nf = np.zeros((lp, N_STRATEGIES), dtype=np.int64)  # failure memory (ring)
-        self._cr_memory: list[list[np.ndarray]] = [[] for _ in range(lp)]  # per generation
+        # rings over the last LP generations: successes and failures per strategy, and
+        # every trial's CR, strategy and outcome (rows of generations not yet run: no wins)
+        self._ns = np.zeros((lp, N_STRATEGIES), dtype=np.int64)
+        self._nf = np.zeros((lp, N_STRATEGIES), dtype=np.int64)
+        self._ring_cr = np.zeros((lp, self.pop_size))
+        self._ring_strategy = np.zeros((lp, self.pop_size), dtype=np.int64)
+        self._ring_won = np.zeros((lp, self.pop_size), dtype=bool)
 
     def _draw_cr(self, means: np.ndarray) -> np.ndarray:
         cr = means + self.cr_sigma * self.rng.standard_normal(means.size)
@@ -112,50 +118,59 @@ class SaDEQin2009(Optimizer):
 
     def _ask(self) -> np.ndarray:
         rng, n, pop = self.rng, self.pop_size, self.population
-        cum = np.cumsum(self.p)
-        strategy = np.minimum(
-            np.searchsorted(cum / cum[-1], rng.random(n), side="right"), N_STRATEGIES - 1
-        )
+        steps = self.steps
+        u = rng.random(n)
+        strategy = op.strategies(self.p, u) if steps is None else steps.strategies(self.p, u)
         f = self.f_mean + self.f_sigma * rng.standard_normal(n)
         cr = self._draw_cr(self.cr_m[strategy])
+        best = int(np.argmin(self.scores))
+        # current-to-rand/1 has no crossover: a rate of 1 takes every component (u < 1)
+        crossover_cr = np.where(strategy == 3, 1.0, cr)
+        self._strategy, self._cr, self._f = strategy, cr, f
+        if steps is not None:  # the draws below, in their order; K between keys and crossover
+            uniforms, forced = self.crossover_draws(between=n)
+            k = uniforms[n * (n - 1) : n * n]
+            args = (k, uniforms, forced, self.lower, self.upper)
+            trials, outside = steps.qin_trials(pop, best, strategy, f, crossover_cr, *args)
+            return self.reset_outside(trials, outside)
         rows = np.arange(n)
         xr = pop[op.distinct_indices(rng, n, rows, 5)]
-        best = pop[np.argmin(self.scores)]
         k = rng.random(n)[:, None]
         candidates = np.stack(
             [
                 op.rand_1(xr, f),
-                op.current_to_best_2(pop, best, xr, f),
+                op.current_to_best_2(pop, pop[best], xr, f),
                 op.rand_2(xr, f),
                 pop + k * (xr[:, 0] - pop) + f[:, None] * (xr[:, 1] - xr[:, 2]),
             ]
         )
         mutants = candidates[strategy, rows]
-        trials = op.binomial_crossover(rng, pop, mutants, cr)
-        no_crossover = strategy == 3
-        trials[no_crossover] = mutants[no_crossover]
-        self._strategy, self._cr, self._f = strategy, cr, f
-        return self.repair(trials)
+        return self.repair(op.binomial_crossover(rng, pop, mutants, crossover_cr))
 
     def _tell(self, trials: np.ndarray, scores: np.ndarray) -> None:
-        won = op.greedy_selection(self.population, self.scores, trials, scores)
-        s, slot = self._strategy, self.generation % self.learning_period
-        self._ns[slot] = np.bincount(s[won], minlength=N_STRATEGIES)
-        self._nf[slot] = np.bincount(s[~won], minlength=N_STRATEGIES)
-        self._cr_memory[slot] = [self._cr[won & (s == k)] for k in range(N_STRATEGIES)]
+        s, cr, slot = self._strategy, self._cr, self.generation % self.learning_period
+        rings = (self._ns, self._nf, self._ring_cr, self._ring_strategy, self._ring_won)
+        if self.steps is not None:
+            self.steps.qin_tally(self.population, self.scores, trials, scores, s, cr, slot, *rings)
+        else:
+            won = self.select(trials, scores)
+            self._ns[slot] = np.bincount(s[won], minlength=N_STRATEGIES)
+            self._nf[slot] = np.bincount(s[~won], minlength=N_STRATEGIES)
+            self._ring_cr[slot], self._ring_strategy[slot], self._ring_won[slot] = cr, s, won
         if self.generation + 1 >= self.learning_period:  # G >= LP from the next generation
             ns, nf = self._ns.sum(axis=0), self._nf.sum(axis=0)
             tries = ns + nf
             rate = np.divide(ns, tries, out=np.zeros(N_STRATEGIES), where=tries > 0)
             rate += self.epsilon
             self.p = rate / rate.sum()
+            if self.steps is not None:
+                self.steps.success_medians(*rings[2:], self.cr_m)
+                return
             for k in range(N_STRATEGIES):
-                values = np.concatenate([gen[k] for gen in self._cr_memory if gen])
+                values = self._ring_cr[self._ring_won & (self._ring_strategy == k)]
                 if values.size:
                     self.cr_m[k] = float(np.median(values))
 
     def record(self) -> dict[str, float]:
         """p1..p4 and CR1..CR4 (the medians CRm_k in force)."""
-        row = {f"p{j + 1}": float(v) for j, v in enumerate(self.p)}
-        row.update({f"CR{j + 1}": float(v) for j, v in enumerate(self.cr_m)})
-        return row
+        return dict(zip(RECORD_KEYS, [*self.p.tolist(), *self.cr_m.tolist()], strict=True))

@@ -104,10 +104,17 @@ class SHADE(Optimizer):
     def _ask(self) -> np.ndarray:
         rng, pop = self.rng, self.population
         n = len(pop)
+        p_low, p_high = (2.0 / n, max(self.p_best, 2.0 / n)) if self.random_p else (0, self.p_best)
+        if self.steps is not None:
+            memory = (self.M_F, self.M_CR, p_low, p_high, self.random_p)
+            trials, self._cr, self._f = self.steps.shade_ask(
+                rng, pop, self.scores, self.archive, *memory, self.lower, self.upper
+            )
+            return trials
         rows = np.arange(n)
         r = rng.integers(self.memory_size, size=n)
         cr, f = self._draw_cr(r), self._draw_f(r)
-        p = rng.uniform(2.0 / n, max(self.p_best, 2.0 / n), n) if self.random_p else self.p_best
+        p = rng.uniform(p_low, p_high, n) if self.random_p else self.p_best
         top = np.maximum(np.rint(np.broadcast_to(p, (n,)) * n).astype(int), 2)
         pbest = np.argsort(self.scores, kind="stable")[(rng.random(n) * top).astype(int)]
         r1 = op.other_indices(rng, n, [rows])
@@ -147,7 +154,8 @@ class SHADE(Optimizer):
 
     def record(self) -> dict[str, float]:
         """F_mean and CR_mean: the means of the memories M_F and M_CR in force."""
-        return {"F_mean": float(self.M_F.mean()), "CR_mean": float(np.nan_to_num(self.M_CR).mean())}
+        cr = np.where(np.isnan(self.M_CR), 0.0, self.M_CR)  # terminal slots as 0
+        return {"F_mean": float(self.M_F.sum() / cr.size), "CR_mean": float(cr.sum() / cr.size)}
 
 
 @optimizers.register("lshade")

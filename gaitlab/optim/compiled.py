@@ -1,0 +1,328 @@
+"""Compiled (numba) arithmetic of the differential-evolution optimisers' generations.
+
+At a population of 30 on the gait a numpy call costs about as much as its arithmetic, so an
+optimiser's numpy steps take 0.1-0.4 ms a generation: as long as the compiled objective
+kernel needs to evaluate the population at dt = 0.001 s. The functions here do in one call
+what an optimiser's ``_ask`` (mutation, crossover) or ``_tell`` (selection, bookkeeping)
+does in many. The random numbers are not drawn here: the optimiser draws them with its
+``numpy.random.Generator``, the same calls in the same order as its numpy steps, and passes
+them in; the arithmetic is the same, in the same order (no fast-math, so no fused
+multiply-adds). A run is therefore bit-identical with either path (``tests/test_optimizers.py``
+checks every optimiser).
+
+An optimiser uses these functions when numba is already loaded in the process (the
+objective's kernel loads it, by default at dt <= 0.002 s): importing numba costs about
+0.3 s, more than they save in a search at dt = 0.01 s. ``Optimizer.compiled`` overrides the
+choice.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def smallest_keys(keys, count):
+    """``operators.distinct_indices`` from its keys: row k of ``keys`` (n x n - 1) gives the
+    positions of its ``count`` smallest keys in increasing order (``argsort``'s first
+    ``count``, found by insertion, a tenth of a sort at 5 of 29), skipping over k."""
+    n = keys.shape[0]
+    out = np.empty((n, count), dtype=np.int64)
+    smallest = np.empty(count)
+    for k in range(n):
+        row, picks = keys[k], out[k]
+        m = 0
+        for j in range(row.size):
+            v = row[j]
+            if m == count and v >= smallest[count - 1]:
+                continue
+            i = m if m < count else count - 1
+            while i > 0 and smallest[i - 1] > v:
+                smallest[i], picks[i] = smallest[i - 1], picks[i - 1]
+                i -= 1
+            smallest[i], picks[i] = v, j
+            m = min(m + 1, count)
+        for c in range(count):
+            if picks[c] >= k:
+                picks[c] += 1
+    return out
+
+
+@njit(cache=True)
+def crossover(targets, mutants, cr, u, forced, lower, upper):
+    """Binomial crossover, eq. (31), into ``mutants`` in place: component q of row k stays
+    the mutant's if u[k, q] <= cr[k] or q == forced[k], else the target's. Returns whether
+    any component lies outside [lower, upper] (to be reset, ``reset``)."""
+    n, d = targets.shape
+    outside = False
+    for k in range(n):
+        for q in range(d):
+            if not (u[k, q] <= cr[k] or q == forced[k]):
+                mutants[k, q] = targets[k, q]
+            v = mutants[k, q]
+            outside |= v < lower[q] or v > upper[q]
+    return outside
+
+
+@njit(cache=True)
+def reset(trials, lower, upper, sample):
+    """``Optimizer.repair`` in place: components outside [lower, upper] take ``sample``'s."""
+    n, d = trials.shape
+    for k in range(n):
+        for q in range(d):
+            if trials[k, q] < lower[q] or trials[k, q] > upper[q]:
+                trials[k, q] = sample[k, q]
+
+
+@njit(cache=True)
+def greedy_selection(population, scores, trials, trial_scores):
+    """``operators.greedy_selection``, eq. (32), in place; returns the mask of replacements."""
+    won = np.empty(trial_scores.size, dtype=np.bool_)
+    for k in range(trial_scores.size):
+        won[k] = trial_scores[k] <= scores[k]
+        if won[k]:
+            population[k] = trials[k]
+            scores[k] = trial_scores[k]
+    return won
+
+
+@njit(cache=True)
+def strategies(p, u):
+    """Strategy per trial with probabilities p (SaDE's Step 5) from uniforms u: the
+    ``searchsorted`` of each in the normalised cumulative sum, capped at the last one."""
+    cum = np.cumsum(p)
+    cum = cum / cum[-1]
+    return np.minimum(np.searchsorted(cum, u, side="right"), p.size - 1)
+
+
+@njit(cache=True)
+def _split(uniforms, n, d, before):
+    """The keys of ``operators.distinct_indices`` (n x n - 1, after ``before`` others) and
+    the uniforms of ``operators.binomial_crossover`` (n x d, last) of
+    ``Optimizer.crossover_draws``."""
+    keys = uniforms[before : before + n * (n - 1)].reshape((n, n - 1))
+    return keys, uniforms[uniforms.size - n * d :].reshape((n, d))
+
+
+@njit(cache=True)
+def _rand_1_trials(pop, f, cr, uniforms, forced, lower, upper, before):
+    n, d = pop.shape
+    keys, u = _split(uniforms, n, d, before)
+    r = smallest_keys(keys, 3)
+    mutants = np.empty_like(pop)
+    for k in range(n):
+        for q in range(d):
+            mutants[k, q] = pop[r[k, 0], q] + f[k] * (pop[r[k, 1], q] - pop[r[k, 2], q])
+    return mutants, crossover(pop, mutants, cr, u, forced, lower, upper)
+
+
+@njit(cache=True)
+def rand_1_trials(pop, f, cr, uniforms, forced, lower, upper):
+    """DE/rand/1/bin (``DE``): mutants v = X_r1 + F (X_r2 - X_r3) (eq. 27), r from the keys
+    in ``uniforms`` (``_split``), crossed over (eq. 31). Returns the trials and whether any
+    component lies outside the bounds."""
+    return _rand_1_trials(pop, f, cr, uniforms, forced, lower, upper, 0)
+
+
+@njit(cache=True)
+def jde_trials(pop, F, CR, tau1, tau2, F_l, F_u, uniforms, forced, lower, upper):
+    """``JDE._ask``: each row's F and CR regenerated from the first 4 n uniforms (rows
+    rand1..rand4 of Brest et al.), then DE/rand/1/bin with them. Returns the trials, whether
+    any component is outside the bounds, and the trial F and CR."""
+    n = pop.shape[0]
+    f = np.empty(n)
+    cr = np.empty(n)
+    for k in range(n):
+        f[k] = F_l + uniforms[k] * F_u if uniforms[n + k] < tau1 else F[k]
+        cr[k] = uniforms[2 * n + k] if uniforms[3 * n + k] < tau2 else CR[k]
+    trials, outside = _rand_1_trials(pop, f, cr, uniforms, forced, lower, upper, 4 * n)
+    return trials, outside, f, cr
+
+
+@njit(cache=True)
+def _mutant(s, x, best, a, b, c, e, g, f):
+    """One component of the mutant of SaDE's strategy s (eqs. 27-30), in the order of
+    ``operators``' formulas; a..g are the components of X_r1..X_r5."""
+    if s == 0:  # rand/1, eq. (27)
+        return a + f * (b - c)
+    if s == 1:  # rand/2, eq. (28)
+        return a + f * (b - c + e - g)
+    if s == 2:  # eq. (29): X_i + F (X_best - X_i + X_r1 - X_r2 + X_r3 - X_r4)
+        return x + f * (best - x + a - b + c - e)
+    return x + f * (a - x + b - c)  # current-to-rand, eq. (30)
+
+
+@njit(cache=True)
+def _strategy_trials(pop, best, strategy, f, cr, pool, k_rand, uniforms, forced, lower, upper):
+    n, d = pop.shape
+    keys, u = _split(uniforms, n, d, 0)
+    r = smallest_keys(keys, 5)
+    mutants = np.empty_like(pop)
+    for k in range(n):
+        s, rk = pool[strategy[k]], r[k]
+        for q in range(d):
+            x, a, b, c = pop[k, q], pop[rk[0], q], pop[rk[1], q], pop[rk[2], q]
+            if s == 4:
+                mutants[k, q] = x + k_rand[k] * (a - x) + f[k] * (b - c)
+            else:
+                e, g = pop[rk[3], q], pop[rk[4], q]
+                mutants[k, q] = _mutant(s, x, pop[best, q], a, b, c, e, g, f[k])
+    return mutants, crossover(pop, mutants, cr, u, forced, lower, upper)
+
+
+@njit(cache=True)
+def sade_trials(
+    pop, best, p, cr_mean, f_mean, sigma, f_floor, u, normal, uniforms, forced, lower, upper
+):
+    """``SaDE._ask``: strategy, CR and F per trial (eq. 26) from the uniforms u and the
+    standard normals (2 x n), CR clipped to [0, 1] and F raised to ``f_floor``; each row's
+    mutant by its strategy (eqs. 27-30; X_best is row ``best``, r1..r5 from the keys in
+    ``uniforms``), crossed over (eq. 31). Returns the trials, whether any component lies
+    outside the bounds, and the strategy, CR and F of every trial."""
+    strategy = strategies(p, u)
+    n = u.size
+    cr = np.empty(n)
+    f = np.empty(n)
+    for k in range(n):
+        cr[k] = min(max(cr_mean[strategy[k]] + normal[0, k] * sigma, 0.0), 1.0)
+        f[k] = max(f_mean[strategy[k]] + normal[1, k] * sigma, f_floor)
+    pool = np.arange(4)
+    args = (uniforms, forced, lower, upper)
+    trials, outside = _strategy_trials(pop, best, strategy, f, cr, pool, f, *args)
+    return trials, outside, strategy, cr, f
+
+
+@njit(cache=True)
+def qin_trials(pop, best, strategy, f, cr, k_rand, uniforms, forced, lower, upper):
+    """``SaDEQin2009._ask``'s mutants: rand/1, rand-to-best/2 (eq. 29's form), rand/2, or
+    current-to-rand/1 v = X_i + K (X_r1 - X_i) + F (X_r2 - X_r3) with K = k_rand[k], by
+    strategy 0-3, r1..r5 from the keys in ``uniforms``; crossed over with ``cr``. Returns
+    the trials and whether any component lies outside the bounds."""
+    pool = np.array([0, 2, 1, 4])
+    return _strategy_trials(
+        pop, best, strategy, f, cr, pool, k_rand, uniforms, forced, lower, upper
+    )
+
+
+@njit(cache=True)
+def pbest_mutants(pop, pbest, r1, union, r2, f, lower, upper):
+    """DE/current-to-pbest/1 (``operators.current_to_pbest_1``) with JADE's midpoint repair
+    (``operators.midpoint_repair``): v = X_i + F (X_pbest - X_i + X_r1 - X~_r2)."""
+    n, d = pop.shape
+    mutants = np.empty_like(pop)
+    for k in range(n):
+        for q in range(d):
+            x = pop[k, q]
+            v = x + f[k] * (pop[pbest[k], q] - x + pop[r1[k], q] - union[r2[k], q])
+            if v < lower[q]:
+                v = 0.5 * (lower[q] + x)
+            if v > upper[q]:
+                v = 0.5 * (upper[q] + x)
+            mutants[k, q] = v
+    return mutants
+
+
+@njit(cache=True)
+def sade_tally(population, scores, trials, trial_scores, strategy, cr, f, tallies):
+    """``SaDE._tell``'s selection (eq. 32) and bookkeeping in one pass: ``tallies`` rows are
+    the successes, failures, and the sums of the successful CR and F per strategy (each
+    generation's sums first on their own, then added, as ``np.bincount`` and ``+=`` do).
+    Returns the mask of replacements."""
+    won = greedy_selection(population, scores, trials, trial_scores)
+    sums = np.zeros((2, tallies.shape[1]))
+    for k in range(won.size):
+        s = strategy[k]
+        if won[k]:
+            tallies[0, s] += 1.0
+            sums[0, s] += cr[k]
+            sums[1, s] += f[k]
+        else:
+            tallies[1, s] += 1.0
+    for s in range(tallies.shape[1]):
+        tallies[2, s] += sums[0, s]
+        tallies[3, s] += sums[1, s]
+    return won
+
+
+@njit(cache=True)
+def _other_indices(rng, size, first, second, use_second):
+    """``operators.other_indices`` with the same draws: one index of ``range(size)`` per
+    row, different from ``first[k]`` (and ``second[k]``), colliding rows redrawn in order."""
+    out = rng.integers(0, size, size=first.size)
+    while True:
+        bad = np.flatnonzero((out == first) | (use_second & (out == second)))
+        if bad.size == 0:
+            return out
+        again = rng.integers(0, size, size=bad.size)
+        for i in range(bad.size):
+            out[bad[i]] = again[i]
+
+
+@njit(cache=True)
+def shade_ask(rng, pop, scores, archive, M_F, M_CR, p_low, p_high, random_p, lower, upper):
+    """``SHADE._ask`` and L-SHADE's, draws included: its redraw loops (F <= 0, colliding
+    indices) would cost a numpy call each, more than handing numba the Generator (whose
+    streams are numpy's: numba reimplements the same algorithms on the same bit generator).
+    Returns (trials, cr, f)."""
+    n, d = pop.shape
+    slot = rng.integers(0, M_F.size, size=n)
+    z = rng.standard_normal(n)
+    cr = np.empty(n)
+    for k in range(n):
+        m = M_CR[slot[k]]  # NaN: an L-SHADE slot that has reached its terminal value
+        cr[k] = 0.0 if np.isnan(m) else min(max(m + 0.1 * z[k], 0.0), 1.0)
+    loc = M_F[slot]
+    z = rng.standard_cauchy(n)
+    f = np.empty(n)
+    for k in range(n):
+        f[k] = loc[k] + 0.1 * z[k]
+    while True:  # redraw, in index order, the Fs <= 0
+        low = np.flatnonzero(f <= 0)
+        if low.size == 0:
+            break
+        z = rng.standard_cauchy(low.size)
+        for i in range(low.size):
+            f[low[i]] = loc[low[i]] + 0.1 * z[i]
+    for k in range(n):
+        f[k] = min(f[k], 1.0)
+    p = rng.uniform(p_low, p_high, n) if random_p else np.full(n, p_high)
+    order = np.argsort(scores, kind="mergesort")
+    u = rng.random(n)
+    pbest = np.empty(n, dtype=np.int64)
+    for k in range(n):
+        pbest[k] = order[int(u[k] * max(int(np.rint(p[k] * n)), 2))]
+    rows = np.arange(n)
+    r1 = _other_indices(rng, n, rows, rows, False)
+    union = np.concatenate((pop, archive)) if archive.shape[0] else pop
+    r2 = _other_indices(rng, union.shape[0], rows, r1, True)
+    mutants = pbest_mutants(pop, pbest, r1, union, r2, f, lower, upper)
+    crossover(pop, mutants, cr, rng.random((n, d)), rng.integers(0, d, size=n), lower, upper)
+    return mutants, cr, f
+
+
+@njit(cache=True)
+def qin_tally(population, scores, trials, trial_scores, strategy, cr, slot, ns, nf, *rings):
+    """``SaDEQin2009._tell``'s selection (eq. 32) and its rings' row ``slot``: successes
+    ``ns`` and failures ``nf`` per strategy, and each trial's CR, strategy and outcome."""
+    ring_cr, ring_strategy, ring_won = rings
+    won = greedy_selection(population, scores, trials, trial_scores)
+    ns[slot] = 0
+    nf[slot] = 0
+    for k in range(won.size):
+        if won[k]:
+            ns[slot, strategy[k]] += 1
+        else:
+            nf[slot, strategy[k]] += 1
+    ring_cr[slot] = cr
+    ring_strategy[slot] = strategy
+    ring_won[slot] = won
+
+
+@njit(cache=True)
+def success_medians(ring_cr, ring_strategy, ring_won, cr_m):
+    """CRm_k = the median CR of strategy k's successes in the rings (unchanged if none)."""
+    for s in range(cr_m.size):
+        values = ring_cr.ravel()[(ring_won & (ring_strategy == s)).ravel()]
+        if values.size:
+            cr_m[s] = np.median(values)
