@@ -14,8 +14,8 @@ bad value in it is reported.
 Run with one BLAS thread (the nox session sets it) so that figures are per core.
 
 Optimiser sections, each behind its own flag: ``--overhead`` (every registered optimiser's
-own time per generation against the objective's at dt = 0.001 s), ``--optimizer-grid``
-(every optimiser at the paper's budget, seeds 0-9, through the CLI and task=analyze, scipy's
+own time per generation of a 30 x 200 run at dt = 0.001 s on the kernel, with its compiled
+and with its numpy steps), ``--optimizer-grid`` (every optimiser at the paper's budget, seeds 0-9, through the CLI and task=analyze, scipy's
 differential_evolution beside them, and the winner again at dt = 0.001 s) and
 ``--functions`` (L-SHADE against pygmo's de1220 on the six standard functions at D = 10 and
 30 with 10,000 D evaluations; pygmo is imported only there and is not a gaitlab dependency).
@@ -107,10 +107,11 @@ def bench_objective(cpu_time: bool = False) -> None:
 
 
 def bench_sade() -> None:
-    """A paper-scale SaDE run (30 x 200) and the optimiser's overhead per generation.
+    """A paper-scale SaDE run (30 x 200) and the optimiser's own time per generation.
 
     Each backend's objective evaluates once before the clock starts, so the run's time is
-    the search alone (the kernel is loaded, or compiled on a first run, before it).
+    the search alone (the kernel is loaded, or compiled on a first run, before it); the own
+    time is ``own_time``'s, best of three runs.
     """
     print("\n## SaDE, 30 x 200 on the modified generator")
     print(
@@ -121,22 +122,11 @@ def bench_sade() -> None:
     for dt in (0.01, 0.001):
         for backend in ("numba", "numpy"):
             objective = PaperObjective(robot(), ModifiedCPG(), dt=dt, backend=backend)
-            X = np.random.default_rng(1).uniform(-1, 1, (30, 11))
-            objective(X)
+            objective(np.random.default_rng(1).uniform(-1, 1, (30, 11)))
             start = time.perf_counter()
-            SaDE().minimize(objective, objective.lower, objective.upper, seed=0)
+            SaDE().minimize(objective.evaluate, objective.lower, objective.upper, seed=0)
             wall = time.perf_counter() - start
-            eval_ms = 1e3 / rate(lambda objective=objective, X=X: objective(X))
-            opt = SaDE()
-            opt.start(objective.lower, objective.upper, np.random.default_rng(0))
-            scores = np.random.default_rng(2).normal(size=30)
-            opt.tell(opt.ask(), scores)
-
-            def generation(opt=opt, scores=scores) -> None:
-                opt.tell(opt.ask(), scores)
-                opt.record()
-
-            opt_ms = 1e3 / rate(generation)
+            opt_ms, eval_ms = min(own_time("sade", objective, None) for _ in range(3))
             share = opt_ms / (opt_ms + eval_ms)
             print(f"| {dt} | {backend} | {wall:.2f} | {eval_ms:.2f} | {opt_ms:.3f} | {share:.1%} |")
 
@@ -398,36 +388,51 @@ def bench_physics() -> None:
 GRID_OPTIMIZERS = ("sade", "sade_qin2009", "de", "jde", "shade", "lshade", "cma", "nevergrad")
 
 
-def bench_overhead() -> None:
-    """Each registered optimiser's own time per generation (ask, tell and record with fixed
-    scores) against one evaluation of its population at dt = 0.001 s, population 30, with
-    the numpy objective and with the numba kernel."""
-    X = np.random.default_rng(1).uniform(-1, 1, (30, 11))
-    eval_ms = {}
-    for backend in ("numpy", "numba"):
-        objective = PaperObjective(robot(), ModifiedCPG(), dt=0.001, backend=backend)
-        eval_ms[backend] = 1e3 / rate(lambda objective=objective: objective(X))
-    print("\n## optimisers' own time per generation, population 30, dt = 0.001 s")
+def own_time(name: str, objective: PaperObjective, compiled: bool | None) -> tuple[float, float]:
+    """(own, evaluation) ms per generation of a 30 x 200 run of optimiser ``name`` on
+    ``objective`` (seed 0): the objective's time is measured around each of its calls and
+    the optimiser's own is the rest of the run's wall time (ask, tell, incumbents, records).
+    ``compiled`` as ``Optimizer.compiled``."""
+    inside = 0.0
+
+    def timed(X: np.ndarray) -> dict[str, np.ndarray]:
+        nonlocal inside
+        start = time.perf_counter()
+        out = objective.evaluate(X)
+        inside += time.perf_counter() - start
+        return out
+
+    opt = optimizers.get(name)()
+    opt.compiled = compiled
+    start = time.perf_counter()
+    result = opt.minimize(timed, objective.lower, objective.upper, seed=0)
+    wall = time.perf_counter() - start
+    generations = result.generations + 1
+    return (wall - inside) / generations * 1e3, inside / generations * 1e3
+
+
+def bench_overhead(repeats: int = 5) -> None:
+    """Every registered optimiser's own time per generation of a 30 x 200 run at
+    dt = 0.001 s on the kernel (``own_time``), with its compiled steps and with its numpy
+    steps; the best of ``repeats`` runs (other load only adds time), the share from the same
+    run's evaluation time."""
+    objective = PaperObjective(robot(), ModifiedCPG(), dt=0.001, backend="numba")
+    objective.evaluate(np.zeros((30, 11)))  # the kernel loaded (numba with it) or compiled
+    print("\n## optimisers' own time per generation, 30 x 200, dt = 0.001 s, numba kernel")
+    print(f"(best of {repeats} runs; share = own / (own + evaluation) per generation)")
     print(
-        f"(evaluating 30 gaits: {eval_ms['numpy']:.2f} ms with numpy, "
-        f"{eval_ms['numba']:.2f} ms with the numba kernel)"
+        "| optimizer | own, compiled steps (ms) | evaluation (ms) | share | "
+        "own, numpy steps (ms) | share |"
     )
-    print("| optimizer | optimiser per generation (ms) | share (numpy) | share (numba) |")
-    print("|---|---|---|---|")
+    print("|---|---|---|---|---|---|")
     for name in optimizers.names():
-        opt = optimizers.get(name)()
-        opt.start(objective.lower, objective.upper, np.random.default_rng(0))
-        first = opt.ask()
-        opt.tell(first, np.random.default_rng(2).normal(size=len(first)))
-
-        def generation(opt=opt) -> None:
-            trials = opt.ask()
-            opt.tell(trials, np.random.default_rng(3).normal(size=len(trials)))
-            opt.record()
-
-        opt_ms = 1e3 / rate(generation, repeats=3, min_time=0.2)
-        shares = " | ".join(f"{opt_ms / (opt_ms + eval_ms[b]):.1%}" for b in ("numpy", "numba"))
-        print(f"| {name} | {opt_ms:.3f} | {shares} |")
+        cells = []
+        for compiled in (None, False):
+            own, evaluation = min(own_time(name, objective, compiled) for _ in range(repeats))
+            cells.append(f"{own:.3f} | {evaluation:.3f} | {own / (own + evaluation):.1%}")
+        compiled_cell, numpy_cell = cells
+        numpy_cell = numpy_cell.split(" | ", 1)[0] + " | " + numpy_cell.rsplit(" | ", 1)[1]
+        print(f"| {name} | {compiled_cell} | {numpy_cell} |")
 
 
 def scipy_results(seeds: range, dt: float) -> list[pd.DataFrame]:

@@ -343,7 +343,9 @@ class Optimizer(ABC):
             scores = nan_as_inf(out)
             seen.observe(candidates, scores, feasible)
             self._receive(candidates, scores)
-            mean, std = finite_mean_std(self.scores)
+            mean, std = (finite_mean_std if self.steps is None else self.steps.finite_mean_std)(
+                self.scores
+            )
             row: dict[str, Any] = {
                 "generation": self.generation,
                 "evaluations": seen.evaluations,

@@ -326,3 +326,88 @@ def success_medians(ring_cr, ring_strategy, ring_won, cr_m):
         values = ring_cr.ravel()[(ring_won & (ring_strategy == s)).ravel()]
         if values.size:
             cr_m[s] = np.median(values)
+
+
+@njit(cache=True)
+def shade_select(population, scores, trials, trial_scores, cr, f):
+    """``SHADE._tell``'s selection in place (a trial replaces its target if no worse) and
+    its successes, the strictly better trials in index order: their CR and F, the gains
+    f(x_i) - f(u_i), and the parents they replace (for the archive)."""
+    m, d = trials.shape
+    better = np.flatnonzero(trial_scores < scores[:m])
+    s_cr, s_f, gain = cr[better], f[better], scores[better] - trial_scores[better]
+    parents = np.empty((better.size, d))
+    for i in range(better.size):
+        parents[i] = population[better[i]]
+    for k in range(m):
+        if trial_scores[k] <= scores[k]:
+            population[k] = trials[k]
+            scores[k] = trial_scores[k]
+    return s_cr, s_f, gain, parents
+
+
+@njit(cache=True)
+def _block_sum(a, lo, n):
+    """numpy's pairwise sum of a[lo:lo + n] for n <= 128: below 8 values in order, else 8
+    interleaved partial sums combined as a tree, then the rest in order."""
+    if n < 8:
+        res = -0.0
+        for i in range(lo, lo + n):
+            res += a[i]
+        return res
+    r0, r1, r2, r3 = a[lo], a[lo + 1], a[lo + 2], a[lo + 3]
+    r4, r5, r6, r7 = a[lo + 4], a[lo + 5], a[lo + 6], a[lo + 7]
+    i = 8
+    while i < n - n % 8:
+        j = lo + i
+        r0, r1, r2, r3 = r0 + a[j], r1 + a[j + 1], r2 + a[j + 2], r3 + a[j + 3]
+        r4, r5, r6, r7 = r4 + a[j + 4], r5 + a[j + 5], r6 + a[j + 6], r7 + a[j + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    for j in range(lo + i, lo + n):
+        res += a[j]
+    return res
+
+
+@njit(cache=True)
+def _pairwise_sum(a):
+    """numpy's sum of a float64 array (``np.add.reduce``): blocks of at most 128 values
+    (``_block_sum``), larger ranges split in halves rounded down to a multiple of 8 and
+    added as a tree. Without recursion (numba's cache does not hold recursive functions)."""
+    if a.size <= 128:
+        return _block_sum(a, 0, a.size)
+    # post-order walk of the split tree: (start, length, children done) per pending node
+    nodes = np.empty((128, 3), dtype=np.int64)
+    values = np.empty(128)
+    nodes[0] = (0, a.size, 0)
+    top, count = 1, 0
+    while top:
+        top -= 1
+        lo, n, done = nodes[top]
+        if n <= 128:
+            values[count] = _block_sum(a, lo, n)
+            count += 1
+            continue
+        if done:
+            count -= 1
+            values[count - 1] += values[count]
+            continue
+        half = n // 2 - (n // 2) % 8
+        nodes[top] = (lo, n, 1)
+        nodes[top + 1] = (lo + half, n - half, 0)
+        nodes[top + 2] = (lo, half, 0)
+        top += 3
+    return values[0]
+
+
+@njit(cache=True)
+def finite_mean_std(scores):
+    """``base.finite_mean_std`` with numpy's very sums: mean and population standard
+    deviation of the finite scores (NaN, NaN if none)."""
+    finite = scores[np.isfinite(scores)]
+    n = finite.size
+    if n == 0:
+        return np.nan, np.nan
+    mean = _pairwise_sum(finite) / n
+    squares = (finite - mean) ** 2
+    return mean, np.sqrt(_pairwise_sum(squares) / n)

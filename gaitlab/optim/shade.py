@@ -127,17 +127,23 @@ class SHADE(Optimizer):
 
     def _tell(self, trials: np.ndarray, scores: np.ndarray) -> None:
         m = len(trials)  # L-SHADE's last generation may evaluate fewer trials than targets
-        parents = self.scores[:m]
-        better = scores < parents
-        if better.any():
-            gain = parents[better] - scores[better]
+        if self.steps is not None:
+            pop, cr, f = self.population, self._cr[:m], self._f[:m]
+            s_cr, s_f, gain, replaced = self.steps.shade_select(
+                pop, self.scores, trials, scores, cr, f
+            )
+        else:
+            parents = self.scores[:m]
+            better = scores < parents
+            s_cr, s_f = self._cr[:m][better], self._f[:m][better]
+            gain, replaced = parents[better] - scores[better], self.population[:m][better]
+            won = np.flatnonzero(scores <= parents)
+            self.population[won], self.scores[won] = trials[won], scores[won]
+        if gain.size:
             infinite = np.isinf(gain)
             weights = infinite.astype(float) if infinite.any() else gain
-            weights = weights / weights.sum()
-            self._update_memory(self._cr[:m][better], self._f[:m][better], weights)
-            self.archive = np.concatenate([self.archive, self.population[:m][better]])
-        won = np.flatnonzero(scores <= parents)
-        self.population[won], self.scores[won] = trials[won], scores[won]
+            self._update_memory(s_cr, s_f, weights / weights.sum())
+            self.archive = np.concatenate([self.archive, replaced])
         self._trim_archive(len(self.population))
 
     def _update_memory(self, s_cr: np.ndarray, s_f: np.ndarray, w: np.ndarray) -> None:
