@@ -15,10 +15,11 @@ Run with one BLAS thread (the nox session sets it) so that figures are per core.
 
 Optimiser sections, each behind its own flag: ``--overhead`` (every registered optimiser's
 own time per generation of a 30 x 200 run at dt = 0.001 s on the kernel, with its compiled
-and with its numpy steps), ``--optimizer-grid`` (every optimiser at the paper's budget, seeds 0-9, through the CLI and task=analyze, scipy's
-differential_evolution beside them, and the winner again at dt = 0.001 s) and
-``--functions`` (L-SHADE against pygmo's de1220 on the six standard functions at D = 10 and
-30 with 10,000 D evaluations; pygmo is imported only there and is not a gaitlab dependency).
+and with its numpy steps), ``--optimizer-grid`` (every optimiser at the paper's budget,
+seeds 0-9, through the CLI and task=analyze, scipy's differential_evolution beside them, and
+the winner again at dt = 0.001 s) and ``--functions`` (L-SHADE against pygmo's de1220 on the
+six standard functions at D = 10 and 30 with 10,000 D evaluations; pygmo is imported only
+there and is not a gaitlab dependency).
 """
 
 from __future__ import annotations
