@@ -338,7 +338,7 @@ class Optimizer(ABC):
                     break
             out = fun(candidates)
             feasible = None
-            if isinstance(out, Mapping):
+            if isinstance(out, dict | Mapping):  # dict first: the common case, checked fast
                 out, feasible = out["score"], out.get("feasible")
             scores = nan_as_inf(out)
             seen.observe(candidates, scores, feasible)

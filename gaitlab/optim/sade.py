@@ -132,7 +132,7 @@ class SaDE(Optimizer):
 
     def _ask(self) -> np.ndarray:
         rng, n, pop = self.rng, self.pop_size, self.population
-        best = int(np.argmin(self.scores))
+        best = int(self.scores.argmin())
         if self.steps is not None:  # the draws below, in their order
             u, normal = rng.random(n), rng.standard_normal((2, n))
             means = (self.p, self.cr_mean, self.f_mean, self.sigma, F_FLOOR)

@@ -123,7 +123,7 @@ class SaDEQin2009(Optimizer):
         strategy = op.strategies(self.p, u) if steps is None else steps.strategies(self.p, u)
         f = self.f_mean + self.f_sigma * rng.standard_normal(n)
         cr = self._draw_cr(self.cr_m[strategy])
-        best = int(np.argmin(self.scores))
+        best = int(self.scores.argmin())
         # current-to-rand/1 has no crossover: a rate of 1 takes every component (u < 1)
         crossover_cr = np.where(strategy == 3, 1.0, cr)
         self._strategy, self._cr, self._f = strategy, cr, f
