@@ -4,11 +4,13 @@ At a population of 30 on the gait a numpy call costs about as much as its arithm
 optimiser's numpy steps take 0.1-0.4 ms a generation: as long as the compiled objective
 kernel needs to evaluate the population at dt = 0.001 s. The functions here do in one call
 what an optimiser's ``_ask`` (mutation, crossover) or ``_tell`` (selection, bookkeeping)
-does in many. The random numbers are not drawn here: the optimiser draws them with its
+does in many. The random numbers are mostly not drawn here: the optimiser draws them with its
 ``numpy.random.Generator``, the same calls in the same order as its numpy steps, and passes
-them in; the arithmetic is the same, in the same order (no fast-math, so no fused
-multiply-adds). A run is therefore bit-identical with either path (``tests/test_optimizers.py``
-checks every optimiser).
+them in (``shade_ask``, whose redraw loops would each cost a numpy call, takes the Generator
+itself: numba implements numpy's algorithms on the same bit generator). The arithmetic is
+the same, in the same order (no fast-math, so no fused multiply-adds; sums as numpy's
+pairwise ``add.reduce``). A run is therefore bit-identical with either path
+(``tests/test_optimizers.py`` checks every optimiser).
 
 An optimiser uses these functions when numba is already loaded in the process (the
 objective's kernel loads it, by default at dt <= 0.002 s): importing numba costs about
@@ -107,6 +109,7 @@ def _split(uniforms, n, d, before):
 
 @njit(cache=True)
 def _rand_1_trials(pop, f, cr, uniforms, forced, lower, upper, before):
+    """``rand_1_trials`` with the keys ``before`` uniforms into ``uniforms``."""
     n, d = pop.shape
     keys, u = _split(uniforms, n, d, before)
     r = smallest_keys(keys, 3)
@@ -155,6 +158,9 @@ def _mutant(s, x, best, a, b, c, e, g, f):
 
 @njit(cache=True)
 def _strategy_trials(pop, best, strategy, f, cr, pool, k_rand, uniforms, forced, lower, upper):
+    """Each row's mutant by its strategy, crossed over with its CR: ``pool[s]`` numbers
+    strategy s as ``_mutant`` does (0-3), or is 4 for Qin et al.'s current-to-rand/1 with
+    K = k_rand[k]; r1..r5 from the keys in ``uniforms``, X_best is row ``best``."""
     n, d = pop.shape
     keys, u = _split(uniforms, n, d, 0)
     r = smallest_keys(keys, 5)
