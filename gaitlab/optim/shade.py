@@ -104,7 +104,9 @@ class SHADE(Optimizer):
     def _ask(self) -> np.ndarray:
         rng, pop = self.rng, self.population
         n = len(pop)
-        p_low, p_high = (2.0 / n, max(self.p_best, 2.0 / n)) if self.random_p else (0.0, self.p_best)
+        p_low, p_high = (
+            (2.0 / n, max(self.p_best, 2.0 / n)) if self.random_p else (0.0, self.p_best)
+        )
         if self.steps is not None:
             memory = (self.M_F, self.M_CR, p_low, p_high, self.random_p)
             trials, self._cr, self._f = self.steps.shade_ask(
