@@ -429,11 +429,13 @@ def rugged(x: np.ndarray) -> dict[str, np.ndarray]:
     return {"score": score, "feasible": x[:, 0] > -0.5}
 
 
-@pytest.mark.parametrize("name", COMPILED)
-def test_compiled_steps_give_bit_identical_runs(name: str) -> None:
+@pytest.mark.parametrize(
+    ("name", "kwargs"), [(name, {}) for name in COMPILED] + [("shade", {"archive_rate": 0.0})]
+)
+def test_compiled_steps_give_bit_identical_runs(name: str, kwargs: dict) -> None:
     runs = []
     for compiled in (False, True):
-        opt = CLASSES[name](generations=60)
+        opt = CLASSES[name](generations=60, **kwargs)
         opt.compiled = compiled
         runs.append(opt.minimize(rugged, *box(1.0, 6), seed=4))
         assert (opt.steps is not None) == compiled
@@ -475,6 +477,17 @@ def test_compiled_helpers_match_numpy_operators() -> None:
     p = rng.random(4)
     u = rng.random(1000)
     np.testing.assert_array_equal(compiled.strategies(p, u), op.strategies(p, u))
+    # SHADE's archive trim: Generator.choice(replace=False)'s picks and draws
+    for seed in range(40):
+        sizes = np.random.default_rng(seed).integers(1, 200, size=2)
+        rows, size = int(sizes.max()) + 1, int(sizes.min())
+        archive = np.arange(rows, dtype=float)[:, None] * np.ones(3)
+        a, b = np.random.default_rng(seed), np.random.default_rng(seed)
+        a.integers(5, size=seed % 3)  # an odd count of 32-bit draws leaves half a word
+        b.integers(5, size=seed % 3)
+        kept = compiled.trim_archive(a, archive, size)
+        np.testing.assert_array_equal(kept, archive[np.sort(b.choice(rows, size, replace=False))])
+        assert a.random() == b.random()
     # Optimizer.sample's uniform: Generator.uniform's numbers exactly
     opt = DE()
     opt.start(np.array([-3.0, -1.0]), np.array([2.0, 7.5]), np.random.default_rng(1))

@@ -417,3 +417,18 @@ def finite_mean_std(scores):
     mean = _pairwise_sum(finite) / n
     squares = (finite - mean) ** 2
     return mean, np.sqrt(_pairwise_sum(squares) / n)
+
+
+@njit(cache=True)
+def trim_archive(rng, archive, size):
+    """``SHADE._trim_archive``: ``archive[np.sort(rng.choice(len(archive), size,
+    replace=False))]`` with numpy's draws for fewer than 10,000 rows (Floyd's algorithm,
+    then the shuffle of the picks, whose draws are made though the sort undoes its order)."""
+    rows = archive.shape[0]
+    taken = np.zeros(rows, dtype=np.bool_)
+    for j in range(rows - size, rows):
+        pick = rng.integers(0, j + 1) if j > 0 else 0  # numpy draws nothing for j = 0
+        taken[j if taken[pick] else pick] = True
+    for i in range(size - 1, 0, -1):
+        rng.integers(0, i + 1)
+    return archive[np.flatnonzero(taken)]

@@ -156,7 +156,11 @@ class SHADE(Optimizer):
 
     def _trim_archive(self, n: int) -> None:
         size = int(round(self.archive_rate * n))
-        if len(self.archive) > size:
+        if len(self.archive) <= size:
+            return
+        if self.steps is not None and len(self.archive) < 10_000:  # numpy's Floyd range
+            self.archive = self.steps.trim_archive(self.rng, self.archive, size)
+        else:
             keep = self.rng.choice(len(self.archive), size=size, replace=False)
             self.archive = self.archive[np.sort(keep)]
 
