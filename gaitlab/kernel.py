@@ -239,6 +239,70 @@ def _scale_profile(f0, f1, f2, support, swing, profile, offset) -> None:
         f2[j] = r2 * a + 2.0 * r1 * a1 + r * a2
 
 
+#: Columns of the kernel's torque output (``evaluate_serial`` given torque constants).
+TORQUE_OUTPUTS = ("peak_tau_hip", "peak_tau_knee", "peak_tau_ankle", "energy_per_step")
+
+# Layout of the torque constants (``torque_constants``): the swing ankle's a_y coefficients,
+# then per segment of the chain (directions 3, 2, 1, 0) q_0..q_3 and g_k, then the pelvis and
+# trunk's a_y coefficients, and dt.
+_T_ANKLE, _T_SEGMENTS, _T_TRUNK, _T_DT = 0, 4, 24, 28
+#: The segment blocks: (direction k, the role whose torque it gives, the role it adds to).
+_CHAIN = ((3, 4, 5), (2, 3, 4), (1, 1, 0), (0, 2, 1))
+# Feature offsets of ``InverseDynamics``: Q_kl at 4 k + l, then a_y, sin psi and psi''.
+_F_AY, _F_SIN, _F_ACC = 16, 20, 24
+
+
+def torque_constants(C6: np.ndarray, dt: float, rtol: float = 1e-12) -> np.ndarray | None:
+    """The six role torques of ``InverseDynamics`` as the chain the kernel evaluates, or None.
+
+    The torque at a joint is the moment N_S(P) of the part S beyond it about the joint point
+    P (gaitlab.dynamics). Adding the segment B between P and the next joint P' gives
+
+        N_{S+B}(P') = N_S(P) + (P - P') x F_S + N_B(P'),    F_S = sum_S m (a - g),
+
+    and P - P' is the segment's own direction psi_k times its length, so the torque one joint
+    further along the chain differs by
+
+        cos psi_k (q . a_y) + sin psi_k (q . (-a_z) + g_k)
+
+    alone: the four features Q_kl of direction k and sin psi_k, where a row of ``C6`` has 28
+    (the inertia term I_k psi_k'' joins q_k, since psi_k'' = Q_kk for a unit vector). The
+    chain runs swing ankle (its foot only translates: an a_y term) -> swing knee -> swing
+    hip; support hip = -(swing hip) plus the pelvis and trunk (which only translate: an a_y
+    term) -> support knee -> support ankle: 2 x 4 + 4 x 5 coefficients against 6 x 28 (84
+    of them nonzero for the KHR-3HV).
+
+    The coefficients are the differences of ``C6``'s rows. Returns None (the kernel then
+    has no torque terms) where ``C6`` rebuilt from them differs by more than ``rtol`` times
+    its largest coefficient, i.e. a robot whose inverse dynamics are not this chain.
+    """
+    C = np.array(C6, dtype=float)
+    for k in range(4):  # I_k psi_k'' = I_k Q_kk
+        C[:, 5 * k] += C[:, _F_ACC + k]
+        C[:, _F_ACC + k] = 0.0
+    ay = slice(_F_AY, _F_AY + 4)
+    packed = np.zeros(_T_DT + 1)
+    packed[_T_ANKLE : _T_ANKLE + 4] = C[5, ay]
+    packed[_T_TRUNK : _T_TRUNK + 4] = C[0, ay] + C[3, ay]
+    packed[_T_DT] = dt
+    model = np.zeros_like(C)  # C rebuilt from the packed coefficients, as the kernel sums
+    model[5, ay] = packed[_T_ANKLE : _T_ANKLE + 4]
+    for i, (k, role, previous) in enumerate(_CHAIN):
+        block = _T_SEGMENTS + 5 * i
+        delta = C[role] - C[previous]
+        packed[block : block + 4] = delta[4 * k : 4 * k + 4]
+        packed[block + 4] = delta[_F_SIN + k]
+        if role == 1:  # support hip, before the support knee: -(swing hip) + trunk
+            model[0, ay] = packed[_T_TRUNK : _T_TRUNK + 4]
+            model[0] -= model[3]
+        model[role] = model[previous]
+        model[role, 4 * k : 4 * k + 4] += packed[block : block + 4]
+        model[role, _F_SIN + k] += packed[block + 4]
+    if np.abs(model - C).max() > rtol * np.abs(C).max():
+        return None
+    return packed
+
+
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _kinematics(legs, trig, robot, kin) -> None:
     """ZMP_y (eq. 1), trunk velocity, swing sole height and velocity at the step's samples.
@@ -299,6 +363,79 @@ def _kinematics(legs, trig, robot, kin) -> None:
         swing_vy[j] = tv - lt * w2 * c2 - ls * w3 * c3
 
 
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
+def _torques(legs, trig, torque, tau) -> None:
+    """The six role torques at the step's samples by the chain of ``torque_constants``.
+
+    A second flat pass over ``_kinematics``' arrays (fused into that loop, LLVM needs too
+    many runtime alias checks to vectorise it): the same a_y = u''_y and -a_z = -u''_z of
+    the four directions, then per sample into ``tau`` (4 x n) max |tau| of hip, knee and
+    ankle over the two roles and the power sum |tau omega| over the six joints (omega: the
+    role's hip, knee and ankle = hip + knee rate, as ``TorqueLimitedObjective.torque_terms``).
+    """
+    n = tau.shape[1]
+    f0, f1, f2, f3 = torque[0], torque[1], torque[2], torque[3]
+    k30, k31, k32, k33, g3 = torque[4], torque[5], torque[6], torque[7], torque[8]
+    k20, k21, k22, k23, g2 = torque[9], torque[10], torque[11], torque[12], torque[13]
+    k10, k11, k12, k13, g1 = torque[14], torque[15], torque[16], torque[17], torque[18]
+    k00, k01, k02, k03, g0 = torque[19], torque[20], torque[21], torque[22], torque[23]
+    h0, h1, h2, h3 = torque[24], torque[25], torque[26], torque[27]
+    sin_t, sin_s, cos_t, cos_s = trig[0, 0], trig[0, 1], trig[1, 0], trig[1, 1]
+    rate_t, rate_k, rate_s = legs[1, _THIGH_ROW], legs[1, _KNEE_ROW], legs[1, _SHANK_ROW]
+    acc_t, acc_s = legs[2, _THIGH_ROW], legs[2, _SHANK_ROW]
+    peak_hip, peak_knee, peak_ankle, power = tau[0], tau[1], tau[2], tau[3]
+    for j in range(n):
+        m = n + j
+        s0, s1, s2, s3 = sin_s[j], sin_t[j], sin_t[m], sin_s[m]
+        c0, c1, c2, c3 = cos_s[j], cos_t[j], cos_t[m], cos_s[m]
+        w0, w1, w2, w3 = rate_s[j], rate_t[j], rate_t[m], rate_s[m]
+        a0, a1, a2, a3 = acc_s[j], acc_t[j], acc_t[m], acc_s[m]
+        q0, q1, q2, q3 = w0 * w0, w1 * w1, w2 * w2, w3 * w3
+        ay0 = a0 * c0 - q0 * s0
+        ay1 = a1 * c1 - q1 * s1
+        ay2 = a2 * c2 - q2 * s2
+        ay3 = a3 * c3 - q3 * s3
+        nz0 = a0 * s0 + q0 * c0
+        nz1 = a1 * s1 + q1 * c1
+        nz2 = a2 * s2 + q2 * c2
+        nz3 = a3 * s3 + q3 * c3
+        # Swing ankle -> swing knee -> swing hip; support hip -> knee -> ankle.
+        t5 = f0 * ay0 + f1 * ay1 + f2 * ay2 + f3 * ay3
+        t4 = (
+            t5
+            + c3 * (k30 * ay0 + k31 * ay1 + k32 * ay2 + k33 * ay3)
+            + s3 * (g3 + k30 * nz0 + k31 * nz1 + k32 * nz2 + k33 * nz3)
+        )
+        t3 = (
+            t4
+            + c2 * (k20 * ay0 + k21 * ay1 + k22 * ay2 + k23 * ay3)
+            + s2 * (g2 + k20 * nz0 + k21 * nz1 + k22 * nz2 + k23 * nz3)
+        )
+        t0 = h0 * ay0 + h1 * ay1 + h2 * ay2 + h3 * ay3 - t3
+        t1 = (
+            t0
+            + c1 * (k10 * ay0 + k11 * ay1 + k12 * ay2 + k13 * ay3)
+            + s1 * (g1 + k10 * nz0 + k11 * nz1 + k12 * nz2 + k13 * nz3)
+        )
+        t2 = (
+            t1
+            + c0 * (k00 * ay0 + k01 * ay1 + k02 * ay2 + k03 * ay3)
+            + s0 * (g0 + k00 * nz0 + k01 * nz1 + k02 * nz2 + k03 * nz3)
+        )
+        t0, t1, t2, t3, t4, t5 = abs(t0), abs(t1), abs(t2), abs(t3), abs(t4), abs(t5)
+        peak_hip[j] = max(t0, t3)
+        peak_knee[j] = max(t1, t4)
+        peak_ankle[j] = max(t2, t5)
+        power[j] = (
+            t0 * abs(w1)
+            + t1 * abs(rate_k[j])
+            + t2 * abs(w0)
+            + t3 * abs(w2)
+            + t4 * abs(rate_k[m])
+            + t5 * abs(w3)
+        )
+
+
 @njit(cache=True, error_model="numpy", fastmath={"nnan", "ninf", "nsz", "reassoc"})
 def _extrema(zmp, swing_z) -> tuple[float, float, float]:
     """min and max of ZMP_y and max of the swing sole height.
@@ -312,6 +449,30 @@ def _extrema(zmp, swing_z) -> tuple[float, float, float]:
         z_hi = max(z_hi, zmp[j])
         hmax = max(hmax, swing_z[j])
     return z_lo, z_hi, hmax
+
+
+@njit(cache=True, error_model="numpy", fastmath={"reassoc"})
+def _torque_sums(tau) -> tuple[float, float, float, float]:
+    """Peak |tau| of hip, knee and ankle and the energy sum |tau omega| from ``_torques``'
+    per-sample ``tau``; the energy is non-finite if any torque or rate is.
+
+    The peaks reduce the bit patterns as int64, whose order is that of non-negative doubles
+    (numba's float max does not vectorise); the first row's entries 0-2 are overwritten to
+    read the results back as doubles.
+    """
+    bits = tau[:3].view(np.int64)
+    hip_bits, knee_bits, ankle_bits = bits[0], bits[1], bits[2]
+    hip, knee, ankle = np.int64(0), np.int64(0), np.int64(0)
+    for j in range(hip_bits.size):
+        hip = max(hip, hip_bits[j])
+        knee = max(knee, knee_bits[j])
+        ankle = max(ankle, ankle_bits[j])
+    power = tau[3]
+    energy = 0.0
+    for j in range(power.size):
+        energy += power[j]
+    hip_bits[0], hip_bits[1], hip_bits[2] = hip, knee, ankle
+    return tau[0, 0], tau[0, 1], tau[0, 2], energy
 
 
 @njit(cache=True, error_model="numpy", fastmath={"reassoc", "contract"})
@@ -395,9 +556,12 @@ def _candidate(
     limit,
     upper,
     targets,
+    torque,
+    torque_out,
     out,
 ) -> None:
-    """Every raw term of candidate c into ``out[c]``."""
+    """Every raw term of candidate c into ``out[c]``; where ``torque`` (``torque_constants``)
+    is not None, also its ``TORQUE_OUTPUTS`` into ``torque_out[c]``."""
     T2 = hip_side.size
     legs = np.empty((3, 3, T2))
     hb, hr, hn = hip_segments
@@ -423,6 +587,12 @@ def _candidate(
     over += sincos(legs[0, _SHANK_ROW], trig[0, 1], trig[1, 1])
     kin = np.empty((4, T2 // 2))
     _kinematics(legs, trig, robot, kin)
+    if torque is not None:
+        tau = np.empty((4, T2 // 2))
+        _torques(legs, trig, torque, tau)
+        hip, knee, ankle, energy = _torque_sums(tau)
+        torque_out[c, 0], torque_out[c, 1], torque_out[c, 2] = hip, knee, ankle
+        torque_out[c, 3] = energy * torque[_T_DT]
     _reduce(
         legs,
         trig,
@@ -444,6 +614,8 @@ def _candidate(
         inputs += v
     for v in R[c]:
         inputs += v
+    if torque is not None:
+        inputs += energy
     if over or not np.isfinite(inputs):
         out[c, -1] = 1.0
 
@@ -463,9 +635,13 @@ def evaluate_serial(
     limit,
     upper,
     targets,
+    torque,
+    torque_out,
     out,
 ) -> None:
-    """Raw terms of every candidate, one after the other (``out``: P x ``OUTPUTS``)."""
+    """Raw terms of every candidate, one after the other (``out``: P x ``OUTPUTS``), and
+    with torque constants (else None for both) the torque terms (``torque_out``: P x
+    ``TORQUE_OUTPUTS``)."""
     for c in range(X.shape[0]):
         _candidate(
             c,
@@ -482,6 +658,8 @@ def evaluate_serial(
             limit,
             upper,
             targets,
+            torque,
+            torque_out,
             out,
         )
 
@@ -501,6 +679,8 @@ def evaluate_parallel(
     limit,
     upper,
     targets,
+    torque,
+    torque_out,
     out,
 ) -> None:
     """As ``evaluate_serial``, candidates spread over numba's threads."""
@@ -520,6 +700,8 @@ def evaluate_parallel(
             limit,
             upper,
             targets,
+            torque,
+            torque_out,
             out,
         )
 

@@ -497,6 +497,8 @@ class PaperObjective:
         else:
             goals = np.ascontiguousarray(targets, dtype=float)
         out = np.empty((P, len(kernel.OUTPUTS)))
+        torque = inputs.get("torque")  # the torque objective's constants, if any
+        torque_out = None if torque is None else np.empty((P, len(kernel.TORQUE_OUTPUTS)))
         if self.threads > 1:
             kernel.set_threads(self.threads)
             run = kernel.evaluate_parallel
@@ -516,10 +518,14 @@ class PaperObjective:
             self.support_half_length - self.safety_factor,
             self.swing_height_upper,
             goals,
+            torque,
+            torque_out,
             out,
         )
         columns = out.T.copy()
         terms = dict(zip(kernel.OUTPUTS[:-1], columns[:-1], strict=True))
+        if torque is not None:
+            terms.update(zip(kernel.TORQUE_OUTPUTS, torque_out.T.copy(), strict=True))
         redo = np.flatnonzero(columns[-1])
         if redo.size:  # non-finite values or huge angles: numpy's own outputs
             again = self._numpy_terms(

@@ -15,17 +15,23 @@ paper's objective (``objective=paper``) none of this runs. Select it with
 
 from __future__ import annotations
 
+import logging
 from typing import Any
 
 import numpy as np
 
 from gaitlab.dynamics import JOINT_KINDS, InverseDynamics, step_directions
 from gaitlab.generators.base import Generator
-from gaitlab.objective import PaperObjective
+from gaitlab.objective import PaperObjective, compiled_kernel
 from gaitlab.robot import PlanarBiped
+
+logger = logging.getLogger(__name__)
 
 #: The extra entries of ``TorqueLimitedObjective.evaluate``.
 TORQUE_TERMS = ("S_tau", *(f"peak_tau_{k}" for k in JOINT_KINDS), "energy_per_step")
+#: Those that both paths compute (S_tau follows from the peaks); gaitlab.kernel's
+#: ``TORQUE_OUTPUTS``.
+RAW_TORQUE_TERMS = TORQUE_TERMS[1:]
 
 
 class TorqueLimitedObjective(PaperObjective):
@@ -83,22 +89,39 @@ class TorqueLimitedObjective(PaperObjective):
         self._step = (leg, directions, trig)
         return leg, self.robot.kinematics(*directions, trig=trig)
 
-    def _uses_kernel(self) -> bool:
-        """Always the numpy path: the compiled kernel has no torque terms."""
-        return False
+    def _prepare_kernel(self) -> dict[str, np.ndarray]:
+        """``PaperObjective``'s kernel inputs plus the torque chain (gaitlab.kernel's
+        ``torque_constants``); empty, logged, for a robot whose torques are not that chain."""
+        inputs = super()._prepare_kernel()
+        if inputs:
+            torque = compiled_kernel().torque_constants(self._dynamics._C6, self.dt)
+            if torque is None:
+                logger.warning(
+                    "the compiled kernel's torque terms do not fit robot %s; the torque "
+                    "objective evaluates with numpy",
+                    self.robot.name,
+                )
+                return {}
+            inputs["torque"] = torque
+        return inputs
 
     def _numpy_block(
         self, X: np.ndarray, R: np.ndarray | None, targets: np.ndarray | None = None
     ) -> dict[str, np.ndarray]:
         out = super()._numpy_block(X, R, targets)  # runs step_kinematics above
-        out.update(self.torque_terms(*self._step))
+        out.update(self._raw_torque_terms(*self._step))
         self._step = None
         return out
 
     def _finish(self, terms: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        """Eq. (23)'s score plus the weighted S_tau and energy; S_tau must also be met."""
+        """Eq. (23)'s score plus the weighted S_tau and energy; S_tau must also be met.
+
+        The raw torque terms (peaks and energy) come from either path; S_tau is formed
+        here for both alike, as the score.
+        """
         out = super()._finish(terms)
-        out.update({key: terms[key] for key in TORQUE_TERMS})
+        out.update({key: terms[key] for key in RAW_TORQUE_TERMS})
+        out["S_tau"] = self._excess(out)
         out["score"] = (
             out["score"]
             + self.torque_weight * out["S_tau"]
@@ -116,6 +139,21 @@ class TorqueLimitedObjective(PaperObjective):
         step (t2, t5] it supports while the left leg (its second half) swings, so the
         step's six torques cover every joint's role in the symmetric cycle.
         """
+        out = self._raw_torque_terms(leg, directions, trig)
+        out["S_tau"] = self._excess(out)
+        return out
+
+    def _excess(self, terms: dict[str, np.ndarray]) -> np.ndarray:
+        """S_tau: the sum over hip, knee and ankle of max(peak |tau| - torque_limit, 0)."""
+        S_tau = np.zeros(terms["peak_tau_hip"].shape)
+        for kind in JOINT_KINDS:
+            S_tau += np.maximum(terms[f"peak_tau_{kind}"] - self.torque_limit, 0.0)
+        return S_tau
+
+    def _raw_torque_terms(
+        self, leg: np.ndarray, directions: np.ndarray, trig: tuple[np.ndarray, np.ndarray]
+    ) -> dict[str, np.ndarray]:
+        """Peak |tau| per joint kind and energy per step (``torque_terms`` less S_tau)."""
         tau, _ = self._dynamics.role_torques(*directions, trig=trig, ground=False, reuse=True)
         abs_tau = np.abs(tau, out=tau)  # (6, P, m) by role
         m = self.n_step
@@ -127,12 +165,10 @@ class TorqueLimitedObjective(PaperObjective):
             np.add(hip, knee, out=omega[3 * role + 2])  # the ankle's, up to its sign
         np.abs(omega, out=omega)
         peaks = abs_tau.max(axis=2)  # (6, P)
-        out = {}
-        S_tau = np.zeros(peaks.shape[1])
-        for k, kind in enumerate(JOINT_KINDS):
-            out[f"peak_tau_{kind}"] = np.maximum(peaks[k], peaks[k + 3])
-            S_tau += np.maximum(out[f"peak_tau_{kind}"] - self.torque_limit, 0.0)
+        out = {
+            f"peak_tau_{kind}": np.maximum(peaks[k], peaks[k + 3])
+            for k, kind in enumerate(JOINT_KINDS)
+        }
         energy = np.einsum("jpt,jpt->p", abs_tau, omega)
-        out["S_tau"] = S_tau
         out["energy_per_step"] = energy * self.dt
         return out
