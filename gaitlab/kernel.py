@@ -363,17 +363,19 @@ def _kinematics(legs, trig, robot, kin) -> None:
         swing_vy[j] = tv - lt * w2 * c2 - ls * w3 * c3
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract"})
-def _torques(legs, trig, torque, tau) -> None:
+@njit(cache=True, error_model="numpy", fastmath={"reassoc", "contract"})
+def _torques(legs, trig, torque, peaks) -> float:
     """The six role torques at the step's samples by the chain of ``torque_constants``.
 
     A second flat pass over ``_kinematics``' arrays (fused into that loop, LLVM needs too
     many runtime alias checks to vectorise it): the same a_y = u''_y and -a_z = -u''_z of
-    the four directions, then per sample into ``tau`` (4 x n) max |tau| of hip, knee and
-    ankle over the two roles and the power sum |tau omega| over the six joints (omega: the
-    role's hip, knee and ankle = hip + knee rate, as ``TorqueLimitedObjective.torque_terms``).
+    the four directions, then per sample into ``peaks`` (3 x n) max |tau| of hip, knee and
+    ankle over the two roles. Returns sum |tau omega| over the six joints and the samples
+    (omega: the role's hip, knee and ankle = hip + knee rate, as
+    ``TorqueLimitedObjective.torque_terms``; the knee's as shank - thigh rate, which saves
+    a load for a rounding of one addition), non-finite if any torque or rate is.
     """
-    n = tau.shape[1]
+    n = peaks.shape[1]
     f0, f1, f2, f3 = torque[0], torque[1], torque[2], torque[3]
     k30, k31, k32, k33, g3 = torque[4], torque[5], torque[6], torque[7], torque[8]
     k20, k21, k22, k23, g2 = torque[9], torque[10], torque[11], torque[12], torque[13]
@@ -381,9 +383,10 @@ def _torques(legs, trig, torque, tau) -> None:
     k00, k01, k02, k03, g0 = torque[19], torque[20], torque[21], torque[22], torque[23]
     h0, h1, h2, h3 = torque[24], torque[25], torque[26], torque[27]
     sin_t, sin_s, cos_t, cos_s = trig[0, 0], trig[0, 1], trig[1, 0], trig[1, 1]
-    rate_t, rate_k, rate_s = legs[1, _THIGH_ROW], legs[1, _KNEE_ROW], legs[1, _SHANK_ROW]
+    rate_t, rate_s = legs[1, _THIGH_ROW], legs[1, _SHANK_ROW]
     acc_t, acc_s = legs[2, _THIGH_ROW], legs[2, _SHANK_ROW]
-    peak_hip, peak_knee, peak_ankle, power = tau[0], tau[1], tau[2], tau[3]
+    peak_hip, peak_knee, peak_ankle = peaks[0], peaks[1], peaks[2]
+    energy = 0.0
     for j in range(n):
         m = n + j
         s0, s1, s2, s3 = sin_s[j], sin_t[j], sin_t[m], sin_s[m]
@@ -426,14 +429,15 @@ def _torques(legs, trig, torque, tau) -> None:
         peak_hip[j] = max(t0, t3)
         peak_knee[j] = max(t1, t4)
         peak_ankle[j] = max(t2, t5)
-        power[j] = (
+        energy += (
             t0 * abs(w1)
-            + t1 * abs(rate_k[j])
+            + t1 * abs(w0 - w1)
             + t2 * abs(w0)
             + t3 * abs(w2)
-            + t4 * abs(rate_k[m])
+            + t4 * abs(w3 - w2)
             + t5 * abs(w3)
         )
+    return energy
 
 
 @njit(cache=True, error_model="numpy", fastmath={"nnan", "ninf", "nsz", "reassoc"})
@@ -451,28 +455,23 @@ def _extrema(zmp, swing_z) -> tuple[float, float, float]:
     return z_lo, z_hi, hmax
 
 
-@njit(cache=True, error_model="numpy", fastmath={"reassoc"})
-def _torque_sums(tau) -> tuple[float, float, float, float]:
-    """Peak |tau| of hip, knee and ankle and the energy sum |tau omega| from ``_torques``'
-    per-sample ``tau``; the energy is non-finite if any torque or rate is.
+@njit(cache=True, error_model="numpy")
+def _peaks(peaks) -> tuple[float, float, float]:
+    """Peak |tau| of hip, knee and ankle over the samples of ``_torques``' ``peaks``.
 
-    The peaks reduce the bit patterns as int64, whose order is that of non-negative doubles
-    (numba's float max does not vectorise); the first row's entries 0-2 are overwritten to
+    The rows reduce as int64 bit patterns, whose order is that of non-negative doubles
+    (numba's float max does not vectorise); entries 0-2 of the first row are overwritten to
     read the results back as doubles.
     """
-    bits = tau[:3].view(np.int64)
+    bits = peaks.view(np.int64)
     hip_bits, knee_bits, ankle_bits = bits[0], bits[1], bits[2]
     hip, knee, ankle = np.int64(0), np.int64(0), np.int64(0)
     for j in range(hip_bits.size):
         hip = max(hip, hip_bits[j])
         knee = max(knee, knee_bits[j])
         ankle = max(ankle, ankle_bits[j])
-    power = tau[3]
-    energy = 0.0
-    for j in range(power.size):
-        energy += power[j]
     hip_bits[0], hip_bits[1], hip_bits[2] = hip, knee, ankle
-    return tau[0, 0], tau[0, 1], tau[0, 2], energy
+    return peaks[0, 0], peaks[0, 1], peaks[0, 2]
 
 
 @njit(cache=True, error_model="numpy", fastmath={"reassoc", "contract"})
@@ -588,9 +587,9 @@ def _candidate(
     kin = np.empty((4, T2 // 2))
     _kinematics(legs, trig, robot, kin)
     if torque is not None:
-        tau = np.empty((4, T2 // 2))
-        _torques(legs, trig, torque, tau)
-        hip, knee, ankle, energy = _torque_sums(tau)
+        peaks = np.empty((3, T2 // 2))
+        energy = _torques(legs, trig, torque, peaks)
+        hip, knee, ankle = _peaks(peaks)
         torque_out[c, 0], torque_out[c, 1], torque_out[c, 2] = hip, knee, ankle
         torque_out[c, 3] = energy * torque[_T_DT]
     _reduce(
