@@ -17,27 +17,32 @@ import pytest
 
 import gaitlab
 from gaitlab import objective as objective_module
+from gaitlab.dynamics import InverseDynamics
 from gaitlab.generators import ModifiedCPG, OriginalGAOFSF
+from gaitlab.kernel import torque_constants
 from gaitlab.objective import MEASURES, NONFINITE_SCORE, TERMS, PaperObjective
+from gaitlab.torque import TORQUE_TERMS, TorqueLimitedObjective
 
 GENERATORS = {"modified": ModifiedCPG, "original": OriginalGAOFSF}
 KEYS = ("score", *TERMS, *MEASURES[:4])
 ZMP_KEYS = ("score", "S1", "zmp_min", "zmp_max")
 
 
-def pair(robot, kind: str, dt: float, **kwargs) -> tuple[PaperObjective, PaperObjective]:
+def pair(
+    robot, kind: str, dt: float, objective: type = PaperObjective, **kwargs
+) -> tuple[PaperObjective, PaperObjective]:
     """The kernel's objective and the numpy reference, alike otherwise."""
-    kernel = PaperObjective(robot, GENERATORS[kind](), dt=dt, backend="numba", **kwargs)
-    reference = PaperObjective(robot, GENERATORS[kind](), dt=dt, backend="numpy", **kwargs)
+    kernel = objective(robot, GENERATORS[kind](), dt=dt, backend="numba", **kwargs)
+    reference = objective(robot, GENERATORS[kind](), dt=dt, backend="numpy", **kwargs)
     assert kernel._uses_kernel() and not reference._uses_kernel()
     return kernel, reference
 
 
-def assert_agree(got: dict, want: dict) -> None:
+def assert_agree(got: dict, want: dict, keys: tuple[str, ...] = KEYS) -> None:
     """Every term to 1e-10 relative (see the module docstring), feasibility exactly."""
     zmp = np.maximum(np.abs(want["zmp_min"]), np.abs(want["zmp_max"]))
     conditioning = np.maximum(1.0, np.nan_to_num(zmp, nan=1.0) / 10.0)
-    for key in KEYS:
+    for key in keys:
         rtol = 1e-10 * (conditioning if key in ZMP_KEYS else 1.0)
         error = np.abs(got[key] - want[key])
         allowed = rtol * np.abs(want[key]) + 1e-14
@@ -111,6 +116,61 @@ def test_threads_give_the_serial_results(robot):
     one, two = serial.evaluate(X, R), threaded.evaluate(X, R)
     for key in (*KEYS, "feasible"):
         np.testing.assert_array_equal(one[key], two[key], err_msg=key)
+
+
+@pytest.mark.parametrize("kind", ["modified", "original"])
+@pytest.mark.parametrize("dt, count", [(0.01, 600), (0.001, 60)])
+def test_torque_terms_match_numpy(robot, kind, dt, count):
+    # A limit the milder gaits straddle, and an energy weight, so that every term counts.
+    kernel, reference = pair(
+        robot, kind, dt, TorqueLimitedObjective, torque_limit=0.5, energy_weight=3.0
+    )
+    rng = np.random.default_rng(7)
+    X = rng.uniform(-1, 1, (count, 11))
+    X[0] = GENERATORS[kind].paper_params
+    X[1 : count // 2] *= 0.3
+    R = rng.uniform(0.0, 1.2, (count, 4))
+    R[: count // 4, 2:] = R[: count // 4, :2]
+    got, want = kernel.evaluate(X, R), reference.evaluate(X, R)
+    assert_agree(got, want, (*KEYS, *TORQUE_TERMS))
+    assert (want["S_tau"] == 0).any() and (want["S_tau"] > 0).any()
+    threaded = TorqueLimitedObjective(
+        robot, GENERATORS[kind](), dt=dt, backend="numba", threads=2, torque_limit=0.5,
+        energy_weight=3.0,
+    )  # fmt: skip
+    two = threaded.evaluate(X, R)
+    for key in (*KEYS, *TORQUE_TERMS, "feasible"):
+        np.testing.assert_array_equal(two[key], got[key], err_msg=key)
+
+
+def test_torque_terms_of_non_finite_inputs_are_numpys(robot, paper_modified):
+    kernel, reference = pair(robot, "modified", 0.001, TorqueLimitedObjective)
+    X = np.tile(paper_modified, (5, 1))
+    X[1, 0] = np.nan
+    X[2, 3] = np.inf
+    X[3, :9] = 1e300
+    X[4, 6] = 1e6  # finite angles beyond the polynomial's range
+    got, want = kernel.evaluate(X), reference.evaluate(X)
+    assert_agree(got, want, TORQUE_TERMS)
+    for key in (*KEYS, *TORQUE_TERMS):  # the flagged candidates come from numpy itself
+        np.testing.assert_array_equal(got[key][1:4], want[key][1:4], err_msg=key)
+
+
+def test_torque_objective_takes_the_kernel_by_the_backend_rule(robot):
+    def uses_kernel(dt: float, **kwargs) -> bool:
+        return TorqueLimitedObjective(robot, ModifiedCPG(), dt=dt, **kwargs)._uses_kernel()
+
+    assert uses_kernel(0.01, backend="numba") and uses_kernel(0.001)
+    assert not uses_kernel(0.01) and not uses_kernel(0.001, backend="numpy")
+
+
+def test_torque_constants_rebuild_the_torques_or_refuse(robot):
+    C6 = InverseDynamics(robot)._C6
+    packed = torque_constants(C6, 0.001)
+    assert packed is not None and packed[-1] == 0.001
+    other = C6.copy()
+    other[5, 0] = 1e-3  # a swing-ankle torque the chain cannot express
+    assert torque_constants(other, 0.001) is None
 
 
 @pytest.mark.parametrize(
