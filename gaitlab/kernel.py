@@ -10,13 +10,17 @@ vectorises each of them:
 2. sin and cos of the thigh and shank angles in one pass (reduction by pi / 2 and a
    polynomial, accurate to about 1 ulp for |angle| <= ``TRIG_LIMIT``);
 3. kinematics and ZMP_y (eq. 1) of the four segment directions, sample by sample;
-4. the sums, means, extrema and the standard deviation of eqs. (13)-(22).
+4. the sums, means, extrema and the standard deviation of eqs. (13)-(22);
+5. for the torque objective only (``TorqueLimitedObjective``: torque constants given, else
+   None and numba compiles none of it), the six role torques of gaitlab.dynamics from the
+   same accelerations, joint by joint along the chain of ``torque_constants``, into their
+   peaks per joint kind and the energy per step (``TORQUE_OUTPUTS``).
 
-It returns the raw terms (f1, f2, S1..S9 and the gait measures); the score (eq. 23) and
-feasibility are left to the objective, for both paths alike. A candidate whose intermediate
-values are not all finite, or whose angles exceed ``TRIG_LIMIT``, is flagged so that the
-objective evaluates it with numpy instead: non-finite inputs then give exactly numpy's
-outputs.
+It returns the raw terms (f1, f2, S1..S9, the gait measures and the torque terms); the score
+(eq. 23), S_tau and feasibility are left to the objective, for both paths alike. A candidate
+whose intermediate values (torques included) are not all finite, or whose angles exceed
+``TRIG_LIMIT``, is flagged so that the objective evaluates it with numpy instead: non-finite
+inputs then give exactly numpy's outputs.
 """
 
 from __future__ import annotations

@@ -483,7 +483,8 @@ class PaperObjective:
     def _kernel_terms(
         self, X: np.ndarray, R: np.ndarray | None, targets: np.ndarray | None
     ) -> dict[str, np.ndarray]:
-        """The raw terms by the compiled kernel; candidates it flags go through numpy."""
+        """The raw terms by the compiled kernel (with the torque terms where the inputs hold
+        torque constants); candidates it flags go through numpy."""
         kernel = compiled_kernel()
         inputs = self._kernel_inputs
         P = X.shape[0]

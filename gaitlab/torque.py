@@ -9,8 +9,12 @@ give the peak |torque| of hip, knee and ankle over both legs and the energy per 
 
 A gait is feasible only if, in addition, S_tau is at most ``feasibility_tolerance``. With the
 paper's objective (``objective=paper``) none of this runs. Select it with
-``objective=paper_torque`` (conf/objective/paper_torque.yaml). It evaluates on the numpy path
-(the compiled kernel of gaitlab.kernel has no torque terms).
+``objective=paper_torque`` (conf/objective/paper_torque.yaml). It takes the compiled kernel
+of gaitlab.kernel wherever ``PaperObjective`` would (the same ``backend`` rule): the kernel
+computes the peaks and the energy in one more flat pass over the step's samples, the torques
+joint by joint along the chain of ``gaitlab.kernel.torque_constants``; the numpy path (the
+reference) takes ``InverseDynamics.role_torques``. S_tau and the score are formed from
+either path's peaks alike.
 """
 
 from __future__ import annotations
