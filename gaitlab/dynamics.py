@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gaitlab.generators.base import JOINTS, GaitTrajectories
-from gaitlab.robot import DIRECTIONS, SEGMENTS, PlanarBiped
+from gaitlab.robot import DIRECTIONS, SEGMENTS, PlanarBiped, unit_accelerations
 
 #: The six joints by role, support leg first (the order of ``InverseDynamics.role_torques``).
 ROLE_JOINTS = (
@@ -45,6 +45,15 @@ ROLE_JOINTS = (
 #: Joint kinds, for peaks over both legs.
 JOINT_KINDS = ("hip", "knee", "ankle")
 _N_FEATURES = 16 + 3 * len(DIRECTIONS)
+# Feature offsets of ``InverseDynamics``: Q_kl at 4 k + l, then a_y, sin psi and psi''.
+_F_AY, _F_SIN, _F_ACC = 16, 20, 24
+
+# Layout of the chain coefficients (``chain_coefficients``): the swing ankle's a_y
+# coefficients, then per segment of the chain (directions 3, 2, 1, 0) q_0..q_3 and g_k, then
+# the pelvis and trunk's a_y coefficients.
+_T_ANKLE, _T_SEGMENTS, _T_TRUNK, CHAIN_SIZE = 0, 4, 24, 28
+#: The segment blocks: (direction k, the role whose torque it gives, the role it adds to).
+_CHAIN = ((3, 4, 5), (2, 3, 4), (1, 1, 0), (0, 2, 1))
 
 
 @dataclass
@@ -133,7 +142,8 @@ class InverseDynamics:
             rows.append(sign * np.concatenate([quad.ravel(), lin_acc, lin_sin, c]))
         self._C = np.array(rows)  # (7, 28)
         self._C6 = np.ascontiguousarray(self._C[:6])
-        self._buffers: tuple[np.ndarray, ...] | None = None
+        #: The torques as ``chain_coefficients``' chain (None if this robot's are not one).
+        self.chain = chain_coefficients(self._C6)
         self._C_impulse = self._C.copy()
         self._C_impulse[:, 16 + 4 : 16 + 8] = 0.0  # no gravity in an impulse
 
@@ -143,31 +153,18 @@ class InverseDynamics:
         rates: np.ndarray,
         accels: np.ndarray,
         trig: tuple[np.ndarray, np.ndarray] | None = None,
-        reuse: bool = False,
     ) -> np.ndarray:
         """The 28 features per sample of (4, N) direction arrays, shape (28, N).
 
-        ``trig`` is (sin, cos) of ``angles`` if already computed (they are most of the cost);
-        ``reuse`` writes into this object's buffers (valid until the next call) instead of
-        fresh arrays, which saves the allocation in a tight loop.
+        ``trig`` is (sin, cos) of ``angles`` if already computed (they are most of the cost).
         """
         sin, cos = (np.sin(angles), np.cos(angles)) if trig is None else trig
-        n = angles.shape[1]
-        if reuse and self._buffers is not None and self._buffers[0].shape[1] == n:
-            F, tmp, acc_y, neg_acc_z = self._buffers
-        else:
-            F, tmp, acc_y, neg_acc_z = (np.empty((k, n)) for k in (_N_FEATURES, 4, 4, 4))
-            if reuse:
-                self._buffers = (F, tmp, acc_y, neg_acc_z)
-        rate_sq = np.multiply(rates, rates, out=tmp)
-        np.multiply(accels, cos, out=acc_y)
-        acc_y -= np.multiply(rate_sq, sin, out=F[16:20])
-        np.multiply(accels, sin, out=neg_acc_z)
-        neg_acc_z += np.multiply(rate_sq, cos, out=F[16:20])
+        acc_y, neg_acc_z = unit_accelerations(rates, accels, sin, cos)
+        F = np.empty((_N_FEATURES, angles.shape[1]))
         for k in range(len(DIRECTIONS)):  # Q_kl, l = 0..3 (row by row: no broadcasting)
             Q_k = F[4 * k : 4 * k + 4]
             np.multiply(cos[k], acc_y, out=Q_k)
-            Q_k += np.multiply(sin[k], neg_acc_z, out=tmp)
+            Q_k += sin[k] * neg_acc_z
         F[16:20] = acc_y
         F[20:24] = sin
         F[24:28] = accels
@@ -180,14 +177,12 @@ class InverseDynamics:
         accels: np.ndarray,
         trig: tuple[np.ndarray, np.ndarray] | None = None,
         ground: bool = True,
-        reuse: bool = False,
     ) -> tuple[np.ndarray, np.ndarray | None]:
         """Torques of the six joints by role and the ground moment.
 
         ``angles``, ``rates``, ``accels``: (4, P, T) direction arrays as for
         ``PlanarBiped.kinematics``; ``trig`` their (sin, cos) if at hand; ``ground=False``
-        leaves out the ground moment (returned as None); ``reuse`` as for ``_features``
-        (the torques are then fresh, the features not). Returns ``(tau, ground)``: tau
+        leaves out the ground moment (returned as None). Returns ``(tau, ground)``: tau
         (6, P, T) in ``ROLE_JOINTS`` order, ground (P, T) the ground's moment on the robot
         about the support sole (N m); ZMP_y of eq. (1) is -ground / (vertical ground force).
         """
@@ -195,9 +190,7 @@ class InverseDynamics:
         flat = (len(DIRECTIONS), -1)
         if trig is not None:
             trig = (trig[0].reshape(flat), trig[1].reshape(flat))
-        F = self._features(
-            angles.reshape(flat), rates.reshape(flat), accels.reshape(flat), trig, reuse
-        )
+        F = self._features(angles.reshape(flat), rates.reshape(flat), accels.reshape(flat), trig)
         rows = 7 if ground else 6
         out = ((self._C if ground else self._C6) @ F).reshape((rows, *shape))
         return out[:6], (out[6] if ground else None)
@@ -218,6 +211,91 @@ class InverseDynamics:
         F = self._features(a, np.zeros_like(a), jumps.reshape(flat))
         out = (self._C_impulse @ F).reshape((7, *shape))
         return out[:6], out[6]
+
+
+def chain_coefficients(C6: np.ndarray, rtol: float = 1e-12) -> np.ndarray | None:
+    """The six role torques of ``InverseDynamics`` as a chain along the joints, or None.
+
+    The torque at a joint is the moment N_S(P) of the part S beyond it about the joint point
+    P (see the module docstring). Adding the segment B between P and the next joint P' gives
+
+        N_{S+B}(P') = N_S(P) + (P - P') x F_S + N_B(P'),    F_S = sum_S m (a - g),
+
+    and P - P' is the segment's own direction psi_k times its length, so the torque one joint
+    further along the chain differs by
+
+        cos psi_k (q . a_y) + sin psi_k (q . (-a_z) + g_k)
+
+    alone: the four features Q_kl of direction k and sin psi_k, where a row of ``C6`` has 28
+    (the inertia term I_k psi_k'' joins q_k, since psi_k'' = Q_kk for a unit vector). The
+    chain runs swing ankle (its foot only translates: an a_y term) -> swing knee -> swing
+    hip; support hip = -(swing hip) plus the pelvis and trunk (which only translate: an a_y
+    term) -> support knee -> support ankle: 2 x 4 + 4 x 5 coefficients (``CHAIN_SIZE``)
+    against 6 x 28 (84 of them nonzero for the KHR-3HV). ``chain_torques`` and the compiled
+    kernel evaluate it.
+
+    The coefficients are the differences of ``C6``'s rows. Returns None where ``C6``
+    rebuilt from them differs by more than ``rtol`` times its largest coefficient, i.e. a
+    robot whose inverse dynamics are not this chain.
+    """
+    C = np.array(C6, dtype=float)
+    for k in range(4):  # I_k psi_k'' = I_k Q_kk
+        C[:, 5 * k] += C[:, _F_ACC + k]
+        C[:, _F_ACC + k] = 0.0
+    ay = slice(_F_AY, _F_AY + 4)
+    packed = np.zeros(CHAIN_SIZE)
+    packed[_T_ANKLE : _T_ANKLE + 4] = C[5, ay]
+    packed[_T_TRUNK : _T_TRUNK + 4] = C[0, ay] + C[3, ay]
+    model = np.zeros_like(C)  # C rebuilt from the packed coefficients, as the chain sums
+    model[5, ay] = packed[_T_ANKLE : _T_ANKLE + 4]
+    for i, (k, role, previous) in enumerate(_CHAIN):
+        block = _T_SEGMENTS + 5 * i
+        delta = C[role] - C[previous]
+        packed[block : block + 4] = delta[4 * k : 4 * k + 4]
+        packed[block + 4] = delta[_F_SIN + k]
+        if role == 1:  # support hip, before the support knee: -(swing hip) + trunk
+            model[0, ay] = packed[_T_TRUNK : _T_TRUNK + 4]
+            model[0] -= model[3]
+        model[role] = model[previous]
+        model[role, 4 * k : 4 * k + 4] += packed[block : block + 4]
+        model[role, _F_SIN + k] += packed[block + 4]
+    if np.abs(model - C).max() > rtol * np.abs(C).max():
+        return None
+    return packed
+
+
+def chain_torques(
+    chain: np.ndarray,
+    trig: tuple[np.ndarray, np.ndarray],
+    accelerations: tuple[np.ndarray, np.ndarray],
+) -> np.ndarray:
+    """The six role torques (6, P, T) by ``chain_coefficients``' chain, from the (sin, cos)
+    of the (4, P, T) directions and their unit vectors' (acc_y, -acc_z)
+    (``gaitlab.robot.unit_accelerations``): the numpy twin of the kernel's torque pass, a
+    dozen array operations where ``InverseDynamics.role_torques`` builds a (28, P T)
+    feature matrix."""
+    shape = trig[0].shape[1:]
+    flat = (len(DIRECTIONS), -1)
+    sin, cos = trig[0].reshape(flat), trig[1].reshape(flat)
+    acc_y, neg_acc_z = accelerations[0].reshape(flat), accelerations[1].reshape(flat)
+    blocks = chain[_T_SEGMENTS:_T_TRUNK].reshape(4, 5)
+    q, g = blocks[:, :4], blocks[:, 4:]
+    # the blocks' directions are 3, 2, 1, 0 (``_CHAIN``): the rows of sin and cos reversed
+    steps = q @ acc_y
+    steps *= cos[::-1]
+    lateral = q @ neg_acc_z
+    lateral += g
+    lateral *= sin[::-1]
+    steps += lateral
+    tau = np.empty((6, sin.shape[1]))
+    np.dot(chain[_T_ANKLE : _T_ANKLE + 4], acc_y, out=tau[5])
+    np.add(tau[5], steps[0], out=tau[4])
+    np.add(tau[4], steps[1], out=tau[3])
+    np.dot(chain[_T_TRUNK:CHAIN_SIZE], acc_y, out=tau[0])
+    tau[0] -= tau[3]
+    np.add(tau[0], steps[2], out=tau[1])
+    np.add(tau[1], steps[3], out=tau[2])
+    return tau.reshape((6, *shape))
 
 
 def _by_joint(role: np.ndarray, support_right: np.ndarray) -> np.ndarray:
@@ -334,12 +412,15 @@ def velocity_jumps(
 
 
 __all__ = [
+    "CHAIN_SIZE",
     "JOINTS",
     "JOINT_KINDS",
     "ROLE_JOINTS",
     "InverseDynamics",
     "JointTorques",
     "VelocityJump",
+    "chain_coefficients",
+    "chain_torques",
     "energy_per_step",
     "joint_torques",
     "net_work_per_step",

@@ -13,8 +13,8 @@ vectorises each of them:
 4. the sums, means, extrema and the standard deviation of eqs. (13)-(22);
 5. for the torque objective only (``TorqueLimitedObjective``: torque constants given, else
    None and numba compiles none of it), the six role torques of gaitlab.dynamics from the
-   same accelerations, joint by joint along the chain of ``torque_constants``, into their
-   peaks per joint kind and the energy per step (``TORQUE_OUTPUTS``).
+   same accelerations, joint by joint along ``gaitlab.dynamics.chain_coefficients``' chain,
+   into their peaks per joint kind and the energy per step (``TORQUE_OUTPUTS``).
 
 It returns the raw terms (f1, f2, S1..S9, the gait measures and the torque terms); the score
 (eq. 23), S_tau and feasibility are left to the objective, for both paths alike. A candidate
@@ -34,6 +34,8 @@ import numba
 import numpy as np
 from numba import njit, prange
 from numba.core.caching import FunctionCache
+
+from gaitlab.dynamics import CHAIN_SIZE
 
 logger = logging.getLogger(__name__)
 
@@ -246,65 +248,8 @@ def _scale_profile(f0, f1, f2, support, swing, profile, offset) -> None:
 #: Columns of the kernel's torque output (``evaluate_serial`` given torque constants).
 TORQUE_OUTPUTS = ("peak_tau_hip", "peak_tau_knee", "peak_tau_ankle", "energy_per_step")
 
-# Layout of the torque constants (``torque_constants``): the swing ankle's a_y coefficients,
-# then per segment of the chain (directions 3, 2, 1, 0) q_0..q_3 and g_k, then the pelvis and
-# trunk's a_y coefficients, and dt.
-_T_ANKLE, _T_SEGMENTS, _T_TRUNK, _T_DT = 0, 4, 24, 28
-#: The segment blocks: (direction k, the role whose torque it gives, the role it adds to).
-_CHAIN = ((3, 4, 5), (2, 3, 4), (1, 1, 0), (0, 2, 1))
-# Feature offsets of ``InverseDynamics``: Q_kl at 4 k + l, then a_y, sin psi and psi''.
-_F_AY, _F_SIN, _F_ACC = 16, 20, 24
-
-
-def torque_constants(C6: np.ndarray, dt: float, rtol: float = 1e-12) -> np.ndarray | None:
-    """The six role torques of ``InverseDynamics`` as the chain the kernel evaluates, or None.
-
-    The torque at a joint is the moment N_S(P) of the part S beyond it about the joint point
-    P (gaitlab.dynamics). Adding the segment B between P and the next joint P' gives
-
-        N_{S+B}(P') = N_S(P) + (P - P') x F_S + N_B(P'),    F_S = sum_S m (a - g),
-
-    and P - P' is the segment's own direction psi_k times its length, so the torque one joint
-    further along the chain differs by
-
-        cos psi_k (q . a_y) + sin psi_k (q . (-a_z) + g_k)
-
-    alone: the four features Q_kl of direction k and sin psi_k, where a row of ``C6`` has 28
-    (the inertia term I_k psi_k'' joins q_k, since psi_k'' = Q_kk for a unit vector). The
-    chain runs swing ankle (its foot only translates: an a_y term) -> swing knee -> swing
-    hip; support hip = -(swing hip) plus the pelvis and trunk (which only translate: an a_y
-    term) -> support knee -> support ankle: 2 x 4 + 4 x 5 coefficients against 6 x 28 (84
-    of them nonzero for the KHR-3HV).
-
-    The coefficients are the differences of ``C6``'s rows. Returns None (the kernel then
-    has no torque terms) where ``C6`` rebuilt from them differs by more than ``rtol`` times
-    its largest coefficient, i.e. a robot whose inverse dynamics are not this chain.
-    """
-    C = np.array(C6, dtype=float)
-    for k in range(4):  # I_k psi_k'' = I_k Q_kk
-        C[:, 5 * k] += C[:, _F_ACC + k]
-        C[:, _F_ACC + k] = 0.0
-    ay = slice(_F_AY, _F_AY + 4)
-    packed = np.zeros(_T_DT + 1)
-    packed[_T_ANKLE : _T_ANKLE + 4] = C[5, ay]
-    packed[_T_TRUNK : _T_TRUNK + 4] = C[0, ay] + C[3, ay]
-    packed[_T_DT] = dt
-    model = np.zeros_like(C)  # C rebuilt from the packed coefficients, as the kernel sums
-    model[5, ay] = packed[_T_ANKLE : _T_ANKLE + 4]
-    for i, (k, role, previous) in enumerate(_CHAIN):
-        block = _T_SEGMENTS + 5 * i
-        delta = C[role] - C[previous]
-        packed[block : block + 4] = delta[4 * k : 4 * k + 4]
-        packed[block + 4] = delta[_F_SIN + k]
-        if role == 1:  # support hip, before the support knee: -(swing hip) + trunk
-            model[0, ay] = packed[_T_TRUNK : _T_TRUNK + 4]
-            model[0] -= model[3]
-        model[role] = model[previous]
-        model[role, 4 * k : 4 * k + 4] += packed[block : block + 4]
-        model[role, _F_SIN + k] += packed[block + 4]
-    if np.abs(model - C).max() > rtol * np.abs(C).max():
-        return None
-    return packed
+# The torque constants: gaitlab.dynamics' chain coefficients, then dt.
+_T_DT = CHAIN_SIZE
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
@@ -369,7 +314,7 @@ def _kinematics(legs, trig, robot, kin) -> None:
 
 @njit(cache=True, error_model="numpy", fastmath={"reassoc", "contract"})
 def _torques(legs, trig, torque, peaks) -> float:
-    """The six role torques at the step's samples by the chain of ``torque_constants``.
+    """The six role torques at the step's samples by ``gaitlab.dynamics.chain_coefficients``.
 
     A second flat pass over ``_kinematics``' arrays (fused into that loop, LLVM needs too
     many runtime alias checks to vectorise it): the same a_y = u''_y and -a_z = -u''_z of
@@ -563,8 +508,8 @@ def _candidate(
     torque_out,
     out,
 ) -> None:
-    """Every raw term of candidate c into ``out[c]``; where ``torque`` (``torque_constants``)
-    is not None, also its ``TORQUE_OUTPUTS`` into ``torque_out[c]``."""
+    """Every raw term of candidate c into ``out[c]``; where ``torque`` (the chain coefficients
+    and dt) is not None, also its ``TORQUE_OUTPUTS`` into ``torque_out[c]``."""
     T2 = hip_side.size
     legs = np.empty((3, 3, T2))
     hb, hr, hn = hip_segments

@@ -72,7 +72,9 @@ class Kinematics:
 
     Shapes are (P, T). ``zmp_y`` is eq. (1) measured from the support foot's centre (under
     its ankle); ``trunk_vy`` the trunk's forward velocity; ``swing_*`` the swing sole's
-    position and velocity.
+    position and velocity. ``unit_accelerations`` is (acc_y, -acc_z) of the four directions'
+    unit vectors, (4, P, T) each, where the model computed them (``unit_accelerations``):
+    the inverse dynamics reuse them.
     """
 
     zmp_y: np.ndarray
@@ -81,6 +83,20 @@ class Kinematics:
     swing_z: np.ndarray
     swing_vy: np.ndarray
     swing_vz: np.ndarray
+    unit_accelerations: tuple[np.ndarray, np.ndarray] | None = None
+
+
+def unit_accelerations(
+    rates: np.ndarray, accels: np.ndarray, sin: np.ndarray, cos: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """(acc_y, -acc_z) of the unit vectors u = (sin psi, cos psi) of direction arrays:
+    u'' = psi'' (cos psi, -sin psi) - psi'^2 u, the closed form behind eq. (1)."""
+    rate_sq = rates * rates
+    acc_y = accels * cos
+    acc_y -= rate_sq * sin
+    neg_acc_z = accels * sin
+    neg_acc_z += rate_sq * cos
+    return acc_y, neg_acc_z
 
 
 @robots.register("planar_biped")
@@ -284,12 +300,7 @@ class PlanarBiped:
         """
         shape = angles.shape[1:]
         sin, cos = (np.sin(angles), np.cos(angles)) if trig is None else trig
-        rate_sq = rates * rates
-        # Accelerations of the four unit vectors: acc_y and -acc_z.
-        acc_y = accels * cos
-        acc_y -= rate_sq * sin
-        neg_acc_z = accels * sin
-        neg_acc_z += rate_sq * cos
+        acc_y, neg_acc_z = unit_accelerations(rates, accels, sin, cos)
 
         flat = (len(DIRECTIONS), -1)
         sin_f, cos_f = sin.reshape(flat), cos.reshape(flat)
@@ -322,6 +333,7 @@ class PlanarBiped:
             swing_z=swing_z,
             swing_vy=swing_vy,
             swing_vz=swing_vz,
+            unit_accelerations=(acc_y, neg_acc_z),
         )
 
     def directions(

@@ -12,9 +12,10 @@ paper's objective (``objective=paper``) none of this runs. Select it with
 ``objective=paper_torque`` (conf/objective/paper_torque.yaml). It takes the compiled kernel
 of gaitlab.kernel wherever ``PaperObjective`` would (the same ``backend`` rule): the kernel
 computes the peaks and the energy in one more flat pass over the step's samples, the torques
-joint by joint along the chain of ``gaitlab.kernel.torque_constants``; the numpy path (the
-reference) takes ``InverseDynamics.role_torques``. S_tau and the score are formed from
-either path's peaks alike.
+joint by joint along the chain of ``gaitlab.dynamics.chain_coefficients``; the numpy path
+evaluates the same chain (``chain_torques``), or ``InverseDynamics.role_torques`` for a
+robot whose torques are not that chain. S_tau and the score are formed from either path's
+peaks alike.
 """
 
 from __future__ import annotations
@@ -24,10 +25,10 @@ from typing import Any
 
 import numpy as np
 
-from gaitlab.dynamics import JOINT_KINDS, InverseDynamics, step_directions
+from gaitlab.dynamics import JOINT_KINDS, InverseDynamics, chain_torques, step_directions
 from gaitlab.generators.base import Generator
-from gaitlab.objective import PaperObjective, compiled_kernel
-from gaitlab.robot import PlanarBiped
+from gaitlab.objective import PaperObjective
+from gaitlab.robot import PlanarBiped, unit_accelerations
 
 logger = logging.getLogger(__name__)
 
@@ -85,28 +86,35 @@ class TorqueLimitedObjective(PaperObjective):
         self._step: tuple | None = None
 
     def step_kinematics(self, X: np.ndarray, R: np.ndarray | None = None) -> tuple:
-        """``PaperObjective.step_kinematics``, keeping the step's directions and their sin and
-        cos for ``torque_terms`` (so the torques cost no second trajectory or trig pass)."""
+        """``PaperObjective.step_kinematics``, keeping what the torques need of the step
+        for ``_raw_torque_terms``: the leg, the directions, their sin and cos and the unit
+        vectors' accelerations (so the torques cost no second trajectory, trig or
+        acceleration pass)."""
         leg = self.generator.leg_trajectory(X, self.right_leg_times, "right", R)
         directions = step_directions(leg, self.n_step)
         trig = (np.sin(directions[0]), np.cos(directions[0]))
-        self._step = (leg, directions, trig)
-        return leg, self.robot.kinematics(*directions, trig=trig)
+        kinematics = self.robot.kinematics(*directions, trig=trig)
+        accelerations = kinematics.unit_accelerations
+        if accelerations is None:  # a robot model that does not report them
+            accelerations = unit_accelerations(directions[1], directions[2], *trig)
+        self._step = (leg, directions, trig, accelerations)
+        return leg, kinematics
 
     def _prepare_kernel(self) -> dict[str, np.ndarray]:
-        """``PaperObjective``'s kernel inputs plus the torque chain (gaitlab.kernel's
-        ``torque_constants``); empty, logged, for a robot whose torques are not that chain."""
+        """``PaperObjective``'s kernel inputs plus the torque chain (gaitlab.dynamics'
+        ``chain_coefficients``) and dt; empty, logged, for a robot whose torques are not
+        that chain."""
         inputs = super()._prepare_kernel()
         if inputs:
-            torque = compiled_kernel().torque_constants(self._dynamics._C6, self.dt)
-            if torque is None:
+            chain = self._dynamics.chain
+            if chain is None:
                 logger.warning(
                     "the compiled kernel's torque terms do not fit robot %s; the torque "
                     "objective evaluates with numpy",
                     self.robot.name,
                 )
                 return {}
-            inputs["torque"] = torque
+            inputs["torque"] = np.append(chain, self.dt)
         return inputs
 
     def _numpy_block(
@@ -143,7 +151,8 @@ class TorqueLimitedObjective(PaperObjective):
         step (t2, t5] it supports while the left leg (its second half) swings, so the
         step's six torques cover every joint's role in the symmetric cycle.
         """
-        out = self._raw_torque_terms(leg, directions, trig)
+        accelerations = unit_accelerations(directions[1], directions[2], *trig)
+        out = self._raw_torque_terms(leg, directions, trig, accelerations)
         out["S_tau"] = self._excess(out)
         return out
 
@@ -155,19 +164,27 @@ class TorqueLimitedObjective(PaperObjective):
         return S_tau
 
     def _raw_torque_terms(
-        self, leg: np.ndarray, directions: np.ndarray, trig: tuple[np.ndarray, np.ndarray]
+        self,
+        leg: np.ndarray,
+        directions: np.ndarray,
+        trig: tuple[np.ndarray, np.ndarray],
+        accelerations: tuple[np.ndarray, np.ndarray],
     ) -> dict[str, np.ndarray]:
         """Peak |tau| per joint kind and energy per step (``torque_terms`` less S_tau)."""
-        tau, _ = self._dynamics.role_torques(*directions, trig=trig, ground=False, reuse=True)
-        abs_tau = np.abs(tau, out=tau)  # (6, P, m) by role
-        m = self.n_step
-        rates = leg[1]  # (2, P, 2 m): hip, knee velocities; support half, then swing half
-        omega = np.empty_like(abs_tau)
-        for role, half in enumerate((slice(0, m), slice(m, 2 * m))):
-            hip, knee = rates[0, :, half], rates[1, :, half]
-            omega[3 * role], omega[3 * role + 1] = hip, knee
-            np.add(hip, knee, out=omega[3 * role + 2])  # the ankle's, up to its sign
-        np.abs(omega, out=omega)
+        dynamics = self._dynamics
+        if dynamics.chain is not None:
+            tau = chain_torques(dynamics.chain, trig, accelerations)
+        else:
+            tau, _ = dynamics.role_torques(*directions, trig=trig, ground=False)
+        abs_tau = np.abs(tau, out=tau)  # (6, P, m) by role: support hip..ankle, swing
+        # |omega| by role: hip, knee and the ankle's (hip + knee, up to its sign) rates of
+        # the support half, then of the swing half (``leg``: (3, 2, P, 2 m))
+        rates = leg[1]
+        P, m = rates.shape[1], self.n_step
+        omega = np.empty((2, 3, P, m))
+        omega[:, :2] = rates.reshape(2, P, 2, m).transpose(2, 0, 1, 3)
+        np.add(omega[:, 0], omega[:, 1], out=omega[:, 2])
+        omega = np.abs(omega, out=omega).reshape(abs_tau.shape)
         peaks = abs_tau.max(axis=2)  # (6, P)
         out = {
             f"peak_tau_{kind}": np.maximum(peaks[k], peaks[k + 3])

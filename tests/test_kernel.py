@@ -17,9 +17,8 @@ import pytest
 
 import gaitlab
 from gaitlab import objective as objective_module
-from gaitlab.dynamics import InverseDynamics
+from gaitlab.dynamics import InverseDynamics, chain_coefficients
 from gaitlab.generators import ModifiedCPG, OriginalGAOFSF
-from gaitlab.kernel import torque_constants
 from gaitlab.objective import MEASURES, NONFINITE_SCORE, TERMS, PaperObjective
 from gaitlab.torque import TORQUE_TERMS, TorqueLimitedObjective
 
@@ -164,13 +163,12 @@ def test_torque_objective_takes_the_kernel_by_the_backend_rule(robot):
     assert not uses_kernel(0.01) and not uses_kernel(0.001, backend="numpy")
 
 
-def test_torque_constants_rebuild_the_torques_or_refuse(robot):
+def test_chain_coefficients_rebuild_the_torques_or_refuse(robot):
     C6 = InverseDynamics(robot)._C6
-    packed = torque_constants(C6, 0.001)
-    assert packed is not None and packed[-1] == 0.001
+    assert chain_coefficients(C6) is not None
     other = C6.copy()
     other[5, 0] = 1e-3  # a swing-ankle torque the chain cannot express
-    assert torque_constants(other, 0.001) is None
+    assert chain_coefficients(other) is None
 
 
 @pytest.mark.parametrize(
