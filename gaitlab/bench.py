@@ -309,19 +309,35 @@ def _min_call_time(fns, rounds: int = 15, calls: int = 10) -> list[float]:
     return best
 
 
-def bench_torque_objective() -> None:
-    """Evaluation time of objective=paper_torque against objective=paper (interleaved)."""
+def bench_torque_objective(repeats: int = 7) -> None:
+    """Evaluation time of objective=paper_torque against objective=paper (interleaved).
+
+    Each of ``repeats`` measurements is the shortest of 15 interleaved rounds of 10 calls of
+    each; on a shared machine the ratio still moves from one measurement to the next, so
+    the median is printed with the range.
+    """
 
     X = np.random.default_rng(0).uniform(-0.5, 0.5, (30, 11))
     print("\n## torque-limited objective against the paper's, population of 30")
-    print("(shortest of 15 interleaved rounds of 10 calls; objective=paper runs no torque code)")
-    print("| dt (s) | paper (ms) | paper_torque (ms) | added time |")
-    print("|---|---|---|---|")
+    print(
+        f"(median [range] of {repeats} measurements, each the shortest of 15 interleaved rounds "
+        "of 10 calls; objective=paper runs no torque code)"
+    )
+    print("| dt (s) | objective path | paper (ms) | paper_torque (ms) | added time |")
+    print("|---|---|---|---|---|")
     for dt in (0.001, 0.01):
         paper = PaperObjective(robot(), ModifiedCPG(), dt=dt)
         torque = TorqueLimitedObjective(robot(), ModifiedCPG(), dt=dt)
-        a, b = _min_call_time([lambda p=paper: p(X), lambda t=torque: t(X)])
-        print(f"| {dt} | {a * 1e3:.2f} | {b * 1e3:.2f} | {b / a - 1:.1%} |")
+        path = "kernel" if paper._uses_kernel() else "numpy"
+        times = np.array(
+            [_min_call_time([lambda p=paper: p(X), lambda t=torque: t(X)]) for _ in range(repeats)]
+        )
+        added = times[:, 1] / times[:, 0] - 1
+        a, b = np.median(times, axis=0)
+        print(
+            f"| {dt} | {path} | {a * 1e3:.2f} | {b * 1e3:.2f} | {np.median(added):.1%} "
+            f"[{added.min():.1%}-{added.max():.1%}] |"
+        )
 
 
 def bench_simulation() -> None:

@@ -305,16 +305,6 @@ def _by_joint(role: np.ndarray, support_right: np.ndarray) -> np.ndarray:
     return np.concatenate([right, left])
 
 
-def step_directions(leg: np.ndarray, n_step: int) -> np.ndarray:
-    """The (3, 4, P, n_step) directions of ``PaperObjective``'s step from the right leg's
-    (3, 2, P, 2 n_step) hip/knee trajectory (support half, then the swing half)."""
-    support, swing = leg[..., :n_step], leg[..., n_step:]
-    return np.stack(
-        [support[:, 0] + support[:, 1], support[:, 0], swing[:, 0], swing[:, 0] + swing[:, 1]],
-        axis=1,
-    )
-
-
 def support_swing_directions(
     traj: GaitTrajectories, support_right: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -424,7 +414,6 @@ __all__ = [
     "energy_per_step",
     "joint_torques",
     "net_work_per_step",
-    "step_directions",
     "support_swing_directions",
     "velocity_jumps",
 ]

@@ -106,6 +106,20 @@ def simulate(
     return CycleSimulation(traj, robot.kinematics(*robot.directions(support, swing)), support_right)
 
 
+def step_directions(leg: np.ndarray, n_step: int) -> np.ndarray:
+    """The (3, 4, P, n_step) directions (angle, rate, acceleration) of the step from the right
+    leg's (3, 2, P, 2 n_step) hip/knee trajectory over ``right_leg_times`` (its support half,
+    then its swing half): support shank, support thigh, swing thigh, swing shank (a shank's
+    direction is hip + knee), as ``PlanarBiped.kinematics`` takes them."""
+    support, swing = leg[..., :n_step], leg[..., n_step:]
+    directions = np.empty((3, 4, *support.shape[2:]))
+    np.add(support[:, 0], support[:, 1], out=directions[:, 0])
+    directions[:, 1] = support[:, 0]
+    directions[:, 2] = swing[:, 0]
+    np.add(swing[:, 0], swing[:, 1], out=directions[:, 3])
+    return directions
+
+
 def finite_terms(terms: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     """Mark gaits whose terms are not all finite: ``finite`` False, infeasible, and each of
     their non-finite values (score included) replaced by ``NONFINITE_SCORE``."""
@@ -285,15 +299,7 @@ class PaperObjective:
         at the n_step samples of the step (the last is the landing at t5).
         """
         leg = self.generator.leg_trajectory(X, self.right_leg_times, "right", R)
-        m = self.n_step
-        support, swing = leg[..., :m], leg[..., m:]
-        directions = np.empty((3, 4, *support.shape[2:]))
-        # Support shank, support thigh, swing thigh, swing shank (shank = hip + knee).
-        np.add(support[:, 0], support[:, 1], out=directions[:, 0])
-        directions[:, 1] = support[:, 0]
-        directions[:, 2] = swing[:, 0]
-        np.add(swing[:, 0], swing[:, 1], out=directions[:, 3])
-        return leg, self.robot.kinematics(*directions)
+        return leg, self.robot.kinematics(*step_directions(leg, self.n_step))
 
     def evaluate(
         self,

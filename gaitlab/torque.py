@@ -25,9 +25,9 @@ from typing import Any
 
 import numpy as np
 
-from gaitlab.dynamics import JOINT_KINDS, InverseDynamics, chain_torques, step_directions
+from gaitlab.dynamics import JOINT_KINDS, InverseDynamics, chain_torques
 from gaitlab.generators.base import Generator
-from gaitlab.objective import PaperObjective
+from gaitlab.objective import PaperObjective, step_directions
 from gaitlab.robot import PlanarBiped, unit_accelerations
 
 logger = logging.getLogger(__name__)
