@@ -16,8 +16,9 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "gaitlab"
 #: What a function may import locally: libraries that are slow to import or optional
-#: (gaitlab.kernel is the numba kernel, gaitlab.sim MuJoCo, gaitlab.plots matplotlib; cocoex
-#: is optional, for objective=bbob, and pygmo exists only in the bench's environment).
+#: (gaitlab.kernel is the numba kernel and gaitlab.optim.compiled the optimisers' numba steps,
+#: gaitlab.sim MuJoCo, gaitlab.plots matplotlib; cocoex is optional, for objective=bbob, and
+#: pygmo exists only in the bench's environment).
 HEAVY = (
     "cocoex",
     "pygmo",
@@ -25,6 +26,7 @@ HEAVY = (
     "mujoco",
     "numba",
     "gaitlab.kernel",
+    "gaitlab.optim.compiled",
     "gaitlab.sim",
     "gaitlab.plots",
     "tqdm",
