@@ -163,6 +163,23 @@ def sincos(x, s, c) -> int:
 _THIGH_ROW, _KNEE_ROW, _SHANK_ROW = 0, 1, 2
 
 
+def aligned(values: np.ndarray, alignment: int = 64) -> np.ndarray:
+    """A C-contiguous float64 copy of ``values`` whose data start on an ``alignment``-byte
+    boundary (a cache line).
+
+    numpy aligns its arrays to 16 bytes, so a kernel input's rows may start anywhere in a
+    cache line and every other vector load of a pass over them split across two lines; which
+    happens depends on where the allocator puts the array, so the kernel's speed varied from
+    process to process by up to a fifth. numba's own arrays are 32-byte aligned.
+    """
+    values = np.asarray(values, dtype=float)
+    buffer = np.empty(values.size + alignment // 8)
+    start = (-buffer.ctypes.data % alignment) // 8
+    out = buffer[start : start + values.size].reshape(values.shape)
+    out[...] = values
+    return out
+
+
 def basis_segments(basis: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The runs of samples over which the same rows of a (3, rows, T) time basis are nonzero.
 

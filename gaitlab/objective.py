@@ -461,8 +461,8 @@ class PaperObjective:
             return {}
         kernel = compiled_kernel()
         t = self.right_leg_times
-        hip = np.ascontiguousarray(generator.hip_basis(t, "right"), dtype=float)
-        knee = np.ascontiguousarray(generator.knee_basis(t, "right"), dtype=float)
+        hip = kernel.aligned(generator.hip_basis(t, "right"))
+        knee = kernel.aligned(generator.knee_basis(t, "right"))
         # R(t) of eqs. (34)-(35) is linear in the R factors: the schedules of unit support
         # and unit swing factors, (hip, knee) x (support, swing) x derivative x sample.
         units = np.array([[1.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 1.0]])
@@ -473,8 +473,8 @@ class PaperObjective:
             "hip_segments": kernel.basis_segments(hip),
             "knee_basis": knee,
             "knee_segments": kernel.basis_segments(knee),
-            "profile": np.ascontiguousarray(np.stack([unit.value, unit.d1, unit.d2], axis=2)),
-            "hip_side": np.ascontiguousarray(self._hip_side, dtype=float),
+            "profile": kernel.aligned(np.stack([unit.value, unit.d1, unit.d2], axis=2)),
+            "hip_side": kernel.aligned(self._hip_side),
             "robot": kernel.robot_constants(
                 W,
                 b,
