@@ -465,6 +465,18 @@ def test_compiled_steps_are_used_when_numba_is_loaded(monkeypatch: pytest.Monkey
     assert opt._compiled_steps() is None
 
 
+def test_a_run_on_the_kernel_takes_the_compiled_steps() -> None:
+    """The choice waits for the first evaluation, which loads the kernel (and numba)."""
+    from gaitlab.components import load_robot
+    from gaitlab.generators import ModifiedCPG
+    from gaitlab.objective import PaperObjective
+
+    objective = PaperObjective(load_robot(), ModifiedCPG(), dt=0.01, backend="numba")
+    opt = SaDE(generations=2)
+    opt.minimize(objective.evaluate, objective.lower, objective.upper, seed=0)
+    assert opt.steps is not None
+
+
 def test_compiled_helpers_match_numpy_operators() -> None:
     from gaitlab.optim import compiled
 

@@ -129,9 +129,10 @@ class Optimizer(ABC):
     population; each later generation is one ask/tell round of ``pop_size`` evaluations.
 
     ``compiled`` chooses the generation steps of the optimisers that have compiled ones
-    (``gaitlab.optim.compiled``; ``steps`` is that module or None): None (default) uses them
-    when numba is already loaded in the process, True whenever numba imports, False never.
-    Both give bit-identical runs.
+    (``gaitlab.optim.compiled``; ``steps`` is that module or None, set when the initial
+    population's scores arrive): None (default) uses them when numba is loaded in the process
+    by then (the objective's kernel loads it on its first evaluation), True whenever numba
+    imports, False never. Both give bit-identical runs.
 
     Parameters
     ----------
@@ -225,7 +226,7 @@ class Optimizer(ABC):
         self.scores: np.ndarray | None = None
         self.generation = 0
         self.evaluations = 0
-        self.steps = self._compiled_steps()
+        self.steps: ModuleType | None = None  # chosen once the first population is scored
         self._start()
 
     def _start(self) -> None:  # noqa: B027 (an optional hook, empty by default)
@@ -288,6 +289,8 @@ class Optimizer(ABC):
         self.evaluations += len(scores)
         if self.population is None:
             self.population, self.scores = np.array(candidates, dtype=float), scores.copy()
+            # after the first evaluation: an objective on its kernel has loaded numba
+            self.steps = self._compiled_steps()
         else:
             self._tell(candidates, scores)
             self.generation += 1
