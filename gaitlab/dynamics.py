@@ -278,23 +278,23 @@ def chain_torques(
     flat = (len(DIRECTIONS), -1)
     sin, cos = trig[0].reshape(flat), trig[1].reshape(flat)
     acc_y, neg_acc_z = accelerations[0].reshape(flat), accelerations[1].reshape(flat)
-    blocks = chain[_T_SEGMENTS:_T_TRUNK].reshape(4, 5)
-    q, g = blocks[:, :4], blocks[:, 4:]
-    # the blocks' directions are 3, 2, 1, 0 (``_CHAIN``): the rows of sin and cos reversed
+    # the blocks' directions are 3, 2, 1, 0 (``_CHAIN``): in reverse, row k is direction k
+    blocks = chain[_T_SEGMENTS:_T_TRUNK].reshape(4, 5)[::-1]
+    q, g = np.ascontiguousarray(blocks[:, :4]), blocks[:, 4:]
     steps = q @ acc_y
-    steps *= cos[::-1]
+    steps *= cos
     lateral = q @ neg_acc_z
     lateral += g
-    lateral *= sin[::-1]
-    steps += lateral
+    lateral *= sin
+    steps += lateral  # row k: the step along direction k
     tau = np.empty((6, sin.shape[1]))
     np.dot(chain[_T_ANKLE : _T_ANKLE + 4], acc_y, out=tau[5])
-    np.add(tau[5], steps[0], out=tau[4])
-    np.add(tau[4], steps[1], out=tau[3])
+    np.add(tau[5], steps[3], out=tau[4])
+    np.add(tau[4], steps[2], out=tau[3])
     np.dot(chain[_T_TRUNK:CHAIN_SIZE], acc_y, out=tau[0])
     tau[0] -= tau[3]
-    np.add(tau[0], steps[2], out=tau[1])
-    np.add(tau[1], steps[3], out=tau[2])
+    np.add(tau[0], steps[1], out=tau[1])
+    np.add(tau[1], steps[0], out=tau[2])
     return tau.reshape((6, *shape))
 
 

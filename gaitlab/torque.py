@@ -185,11 +185,8 @@ class TorqueLimitedObjective(PaperObjective):
         omega[:, :2] = rates.reshape(2, P, 2, m).transpose(2, 0, 1, 3)
         np.add(omega[:, 0], omega[:, 1], out=omega[:, 2])
         omega = np.abs(omega, out=omega).reshape(abs_tau.shape)
-        peaks = abs_tau.max(axis=2)  # (6, P)
-        out = {
-            f"peak_tau_{kind}": np.maximum(peaks[k], peaks[k + 3])
-            for k, kind in enumerate(JOINT_KINDS)
-        }
+        peaks = np.maximum(abs_tau[:3], abs_tau[3:]).max(axis=2)  # (3, P): both legs' roles
+        out = {f"peak_tau_{kind}": peaks[k] for k, kind in enumerate(JOINT_KINDS)}
         energy = np.einsum("jpt,jpt->p", abs_tau, omega)
         out["energy_per_step"] = energy * self.dt
         return out
