@@ -269,6 +269,14 @@ TORQUE_OUTPUTS = ("peak_tau_hip", "peak_tau_knee", "peak_tau_ankle", "energy_per
 _T_DT = CHAIN_SIZE
 
 
+@njit(cache=True, error_model="numpy", fastmath={"contract"}, inline="always")
+def _unit_acceleration(acc, rate, sin, cos):
+    """(a_y, -a_z) of a direction's unit vector u = (sin psi, cos psi): u'' = psi'' (cos psi,
+    -sin psi) - psi'^2 u (``gaitlab.robot.unit_accelerations``), for one sample."""
+    square = rate * rate
+    return acc * cos - square * sin, acc * sin + square * cos
+
+
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _kinematics(legs, trig, robot, kin) -> None:
     """ZMP_y (eq. 1), trunk velocity, swing sole height and velocity at the step's samples.
@@ -298,15 +306,10 @@ def _kinematics(legs, trig, robot, kin) -> None:
         c0, c1, c2, c3 = cos_s[j], cos_t[j], cos_t[m], cos_s[m]
         w0, w1, w2, w3 = rate_s[j], rate_t[j], rate_t[m], rate_s[m]
         a0, a1, a2, a3 = acc_s[j], acc_t[j], acc_t[m], acc_s[m]
-        q0, q1, q2, q3 = w0 * w0, w1 * w1, w2 * w2, w3 * w3
-        ay0 = a0 * c0 - q0 * s0
-        ay1 = a1 * c1 - q1 * s1
-        ay2 = a2 * c2 - q2 * s2
-        ay3 = a3 * c3 - q3 * s3
-        nz0 = a0 * s0 + q0 * c0
-        nz1 = a1 * s1 + q1 * c1
-        nz2 = a2 * s2 + q2 * c2
-        nz3 = a3 * s3 + q3 * c3
+        ay0, nz0 = _unit_acceleration(a0, w0, s0, c0)
+        ay1, nz1 = _unit_acceleration(a1, w1, s1, c1)
+        ay2, nz2 = _unit_acceleration(a2, w2, s2, c2)
+        ay3, nz3 = _unit_acceleration(a3, w3, s3, c3)
         ws0 = w00 * s0 + w01 * s1 + w02 * s2 + w03 * s3
         ws1 = w10 * s0 + w11 * s1 + w12 * s2 + w13 * s3
         ws2 = w20 * s0 + w21 * s1 + w22 * s2 + w23 * s3
@@ -359,15 +362,10 @@ def _torques(legs, trig, torque, peaks) -> float:
         c0, c1, c2, c3 = cos_s[j], cos_t[j], cos_t[m], cos_s[m]
         w0, w1, w2, w3 = rate_s[j], rate_t[j], rate_t[m], rate_s[m]
         a0, a1, a2, a3 = acc_s[j], acc_t[j], acc_t[m], acc_s[m]
-        q0, q1, q2, q3 = w0 * w0, w1 * w1, w2 * w2, w3 * w3
-        ay0 = a0 * c0 - q0 * s0
-        ay1 = a1 * c1 - q1 * s1
-        ay2 = a2 * c2 - q2 * s2
-        ay3 = a3 * c3 - q3 * s3
-        nz0 = a0 * s0 + q0 * c0
-        nz1 = a1 * s1 + q1 * c1
-        nz2 = a2 * s2 + q2 * c2
-        nz3 = a3 * s3 + q3 * c3
+        ay0, nz0 = _unit_acceleration(a0, w0, s0, c0)
+        ay1, nz1 = _unit_acceleration(a1, w1, s1, c1)
+        ay2, nz2 = _unit_acceleration(a2, w2, s2, c2)
+        ay3, nz3 = _unit_acceleration(a3, w3, s3, c3)
         # Swing ankle -> swing knee -> swing hip; support hip -> knee -> ankle.
         t5 = f0 * ay0 + f1 * ay1 + f2 * ay2 + f3 * ay3
         t4 = (
