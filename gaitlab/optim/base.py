@@ -96,24 +96,23 @@ class Incumbents:
 
     def observe(self, X: np.ndarray, scores: np.ndarray, feasible: np.ndarray | None) -> None:
         """Update the incumbents with one evaluated batch (scores with NaN already as inf)."""
+        before, self.evaluations = self.evaluations, self.evaluations + len(X)
         k = int(scores.argmin())
         if self.best_x is None or scores[k] < self.best_score:
             self.best_x, self.best_score = np.array(X[k], dtype=float), float(scores[k])
             self.best_is_feasible = True if feasible is None else bool(feasible[k])
         if feasible is None:  # every candidate is feasible: the best is the best feasible
-            masked, ok_any = scores, True
+            masked, first = scores, 0
         else:
             ok = np.asarray(feasible, dtype=bool)
-            ok_any = bool(ok.any())
-            masked = np.where(ok, scores, np.inf) if ok_any else scores
-        if ok_any:
-            if self.first_feasible is None:
-                first = 0 if feasible is None else int(ok.argmax())
-                self.first_feasible = self.evaluations + first + 1
-            j = int(masked.argmin())
-            if self.feasible_x is None or masked[j] < self.feasible_score:
-                self.feasible_x, self.feasible_score = np.array(X[j], dtype=float), float(masked[j])
-        self.evaluations += len(X)
+            if not ok.any():
+                return
+            masked, first = np.where(ok, scores, np.inf), int(ok.argmax())
+        if self.first_feasible is None:
+            self.first_feasible = before + first + 1
+        j = int(masked.argmin())
+        if self.feasible_x is None or masked[j] < self.feasible_score:
+            self.feasible_x, self.feasible_score = np.array(X[j], dtype=float), float(masked[j])
 
     @property
     def found_feasible(self) -> bool:
