@@ -5,6 +5,8 @@ Importing this package registers the built-in optimisers in ``gaitlab.registry.o
 Huang and Suganthan 2009), ``de`` (DE/rand/1/bin, Storn and Price 1997), ``jde`` (Brest et
 al. 2006), ``shade`` (Tanabe and Fukunaga 2013) and ``lshade`` (Tanabe and Fukunaga 2014).
 Other packages add optimisers through the ``gaitlab.optimizers`` entry-point group.
+``gaitlab.optim.compiled`` holds the numba twins of the DE family's generation steps, used
+when numba is loaded (``Optimizer.compiled``); both paths give bit-identical runs.
 """
 
 from gaitlab.optim.base import Incumbents, LibraryOptimizer, Optimizer, OptimizeResult
