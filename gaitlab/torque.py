@@ -158,10 +158,8 @@ class TorqueLimitedObjective(PaperObjective):
 
     def _excess(self, terms: dict[str, np.ndarray]) -> np.ndarray:
         """S_tau: the sum over hip, knee and ankle of max(peak |tau| - torque_limit, 0)."""
-        S_tau = np.zeros(terms["peak_tau_hip"].shape)
-        for kind in JOINT_KINDS:
-            S_tau += np.maximum(terms[f"peak_tau_{kind}"] - self.torque_limit, 0.0)
-        return S_tau
+        peaks = np.stack([terms[f"peak_tau_{kind}"] for kind in JOINT_KINDS])
+        return np.maximum(peaks - self.torque_limit, 0.0).sum(axis=0)
 
     def _raw_torque_terms(
         self,

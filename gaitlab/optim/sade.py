@@ -129,6 +129,7 @@ class SaDE(Optimizer):
     def _clear_period(self) -> None:
         # per strategy: successes ST_j, failures FT_j, sums of the successful CR and F
         self.tallies = np.zeros((4, N_STRATEGIES))
+        self._record: dict[str, float] | None = None  # the values in force change here only
 
     def _ask(self) -> np.ndarray:
         rng, n, pop = self.rng, self.pop_size, self.population
@@ -193,5 +194,7 @@ class SaDE(Optimizer):
 
     def record(self) -> dict[str, float]:
         """p1..p4, CR1..CR4 and F1..F4: the probabilities and means in force."""
-        values = [*self.p.tolist(), *self.cr_mean.tolist(), *self.f_mean.tolist()]
-        return dict(zip(RECORD_KEYS, values, strict=True))
+        if self._record is None:
+            values = [*self.p.tolist(), *self.cr_mean.tolist(), *self.f_mean.tolist()]
+            self._record = dict(zip(RECORD_KEYS, values, strict=True))
+        return dict(self._record)
