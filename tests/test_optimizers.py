@@ -61,6 +61,8 @@ from gaitlab.optim import (
     SaDEQin2009,
 )
 from gaitlab.optim import operators as op
+from gaitlab.optim.base import nan_as_inf as op_nan_as_inf
+from gaitlab.optim.shade import donor_indices, truncated_cauchy
 from gaitlab.registry import optimizers
 
 PLUGIN_DIR = Path(__file__).resolve().parents[1] / "plugins" / "gaitlab-pso"
@@ -489,17 +491,36 @@ def test_compiled_helpers_match_numpy_operators() -> None:
     p = rng.random(4)
     u = rng.random(1000)
     np.testing.assert_array_equal(compiled.strategies(p, u), op.strategies(p, u))
-    # SHADE's archive trim: Generator.choice(replace=False)'s picks and draws
-    for seed in range(40):
-        sizes = np.random.default_rng(seed).integers(1, 200, size=2)
-        rows, size = int(sizes.max()) + 1, int(sizes.min())
-        archive = np.arange(rows, dtype=float)[:, None] * np.ones(3)
-        a, b = np.random.default_rng(seed), np.random.default_rng(seed)
-        a.integers(5, size=seed % 3)  # an odd count of 32-bit draws leaves half a word
-        b.integers(5, size=seed % 3)
-        kept = compiled.trim_archive(a, archive, size)
-        np.testing.assert_array_equal(kept, archive[np.sort(b.choice(rows, size, replace=False))])
-        assert a.random() == b.random()
+    # the incumbents' compiled search: the numpy search's indices, NaN, inf and ties included
+    for seed in range(30):
+        g = np.random.default_rng(seed)
+        batches = []
+        for _ in range(4):
+            scores = g.choice([0.0, 1.0, 2.0, np.inf, np.nan], size=9, p=[0.2, 0.2, 0.2, 0.3, 0.1])
+            feasible = None if seed % 3 == 0 else g.random(9) < (0.1 if seed % 3 == 1 else 0.5)
+            batches.append((g.random((9, 2)), scores, feasible))
+        runs = []
+        for steps in (None, compiled):
+            seen = Incumbents()
+            for X, scores, feasible in batches:
+                np.testing.assert_array_equal(
+                    seen.observe(X, scores, feasible, steps), op_nan_as_inf(scores)
+                )
+            runs.append(repr(vars(seen)))
+        assert runs[0] == runs[1]
+    # SHADE's F: Cauchy ratios of normal pairs, redrawn in rounds, alike on both paths
+    outcomes = set()
+    for seed in range(20):
+        g = np.random.default_rng(seed)
+        loc, normals = g.uniform(0.0, 0.3, 25), g.standard_normal(70 + seed)
+        expected = truncated_cauchy(loc, normals)
+        f, drawn = compiled._truncated_cauchy(loc, normals)
+        assert drawn == (expected is not None)
+        outcomes.add(drawn)
+        if drawn:
+            np.testing.assert_array_equal(f, expected)
+            assert np.all((f > 0) & (f <= 1))
+    assert outcomes == {True, False}  # the pairs suffice, or run out and say so
     # Optimizer.sample's uniform: Generator.uniform's numbers exactly
     opt = DE()
     opt.start(np.array([-3.0, -1.0]), np.array([2.0, 7.5]), np.random.default_rng(1))
@@ -610,8 +631,15 @@ def test_lshade_terminal_crossover_memory() -> None:
     assert opt.M_CR[1] == pytest.approx((0.04 + 0.36) / (0.2 + 0.6))  # weighted Lehmer mean
     opt._update_memory(np.array([0.9]), np.array([0.9]), np.array([1.0]))
     assert np.isnan(opt.M_CR[0])  # terminal stays terminal
-    assert np.all(opt._draw_cr(np.zeros(50, dtype=int)) == 0.0)
-    assert np.all(opt._draw_cr(np.ones(50, dtype=int)) > 0.0)
+    x = opt.ask()
+    opt.tell(x, sphere(x))
+    opt.M_CR[:] = np.nan  # every slot terminal: CR = 0, each trial takes one mutant component
+    trials = opt.ask()
+    assert np.all(opt._cr == 0.0)
+    assert np.all((trials != opt.population).sum(axis=1) <= 1)
+    opt.M_CR[:] = 0.5
+    opt.ask()
+    assert np.all(opt._cr > 0.0)
 
 
 def test_lshade_initial_population_beyond_the_budget_is_rejected() -> None:
@@ -728,6 +756,21 @@ def test_distinct_indices() -> None:
         assert np.all(np.delete(counts, 3) > 40)
     with pytest.raises(ValueError):
         op.distinct_indices(rng, 5, np.arange(5), 5)
+
+
+def test_donor_indices_are_uniform_over_the_allowed_rows() -> None:
+    n, size, draws = 5, 8, 40_000
+    u = np.random.default_rng(3).random((2, draws))
+    rows = np.arange(draws) % n
+    r1, r2 = donor_indices(u[0], u[1], rows, n, size)
+    assert np.all(r1 != rows) and np.all((r2 != rows) & (r2 != r1))
+    assert r1.max() == n - 1 and r2.max() == size - 1
+    for k in range(n):  # each allowed value about equally often
+        counts = np.bincount(r2[rows == k], minlength=size)
+        allowed = np.ones(size, dtype=bool)
+        allowed[k] = False
+        assert counts[~allowed].sum() == 0
+        assert counts[allowed].min() > 0.8 * counts[allowed].mean()
 
 
 def test_binomial_crossover_takes_at_least_one_mutant_component() -> None:

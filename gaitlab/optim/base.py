@@ -82,7 +82,7 @@ class Incumbents:
 
     ``observe(X, scores, feasible)`` is called by ``Optimizer.minimize`` after each
     evaluation, in order; ``feasible`` None means an unconstrained objective (all feasible).
-    Ties keep the earlier candidate.
+    NaN scores count as +inf; ties keep the earlier candidate.
     """
 
     def __init__(self) -> None:
@@ -94,25 +94,42 @@ class Incumbents:
         self.feasible_score = np.inf
         self.first_feasible: int | None = None
 
-    def observe(self, X: np.ndarray, scores: np.ndarray, feasible: np.ndarray | None) -> None:
-        """Update the incumbents with one evaluated batch (scores with NaN already as inf)."""
+    def observe(
+        self,
+        X: np.ndarray,
+        scores: np.ndarray,
+        feasible: np.ndarray | None,
+        steps: ModuleType | None = None,
+    ) -> np.ndarray:
+        """Update the incumbents with one evaluated batch; returns its scores as a float
+        array with NaN (a failed evaluation) as +inf (``nan_as_inf``). ``steps``: the
+        optimiser's compiled steps, whose ``incumbent_indices`` searches the batch in one
+        pass (the same indices as the numpy search here)."""
+        scores = np.asarray(scores, dtype=float)
+        ok = None if feasible is None else np.asarray(feasible, dtype=bool)
+        if steps is None or (found := steps.incumbent_indices(scores, ok))[0] < 0:
+            scores = nan_as_inf(scores)
+            k = int(scores.argmin())
+            if ok is None:  # every candidate is feasible: the best is the best feasible
+                j, first = k, 0
+            elif not ok.any():
+                j = first = -1
+            else:
+                first, j = int(ok.argmax()), int(np.where(ok, scores, np.inf).argmin())
+                j = j if ok[j] else first  # every feasible score is inf: the first of them
+        else:
+            k, j, first = found
         before, self.evaluations = self.evaluations, self.evaluations + len(X)
-        k = int(scores.argmin())
         if self.best_x is None or scores[k] < self.best_score:
             self.best_x, self.best_score = np.array(X[k], dtype=float), float(scores[k])
-            self.best_is_feasible = True if feasible is None else bool(feasible[k])
-        if feasible is None:  # every candidate is feasible: the best is the best feasible
-            masked, first = scores, 0
-        else:
-            ok = np.asarray(feasible, dtype=bool)
-            if not ok.any():
-                return
-            masked, first = np.where(ok, scores, np.inf), int(ok.argmax())
+            self.best_is_feasible = True if ok is None else bool(ok[k])
+        if j < 0:
+            return scores
         if self.first_feasible is None:
             self.first_feasible = before + first + 1
-        j = int(masked.argmin())
-        if self.feasible_x is None or masked[j] < self.feasible_score:
-            self.feasible_x, self.feasible_score = np.array(X[j], dtype=float), float(masked[j])
+        if self.feasible_x is None or scores[j] < self.feasible_score:
+            self.feasible_x, self.feasible_score = np.array(X[j], dtype=float), float(scores[j])
+        return scores
 
     @property
     def found_feasible(self) -> bool:
@@ -342,8 +359,7 @@ class Optimizer(ABC):
             feasible = None
             if isinstance(out, dict | Mapping):  # dict first: the common case, checked fast
                 out, feasible = out["score"], out.get("feasible")
-            scores = nan_as_inf(out)
-            seen.observe(candidates, scores, feasible)
+            scores = seen.observe(candidates, out, feasible, self.steps)
             self._receive(candidates, scores)
             mean, std = (finite_mean_std if self.steps is None else self.steps.finite_mean_std)(
                 self.scores

@@ -4,13 +4,13 @@ At a population of 30 on the gait a numpy call costs about as much as its arithm
 optimiser's numpy steps take 0.1-0.4 ms a generation: as long as the compiled objective
 kernel needs to evaluate the population at dt = 0.001 s. The functions here do in one call
 what an optimiser's ``_ask`` (mutation, crossover) or ``_tell`` (selection, bookkeeping)
-does in many. The random numbers are mostly not drawn here: the optimiser draws them with its
+does in many. The random numbers are not drawn here: the optimiser draws them with its
 ``numpy.random.Generator``, the same calls in the same order as its numpy steps, and passes
-them in (``shade_ask``, whose redraw loops would each cost a numpy call, takes the Generator
-itself: numba implements numpy's algorithms on the same bit generator). The arithmetic is
-the same, in the same order (no fast-math, so no fused multiply-adds; sums as numpy's
-pairwise ``add.reduce``). A run is therefore bit-identical with either path
-(``tests/test_optimizers.py`` checks every optimiser).
+them in (SHADE and L-SHADE draw a generation's numbers in two calls, so their redraws
+consume drawn numbers rather than make calls). The arithmetic is the same, in the same
+order (no fast-math, so no fused multiply-adds; sums as numpy's pairwise ``add.reduce``).
+A run is therefore bit-identical with either path (``tests/test_optimizers.py`` checks
+every optimiser).
 
 An optimiser uses these functions when numba is already loaded in the process (the
 objective's kernel loads it, by default at dt <= 0.002 s): importing numba costs about
@@ -87,6 +87,26 @@ def greedy_selection(population, scores, trials, trial_scores):
             population[k] = trials[k]
             scores[k] = trial_scores[k]
     return won
+
+
+@njit(cache=True)
+def incumbent_indices(scores, feasible):
+    """``Incumbents.observe``'s search: (k, j, first), the first lowest score, the first
+    lowest feasible one and the first feasible candidate (j = first = -1 if none is; every
+    candidate is feasible if ``feasible`` is None); k = -1 if a score is NaN."""
+    k, j, first = 0, -1, -1
+    for i in range(scores.size):
+        v = scores[i]
+        if np.isnan(v):
+            return -1, -1, -1
+        if v < scores[k]:
+            k = i
+        if feasible is None or feasible[i]:
+            if first < 0:
+                first = j = i
+            elif v < scores[j]:
+                j = i
+    return k, j, first
 
 
 @njit(cache=True)
@@ -252,62 +272,6 @@ def sade_tally(population, scores, trials, trial_scores, strategy, cr, f, tallie
 
 
 @njit(cache=True)
-def _other_indices(rng, size, first, second, use_second):
-    """``operators.other_indices`` with the same draws: one index of ``range(size)`` per
-    row, different from ``first[k]`` (and ``second[k]``), colliding rows redrawn in order."""
-    out = rng.integers(0, size, size=first.size)
-    while True:
-        bad = np.flatnonzero((out == first) | (use_second & (out == second)))
-        if bad.size == 0:
-            return out
-        again = rng.integers(0, size, size=bad.size)
-        for i in range(bad.size):
-            out[bad[i]] = again[i]
-
-
-@njit(cache=True)
-def shade_ask(rng, pop, scores, archive, M_F, M_CR, p_low, p_high, random_p, lower, upper):
-    """``SHADE._ask`` and L-SHADE's, draws included: its redraw loops (F <= 0, colliding
-    indices) would cost a numpy call each, more than handing numba the Generator (whose
-    streams are numpy's: numba reimplements the same algorithms on the same bit generator).
-    Returns (trials, cr, f)."""
-    n, d = pop.shape
-    slot = rng.integers(0, M_F.size, size=n)
-    z = rng.standard_normal(n)
-    cr = np.empty(n)
-    for k in range(n):
-        m = M_CR[slot[k]]  # NaN: an L-SHADE slot that has reached its terminal value
-        cr[k] = 0.0 if np.isnan(m) else min(max(m + 0.1 * z[k], 0.0), 1.0)
-    loc = M_F[slot]
-    z = rng.standard_cauchy(n)
-    f = np.empty(n)
-    for k in range(n):
-        f[k] = loc[k] + 0.1 * z[k]
-    while True:  # redraw, in index order, the Fs <= 0
-        low = np.flatnonzero(f <= 0)
-        if low.size == 0:
-            break
-        z = rng.standard_cauchy(low.size)
-        for i in range(low.size):
-            f[low[i]] = loc[low[i]] + 0.1 * z[i]
-    for k in range(n):
-        f[k] = min(f[k], 1.0)
-    p = rng.uniform(p_low, p_high, n) if random_p else np.full(n, p_high)
-    order = np.argsort(scores, kind="mergesort")
-    u = rng.random(n)
-    pbest = np.empty(n, dtype=np.int64)
-    for k in range(n):
-        pbest[k] = order[int(u[k] * max(int(np.rint(p[k] * n)), 2))]
-    rows = np.arange(n)
-    r1 = _other_indices(rng, n, rows, rows, False)
-    union = np.concatenate((pop, archive)) if archive.shape[0] else pop
-    r2 = _other_indices(rng, union.shape[0], rows, r1, True)
-    mutants = pbest_mutants(pop, pbest, r1, union, r2, f, lower, upper)
-    crossover(pop, mutants, cr, rng.random((n, d)), rng.integers(0, d, size=n), lower, upper)
-    return mutants, cr, f
-
-
-@njit(cache=True)
 def qin_tally(population, scores, trials, trial_scores, strategy, cr, slot, ns, nf, *rings):
     """``SaDEQin2009._tell``'s selection (eq. 32) and its rings' row ``slot``: successes
     ``ns`` and failures ``nf`` per strategy, and each trial's CR, strategy and outcome."""
@@ -332,24 +296,6 @@ def success_medians(ring_cr, ring_strategy, ring_won, cr_m):
         values = ring_cr.ravel()[(ring_won & (ring_strategy == s)).ravel()]
         if values.size:
             cr_m[s] = np.median(values)
-
-
-@njit(cache=True)
-def shade_select(population, scores, trials, trial_scores, cr, f):
-    """``SHADE._tell``'s selection in place (a trial replaces its target if no worse) and
-    its successes, the strictly better trials in index order: their CR and F, the gains
-    f(x_i) - f(u_i), and the parents they replace (for the archive)."""
-    m, d = trials.shape
-    better = np.flatnonzero(trial_scores < scores[:m])
-    s_cr, s_f, gain = cr[better], f[better], scores[better] - trial_scores[better]
-    parents = np.empty((better.size, d))
-    for i in range(better.size):
-        parents[i] = population[better[i]]
-    for k in range(m):
-        if trial_scores[k] <= scores[k]:
-            population[k] = trials[k]
-            scores[k] = trial_scores[k]
-    return s_cr, s_f, gain, parents
 
 
 @njit(cache=True)
@@ -419,16 +365,138 @@ def finite_mean_std(scores):
     return mean, np.sqrt(_pairwise_sum(squares) / n)
 
 
-@njit(cache=True)
-def trim_archive(rng, archive, size):
-    """``SHADE._trim_archive``: ``archive[np.sort(rng.choice(len(archive), size,
-    replace=False))]`` with numpy's draws for fewer than 10,000 rows (Floyd's algorithm,
-    then the shuffle of the picks, whose draws are made though the sort undoes its order)."""
-    rows = archive.shape[0]
-    taken = np.zeros(rows, dtype=np.bool_)
-    for j in range(rows - size, rows):
-        pick = rng.integers(0, j + 1) if j > 0 else 0  # numpy draws nothing for j = 0
-        taken[j if taken[pick] else pick] = True
-    for i in range(size - 1, 0, -1):
-        rng.integers(0, i + 1)
-    return archive[np.flatnonzero(taken)]
+@njit(cache=True, error_model="numpy")
+def _truncated_cauchy(loc, normals):
+    """``shade.truncated_cauchy``: F = loc + 0.1 Cauchy, each Cauchy the ratio of a pair of
+    ``normals``, the rows with F <= 0 redrawn from the next pairs in index order, then cut
+    to 1. Returns (F, False) if the pairs run out."""
+    n, pairs = loc.size, normals.size // 2
+    f = np.empty(n)
+    if pairs < n:
+        return f, False
+    for k in range(n):
+        f[k] = loc[k] + 0.1 * (normals[2 * k] / normals[2 * k + 1])
+    used = n
+    while True:
+        low = np.flatnonzero(f <= 0)
+        if low.size == 0:
+            return np.minimum(f, 1.0), True
+        if used + low.size > pairs:
+            return f, False
+        for i in range(low.size):
+            j = used + i
+            f[low[i]] = loc[low[i]] + 0.1 * (normals[2 * j] / normals[2 * j + 1])
+        used += low.size
+
+
+@njit(cache=True, error_model="numpy")
+def shade_trials(
+    pop, scores, archive, M_F, M_CR, p_low, p_high, random_p, uniforms, normals, lower, upper
+):
+    """``shade.pbest_trials``: SHADE's and L-SHADE's trials from one generation's uniforms
+    and normals (see there). Returns (trials, CR, F, True), or False last if the normals
+    for F ran out."""
+    n, d = pop.shape
+    memory = M_F.size
+    cr = np.empty(n)
+    loc = np.empty(n)
+    for k in range(n):
+        slot = int(uniforms[k] * memory)
+        m = M_CR[slot]  # NaN: an L-SHADE slot that has reached its terminal value
+        cr[k] = 0.0 if np.isnan(m) else min(max(m + 0.1 * normals[k], 0.0), 1.0)
+        loc[k] = M_F[slot]
+    f, drawn = _truncated_cauchy(loc, normals[n:])
+    if not drawn:
+        return pop, cr, f, False
+    order = np.argsort(scores, kind="mergesort")
+    union = np.concatenate((pop, archive)) if archive.shape[0] else pop
+    size = union.shape[0]
+    pbest = np.empty(n, dtype=np.int64)
+    r1 = np.empty(n, dtype=np.int64)
+    r2 = np.empty(n, dtype=np.int64)
+    forced = np.empty(n, dtype=np.int64)
+    for k in range(n):
+        p = p_low + (p_high - p_low) * uniforms[n + k] if random_p else p_high
+        pbest[k] = order[int(uniforms[2 * n + k] * max(int(np.rint(p * n)), 2))]
+        a = int(uniforms[3 * n + k] * (n - 1))
+        if a >= k:
+            a += 1
+        b = int(uniforms[4 * n + k] * (size - 2))
+        if b >= min(k, a):
+            b += 1
+        if b >= max(k, a):
+            b += 1
+        r1[k], r2[k] = a, b
+        forced[k] = int(uniforms[5 * n + k] * d)
+    mutants = pbest_mutants(pop, pbest, r1, union, r2, f, lower, upper)
+    u = uniforms[6 * n : 6 * n + n * d].reshape((n, d))
+    crossover(pop, mutants, cr, u, forced, lower, upper)
+    return mutants, cr, f, True
+
+
+@njit(cache=True, error_model="numpy")
+def _lehmer_mean(s, w):
+    """``operators.weighted_lehmer_mean`` with numpy's sums."""
+    ws = w * s
+    den = _pairwise_sum(ws)
+    return _pairwise_sum(ws * s) / den if den > 0 else 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def memory_means(M_F, M_CR):
+    """``SHADE.memory_means``: the means of M_F and M_CR, terminal (NaN) slots as 0."""
+    cr = np.where(np.isnan(M_CR), 0.0, M_CR)
+    return _pairwise_sum(M_F) / M_F.size, _pairwise_sum(cr) / cr.size
+
+
+@njit(cache=True, error_model="numpy")
+def shade_tell(
+    population,
+    scores,
+    trials,
+    trial_scores,
+    cr,
+    f,
+    M_F,
+    M_CR,
+    slot,
+    lehmer_cr,
+    archive,
+    keys,
+    n_after,
+    size,
+):
+    """``SHADE._tell`` (and L-SHADE's): selection, the success-history update of M_F and
+    M_CR (in place), the archive, the population reduced to its ``n_after`` best and the
+    archive trimmed to ``size`` rows by ``keys``. Returns (population, scores, archive,
+    slot, F_mean, CR_mean)."""
+    m = trials.shape[0]
+    better = np.flatnonzero(trial_scores < scores[:m])
+    gain = scores[better] - trial_scores[better]
+    parents = population[better]
+    for k in range(m):
+        if trial_scores[k] <= scores[k]:
+            population[k] = trials[k]
+            scores[k] = trial_scores[k]
+    if better.size:
+        s_cr, s_f = cr[better], f[better]
+        infinite = np.isinf(gain)
+        weights = infinite.astype(np.float64) if infinite.any() else gain
+        w = weights / _pairwise_sum(weights)
+        if not lehmer_cr:
+            M_CR[slot] = _pairwise_sum(w * s_cr)
+        elif np.isnan(M_CR[slot]) or s_cr.max() == 0:
+            M_CR[slot] = np.nan
+        else:
+            M_CR[slot] = _lehmer_mean(s_cr, w)
+        M_F[slot] = _lehmer_mean(s_f, w)
+        slot = (slot + 1) % M_F.size
+        archive = np.concatenate((archive, parents))
+    if n_after < population.shape[0]:
+        keep = np.sort(np.argsort(scores, kind="mergesort")[:n_after])
+        population, scores = population[keep], scores[keep]
+    if archive.shape[0] > size:
+        keep = np.sort(np.argsort(keys[: archive.shape[0]], kind="mergesort")[:size])
+        archive = archive[keep]
+    f_mean, cr_mean = memory_means(M_F, M_CR)
+    return population, scores, archive, slot, f_mean, cr_mean

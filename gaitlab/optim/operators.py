@@ -125,19 +125,6 @@ def midpoint_repair(
 
 def weighted_lehmer_mean(values: np.ndarray, weights: np.ndarray) -> float:
     """mean_WL(S) = sum w s^2 / sum w s (SHADE's update of M_F; L-SHADE's of M_F and M_CR)."""
-    den = float(np.dot(weights, values))
-    return float(np.dot(weights, values**2)) / den if den > 0 else 0.0
-
-
-def other_indices(rng: np.random.Generator, size: int, exclude: list[np.ndarray]) -> np.ndarray:
-    """One uniform index in ``range(size)`` per row, different from each of ``exclude``
-    (arrays of per-row indices), by redrawing the rows that collide."""
-    rows = exclude[0].size
-    out = rng.integers(size, size=rows)
-    while True:
-        bad = np.zeros(rows, dtype=bool)
-        for taken in exclude:
-            bad |= out == taken
-        if not bad.any():
-            return out
-        out[bad] = rng.integers(size, size=int(bad.sum()))
+    weighted = weights * values
+    den = float(weighted.sum())
+    return float((weighted * values).sum()) / den if den > 0 else 0.0

@@ -17,6 +17,94 @@ from gaitlab.optim import operators as op
 from gaitlab.optim.base import Optimizer
 from gaitlab.registry import optimizers
 
+#: Uniforms per target besides its crossover's: memory slot, p, p-best pick, r1, r2 and the
+#: component every trial takes from its mutant.
+TRIAL_UNIFORMS = 6
+
+
+def cauchy_pairs(n: int) -> int:
+    """Pairs of normals drawn at a time for the n Cauchy F draws and their redraws."""
+    return 2 * n + 16
+
+
+def truncated_cauchy(loc: np.ndarray, normals: np.ndarray) -> np.ndarray | None:
+    """F ~ Cauchy(loc, 0.1) redrawn while <= 0, cut to 1 (SHADE's step 1).
+
+    Each Cauchy variate is the ratio of two consecutive ``normals`` (numpy's own
+    construction); row k takes pair k, and the rows with F <= 0 take the next pairs in
+    index order, round after round. None if the pairs run out (the caller draws more).
+    """
+    n = loc.size
+    cauchy = normals[0::2][: normals.size // 2] / normals[1::2][: normals.size // 2]
+    if cauchy.size < n:
+        return None
+    f = loc + 0.1 * cauchy[:n]
+    used = n
+    while (low := np.flatnonzero(f <= 0)).size:
+        if used + low.size > cauchy.size:
+            return None
+        f[low] = loc[low] + 0.1 * cauchy[used : used + low.size]
+        used += low.size
+    return np.minimum(f, 1.0)
+
+
+def donor_indices(
+    u1: np.ndarray, u2: np.ndarray, rows: np.ndarray, n: int, size: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """r1 uniform over the n targets other than ``rows``, r2 uniform over the ``size``
+    rows of population and archive other than ``rows`` and r1, from uniforms u1 and u2:
+    floor(u (count of allowed values)), stepped over the excluded ones."""
+    r1 = (u1 * (n - 1)).astype(np.int64)
+    r1 += r1 >= rows
+    r2 = (u2 * (size - 2)).astype(np.int64)
+    r2 += r2 >= np.minimum(rows, r1)
+    r2 += r2 >= np.maximum(rows, r1)
+    return r1, r2
+
+
+def pbest_trials(
+    pop: np.ndarray,
+    scores: np.ndarray,
+    archive: np.ndarray,
+    M_F: np.ndarray,
+    M_CR: np.ndarray,
+    p_low: float,
+    p_high: float,
+    random_p: bool,
+    uniforms: np.ndarray,
+    normals: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+    """SHADE's steps 1-2 for the N targets ``pop`` from one generation's random numbers.
+
+    ``uniforms`` holds N each of: memory slot r (floor(u H)), p (p_low + (p_high - p_low) u
+    if ``random_p``), the p-best pick (floor(u top)), r1 (floor(u (N - 1)), skipping i) and
+    r2 (floor(u (N + A - 2)), skipping i and r1), the forced crossover component
+    (floor(u D)); then N x D crossover uniforms. ``normals``: N for CR, then pairs for F
+    (``truncated_cauchy``). Every index is uniform over its allowed values with no redraw.
+    Returns (trials, CR, F, True), or False last if the pairs for F ran out.
+    """
+    n, d = pop.shape
+    u = uniforms[: TRIAL_UNIFORMS * n].reshape(TRIAL_UNIFORMS, n)
+    slot = (u[0] * M_F.size).astype(np.int64)
+    m_cr = M_CR[slot]  # NaN: an L-SHADE slot that has reached its terminal value
+    cr = np.where(np.isnan(m_cr), 0.0, np.clip(m_cr + 0.1 * normals[:n], 0.0, 1.0))
+    f = truncated_cauchy(M_F[slot], normals[n:])
+    if f is None:
+        return pop, cr, cr, False
+    p = p_low + (p_high - p_low) * u[1] if random_p else np.full(n, p_high)
+    top = np.maximum(np.rint(p * n).astype(np.int64), 2)
+    pbest = np.argsort(scores, kind="stable")[(u[2] * top).astype(np.int64)]
+    rows = np.arange(n)
+    union = np.concatenate([pop, archive]) if len(archive) else pop
+    r1, r2 = donor_indices(u[3], u[4], rows, n, len(union))
+    mutants = op.current_to_pbest_1(pop, pop[pbest], pop[r1], union[r2], f)
+    mutants = op.midpoint_repair(mutants, pop, lower, upper)
+    take = uniforms[TRIAL_UNIFORMS * n : (TRIAL_UNIFORMS + d) * n].reshape(n, d) <= cr[:, None]
+    take[rows, (u[5] * d).astype(np.int64)] = True
+    return np.where(take, mutants, pop), cr, f, True
+
 
 @optimizers.register("shade")
 class SHADE(Optimizer):
@@ -45,6 +133,14 @@ class SHADE(Optimizer):
     or 0.2 gave medians within 5 of each other over seeds 100-109 (H = 10, p_best = 0.2:
     -1190.3; -1188.5 over seeds 110-119), N = 40 or 50 at the same budget no better.
 
+    Random numbers: each generation draws its uniforms and its normals in one call each
+    (``pbest_trials`` says which number is which; Cauchy variates are ratios of normals, as
+    numpy makes them), so that one generation costs a few microseconds of the optimiser's
+    own time; the archive's random removal keeps the rows with the smallest of uniform keys
+    drawn with them. (Up to 13 Dec 2026 gaitlab drew each quantity with its own
+    ``Generator`` call, so runs of that version differ from these seed for seed; the
+    distributions are the same.)
+
     ``record()`` reports F_mean and CR_mean, the means of the memories in force.
 
     Parameters
@@ -59,6 +155,9 @@ class SHADE(Optimizer):
 
     #: p is drawn per trial in [2/N, p_best] (SHADE); L-SHADE fixes it to p_best.
     random_p = True
+    #: M_CR takes the weighted arithmetic mean (SHADE) or the weighted Lehmer mean with a
+    #: terminal value (L-SHADE).
+    lehmer_cr = False
 
     def __init__(
         self,
@@ -90,84 +189,96 @@ class SHADE(Optimizer):
         self.M_CR = np.full(self.memory_size, 0.5)
         self.slot = 0
         self.archive = np.empty((0, self.lower.size))
+        self._record = self.memory_means()
 
-    def _draw_cr(self, r: np.ndarray) -> np.ndarray:
-        return np.clip(self.M_CR[r] + 0.1 * self.rng.standard_normal(r.size), 0.0, 1.0)
-
-    def _draw_f(self, r: np.ndarray) -> np.ndarray:
-        loc = self.M_F[r]
-        f = loc + 0.1 * self.rng.standard_cauchy(r.size)
-        while (low := f <= 0).any():
-            f[low] = loc[low] + 0.1 * self.rng.standard_cauchy(int(low.sum()))
-        return np.minimum(f, 1.0)
+    def memory_means(self) -> tuple[float, float]:
+        """The means of the memories M_F and M_CR in force (terminal M_CR slots as 0)."""
+        if self.steps is not None:
+            return self.steps.memory_means(self.M_F, self.M_CR)
+        cr = np.where(np.isnan(self.M_CR), 0.0, self.M_CR)
+        return float(self.M_F.sum() / self.M_F.size), float(cr.sum() / cr.size)
 
     def _ask(self) -> np.ndarray:
-        rng, pop = self.rng, self.population
-        n = len(pop)
+        """One generation's trials from two draws (``pbest_trials``); the archive's trim keys
+        are drawn with the uniforms, for ``_tell``."""
+        pop, rng = self.population, self.rng
+        n, d = pop.shape
         p_low, p_high = (
             (2.0 / n, max(self.p_best, 2.0 / n)) if self.random_p else (0.0, self.p_best)
         )
-        if self.steps is not None:
-            memory = (self.M_F, self.M_CR, p_low, p_high, self.random_p)
-            trials, self._cr, self._f = self.steps.shade_ask(
-                rng, pop, self.scores, self.archive, *memory, self.lower, self.upper
+        uniforms = rng.random(n * (TRIAL_UNIFORMS + d) + len(self.archive) + n)
+        self._keys = uniforms[n * (TRIAL_UNIFORMS + d) :]
+        normals = rng.standard_normal(n + 2 * cauchy_pairs(n))
+        trials_of = pbest_trials if self.steps is None else self.steps.shade_trials
+        memory = (self.M_F, self.M_CR, p_low, p_high, self.random_p)
+        while True:
+            trials, self._cr, self._f, drawn = trials_of(
+                pop, self.scores, self.archive, *memory, uniforms, normals, self.lower, self.upper
             )
-            return trials
-        rows = np.arange(n)
-        r = rng.integers(self.memory_size, size=n)
-        cr, f = self._draw_cr(r), self._draw_f(r)
-        p = rng.uniform(p_low, p_high, n) if self.random_p else self.p_best
-        top = np.maximum(np.rint(np.broadcast_to(p, (n,)) * n).astype(int), 2)
-        pbest = np.argsort(self.scores, kind="stable")[(rng.random(n) * top).astype(int)]
-        r1 = op.other_indices(rng, n, [rows])
-        union = np.concatenate([pop, self.archive]) if len(self.archive) else pop
-        r2 = op.other_indices(rng, len(union), [rows, r1])
-        mutants = op.current_to_pbest_1(pop, pop[pbest], pop[r1], union[r2], f)
-        mutants = op.midpoint_repair(mutants, pop, self.lower, self.upper)
-        self._cr, self._f = cr, f
-        return op.binomial_crossover(rng, pop, mutants, cr)
+            if drawn:
+                return trials
+            normals = np.concatenate([normals, rng.standard_normal(2 * cauchy_pairs(n))])
+
+    def _population_after(self) -> int:
+        """The number of targets kept after this generation (L-SHADE reduces it)."""
+        return len(self.population)
 
     def _tell(self, trials: np.ndarray, scores: np.ndarray) -> None:
         m = len(trials)  # L-SHADE's last generation may evaluate fewer trials than targets
+        n_after = self._population_after()
+        size = int(round(self.archive_rate * n_after))
+        cr, f = self._cr[:m], self._f[:m]
         if self.steps is not None:
-            pop, cr, f = self.population, self._cr[:m], self._f[:m]
-            s_cr, s_f, gain, replaced = self.steps.shade_select(
-                pop, self.scores, trials, scores, cr, f
+            memory = (self.M_F, self.M_CR, self.slot, self.lehmer_cr)
+            self.population, self.scores, self.archive, self.slot, *means = self.steps.shade_tell(
+                self.population,
+                self.scores,
+                trials,
+                scores,
+                cr,
+                f,
+                *memory,
+                self.archive,
+                self._keys,
+                n_after,
+                size,
             )
-        else:
-            parents = self.scores[:m]
-            better = scores < parents
-            s_cr, s_f = self._cr[:m][better], self._f[:m][better]
-            gain, replaced = parents[better] - scores[better], self.population[:m][better]
-            won = np.flatnonzero(scores <= parents)
-            self.population[won], self.scores[won] = trials[won], scores[won]
+            self._record = tuple(means)
+            return
+        parents = self.scores[:m]
+        better = scores < parents
+        gain, replaced = parents[better] - scores[better], self.population[:m][better]
+        won = np.flatnonzero(scores <= parents)
+        self.population[won], self.scores[won] = trials[won], scores[won]
         if gain.size:
             infinite = np.isinf(gain)
             weights = infinite.astype(float) if infinite.any() else gain
-            self._update_memory(s_cr, s_f, weights / weights.sum())
+            self._update_memory(cr[better], f[better], weights / weights.sum())
             self.archive = np.concatenate([self.archive, replaced])
-        self._trim_archive(len(self.population))
+        if n_after < len(self.population):  # the best n_after, in their order
+            keep = np.sort(np.argsort(self.scores, kind="stable")[:n_after])
+            self.population, self.scores = self.population[keep], self.scores[keep]
+        if len(self.archive) > size:  # the rows with the smallest keys, in their order
+            keep = np.argsort(self._keys[: len(self.archive)], kind="stable")[:size]
+            self.archive = self.archive[np.sort(keep)]
+        self._record = self.memory_means()
 
     def _update_memory(self, s_cr: np.ndarray, s_f: np.ndarray, w: np.ndarray) -> None:
-        """Step 4: slot ``slot`` takes mean_WA(S_CR) and mean_WL(S_F)."""
-        self.M_CR[self.slot] = float(np.dot(w, s_cr))
+        """Step 4: slot ``slot`` takes mean_WA(S_CR) (L-SHADE: mean_WL(S_CR), or the
+        terminal NaN once max S_CR = 0) and mean_WL(S_F)."""
+        if not self.lehmer_cr:
+            self.M_CR[self.slot] = float((w * s_cr).sum())
+        elif np.isnan(self.M_CR[self.slot]) or s_cr.max() == 0:
+            self.M_CR[self.slot] = np.nan
+        else:
+            self.M_CR[self.slot] = op.weighted_lehmer_mean(s_cr, w)
         self.M_F[self.slot] = op.weighted_lehmer_mean(s_f, w)
         self.slot = (self.slot + 1) % self.memory_size
 
-    def _trim_archive(self, n: int) -> None:
-        size = int(round(self.archive_rate * n))
-        if len(self.archive) <= size:
-            return
-        if self.steps is not None and len(self.archive) < 10_000:  # numpy's Floyd range
-            self.archive = self.steps.trim_archive(self.rng, self.archive, size)
-        else:
-            keep = self.rng.choice(len(self.archive), size=size, replace=False)
-            self.archive = self.archive[np.sort(keep)]
-
     def record(self) -> dict[str, float]:
         """F_mean and CR_mean: the means of the memories M_F and M_CR in force."""
-        cr = np.where(np.isnan(self.M_CR), 0.0, self.M_CR)  # terminal slots as 0
-        return {"F_mean": float(self.M_F.sum() / cr.size), "CR_mean": float(cr.sum() / cr.size)}
+        f_mean, cr_mean = self._record
+        return {"F_mean": f_mean, "CR_mean": cr_mean}
 
 
 @optimizers.register("lshade")
@@ -213,6 +324,7 @@ class LSHADE(SHADE):
     """
 
     random_p = False
+    lehmer_cr = True
 
     def __init__(
         self,
@@ -262,24 +374,11 @@ class LSHADE(SHADE):
         trials = super()._ask()
         return trials[: self.budget - self.evaluations]
 
-    def _update_memory(self, s_cr: np.ndarray, s_f: np.ndarray, w: np.ndarray) -> None:
-        """M_CR[k] = mean_WL(S_CR), or terminal (NaN) once max S_CR = 0; M_F[k] = mean_WL(S_F)."""
-        terminal = np.isnan(self.M_CR[self.slot]) or s_cr.max() == 0
-        self.M_CR[self.slot] = np.nan if terminal else op.weighted_lehmer_mean(s_cr, w)
-        self.M_F[self.slot] = op.weighted_lehmer_mean(s_f, w)
-        self.slot = (self.slot + 1) % self.memory_size
-
-    def _draw_cr(self, r: np.ndarray) -> np.ndarray:
-        return np.where(np.isnan(self.M_CR[r]), 0.0, super()._draw_cr(r))
-
-    def _tell(self, trials: np.ndarray, scores: np.ndarray) -> None:
-        super()._tell(trials, scores)
+    def _population_after(self) -> int:
+        """LPSR: N_{g+1} = round(N_init + (N_min - N_init) NFE / MAX_NFE), at most N_g."""
         progress = min(self.evaluations / self.budget, 1.0)
         target = int(round(self.n_init + (self.final_pop_size - self.n_init) * progress))
-        if target < len(self.population):
-            keep = np.sort(np.argsort(self.scores, kind="stable")[:target])
-            self.population, self.scores = self.population[keep], self.scores[keep]
-            self._trim_archive(target)
+        return min(target, len(self.population))
 
     def finished(self) -> bool:
         """The budget of evaluations is spent."""
