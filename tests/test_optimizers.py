@@ -62,6 +62,7 @@ from gaitlab.optim import (
 )
 from gaitlab.optim import operators as op
 from gaitlab.optim.base import nan_as_inf as op_nan_as_inf
+from gaitlab.optim.sade_qin2009 import bounded_normal
 from gaitlab.optim.shade import donor_indices, truncated_cauchy
 from gaitlab.registry import optimizers
 
@@ -521,6 +522,19 @@ def test_compiled_helpers_match_numpy_operators() -> None:
             np.testing.assert_array_equal(f, expected)
             assert np.all((f > 0) & (f <= 1))
     assert outcomes == {True, False}  # the pairs suffice, or run out and say so
+    # Qin's CR: N(CRm, sigma) redrawn in rounds until in [0, 1], alike on both paths
+    outcomes = set()
+    for seed in range(20):
+        g = np.random.default_rng(seed)
+        means, normals = g.choice([0.0, 0.5, 1.0], size=25), g.standard_normal(30 + seed)
+        expected, enough = bounded_normal(means, 0.3, normals)
+        values, drawn = compiled.bounded_normal(means, 0.3, normals)
+        assert drawn == enough
+        outcomes.add(drawn)
+        if drawn:
+            np.testing.assert_array_equal(values, expected)
+            assert np.all((values >= 0) & (values <= 1))
+    assert outcomes == {True, False}
     # Optimizer.sample's uniform: Generator.uniform's numbers exactly
     opt = DE()
     opt.start(np.array([-3.0, -1.0]), np.array([2.0, 7.5]), np.random.default_rng(1))

@@ -220,15 +220,35 @@ def sade_trials(
 
 
 @njit(cache=True)
-def qin_trials(pop, best, strategy, f, cr, k_rand, uniforms, forced, lower, upper):
-    """``SaDEQin2009._ask``'s mutants: rand/1, rand-to-best/2 (eq. 29's form), rand/2, or
-    current-to-rand/1 v = X_i + K (X_r1 - X_i) + F (X_r2 - X_r3) with K = k_rand[k], by
-    strategy 0-3, r1..r5 from the keys in ``uniforms``; crossed over with ``cr``. Returns
-    the trials and whether any component lies outside the bounds."""
+def qin_ask(
+    pop, best, p, cr_m, cr_sigma, f_mean, f_sigma, normals, uniforms, lower, upper, low, span
+):
+    """``sade_qin2009.qin_trials``: strategy (rand/1, rand-to-best/2 in eq. 29's form,
+    rand/2, current-to-rand/1 with K, no crossover), CR and F per trial, r1..r5 from the
+    keys, crossover, resets. Returns (trials, strategy, CR, F, True), or False last if the
+    normals for CR ran out."""
+    n, d = pop.shape
+    strategy = strategies(p, uniforms[:n])
+    means = np.empty(n)
+    f = np.empty(n)
+    for k in range(n):
+        means[k] = cr_m[strategy[k]]
+        f[k] = f_mean + f_sigma * normals[k]
+    cr, drawn = bounded_normal(means, cr_sigma, normals[n:])
+    if not drawn:
+        return pop, strategy, cr, f, False
+    crossover_cr = np.where(strategy == 3, 1.0, cr)
+    start = n + n * (n - 1) + n + n * d  # the keys, K and the crossover's uniforms, in order
+    forced = np.empty(n, dtype=np.int64)
+    for k in range(n):
+        forced[k] = int(uniforms[start + k] * d)
     pool = np.array([0, 2, 1, 4])
-    return _strategy_trials(
-        pop, best, strategy, f, cr, pool, k_rand, uniforms, forced, lower, upper
-    )
+    k_rand = uniforms[n + n * (n - 1) : 2 * n + n * (n - 1)]
+    args = (k_rand, uniforms[n:start], forced, lower, upper)
+    trials, outside = _strategy_trials(pop, best, strategy, f, crossover_cr, pool, *args)
+    if outside:
+        reset(trials, lower, upper, low + span * uniforms[start + n :].reshape((n, d)))
+    return trials, strategy, cr, f, True
 
 
 @njit(cache=True)
@@ -290,12 +310,53 @@ def qin_tally(population, scores, trials, trial_scores, strategy, cr, slot, ns, 
 
 
 @njit(cache=True)
-def success_medians(ring_cr, ring_strategy, ring_won, cr_m):
-    """CRm_k = the median CR of strategy k's successes in the rings (unchanged if none)."""
-    for s in range(cr_m.size):
-        values = ring_cr.ravel()[(ring_won & (ring_strategy == s)).ravel()]
-        if values.size:
-            cr_m[s] = np.median(values)
+def qin_adapt(ns, nf, epsilon, p, ring_cr, ring_strategy, ring_won, cr_m):
+    """``SaDEQin2009._adapt`` in place: p_k from the success rates in the rings (+ epsilon,
+    normalised) and CRm_k the median CR of strategy k's successes (unchanged if none)."""
+    strategies = p.size
+    rate = np.zeros(strategies)
+    for k in range(strategies):
+        tries = ns[:, k].sum() + nf[:, k].sum()
+        if tries > 0:
+            rate[k] = ns[:, k].sum() / tries
+        rate[k] += epsilon
+    total = _pairwise_sum(rate)
+    for k in range(strategies):
+        p[k] = rate[k] / total
+    values = np.empty((strategies, ring_cr.size))
+    counts = np.zeros(strategies, dtype=np.int64)
+    flat_cr, flat_s, flat_won = ring_cr.ravel(), ring_strategy.ravel(), ring_won.ravel()
+    for i in range(flat_cr.size):
+        if flat_won[i]:
+            k = flat_s[i]
+            values[k, counts[k]] = flat_cr[i]
+            counts[k] += 1
+    for k in range(strategies):
+        if counts[k]:
+            cr_m[k] = np.median(values[k, : counts[k]])
+
+
+@njit(cache=True)
+def bounded_normal(means, sigma, normals):
+    """``sade_qin2009.bounded_normal``: means + sigma N, the rows outside [0, 1] redrawn from
+    the next ``normals`` in index order, round after round; (values, False) if they run
+    out."""
+    n = means.size
+    values = np.empty(n)
+    if normals.size < n:
+        return values, False
+    for k in range(n):
+        values[k] = means[k] + sigma * normals[k]
+    used = n
+    while True:
+        out = np.flatnonzero((values < 0) | (values > 1))
+        if out.size == 0:
+            return values, True
+        if used + out.size > normals.size:
+            return values, False
+        for i in range(out.size):
+            values[out[i]] = means[out[i]] + sigma * normals[used + i]
+        used += out.size
 
 
 @njit(cache=True)

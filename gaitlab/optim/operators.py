@@ -26,10 +26,14 @@ def distinct_indices(
     targets = np.asarray(targets)
     if count > pop_size - 1:
         raise ValueError(f"need pop_size >= {count + 1} for {count} distinct indices")
-    keys = rng.random((targets.size, pop_size - 1))
+    return indices_from_keys(rng.random((targets.size, pop_size - 1)), targets, count)
+
+
+def indices_from_keys(keys: np.ndarray, targets: np.ndarray, count: int) -> np.ndarray:
+    """``distinct_indices`` from its keys (``len(targets) x pop_size - 1`` uniforms)."""
     picks = np.argsort(keys, axis=1)[:, :count]
     # candidates 0..pop_size-2 stand for the population without the target: skip over it
-    return picks + (picks >= targets[:, None])
+    return picks + (picks >= np.asarray(targets)[:, None])
 
 
 def strategies(p: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -48,9 +52,22 @@ def binomial_crossover(
     so every trial takes at least one component from its mutant.
     """
     rows, dims = targets.shape
+    u = rng.random((rows, dims))
+    return crossover_from(u, rng.integers(dims, size=rows), targets, mutants, cr)
+
+
+def crossover_from(
+    u: np.ndarray,
+    forced: np.ndarray,
+    targets: np.ndarray,
+    mutants: np.ndarray,
+    cr: np.ndarray | float,
+) -> np.ndarray:
+    """``binomial_crossover`` from its draws: uniforms u (P x D) and q_rand per row."""
+    rows = targets.shape[0]
     cr = np.broadcast_to(np.asarray(cr, dtype=float), (rows,))
-    take = rng.random((rows, dims)) <= cr[:, None]
-    take[np.arange(rows), rng.integers(dims, size=rows)] = True
+    take = u <= cr[:, None]
+    take[np.arange(rows), forced] = True
     return np.where(take, mutants, targets)
 
 

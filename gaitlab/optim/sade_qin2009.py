@@ -19,8 +19,83 @@ from gaitlab.optim.base import Optimizer
 from gaitlab.registry import optimizers
 
 N_STRATEGIES = 4
+
+
+def cr_queue(n: int) -> int:
+    """Normals drawn at a time for the n CR draws and their redraws."""
+    return 3 * n + 16
+
+
+def bounded_normal(means: np.ndarray, sigma: float, normals: np.ndarray) -> tuple[np.ndarray, bool]:
+    """CR_i ~ N(means_i, sigma) redrawn until in [0, 1] (step 2), from drawn ``normals``: row
+    k takes normal k, the rows outside [0, 1] take the next ones in index order, round
+    after round. (values, False) if the normals run out (the caller draws more)."""
+    n = means.size
+    if normals.size < n:
+        return means, False
+    values = means + sigma * normals[:n]
+    used = n
+    while (out := np.flatnonzero((values < 0) | (values > 1))).size:
+        if used + out.size > normals.size:
+            return values, False
+        values[out] = means[out] + sigma * normals[used : used + out.size]
+        used += out.size
+    return values, True
+
+
 #: The keys of ``SaDEQin2009.record``: p_k, then CRm_k.
 RECORD_KEYS = tuple(f"{name}{k + 1}" for name in ("p", "CR") for k in range(N_STRATEGIES))
+
+
+def qin_trials(
+    pop: np.ndarray,
+    best: int,
+    p: np.ndarray,
+    cr_m: np.ndarray,
+    cr_sigma: float,
+    f_mean: float,
+    f_sigma: float,
+    normals: np.ndarray,
+    uniforms: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    sample_low: np.ndarray,
+    sample_span: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
+    """Steps 1-3 up to selection for the targets ``pop`` from ``SaDEQin2009._ask``'s draws.
+
+    Returns (trials, strategy, CR, F, True), or False last if the normals for CR ran out.
+    """
+    n, d = pop.shape
+    strategy = op.strategies(p, uniforms[:n])
+    cr, drawn = bounded_normal(cr_m[strategy], cr_sigma, normals[n:])
+    f = f_mean + f_sigma * normals[:n]
+    if not drawn:
+        return pop, strategy, cr, f, False
+    keys_end = n + n * (n - 1)
+    rows = np.arange(n)
+    xr = pop[op.indices_from_keys(uniforms[n:keys_end].reshape(n, n - 1), rows, 5)]
+    k = uniforms[keys_end : keys_end + n][:, None]
+    candidates = np.stack(
+        [
+            op.rand_1(xr, f),
+            op.current_to_best_2(pop, pop[best], xr, f),
+            op.rand_2(xr, f),
+            pop + k * (xr[:, 0] - pop) + f[:, None] * (xr[:, 1] - xr[:, 2]),
+        ]
+    )
+    # current-to-rand/1 has no crossover: a rate of 1 takes every component (u < 1)
+    crossover_cr = np.where(strategy == 3, 1.0, cr)
+    start = keys_end + n
+    u = uniforms[start : start + n * d].reshape(n, d)
+    forced = (uniforms[start + n * d : start + n * d + n] * d).astype(np.int64)
+    trials = op.crossover_from(u, forced, pop, candidates[strategy, rows], crossover_cr)
+    # components outside the bounds: uniform in the initialisation box (Optimizer.sample)
+    outside = (trials < lower) | (trials > upper)
+    if outside.any():
+        resets = sample_low + sample_span * uniforms[start + n * d + n :].reshape(n, d)
+        trials[outside] = resets[outside]
+    return trials, strategy, cr, f, True
 
 
 @optimizers.register("sade_qin2009")
@@ -110,42 +185,26 @@ class SaDEQin2009(Optimizer):
         self._ring_strategy = np.zeros((lp, self.pop_size), dtype=np.int64)
         self._ring_won = np.zeros((lp, self.pop_size), dtype=bool)
 
-    def _draw_cr(self, means: np.ndarray) -> np.ndarray:
-        cr = means + self.cr_sigma * self.rng.standard_normal(means.size)
-        while (out := (cr < 0) | (cr > 1)).any():
-            cr[out] = means[out] + self.cr_sigma * self.rng.standard_normal(int(out.sum()))
-        return cr
-
     def _ask(self) -> np.ndarray:
-        rng, n, pop = self.rng, self.pop_size, self.population
-        steps = self.steps
-        u = rng.random(n)
-        strategy = op.strategies(self.p, u) if steps is None else steps.strategies(self.p, u)
-        f = self.f_mean + self.f_sigma * rng.standard_normal(n)
-        cr = self._draw_cr(self.cr_m[strategy])
+        """One generation's trials from two draws (more normals if the CR redraws run out):
+        normals for F and CR (``bounded_normal``), then per target a uniform for its
+        strategy, keys for r1..r5 (as ``operators.distinct_indices``), K, the crossover's
+        uniforms and forced component (floor(u D)), and uniforms for resets."""
+        rng, pop = self.rng, self.population
+        n, d = pop.shape
+        normals = rng.standard_normal(n + cr_queue(n))
+        uniforms = rng.random(n * (n + 2 + 2 * d))
         best = int(self.scores.argmin())
-        # current-to-rand/1 has no crossover: a rate of 1 takes every component (u < 1)
-        crossover_cr = np.where(strategy == 3, 1.0, cr)
-        self._strategy, self._cr, self._f = strategy, cr, f
-        if steps is not None:  # the draws below, in their order; K between keys and crossover
-            uniforms, forced = self.crossover_draws(between=n)
-            k = uniforms[n * (n - 1) : n * n]
-            args = (k, uniforms, forced, self.lower, self.upper)
-            trials, outside = steps.qin_trials(pop, best, strategy, f, crossover_cr, *args)
-            return self.reset_outside(trials, outside)
-        rows = np.arange(n)
-        xr = pop[op.distinct_indices(rng, n, rows, 5)]
-        k = rng.random(n)[:, None]
-        candidates = np.stack(
-            [
-                op.rand_1(xr, f),
-                op.current_to_best_2(pop, pop[best], xr, f),
-                op.rand_2(xr, f),
-                pop + k * (xr[:, 0] - pop) + f[:, None] * (xr[:, 1] - xr[:, 2]),
-            ]
-        )
-        mutants = candidates[strategy, rows]
-        return self.repair(op.binomial_crossover(rng, pop, mutants, crossover_cr))
+        hyper = (self.p, self.cr_m, self.cr_sigma, self.f_mean, self.f_sigma)
+        box = (self.lower, self.upper, self.sample_low, self._sample_span)
+        trials_of = qin_trials if self.steps is None else self.steps.qin_ask
+        while True:
+            trials, self._strategy, self._cr, self._f, drawn = trials_of(
+                pop, best, *hyper, normals, uniforms, *box
+            )
+            if drawn:
+                return trials
+            normals = np.concatenate([normals, rng.standard_normal(cr_queue(n))])
 
     def _tell(self, trials: np.ndarray, scores: np.ndarray) -> None:
         s, cr, slot = self._strategy, self._cr, self.generation % self.learning_period
@@ -158,18 +217,23 @@ class SaDEQin2009(Optimizer):
             self._nf[slot] = np.bincount(s[~won], minlength=N_STRATEGIES)
             self._ring_cr[slot], self._ring_strategy[slot], self._ring_won[slot] = cr, s, won
         if self.generation + 1 >= self.learning_period:  # G >= LP from the next generation
-            ns, nf = self._ns.sum(axis=0), self._nf.sum(axis=0)
-            tries = ns + nf
-            rate = np.divide(ns, tries, out=np.zeros(N_STRATEGIES), where=tries > 0)
-            rate += self.epsilon
-            self.p = rate / rate.sum()
-            if self.steps is not None:
-                self.steps.success_medians(*rings[2:], self.cr_m)
-                return
-            for k in range(N_STRATEGIES):
-                values = self._ring_cr[self._ring_won & (self._ring_strategy == k)]
-                if values.size:
-                    self.cr_m[k] = float(np.median(values))
+            self._adapt()
+
+    def _adapt(self) -> None:
+        """Step 4 and CRm_k over the rings of the last LP generations."""
+        if self.steps is not None:
+            rings = (self._ring_cr, self._ring_strategy, self._ring_won)
+            self.steps.qin_adapt(self._ns, self._nf, self.epsilon, self.p, *rings, self.cr_m)
+            return
+        ns, nf = self._ns.sum(axis=0), self._nf.sum(axis=0)
+        tries = ns + nf
+        rate = np.divide(ns, tries, out=np.zeros(N_STRATEGIES), where=tries > 0)
+        rate += self.epsilon
+        self.p = rate / rate.sum()
+        for k in range(N_STRATEGIES):
+            values = self._ring_cr[self._ring_won & (self._ring_strategy == k)]
+            if values.size:
+                self.cr_m[k] = float(np.median(values))
 
     def record(self) -> dict[str, float]:
         """p1..p4 and CR1..CR4 (the medians CRm_k in force)."""
