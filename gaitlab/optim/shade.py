@@ -130,8 +130,10 @@ class SHADE(Optimizer):
 
     Defaults: H = 10 (the paper uses H = N = 100 for its population of 100), p_i up to
     0.2, archive of N, and gaitlab's 30 x 200. On the gait, H = 5, 10 or 30 and p_best = 0.1
-    or 0.2 gave medians within 5 of each other over seeds 100-109 (H = 10, p_best = 0.2:
-    -1190.3; -1188.5 over seeds 110-119), N = 40 or 50 at the same budget no better.
+    or 0.2 gave medians within 6.1 of each other over seeds 100-109 (H = 10, p_best = 0.2:
+    -1190.1, the best; -1183.9 over seeds 110-119), N = 40 or 50 at the same budget no better
+    (-1186.6, -1182.7). (Measured with this version's draws; the first version's gave -1190.3
+    and -1188.5 for the defaults.)
 
     Random numbers: each generation draws its uniforms and its normals in one call each
     (``pbest_trials`` says which number is which; Cauchy variates are ratios of normals, as
@@ -303,8 +305,8 @@ class LSHADE(SHADE):
     Defaults: the paper's H = 6, p = 0.11, archive rate 2.6 and N_min = 4, but N_init = 4 D
     rather than 18 D (44 rather than 198 on the gait). The paper tuned 18 D for budgets of
     10,000 D evaluations (CEC 2014); the gait's 6,030 are 548 D, and with 198 initial
-    vectors L-SHADE spends a third of them on a near-random start (median -1172.7 over
-    seeds 100-109 against -1182.4 with 4 D, and -1185.1 over seeds 110-119; seeds 0-9,
+    vectors L-SHADE spends a third of them on a near-random start (median -1167.0 over
+    seeds 100-109 against -1185.0 with 4 D, and -1184.6 over seeds 110-119; seeds 0-9,
     the README's, were not used for tuning). Pass ``init_pop_factor=18`` for the paper's.
 
     ``record()`` adds population, the number of targets in force.
