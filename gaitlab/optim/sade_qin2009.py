@@ -123,6 +123,11 @@ class SaDEQin2009(Optimizer):
        S_k = sum ns_k / (sum ns_k + sum nf_k) + epsilon (epsilon = 0.01; S_k = epsilon if
        strategy k was not tried), p_k = S_k / sum S.
 
+    Random numbers: each generation draws its normals (F, then CR and its redraws, which
+    take the next drawn values) and its uniforms in one call each (``SaDEQin2009._ask``
+    lists them). (Up to 13 Dec 2026 each quantity had its own ``Generator`` call, so runs of
+    that version differ from these seed for seed; the distributions are the same.)
+
     ``record()`` reports p1..p4 and CR1..CR4 (CRm_k in force); F1..F4 are left null.
 
     Parameters
