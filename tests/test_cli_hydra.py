@@ -261,7 +261,7 @@ def test_interrupted_sweep_is_one_line_and_resumes(tmp_path, signum, code) -> No
     ]
     env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
     proc = subprocess.Popen(
-        [*command, "optimizer.generations=3000"],
+        [*command, "optimizer.generations=1000000"],  # no job can finish before the signal
         cwd=tmp_path,
         env=env,
         stdout=subprocess.PIPE,
