@@ -504,8 +504,9 @@ def _lehmer_mean(s, w):
 
 
 @njit(cache=True, error_model="numpy")
-def memory_means(M_F, M_CR):
-    """``SHADE.memory_means``: the means of M_F and M_CR, terminal (NaN) slots as 0."""
+def _memory_means(M_F, M_CR):
+    """``SHADE.memory_means`` for ``shade_tell``: the means of M_F and M_CR, terminal
+    (NaN) slots as 0."""
     cr = np.where(np.isnan(M_CR), 0.0, M_CR)
     return _pairwise_sum(M_F) / M_F.size, _pairwise_sum(cr) / cr.size
 
@@ -559,5 +560,5 @@ def shade_tell(
     if archive.shape[0] > size:
         keep = np.sort(np.argsort(keys[: archive.shape[0]], kind="mergesort")[:size])
         archive = archive[keep]
-    f_mean, cr_mean = memory_means(M_F, M_CR)
+    f_mean, cr_mean = _memory_means(M_F, M_CR)
     return population, scores, archive, slot, f_mean, cr_mean

@@ -20,6 +20,9 @@ from gaitlab.registry import optimizers
 
 N_STRATEGIES = 4
 
+#: The keys of ``SaDEQin2009.record``: p_k, then CRm_k.
+RECORD_KEYS = tuple(f"{name}{k + 1}" for name in ("p", "CR") for k in range(N_STRATEGIES))
+
 
 def cr_queue(n: int) -> int:
     """Normals drawn at a time for the n CR draws and their redraws."""
@@ -41,10 +44,6 @@ def bounded_normal(means: np.ndarray, sigma: float, normals: np.ndarray) -> tupl
         values[out] = means[out] + sigma * normals[used : used + out.size]
         used += out.size
     return values, True
-
-
-#: The keys of ``SaDEQin2009.record``: p_k, then CRm_k.
-RECORD_KEYS = tuple(f"{name}{k + 1}" for name in ("p", "CR") for k in range(N_STRATEGIES))
 
 
 def qin_trials(

@@ -101,9 +101,9 @@ def pbest_trials(
     r1, r2 = donor_indices(u[3], u[4], rows, n, len(union))
     mutants = op.current_to_pbest_1(pop, pop[pbest], pop[r1], union[r2], f)
     mutants = op.midpoint_repair(mutants, pop, lower, upper)
-    take = uniforms[TRIAL_UNIFORMS * n : (TRIAL_UNIFORMS + d) * n].reshape(n, d) <= cr[:, None]
-    take[rows, (u[5] * d).astype(np.int64)] = True
-    return np.where(take, mutants, pop), cr, f, True
+    crossover = uniforms[TRIAL_UNIFORMS * n : (TRIAL_UNIFORMS + d) * n].reshape(n, d)
+    forced = (u[5] * d).astype(np.int64)
+    return op.crossover_from(crossover, forced, pop, mutants, cr), cr, f, True
 
 
 @optimizers.register("shade")
@@ -194,9 +194,8 @@ class SHADE(Optimizer):
         self._record = self.memory_means()
 
     def memory_means(self) -> tuple[float, float]:
-        """The means of the memories M_F and M_CR in force (terminal M_CR slots as 0)."""
-        if self.steps is not None:
-            return self.steps.memory_means(self.M_F, self.M_CR)
+        """The means of the memories M_F and M_CR in force (terminal M_CR slots as 0; the
+        compiled tell returns them itself)."""
         cr = np.where(np.isnan(self.M_CR), 0.0, self.M_CR)
         return float(self.M_F.sum() / self.M_F.size), float(cr.sum() / cr.size)
 
