@@ -39,8 +39,10 @@ from scipy.optimize import differential_evolution
 from gaitlab.benchmarks import FUNCTIONS, StandardFunction
 from gaitlab.components import load_robot
 from gaitlab.generators import ModifiedCPG, OriginalGAOFSF
+from gaitlab.layout import job_key
 from gaitlab.objective import PaperObjective
 from gaitlab.optim import LSHADE, Incumbents, SaDE
+from gaitlab.records import PARAM_COLUMNS
 from gaitlab.registry import optimizers
 from gaitlab.torque import TorqueLimitedObjective
 
@@ -454,7 +456,8 @@ def bench_overhead(repeats: int = 5) -> None:
 
 def scipy_results(seeds: range, dt: float) -> list[pd.DataFrame]:
     """scipy's differential_evolution (30 x 200, modified CPG) as sweep result rows, with the
-    best feasible gait it evaluated (an Incumbents observer on its vectorised calls)."""
+    best feasible gait it evaluated (an Incumbents observer on its vectorised calls) and its
+    parameters, so that ``task=simulate`` plays it like the sweep's own."""
     objective = PaperObjective(robot(), ModifiedCPG(), dt=dt)
     bounds = list(zip(objective.lower, objective.upper, strict=True))
     rows = []
@@ -489,6 +492,7 @@ def scipy_results(seeds: range, dt: float) -> list[pd.DataFrame]:
             "wall_s": wall,
             "evaluations_to_feasible": seen.first_feasible,
             "best_score": seen.best_score,
+            **dict(zip(PARAM_COLUMNS, map(float, x), strict=True)),  # for task=simulate
         }
         rows.append(pd.DataFrame([row]).astype({"evaluations_to_feasible": "Int64"}))
     return rows
@@ -502,8 +506,9 @@ def grid_sweep(work: Path, name: str, optimizer_list: str, dt: float) -> Path:
         "progress=false", f"hydra.sweep.dir={sweep}", cwd=work,
     )  # fmt: skip
     for frame in scipy_results(range(10), dt):
-        seed = int(frame.seed.iloc[0])
-        frame.to_parquet(sweep / "results" / f"scipy_de-modified-seed{seed}-scipy.parquet")
+        row = frame.iloc[0]
+        key = job_key(row.optimizer, row.generator, row.seed, row.config_hash)
+        frame.to_parquet(sweep / "results" / f"{key}.parquet")  # named as the sweep's jobs
     print(f"\n{name}: {optimizer_list} + scipy_de, seeds 0-9, dt = {dt} s: {wall:.1f} s")
     return sweep
 
@@ -522,8 +527,15 @@ def analyze_markdown(work: Path, sweep: Path, out: str) -> str:
 
 def bench_optimizer_grid(work: Path) -> None:
     """Every optimiser at the paper's budget (modified CPG, dt = 0.01 s, seeds 0-9, the best
-    feasible gait of each run), then the winner and SaDE again at dt = 0.001 s."""
+    feasible gait of each run), each best gait played in MuJoCo (``task=simulate``, for the
+    falls and distance columns), then the winner and SaDE again at dt = 0.001 s."""
     sweep = grid_sweep(work, "optimizers", ",".join(GRID_OPTIMIZERS), 0.01)
+    wall = gaitlab_cli(
+        "task=simulate", f"simulate.sweeps=[{sweep}]", "progress=false",
+        f"hydra.run.dir={work / 'optimizers_simulation'}", cwd=work,
+    )  # fmt: skip
+    jobs = len(list((sweep / "results").glob("*.parquet")))
+    print(f"task=simulate of its {jobs} best gaits: {wall:.1f} s")
     print(analyze_markdown(work, sweep, "optimizers_analysis"))
     results = pd.read_parquet(sweep / "results")
     feasible = results.groupby("optimizer").feasible.mean()
