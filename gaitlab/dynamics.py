@@ -49,11 +49,15 @@ _N_FEATURES = 16 + 3 * len(DIRECTIONS)
 _F_AY, _F_SIN, _F_ACC = 16, 20, 24
 
 # Layout of the chain coefficients (``chain_coefficients``): the swing ankle's a_y
-# coefficients, then per segment of the chain (directions 3, 2, 1, 0) q_0..q_3 and g_k, then
-# the pelvis and trunk's a_y coefficients.
-_T_ANKLE, _T_SEGMENTS, _T_TRUNK, CHAIN_SIZE = 0, 4, 24, 28
-#: The segment blocks: (direction k, the role whose torque it gives, the role it adds to).
+# coefficients, the pelvis and trunk's a_y coefficients (together a 2 x 4 block), then each
+# direction's psi'' coefficient (its segments' inertia).
+CHAIN_ANKLE, CHAIN_TRUNK, CHAIN_INERTIA, CHAIN_SIZE = 0, 4, 8, 12
+#: The chain's segments: (direction k, the role whose torque it gives, the role it adds to).
 _CHAIN = ((3, 4, 5), (2, 3, 4), (1, 1, 0), (0, 2, 1))
+#: The sign of ``PlanarBiped.kinematics``' direction moment M_k in the step along segment k:
+#: the support leg's torques are those of the part above each joint, negated.
+STEP_SIGNS = (-1.0, -1.0, 1.0, 1.0)
+_STEP_UFUNCS = tuple(np.add if sign > 0 else np.subtract for sign in STEP_SIGNS)
 
 
 @dataclass
@@ -142,8 +146,9 @@ class InverseDynamics:
             rows.append(sign * np.concatenate([quad.ravel(), lin_acc, lin_sin, c]))
         self._C = np.array(rows)  # (7, 28)
         self._C6 = np.ascontiguousarray(self._C[:6])
+        W, b, _, _ = robot.zmp_sums
         #: The torques as ``chain_coefficients``' chain (None if this robot's are not one).
-        self.chain = chain_coefficients(self._C6)
+        self.chain = chain_coefficients(self._C6, W, b, g)
         self._C_impulse = self._C.copy()
         self._C_impulse[:, 16 + 4 : 16 + 8] = 0.0  # no gravity in an impulse
 
@@ -213,7 +218,9 @@ class InverseDynamics:
         return out[:6], out[6]
 
 
-def chain_coefficients(C6: np.ndarray, rtol: float = 1e-12) -> np.ndarray | None:
+def chain_coefficients(
+    C6: np.ndarray, W: np.ndarray, b: np.ndarray, gravity: float, rtol: float = 1e-12
+) -> np.ndarray | None:
     """The six role torques of ``InverseDynamics`` as a chain along the joints, or None.
 
     The torque at a joint is the moment N_S(P) of the part S beyond it about the joint point
@@ -221,22 +228,18 @@ def chain_coefficients(C6: np.ndarray, rtol: float = 1e-12) -> np.ndarray | None
 
         N_{S+B}(P') = N_S(P) + (P - P') x F_S + N_B(P'),    F_S = sum_S m (a - g),
 
-    and P - P' is the segment's own direction psi_k times its length, so the torque one joint
-    further along the chain differs by
+    and P - P' is the segment's own direction psi_k times its length. Summed, the step is
+    the moment that direction k's lever arms carry, M_k of ``PlanarBiped.kinematics``
+    (the terms of eq. (1)'s numerator; ``W``, ``b`` and ``gravity`` are the robot's
+    ``zmp_sums`` and g), with the sign ``STEP_SIGNS[k]``, plus I_k psi_k'' of the segment's
+    inertia. The chain runs swing ankle (its foot only translates: an a_y term) -> swing
+    knee -> swing hip; support hip = -(swing hip) plus the pelvis and trunk (which only
+    translate: an a_y term) -> support knee -> support ankle. Packed: the two a_y terms and
+    the four inertias (``CHAIN_SIZE`` numbers, against 6 x 28 of ``C6``). ``chain_torques``
+    and the compiled kernel evaluate it.
 
-        cos psi_k (q . a_y) + sin psi_k (q . (-a_z) + g_k)
-
-    alone: the four features Q_kl of direction k and sin psi_k, where a row of ``C6`` has 28
-    (the inertia term I_k psi_k'' joins q_k, since psi_k'' = Q_kk for a unit vector). The
-    chain runs swing ankle (its foot only translates: an a_y term) -> swing knee -> swing
-    hip; support hip = -(swing hip) plus the pelvis and trunk (which only translate: an a_y
-    term) -> support knee -> support ankle: 2 x 4 + 4 x 5 coefficients (``CHAIN_SIZE``)
-    against 6 x 28 (84 of them nonzero for the KHR-3HV). ``chain_torques`` and the compiled
-    kernel evaluate it.
-
-    The coefficients are the differences of ``C6``'s rows. Returns None where ``C6``
-    rebuilt from them differs by more than ``rtol`` times its largest coefficient, i.e. a
-    robot whose inverse dynamics are not this chain.
+    Returns None where ``C6`` rebuilt from the chain differs by more than ``rtol`` times
+    its largest coefficient, i.e. a robot whose inverse dynamics are not this chain.
     """
     C = np.array(C6, dtype=float)
     for k in range(4):  # I_k psi_k'' = I_k Q_kk
@@ -244,57 +247,49 @@ def chain_coefficients(C6: np.ndarray, rtol: float = 1e-12) -> np.ndarray | None
         C[:, _F_ACC + k] = 0.0
     ay = slice(_F_AY, _F_AY + 4)
     packed = np.zeros(CHAIN_SIZE)
-    packed[_T_ANKLE : _T_ANKLE + 4] = C[5, ay]
-    packed[_T_TRUNK : _T_TRUNK + 4] = C[0, ay] + C[3, ay]
+    packed[CHAIN_ANKLE : CHAIN_ANKLE + 4] = C[5, ay]
+    packed[CHAIN_TRUNK : CHAIN_TRUNK + 4] = C[0, ay] + C[3, ay]
     model = np.zeros_like(C)  # C rebuilt from the packed coefficients, as the chain sums
-    model[5, ay] = packed[_T_ANKLE : _T_ANKLE + 4]
-    for i, (k, role, previous) in enumerate(_CHAIN):
-        block = _T_SEGMENTS + 5 * i
-        delta = C[role] - C[previous]
-        packed[block : block + 4] = delta[4 * k : 4 * k + 4]
-        packed[block + 4] = delta[_F_SIN + k]
+    model[5, ay] = packed[CHAIN_ANKLE : CHAIN_ANKLE + 4]
+    for k, role, previous in _CHAIN:
+        sign = STEP_SIGNS[k]
+        inertia = (C[role] - C[previous])[5 * k] - sign * W[k, k]
+        packed[CHAIN_INERTIA + k] = inertia
         if role == 1:  # support hip, before the support knee: -(swing hip) + trunk
-            model[0, ay] = packed[_T_TRUNK : _T_TRUNK + 4]
+            model[0, ay] = packed[CHAIN_TRUNK : CHAIN_TRUNK + 4]
             model[0] -= model[3]
         model[role] = model[previous]
-        model[role, 4 * k : 4 * k + 4] += packed[block : block + 4]
-        model[role, _F_SIN + k] += packed[block + 4]
+        model[role, 4 * k : 4 * k + 4] += sign * W[k]
+        model[role, 5 * k] += inertia
+        model[role, _F_SIN + k] -= sign * gravity * b[k]
     if np.abs(model - C).max() > rtol * np.abs(C).max():
         return None
     return packed
 
 
 def chain_torques(
-    chain: np.ndarray,
-    trig: tuple[np.ndarray, np.ndarray],
-    accelerations: tuple[np.ndarray, np.ndarray],
+    chain: np.ndarray, acc_y: np.ndarray, accels: np.ndarray, moments: np.ndarray
 ) -> np.ndarray:
-    """The six role torques (6, P, T) by ``chain_coefficients``' chain, from the (sin, cos)
-    of the (4, P, T) directions and their unit vectors' (acc_y, -acc_z)
-    (``gaitlab.robot.unit_accelerations``): the numpy twin of the kernel's torque pass, a
-    dozen array operations where ``InverseDynamics.role_torques`` builds a (28, P T)
-    feature matrix."""
-    shape = trig[0].shape[1:]
+    """The six role torques (6, P, T) by ``chain_coefficients``' chain, from the (4, P, T)
+    unit vectors' acc_y (``gaitlab.robot.unit_accelerations``), the directions' psi'' and
+    their moments M_k (``Kinematics.direction_moments``): the numpy twin of the kernel's
+    torque terms, a few array additions where ``InverseDynamics.role_torques`` builds a
+    (28, P T) feature matrix."""
+    shape = acc_y.shape[1:]
     flat = (len(DIRECTIONS), -1)
-    sin, cos = trig[0].reshape(flat), trig[1].reshape(flat)
-    acc_y, neg_acc_z = accelerations[0].reshape(flat), accelerations[1].reshape(flat)
-    # the blocks' directions are 3, 2, 1, 0 (``_CHAIN``): in reverse, row k is direction k
-    blocks = chain[_T_SEGMENTS:_T_TRUNK].reshape(4, 5)[::-1]
-    q, g = np.ascontiguousarray(blocks[:, :4]), blocks[:, 4:]
-    steps = q @ acc_y
-    steps *= cos
-    lateral = q @ neg_acc_z
-    lateral += g
-    lateral *= sin
-    steps += lateral  # row k: the step along direction k
-    tau = np.empty((6, sin.shape[1]))
-    np.dot(chain[_T_ANKLE : _T_ANKLE + 4], acc_y, out=tau[5])
-    np.add(tau[5], steps[3], out=tau[4])
-    np.add(tau[4], steps[2], out=tau[3])
-    np.dot(chain[_T_TRUNK:CHAIN_SIZE], acc_y, out=tau[0])
-    tau[0] -= tau[3]
-    np.add(tau[0], steps[1], out=tau[1])
-    np.add(tau[1], steps[0], out=tau[2])
+    acc_y, steps = acc_y.reshape(flat), moments.reshape(flat)
+    inertia = chain[CHAIN_INERTIA:CHAIN_SIZE]
+    if inertia.any():  # sign_k (M_k + sign_k c_k psi_k'') = sign_k M_k + c_k psi_k''
+        steps = steps + (np.multiply(STEP_SIGNS, inertia))[:, None] * accels.reshape(flat)
+    ankle, trunk = chain[CHAIN_ANKLE:CHAIN_INERTIA].reshape(2, 4) @ acc_y  # the two a_y terms
+    tau = np.empty((6, acc_y.shape[1]))
+    step = _STEP_UFUNCS
+    tau[5] = ankle
+    step[3](ankle, steps[3], out=tau[4])
+    step[2](tau[4], steps[2], out=tau[3])
+    np.subtract(trunk, tau[3], out=tau[0])
+    step[1](tau[0], steps[1], out=tau[1])
+    step[0](tau[1], steps[0], out=tau[2])
     return tau.reshape((6, *shape))
 
 
@@ -402,10 +397,14 @@ def velocity_jumps(
 
 
 __all__ = [
+    "CHAIN_ANKLE",
+    "CHAIN_INERTIA",
     "CHAIN_SIZE",
+    "CHAIN_TRUNK",
     "JOINTS",
     "JOINT_KINDS",
     "ROLE_JOINTS",
+    "STEP_SIGNS",
     "InverseDynamics",
     "JointTorques",
     "VelocityJump",

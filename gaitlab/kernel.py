@@ -9,12 +9,13 @@ vectorises each of them:
    the steady schedule of eqs. 34-35, which is linear in the R factors) plus ch and ck;
 2. sin and cos of the thigh and shank angles in one pass (reduction by pi / 2 and a
    polynomial, accurate to about 1 ulp for |angle| <= ``TRIG_LIMIT``);
-3. kinematics and ZMP_y (eq. 1) of the four segment directions, sample by sample;
-4. the sums, means, extrema and the standard deviation of eqs. (13)-(22);
-5. for the torque objective only (``TorqueLimitedObjective``: torque constants given, else
-   None and numba compiles none of it), the six role torques of gaitlab.dynamics from the
-   same accelerations, joint by joint along ``gaitlab.dynamics.chain_coefficients``' chain,
-   into their peaks per joint kind and the energy per step (``TORQUE_OUTPUTS``).
+3. kinematics and ZMP_y (eq. 1) of the four segment directions, sample by sample, and in
+   the same loop, for the torque objective only (``TorqueLimitedObjective``: torque
+   constants given, else None and numba compiles none of it), the six role torques of
+   gaitlab.dynamics joint by joint along ``gaitlab.dynamics.chain_coefficients``' chain,
+   whose steps are eq. (1)'s direction moments: a few additions a joint, into their peaks
+   per joint kind and the energy per step (``TORQUE_OUTPUTS``);
+4. the sums, means, extrema and the standard deviation of eqs. (13)-(22).
 
 It returns the raw terms (f1, f2, S1..S9, the gait measures and the torque terms); the score
 (eq. 23), S_tau and feasibility are left to the objective, for both paths alike. A candidate
@@ -32,10 +33,13 @@ from pathlib import Path
 
 import numba
 import numpy as np
-from numba import njit, prange
+from llvmlite import ir as llvm_ir
+from numba import njit, prange, types
+from numba.core import cgutils
 from numba.core.caching import FunctionCache
+from numba.extending import intrinsic
 
-from gaitlab.dynamics import CHAIN_SIZE
+from gaitlab.dynamics import CHAIN_INERTIA, CHAIN_SIZE, CHAIN_TRUNK, STEP_SIGNS
 
 logger = logging.getLogger(__name__)
 
@@ -267,6 +271,24 @@ TORQUE_OUTPUTS = ("peak_tau_hip", "peak_tau_knee", "peak_tau_ankle", "energy_per
 
 # The torque constants: gaitlab.dynamics' chain coefficients, then dt.
 _T_DT = CHAIN_SIZE
+_SIGN0, _SIGN1, _SIGN2, _SIGN3 = STEP_SIGNS
+
+
+@intrinsic
+def _maxnum(typingctx, a, b):
+    """max(a, b) as LLVM's ``maxnum`` with no-NaN flags, which LLVM vectorises as a running
+    maximum (numba's ``max`` it does not). For finite values only: a NaN gives an undefined
+    result, so callers check finiteness by other means."""
+    signature = types.float64(types.float64, types.float64)
+
+    def codegen(context, builder, sig, args):
+        double = llvm_ir.DoubleType()
+        function = cgutils.get_or_insert_function(
+            builder.module, llvm_ir.FunctionType(double, [double, double]), "llvm.maxnum.f64"
+        )
+        return builder.call(function, args, fastmath=("nnan", "nsz"))
+
+    return signature, codegen
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"}, inline="always")
@@ -278,13 +300,20 @@ def _unit_acceleration(acc, rate, sin, cos):
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
-def _kinematics(legs, trig, robot, kin) -> None:
-    """ZMP_y (eq. 1), trunk velocity, swing sole height and velocity at the step's samples.
+def _kinematics(legs, trig, robot, torque, kin) -> tuple[float, float, float]:
+    """ZMP_y (eq. 1), trunk velocity, swing sole height and velocity at the step's samples,
+    and with ``torque`` (else None: numba compiles none of it) the joint torques.
 
     As ``PlanarBiped.kinematics``: u = (sin psi, cos psi) of the four directions (support
     shank, support thigh, swing thigh, swing shank: samples j and n + j of the right leg's
     shank and thigh), u'' = psi'' (cos psi, -sin psi) - psi'^2 u, and eq. (1) through the
-    robot's mass sums W, b, e. ``kin`` rows: zmp_y, trunk_vy, swing_z, swing_vy.
+    robot's mass sums W, b, e and the direction moments M_k. ``kin`` rows: zmp_y, trunk_vy,
+    swing_z, swing_vy, and for the torques the power sum |tau omega| over the six joints.
+    The six role torques follow ``gaitlab.dynamics.chain_coefficients``' chain from the
+    same M_k; returns max |tau| of hip, knee and ankle over both roles and the samples
+    (zeros without ``torque``), valid where the power row is finite (a torque that is not
+    makes its sample's power non-finite). omega: the role's hip, knee and ankle (= hip +
+    knee) rate, the knee's as shank - thigh rate.
     """
     n = legs.shape[2] // 2
     w00, w01, w02, w03 = robot[0], robot[1], robot[2], robot[3]
@@ -294,12 +323,21 @@ def _kinematics(legs, trig, robot, kin) -> None:
     b0, b1, b2, b3 = robot[_B], robot[_B + 1], robot[_B + 2], robot[_B + 3]
     e0, e1, e2, e3 = robot[_E], robot[_E + 1], robot[_E + 2], robot[_E + 3]
     g = robot[_GRAVITY]
+    gb0, gb1, gb2, gb3 = g * b0, g * b1, g * b2, g * b3
     weight = g * robot[_MASS]
     ls, lt = robot[_SHANK], robot[_THIGH]
     sin_t, sin_s, cos_t, cos_s = trig[0, 0], trig[0, 1], trig[1, 0], trig[1, 1]
     rate_t, rate_s = legs[1, _THIGH_ROW], legs[1, _SHANK_ROW]
     acc_t, acc_s = legs[2, _THIGH_ROW], legs[2, _SHANK_ROW]
     zmp, trunk_vy, swing_z, swing_vy = kin[0], kin[1], kin[2], kin[3]
+    if torque is not None:
+        f0, f1, f2, f3 = torque[0], torque[1], torque[2], torque[3]
+        h = torque[CHAIN_TRUNK : CHAIN_TRUNK + 4]
+        h0, h1, h2, h3 = h[0], h[1], h[2], h[3]
+        inertia = torque[CHAIN_INERTIA : CHAIN_INERTIA + 4]
+        i0, i1, i2, i3 = inertia[0], inertia[1], inertia[2], inertia[3]
+        power = kin[4]
+    peak_hip, peak_knee, peak_ankle = 0.0, 0.0, 0.0
     for j in range(n):
         m = n + j
         s0, s1, s2, s3 = sin_s[j], sin_t[j], sin_t[m], sin_s[m]
@@ -310,98 +348,56 @@ def _kinematics(legs, trig, robot, kin) -> None:
         ay1, nz1 = _unit_acceleration(a1, w1, s1, c1)
         ay2, nz2 = _unit_acceleration(a2, w2, s2, c2)
         ay3, nz3 = _unit_acceleration(a3, w3, s3, c3)
-        ws0 = w00 * s0 + w01 * s1 + w02 * s2 + w03 * s3
-        ws1 = w10 * s0 + w11 * s1 + w12 * s2 + w13 * s3
-        ws2 = w20 * s0 + w21 * s1 + w22 * s2 + w23 * s3
-        ws3 = w30 * s0 + w31 * s1 + w32 * s2 + w33 * s3
-        wc0 = w00 * c0 + w01 * c1 + w02 * c2 + w03 * c3
-        wc1 = w10 * c0 + w11 * c1 + w12 * c2 + w13 * c3
-        wc2 = w20 * c0 + w21 * c1 + w22 * c2 + w23 * c3
-        wc3 = w30 * c0 + w31 * c1 + w32 * c2 + w33 * c3
-        numerator = (
-            g * (b0 * s0 + b1 * s1 + b2 * s2 + b3 * s3)
-            - (nz0 * ws0 + nz1 * ws1 + nz2 * ws2 + nz3 * ws3)
-            - (ay0 * wc0 + ay1 * wc1 + ay2 * wc2 + ay3 * wc3)
-            - (e0 * ay0 + e1 * ay1 + e2 * ay2 + e3 * ay3)
+        # M_k = cos psi_k (W a_y)_k + sin psi_k ((W (-a_z))_k - g b_k)
+        m0 = c0 * (w00 * ay0 + w01 * ay1 + w02 * ay2 + w03 * ay3) + s0 * (
+            w00 * nz0 + w01 * nz1 + w02 * nz2 + w03 * nz3 - gb0
         )
+        m1 = c1 * (w10 * ay0 + w11 * ay1 + w12 * ay2 + w13 * ay3) + s1 * (
+            w10 * nz0 + w11 * nz1 + w12 * nz2 + w13 * nz3 - gb1
+        )
+        m2 = c2 * (w20 * ay0 + w21 * ay1 + w22 * ay2 + w23 * ay3) + s2 * (
+            w20 * nz0 + w21 * nz1 + w22 * nz2 + w23 * nz3 - gb2
+        )
+        m3 = c3 * (w30 * ay0 + w31 * ay1 + w32 * ay2 + w33 * ay3) + s3 * (
+            w30 * nz0 + w31 * nz1 + w32 * nz2 + w33 * nz3 - gb3
+        )
+        numerator = -(m0 + m1 + m2 + m3) - (e0 * ay0 + e1 * ay1 + e2 * ay2 + e3 * ay3)
         denominator = weight - (b0 * nz0 + b1 * nz1 + b2 * nz2 + b3 * nz3)
         zmp[j] = numerator / denominator
         tv = ls * w0 * c0 + lt * w1 * c1
         trunk_vy[j] = tv
         swing_z[j] = ls * (c0 - c3) + lt * (c1 - c2)
         swing_vy[j] = tv - lt * w2 * c2 - ls * w3 * c3
+        if torque is not None:
+            # Swing ankle -> swing knee -> swing hip; support hip -> knee -> ankle.
+            t5 = f0 * ay0 + f1 * ay1 + f2 * ay2 + f3 * ay3
+            t4 = t5 + (_SIGN3 * m3 + i3 * a3)
+            t3 = t4 + (_SIGN2 * m2 + i2 * a2)
+            t0 = h0 * ay0 + h1 * ay1 + h2 * ay2 + h3 * ay3 - t3
+            t1 = t0 + (_SIGN1 * m1 + i1 * a1)
+            t2 = t1 + (_SIGN0 * m0 + i0 * a0)
+            t0, t1, t2, t3, t4, t5 = abs(t0), abs(t1), abs(t2), abs(t3), abs(t4), abs(t5)
+            peak_hip = _maxnum(peak_hip, _maxnum(t0, t3))
+            peak_knee = _maxnum(peak_knee, _maxnum(t1, t4))
+            peak_ankle = _maxnum(peak_ankle, _maxnum(t2, t5))
+            power[j] = (
+                t0 * abs(w1)
+                + t1 * abs(w0 - w1)
+                + t2 * abs(w0)
+                + t3 * abs(w2)
+                + t4 * abs(w3 - w2)
+                + t5 * abs(w3)
+            )
+    return peak_hip, peak_knee, peak_ankle
 
 
-@njit(cache=True, error_model="numpy", fastmath={"reassoc", "contract"})
-def _torques(legs, trig, torque, peaks) -> float:
-    """The six role torques at the step's samples by ``gaitlab.dynamics.chain_coefficients``.
-
-    A second flat pass over ``_kinematics``' arrays (fused into that loop, LLVM needs too
-    many runtime alias checks to vectorise it): the same a_y = u''_y and -a_z = -u''_z of
-    the four directions, then per sample into ``peaks`` (3 x n) max |tau| of hip, knee and
-    ankle over the two roles. Returns sum |tau omega| over the six joints and the samples
-    (omega: the role's hip, knee and ankle = hip + knee rate, as
-    ``TorqueLimitedObjective.torque_terms``; the knee's as shank - thigh rate, which saves
-    a load for a rounding of one addition), non-finite if any torque or rate is.
-    """
-    n = peaks.shape[1]
-    f0, f1, f2, f3 = torque[0], torque[1], torque[2], torque[3]
-    k30, k31, k32, k33, g3 = torque[4], torque[5], torque[6], torque[7], torque[8]
-    k20, k21, k22, k23, g2 = torque[9], torque[10], torque[11], torque[12], torque[13]
-    k10, k11, k12, k13, g1 = torque[14], torque[15], torque[16], torque[17], torque[18]
-    k00, k01, k02, k03, g0 = torque[19], torque[20], torque[21], torque[22], torque[23]
-    h0, h1, h2, h3 = torque[24], torque[25], torque[26], torque[27]
-    sin_t, sin_s, cos_t, cos_s = trig[0, 0], trig[0, 1], trig[1, 0], trig[1, 1]
-    rate_t, rate_s = legs[1, _THIGH_ROW], legs[1, _SHANK_ROW]
-    acc_t, acc_s = legs[2, _THIGH_ROW], legs[2, _SHANK_ROW]
-    peak_hip, peak_knee, peak_ankle = peaks[0], peaks[1], peaks[2]
-    energy = 0.0
-    for j in range(n):
-        m = n + j
-        s0, s1, s2, s3 = sin_s[j], sin_t[j], sin_t[m], sin_s[m]
-        c0, c1, c2, c3 = cos_s[j], cos_t[j], cos_t[m], cos_s[m]
-        w0, w1, w2, w3 = rate_s[j], rate_t[j], rate_t[m], rate_s[m]
-        a0, a1, a2, a3 = acc_s[j], acc_t[j], acc_t[m], acc_s[m]
-        ay0, nz0 = _unit_acceleration(a0, w0, s0, c0)
-        ay1, nz1 = _unit_acceleration(a1, w1, s1, c1)
-        ay2, nz2 = _unit_acceleration(a2, w2, s2, c2)
-        ay3, nz3 = _unit_acceleration(a3, w3, s3, c3)
-        # Swing ankle -> swing knee -> swing hip; support hip -> knee -> ankle.
-        t5 = f0 * ay0 + f1 * ay1 + f2 * ay2 + f3 * ay3
-        t4 = (
-            t5
-            + c3 * (k30 * ay0 + k31 * ay1 + k32 * ay2 + k33 * ay3)
-            + s3 * (g3 + k30 * nz0 + k31 * nz1 + k32 * nz2 + k33 * nz3)
-        )
-        t3 = (
-            t4
-            + c2 * (k20 * ay0 + k21 * ay1 + k22 * ay2 + k23 * ay3)
-            + s2 * (g2 + k20 * nz0 + k21 * nz1 + k22 * nz2 + k23 * nz3)
-        )
-        t0 = h0 * ay0 + h1 * ay1 + h2 * ay2 + h3 * ay3 - t3
-        t1 = (
-            t0
-            + c1 * (k10 * ay0 + k11 * ay1 + k12 * ay2 + k13 * ay3)
-            + s1 * (g1 + k10 * nz0 + k11 * nz1 + k12 * nz2 + k13 * nz3)
-        )
-        t2 = (
-            t1
-            + c0 * (k00 * ay0 + k01 * ay1 + k02 * ay2 + k03 * ay3)
-            + s0 * (g0 + k00 * nz0 + k01 * nz1 + k02 * nz2 + k03 * nz3)
-        )
-        t0, t1, t2, t3, t4, t5 = abs(t0), abs(t1), abs(t2), abs(t3), abs(t4), abs(t5)
-        peak_hip[j] = max(t0, t3)
-        peak_knee[j] = max(t1, t4)
-        peak_ankle[j] = max(t2, t5)
-        energy += (
-            t0 * abs(w1)
-            + t1 * abs(w0 - w1)
-            + t2 * abs(w0)
-            + t3 * abs(w2)
-            + t4 * abs(w3 - w2)
-            + t5 * abs(w3)
-        )
-    return energy
+@njit(cache=True, error_model="numpy", fastmath={"reassoc"})
+def _total(values) -> float:
+    """The sum of ``values`` (in any order: vectorised)."""
+    total = 0.0
+    for v in values:
+        total += v
+    return total
 
 
 @njit(cache=True, error_model="numpy", fastmath={"nnan", "ninf", "nsz", "reassoc"})
@@ -417,25 +413,6 @@ def _extrema(zmp, swing_z) -> tuple[float, float, float]:
         z_hi = max(z_hi, zmp[j])
         hmax = max(hmax, swing_z[j])
     return z_lo, z_hi, hmax
-
-
-@njit(cache=True, error_model="numpy")
-def _peaks(peaks) -> tuple[float, float, float]:
-    """Peak |tau| of hip, knee and ankle over the samples of ``_torques``' ``peaks``.
-
-    The rows reduce as int64 bit patterns, whose order is that of non-negative doubles
-    (numba's float max does not vectorise); entries 0-2 of the first row are overwritten to
-    read the results back as doubles.
-    """
-    bits = peaks.view(np.int64)
-    hip_bits, knee_bits, ankle_bits = bits[0], bits[1], bits[2]
-    hip, knee, ankle = np.int64(0), np.int64(0), np.int64(0)
-    for j in range(hip_bits.size):
-        hip = max(hip, hip_bits[j])
-        knee = max(knee, knee_bits[j])
-        ankle = max(ankle, ankle_bits[j])
-    hip_bits[0], hip_bits[1], hip_bits[2] = hip, knee, ankle
-    return peaks[0, 0], peaks[0, 1], peaks[0, 2]
 
 
 @njit(cache=True, error_model="numpy", fastmath={"reassoc", "contract"})
@@ -548,12 +525,10 @@ def _candidate(
     trig = np.empty((2, 2, T2))
     over = sincos(legs[0, _THIGH_ROW], trig[0, 0], trig[1, 0])
     over += sincos(legs[0, _SHANK_ROW], trig[0, 1], trig[1, 1])
-    kin = np.empty((4, T2 // 2))
-    _kinematics(legs, trig, robot, kin)
+    kin = np.empty((5, T2 // 2))
+    hip, knee, ankle = _kinematics(legs, trig, robot, torque, kin)
     if torque is not None:
-        peaks = np.empty((3, T2 // 2))
-        energy = _torques(legs, trig, torque, peaks)
-        hip, knee, ankle = _peaks(peaks)
+        energy = _total(kin[4])
         torque_out[c, 0], torque_out[c, 1], torque_out[c, 2] = hip, knee, ankle
         torque_out[c, 3] = energy * torque[_T_DT]
     _reduce(

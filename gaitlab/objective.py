@@ -122,13 +122,19 @@ def step_directions(leg: np.ndarray, n_step: int) -> np.ndarray:
 
 def finite_terms(terms: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     """Mark gaits whose terms are not all finite: ``finite`` False, infeasible, and each of
-    their non-finite values (score included) replaced by ``NONFINITE_SCORE``."""
+    their non-finite values (score included) replaced by ``NONFINITE_SCORE``.
+
+    The score and the paper's terms are checked; a term an objective adds must enter its
+    score (as the torque objective's do), so that a non-finite one shows there, and is
+    replaced alike.
+    """
     values = np.stack([terms[key] for key in ("score", *TERMS, *MEASURES[:4])])
     finite = np.isfinite(values).all(axis=0)
     terms["finite"] = finite
     if not finite.all():
-        for key in ("score", *TERMS, *MEASURES[:4]):
-            terms[key] = np.where(np.isfinite(terms[key]), terms[key], NONFINITE_SCORE)
+        for key, value in terms.items():
+            if key not in ("feasible", "finite"):
+                terms[key] = np.where(np.isfinite(value), value, NONFINITE_SCORE)
         terms["feasible"] = terms["feasible"] & finite
     return terms
 

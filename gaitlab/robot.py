@@ -73,8 +73,9 @@ class Kinematics:
     Shapes are (P, T). ``zmp_y`` is eq. (1) measured from the support foot's centre (under
     its ankle); ``trunk_vy`` the trunk's forward velocity; ``swing_*`` the swing sole's
     position and velocity. ``unit_accelerations`` is (acc_y, -acc_z) of the four directions'
-    unit vectors, (4, P, T) each, where the model computed them (``unit_accelerations``):
-    the inverse dynamics reuse them.
+    unit vectors and ``direction_moments`` the terms M_k of eq. (1)'s numerator by direction
+    (``PlanarBiped.kinematics``), (4, P, T) each, where the model computed them: the
+    inverse dynamics reuse both.
     """
 
     zmp_y: np.ndarray
@@ -84,6 +85,7 @@ class Kinematics:
     swing_vy: np.ndarray
     swing_vz: np.ndarray
     unit_accelerations: tuple[np.ndarray, np.ndarray] | None = None
+    direction_moments: np.ndarray | None = None
 
 
 def unit_accelerations(
@@ -297,6 +299,16 @@ class PlanarBiped:
         accelerations come in closed form: for u = (sin psi, cos psi),
         u' = psi' (cos psi, -sin psi) and u'' = psi'' (cos psi, -sin psi) - psi'^2 u.
         ``trig`` is (sin, cos) of ``angles`` when the caller has them already.
+
+        Eq. (1) is [sum m (z'' + g) y - sum m y'' z] / sum m (z'' + g) over the mass points,
+        with y = A sin psi and z = h + A cos psi (``point_coefficients``). With W = sum m a
+        a^T symmetric, its numerator is -sum_k M_k - e . acc_y, where
+
+            M_k = cos psi_k (W acc_y)_k + sin psi_k ((W (-acc_z))_k - g b_k)
+
+        is the moment that direction k's lever arms carry about the support sole
+        (``direction_moments``), which is also the step of the joint torques along segment
+        k (gaitlab.dynamics.chain_coefficients).
         """
         shape = angles.shape[1:]
         sin, cos = (np.sin(angles), np.cos(angles)) if trig is None else trig
@@ -306,15 +318,13 @@ class PlanarBiped:
         sin_f, cos_f = sin.reshape(flat), cos.reshape(flat)
         acc_y_f, neg_acc_z_f = acc_y.reshape(flat), neg_acc_z.reshape(flat)
         b = self._b
-        # Eq. (1): [sum m (z'' + g) y - sum m y'' z] / sum m (z'' + g), with y = A sin,
-        # z = h + A cos, so that sum m z'' y = acc_z . (W sin) and sum m y'' z =
-        # acc_y . (W cos) + e . acc_y.
-        numerator = (
-            self.gravity * (b @ sin_f)
-            - np.einsum("kn,kn->n", neg_acc_z_f, self._W @ sin_f)
-            - np.einsum("kn,kn->n", acc_y_f, self._W @ cos_f)
-            - self._e @ acc_y_f
-        )
+        moments = self._W @ acc_y_f
+        moments *= cos_f
+        lateral = self._W @ neg_acc_z_f
+        lateral -= (self.gravity * b)[:, None]
+        lateral *= sin_f
+        moments += lateral
+        numerator = -moments.sum(axis=0) - self._e @ acc_y_f
         denominator = self.gravity * self._mass.sum() - b @ neg_acc_z_f
         zmp_y = (numerator / denominator).reshape(shape)
 
@@ -334,6 +344,7 @@ class PlanarBiped:
             swing_vy=swing_vy,
             swing_vz=swing_vz,
             unit_accelerations=(acc_y, neg_acc_z),
+            direction_moments=moments.reshape(angles.shape),
         )
 
     def directions(

@@ -28,7 +28,7 @@ import numpy as np
 from gaitlab.dynamics import JOINT_KINDS, InverseDynamics, chain_torques
 from gaitlab.generators.base import Generator
 from gaitlab.objective import PaperObjective, step_directions
-from gaitlab.robot import PlanarBiped, unit_accelerations
+from gaitlab.robot import Kinematics, PlanarBiped
 
 logger = logging.getLogger(__name__)
 
@@ -87,17 +87,13 @@ class TorqueLimitedObjective(PaperObjective):
 
     def step_kinematics(self, X: np.ndarray, R: np.ndarray | None = None) -> tuple:
         """``PaperObjective.step_kinematics``, keeping what the torques need of the step
-        for ``_raw_torque_terms``: the leg, the directions, their sin and cos and the unit
-        vectors' accelerations (so the torques cost no second trajectory, trig or
-        acceleration pass)."""
+        for ``_raw_torque_terms``: the leg, the directions and the kinematics (whose unit
+        accelerations and direction moments give the torques with no second trajectory,
+        trig or acceleration pass)."""
         leg = self.generator.leg_trajectory(X, self.right_leg_times, "right", R)
         directions = step_directions(leg, self.n_step)
-        trig = (np.sin(directions[0]), np.cos(directions[0]))
-        kinematics = self.robot.kinematics(*directions, trig=trig)
-        accelerations = kinematics.unit_accelerations
-        if accelerations is None:  # a robot model that does not report them
-            accelerations = unit_accelerations(directions[1], directions[2], *trig)
-        self._step = (leg, directions, trig, accelerations)
+        kinematics = self.robot.kinematics(*directions)
+        self._step = (leg, directions, kinematics)
         return leg, kinematics
 
     def _prepare_kernel(self) -> dict[str, np.ndarray]:
@@ -142,47 +138,41 @@ class TorqueLimitedObjective(PaperObjective):
         out["feasible"] = out["feasible"] & (out["S_tau"] <= self.feasibility_tolerance)
         return out
 
-    def torque_terms(
-        self, leg: np.ndarray, directions: np.ndarray, trig: tuple[np.ndarray, np.ndarray]
-    ) -> dict[str, np.ndarray]:
-        """S_tau, peak |tau| per joint kind and energy per step, arrays of length P.
-
-        ``leg`` is the right leg over ``right_leg_times`` (``step_kinematics``): over the
-        step (t2, t5] it supports while the left leg (its second half) swings, so the
-        step's six torques cover every joint's role in the symmetric cycle.
-        """
-        accelerations = unit_accelerations(directions[1], directions[2], *trig)
-        out = self._raw_torque_terms(leg, directions, trig, accelerations)
-        out["S_tau"] = self._excess(out)
-        return out
-
     def _excess(self, terms: dict[str, np.ndarray]) -> np.ndarray:
         """S_tau: the sum over hip, knee and ankle of max(peak |tau| - torque_limit, 0)."""
-        peaks = np.stack([terms[f"peak_tau_{kind}"] for kind in JOINT_KINDS])
-        return np.maximum(peaks - self.torque_limit, 0.0).sum(axis=0)
+        hip, knee, ankle = (terms[f"peak_tau_{kind}"] for kind in JOINT_KINDS)
+        limit = self.torque_limit
+        return (
+            np.maximum(hip - limit, 0.0)
+            + np.maximum(knee - limit, 0.0)
+            + np.maximum(ankle - limit, 0.0)
+        )
 
     def _raw_torque_terms(
-        self,
-        leg: np.ndarray,
-        directions: np.ndarray,
-        trig: tuple[np.ndarray, np.ndarray],
-        accelerations: tuple[np.ndarray, np.ndarray],
+        self, leg: np.ndarray, directions: np.ndarray, kinematics: Kinematics
     ) -> dict[str, np.ndarray]:
-        """Peak |tau| per joint kind and energy per step (``torque_terms`` less S_tau)."""
-        dynamics = self._dynamics
-        if dynamics.chain is not None:
-            tau = chain_torques(dynamics.chain, trig, accelerations)
-        else:
-            tau, _ = dynamics.role_torques(*directions, trig=trig, ground=False)
+        """Peak |tau| per joint kind and energy per step of the step (``step_kinematics``).
+
+        ``leg`` is the right leg over ``right_leg_times``: over the step (t2, t5] it
+        supports while the left leg (its second half) swings, so the step's six torques
+        cover every joint's role in the symmetric cycle.
+        """
+        dynamics, moments = self._dynamics, kinematics.direction_moments
+        accelerations = kinematics.unit_accelerations
+        if dynamics.chain is not None and moments is not None and accelerations is not None:
+            tau = chain_torques(dynamics.chain, accelerations[0], directions[2], moments)
+        else:  # a robot whose torques are not the chain, or a model reporting no moments
+            tau, _ = dynamics.role_torques(*directions, ground=False)
         abs_tau = np.abs(tau, out=tau)  # (6, P, m) by role: support hip..ankle, swing
-        # |omega| by role: hip, knee and the ankle's (hip + knee, up to its sign) rates of
-        # the support half, then of the swing half (``leg``: (3, 2, P, 2 m))
-        rates = leg[1]
-        P, m = rates.shape[1], self.n_step
-        omega = np.empty((2, 3, P, m))
-        omega[:, :2] = rates.reshape(2, P, 2, m).transpose(2, 0, 1, 3)
-        np.add(omega[:, 0], omega[:, 1], out=omega[:, 2])
-        omega = np.abs(omega, out=omega).reshape(abs_tau.shape)
+        # |omega| by role: hip (thigh), knee and ankle (shank, hip + knee: up to its sign
+        # the ankle's rate) of the support half, then of the swing half
+        rates, knee = directions[1], leg[1, 1]
+        m = self.n_step
+        omega = np.empty_like(abs_tau)
+        for row, rate in enumerate(
+            (rates[1], knee[:, :m], rates[0], rates[2], knee[:, m:], rates[3])
+        ):
+            np.abs(rate, out=omega[row])
         peaks = np.maximum(abs_tau[:3], abs_tau[3:]).max(axis=2)  # (3, P): both legs' roles
         out = {f"peak_tau_{kind}": peaks[k] for k, kind in enumerate(JOINT_KINDS)}
         energy = np.einsum("jpt,jpt->p", abs_tau, omega)

@@ -17,9 +17,9 @@ import pytest
 
 import gaitlab
 from gaitlab import objective as objective_module
-from gaitlab.dynamics import InverseDynamics, chain_coefficients
+from gaitlab.dynamics import InverseDynamics, chain_coefficients, chain_torques
 from gaitlab.generators import ModifiedCPG, OriginalGAOFSF
-from gaitlab.objective import MEASURES, NONFINITE_SCORE, TERMS, PaperObjective
+from gaitlab.objective import MEASURES, NONFINITE_SCORE, TERMS, PaperObjective, step_directions
 from gaitlab.torque import TORQUE_TERMS, TorqueLimitedObjective
 
 GENERATORS = {"modified": ModifiedCPG, "original": OriginalGAOFSF}
@@ -165,10 +165,57 @@ def test_torque_objective_takes_the_kernel_by_the_backend_rule(robot):
 
 def test_chain_coefficients_rebuild_the_torques_or_refuse(robot):
     C6 = InverseDynamics(robot)._C6
-    assert chain_coefficients(C6) is not None
+    W, b, _, _ = robot.zmp_sums
+    assert chain_coefficients(C6, W, b, robot.gravity) is not None
     other = C6.copy()
     other[5, 0] = 1e-3  # a swing-ankle torque the chain cannot express
-    assert chain_coefficients(other) is None
+    assert chain_coefficients(other, W, b, robot.gravity) is None
+    # the steps are eq. (1)'s direction moments: other mass sums do not rebuild them
+    assert chain_coefficients(C6, 1.01 * W, b, robot.gravity) is None
+
+
+def with_inertia(robot, inertia: float):
+    """The robot with every shank and thigh link given a pitch inertia (kg m^2)."""
+    leg = [dict(vars(link)) for link in robot.links]
+    for link in leg:
+        link["inertia"] = inertia if link["segment"] in ("shank", "thigh") else 0.0
+    return type(robot)(
+        robot.name, leg, robot.trunk_length, robot.trunk_mass, robot.trunk_com, robot.gravity
+    )
+
+
+@pytest.mark.parametrize("inertia", [0.0, 2e-4])
+def test_chain_torques_are_the_role_torques(robot, inertia):
+    """The chain from eq. (1)'s direction moments against the 28-feature inverse dynamics."""
+    model = with_inertia(robot, inertia)
+    objective = PaperObjective(model, ModifiedCPG(), dt=0.01)
+    X = np.random.default_rng(5).uniform(-1, 1, (40, 11))
+    X[0] = ModifiedCPG.paper_params
+    leg, kinematics = objective.step_kinematics(X)
+    directions = step_directions(leg, objective.n_step)
+    dynamics = InverseDynamics(model)
+    want, _ = dynamics.role_torques(*directions)
+    got = chain_torques(
+        dynamics.chain, kinematics.unit_accelerations[0], directions[2],
+        kinematics.direction_moments,
+    )  # fmt: skip
+    scale = np.abs(want).max(axis=(0, 2), keepdims=True)
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+    assert (np.abs(got - want) <= 1e-12 * scale).all()
+    # each direction's psi'' term is its segment's inertia (one link a segment here)
+    np.testing.assert_allclose(np.abs(dynamics.chain[8:]), inertia, rtol=1e-12)
+
+
+def test_torque_terms_of_a_robot_with_link_inertia_match_numpy(robot):
+    kernel, reference = pair(
+        with_inertia(robot, 2e-4), "modified", 0.001, TorqueLimitedObjective, torque_limit=0.5
+    )
+    X = np.random.default_rng(8).uniform(-0.3, 0.3, (20, 11))
+    X[0] = ModifiedCPG.paper_params
+    got, want = kernel.evaluate(X), reference.evaluate(X)
+    assert_agree(got, want, (*KEYS, *TORQUE_TERMS))
+    rigid = TorqueLimitedObjective(robot, ModifiedCPG(), dt=0.001, torque_limit=0.5).evaluate(X)
+    assert (np.abs(got["peak_tau_knee"] - rigid["peak_tau_knee"]) > 1e-6).any()
 
 
 @pytest.mark.parametrize(
