@@ -10,12 +10,12 @@ give the peak |torque| of hip, knee and ankle over both legs and the energy per 
 A gait is feasible only if, in addition, S_tau is at most ``feasibility_tolerance``. With the
 paper's objective (``objective=paper``) none of this runs. Select it with
 ``objective=paper_torque`` (conf/objective/paper_torque.yaml). It takes the compiled kernel
-of gaitlab.kernel wherever ``PaperObjective`` would (the same ``backend`` rule): the kernel
-computes the peaks and the energy in one more flat pass over the step's samples, the torques
-joint by joint along the chain of ``gaitlab.dynamics.chain_coefficients``; the numpy path
-evaluates the same chain (``chain_torques``), or ``InverseDynamics.role_torques`` for a
-robot whose torques are not that chain. S_tau and the score are formed from either path's
-peaks alike.
+of gaitlab.kernel wherever ``PaperObjective`` would (the same ``backend`` rule). The torques
+are the chain of ``gaitlab.dynamics.chain_coefficients``, whose steps along the segments are
+eq. (1)'s direction moments M_k (``PlanarBiped.kinematics``): the kernel computes them, the
+peaks and the energy inside its ZMP loop; the numpy path from the kinematics' own M_k
+(``chain_torques``), or by ``InverseDynamics.role_torques`` for a robot whose torques are
+not that chain. S_tau and the score are formed from either path's peaks alike.
 """
 
 from __future__ import annotations
@@ -164,17 +164,17 @@ class TorqueLimitedObjective(PaperObjective):
         else:  # a robot whose torques are not the chain, or a model reporting no moments
             tau, _ = dynamics.role_torques(*directions, ground=False)
         abs_tau = np.abs(tau, out=tau)  # (6, P, m) by role: support hip..ankle, swing
-        # |omega| by role: hip (thigh), knee and ankle (shank, hip + knee: up to its sign
-        # the ankle's rate) of the support half, then of the swing half
-        rates, knee = directions[1], leg[1, 1]
-        m = self.n_step
-        omega = np.empty_like(abs_tau)
-        for row, rate in enumerate(
-            (rates[1], knee[:, :m], rates[0], rates[2], knee[:, m:], rates[3])
-        ):
-            np.abs(rate, out=omega[row])
         peaks = np.maximum(abs_tau[:3], abs_tau[3:]).max(axis=2)  # (3, P): both legs' roles
         out = {f"peak_tau_{kind}": peaks[k] for k, kind in enumerate(JOINT_KINDS)}
-        energy = np.einsum("jpt,jpt->p", abs_tau, omega)
+        # |tau omega| summed: the directions' rates are the hips' (thighs) and, up to their
+        # sign, the ankles' (shanks: hip + knee); the knees' are the leg's knee rate, the
+        # support half then the swing half
+        abs_rates = np.abs(directions[1])  # support shank, support thigh, swing thigh, shank
+        abs_knee = np.abs(leg[1, 1]).reshape(abs_tau.shape[1], 2, self.n_step)
+        energy = (
+            np.einsum("jpt,jpt->p", abs_tau[2::-2], abs_rates[:2])  # support ankle, hip
+            + np.einsum("jpt,jpt->p", abs_tau[3::2], abs_rates[2:])  # swing hip, ankle
+            + np.einsum("jpt,pjt->p", abs_tau[1::3], abs_knee)  # support knee, swing knee
+        )
         out["energy_per_step"] = energy * self.dt
         return out

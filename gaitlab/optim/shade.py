@@ -130,7 +130,7 @@ class SHADE(Optimizer):
 
     Defaults: H = 10 (the paper uses H = N = 100 for its population of 100), p_i up to
     0.2, archive of N, and gaitlab's 30 x 200. On the gait, H = 5, 10 or 30 and p_best = 0.1
-    or 0.2 gave medians within 6.1 of each other over seeds 100-109 (H = 10, p_best = 0.2:
+    or 0.2 gave medians within 6.2 of each other over seeds 100-109 (H = 10, p_best = 0.2:
     -1190.1, the best; -1183.9 over seeds 110-119), N = 40 or 50 at the same budget no better
     (-1186.6, -1182.7). (Measured with this version's draws; the first version's gave -1190.3
     and -1188.5 for the defaults.)
