@@ -153,6 +153,11 @@ def test_torque_terms_of_non_finite_inputs_are_numpys(robot, paper_modified):
     assert_agree(got, want, TORQUE_TERMS)
     for key in (*KEYS, *TORQUE_TERMS):  # the flagged candidates come from numpy itself
         np.testing.assert_array_equal(got[key][1:4], want[key][1:4], err_msg=key)
+    # no NaN in the torque terms either: a non-finite gait's are NONFINITE_SCORE
+    assert not want["finite"][1:3].any()
+    for key in TORQUE_TERMS:
+        assert np.isfinite(want[key]).all(), key
+        assert (want[key][1:3] == NONFINITE_SCORE).all(), key
 
 
 def test_torque_objective_takes_the_kernel_by_the_backend_rule(robot):
