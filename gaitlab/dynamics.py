@@ -50,7 +50,7 @@ _F_AY, _F_SIN, _F_ACC = 16, 20, 24
 
 # Layout of the chain coefficients (``chain_coefficients``): the swing ankle's a_y
 # coefficients, the pelvis and trunk's a_y coefficients (together a 2 x 4 block), then each
-# direction's psi'' coefficient (its segments' inertia).
+# direction's psi'' coefficient (its segment's inertia, with the step's sign).
 CHAIN_ANKLE, CHAIN_TRUNK, CHAIN_INERTIA, CHAIN_SIZE = 0, 4, 8, 12
 #: The chain's segments: (direction k, the role whose torque it gives, the role it adds to).
 _CHAIN = ((3, 4, 5), (2, 3, 4), (1, 1, 0), (0, 2, 1))
@@ -231,11 +231,12 @@ def chain_coefficients(
     and P - P' is the segment's own direction psi_k times its length. Summed, the step is
     the moment that direction k's lever arms carry, M_k of ``PlanarBiped.kinematics``
     (the terms of eq. (1)'s numerator; ``W``, ``b`` and ``gravity`` are the robot's
-    ``zmp_sums`` and g), with the sign ``STEP_SIGNS[k]``, plus I_k psi_k'' of the segment's
-    inertia. The chain runs swing ankle (its foot only translates: an a_y term) -> swing
+    ``zmp_sums`` and g), plus I_k psi_k'' of the segment's inertia, both with the sign
+    ``STEP_SIGNS[k]``. The chain runs swing ankle (its foot only translates: an a_y term) -> swing
     knee -> swing hip; support hip = -(swing hip) plus the pelvis and trunk (which only
     translate: an a_y term) -> support knee -> support ankle. Packed: the two a_y terms and
-    the four inertias (``CHAIN_SIZE`` numbers, against 6 x 28 of ``C6``). ``chain_torques``
+    the four psi'' coefficients STEP_SIGNS[k] I_k (``CHAIN_SIZE`` numbers, against 6 x 28
+    of ``C6``). ``chain_torques``
     and the compiled kernel evaluate it.
 
     Returns None where ``C6`` rebuilt from the chain differs by more than ``rtol`` times
@@ -279,7 +280,7 @@ def chain_torques(
     flat = (len(DIRECTIONS), -1)
     acc_y, steps = acc_y.reshape(flat), moments.reshape(flat)
     inertia = chain[CHAIN_INERTIA:CHAIN_SIZE]
-    if inertia.any():  # sign_k (M_k + sign_k c_k psi_k'') = sign_k M_k + c_k psi_k''
+    if inertia.any():  # the step sign_k (M_k + I_k psi_k''), inertia[k] = sign_k I_k
         steps = steps + (np.multiply(STEP_SIGNS, inertia))[:, None] * accels.reshape(flat)
     ankle, trunk = chain[CHAIN_ANKLE:CHAIN_INERTIA].reshape(2, 4) @ acc_y  # the two a_y terms
     tau = np.empty((6, acc_y.shape[1]))
