@@ -526,10 +526,10 @@ def _candidate(
     over = sincos(legs[0, _THIGH_ROW], trig[0, 0], trig[1, 0])
     over += sincos(legs[0, _SHANK_ROW], trig[0, 1], trig[1, 1])
     kin = np.empty((5, T2 // 2))
-    hip, knee, ankle = _kinematics(legs, trig, robot, torque, kin)
+    peaks = _kinematics(legs, trig, robot, torque, kin)
     if torque is not None:
         energy = _total(kin[4])
-        torque_out[c, 0], torque_out[c, 1], torque_out[c, 2] = hip, knee, ankle
+        torque_out[c, 0], torque_out[c, 1], torque_out[c, 2] = peaks
         torque_out[c, 3] = energy * torque[_T_DT]
     _reduce(
         legs,
