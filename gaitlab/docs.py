@@ -24,6 +24,7 @@ from __future__ import annotations
 import dataclasses
 import inspect
 import re
+import textwrap
 from collections.abc import Mapping
 from typing import Any
 
@@ -49,7 +50,9 @@ def _parameters_section(doc: str) -> str:
 
 def docstring_parameters(doc: str | None) -> dict[str, str]:
     """``{name: description}`` of a numpy-style ``Parameters`` section (empty if none)."""
-    section = inspect.cleandoc(_parameters_section(inspect.cleandoc(doc or "")))
+    # dedent, not cleandoc: cleandoc takes the first line apart, so a section of one
+    # parameter would lose its description's indent and read it as a name
+    section = textwrap.dedent(_parameters_section(inspect.cleandoc(doc or "")))
     out: dict[str, str] = {}
     names: list[str] = []
     lines: list[str] = []

@@ -35,6 +35,19 @@ def test_docstring_parameters_numpy_style():
     }
 
 
+def test_a_section_of_one_parameter_keeps_its_description():
+    doc = """Summary.
+
+    Parameters
+    ----------
+    spread:
+        Standard deviation of the sample, as a fraction of the box.
+    """
+    assert docstring_parameters(doc) == {
+        "spread": "Standard deviation of the sample, as a fraction of the box."
+    }
+
+
 def test_every_config_key_has_help():
     def walk(schema: type, prefix: str = "") -> None:
         for f in dataclasses.fields(schema):
@@ -55,7 +68,7 @@ def test_every_config_key_has_help():
     for cls in classes:
         helps = parameter_help(cls)
         names = list(inspect.signature(cls.__init__).parameters)[1:]
-        missing = [n for n in names if n not in helps and n not in supplied]
+        missing = [n for n in names if not helps.get(n) and n not in supplied]
         assert not missing, (cls.__qualname__, missing)
 
 
