@@ -17,8 +17,8 @@ defaults:
 task: optimize
 seed: 0
 # Sampling period of the evaluation grid (s). 0.01 s gives 200 samples a cycle, the
-# resolution at which the paper's constraint sums are weighted; results change by < 0.1 %
-# at 0.001 s for feasible gaits (see README).
+# resolution at which the paper's constraint sums are weighted; at 0.001 s the paper's gaits'
+# scores change by < 0.1 %, their other terms by up to about 1 % (see README).
 dt: 0.01
 # The 11 gait parameters of eq. (25) for task=evaluate; null evaluates the generator's
 # published vector (Section 6.1 for modified, 6.5 for original).
