@@ -232,12 +232,11 @@ def chain_coefficients(
     the moment that direction k's lever arms carry, M_k of ``PlanarBiped.kinematics``
     (the terms of eq. (1)'s numerator; ``W``, ``b`` and ``gravity`` are the robot's
     ``zmp_sums`` and g), plus I_k psi_k'' of the segment's inertia, both with the sign
-    ``STEP_SIGNS[k]``. The chain runs swing ankle (its foot only translates: an a_y term) -> swing
-    knee -> swing hip; support hip = -(swing hip) plus the pelvis and trunk (which only
-    translate: an a_y term) -> support knee -> support ankle. Packed: the two a_y terms and
-    the four psi'' coefficients STEP_SIGNS[k] I_k (``CHAIN_SIZE`` numbers, against 6 x 28
-    of ``C6``). ``chain_torques``
-    and the compiled kernel evaluate it.
+    ``STEP_SIGNS[k]``. The chain runs swing ankle (its foot only translates: an a_y term)
+    -> swing knee -> swing hip; support hip = -(swing hip) plus the pelvis and trunk (which
+    only translate: an a_y term) -> support knee -> support ankle. Packed: the two a_y terms
+    and the four psi'' coefficients STEP_SIGNS[k] I_k (``CHAIN_SIZE`` numbers, against 6 x
+    28 of ``C6``). ``chain_torques`` and the compiled kernel evaluate it.
 
     Returns None where ``C6`` rebuilt from the chain differs by more than ``rtol`` times
     its largest coefficient, i.e. a robot whose inverse dynamics are not this chain.
