@@ -747,10 +747,11 @@ def evaluate_parallel(
     continuous_out,
     out,
 ) -> None:
-    """As ``evaluate_serial``, candidates spread over numba's threads."""
+    """As ``evaluate_serial``, candidates spread over numba's threads (the candidate's
+    index as int64, prange's being unsigned, so both share one compiled ``_candidate``)."""
     for c in prange(X.shape[0]):
         _candidate(
-            c,
+            np.int64(c),
             hip_coef,
             X,
             R,

@@ -635,15 +635,17 @@ class PaperObjective:
         kernel = compiled_kernel()
         inputs = self._kernel_inputs
         P = X.shape[0]
-        hip_coef = np.ascontiguousarray(self.generator.hip_coefficients(X), dtype=float)
-        X = np.ascontiguousarray(X)
-        factors = np.ones((P, 4)) if R is None else np.ascontiguousarray(R, dtype=float)
+        # C-contiguous and writeable, whatever the caller's arrays: each combination of
+        # array flags would be a kernel of its own for numba to compile.
+        hip_coef = np.require(self.generator.hip_coefficients(X), float, ["C", "W"])
+        X = np.require(X, float, ["C", "W"])
+        factors = np.ones((P, 4)) if R is None else np.require(R, float, ["C", "W"])
         if targets is None:
             defaults = [self.desired_step_length, self.swing_height_lower]
             defaults.append(self.swing_height_desired)
             goals = np.repeat(np.array(defaults)[:, None], P, axis=1)
         else:
-            goals = np.ascontiguousarray(targets, dtype=float)
+            goals = np.require(targets, float, ["C", "W"])
         out = np.empty((P, len(kernel.OUTPUTS)))
         torque = inputs.get("torque")  # the torque objective's constants, if any
         torque_out = None if torque is None else np.empty((P, len(kernel.TORQUE_OUTPUTS)))
