@@ -142,6 +142,10 @@ def _expose_sweeper_plugin() -> None:
         hydra_plugins.__path__.append(here)
 
 
+#: The component stored in this process's ConfigStore under (group, name).
+_STORED: dict[tuple[str, str], Any] = {}
+
+
 def register_configs() -> None:
     """Store a structured config for every registered component (idempotent), and make
     gaitlab's sweeper visible to Hydra.
@@ -155,7 +159,10 @@ def register_configs() -> None:
         for entry in registry.entries():
             if group == "robot" and not _has_defaults(entry.obj):
                 continue
+            if _STORED.get((group, entry.name)) is entry.obj:  # stored by an earlier call
+                continue
             store.store(group=group, name=entry.name, node=structured_config(entry.obj))
+            _STORED[(group, entry.name)] = entry.obj
     store.store(name="gaitlab_schema", node=GaitlabConfig)
     _expose_sweeper_plugin()
 

@@ -6,8 +6,6 @@ from __future__ import annotations
 import math
 import os
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -470,13 +468,9 @@ BAD_INPUT = {
 
 
 @pytest.fixture(scope="module")
-def bad_runs(synthetic, tmp_path_factory):
-    """Every bad-input case launched at once (each in its own working directory)."""
-    import os
-
-    env = dict(os.environ, MPLBACKEND="Agg")
-    env.pop("HYDRA_FULL_ERROR", None)
-    launched = {}
+def bad_runs(synthetic, tmp_path_factory, run_cli):
+    """Every bad-input case, each in its own working directory."""
+    done = {}
     for name, (args, _) in BAD_INPUT.items():
         root = tmp_path_factory.mktemp("bad")
         if name == "empty directory":
@@ -487,19 +481,8 @@ def bad_runs(synthetic, tmp_path_factory):
                 synthetic,
                 {"truncated parquet": "truncated", "missing columns": "columns"}.get(name, ""),
             )
-        process = subprocess.Popen(
-            [sys.executable, "-m", "gaitlab.cli", "task=analyze", *args.split()],
-            cwd=root,
-            env=env,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
-        launched[name] = (root, process)
-    done = {}
-    for name, (root, process) in launched.items():
-        stdout, stderr = process.communicate(timeout=120)
-        done[name] = (root, process.returncode, stdout, stderr)
+        proc = run_cli(root, "task=analyze", *args.split())
+        done[name] = (root, proc.returncode, proc.stdout, proc.stderr)
     return done
 
 
