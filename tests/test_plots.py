@@ -251,3 +251,66 @@ def test_r_factors_legends_by_factor_and_source():
 
 
 R_NAMES = ("hs_support", "ks_support", "hs_swing", "ks_swing")
+
+
+# -- captions computed from the figure's data ---------------------------------------------
+
+
+def paper_trajectory(robot, generator_class) -> pd.DataFrame:
+    generator = generator_class()
+    objective = PaperObjective(robot, generator, dt=0.01)
+    X = np.array(generator.paper_params)[None, :]
+    return trajectory_frame(objective.simulate(X, np.ones((1, 4))))
+
+
+def caption_numbers(text: str) -> list[float]:
+    import re
+
+    return [float(x) for x in re.findall(r"[-+]?\d+\.\d+", text)]
+
+
+@pytest.mark.parametrize("generator", ["modified", "original"])
+def test_gait_captions_are_the_figures_own_numbers(robot, generator):
+    """The landing caption quotes the step and sole height that its figure dimensions, for
+    each generator's own gait (not the modified gait's step for the original's Fig. 17)."""
+    from gaitlab.generators.original import OriginalGAOFSF
+    from gaitlab.plots.gait import landing_plot
+    from gaitlab.plots.notes import FIGURE_NOTES, gait_figure_numbers
+
+    trajectory = paper_trajectory(
+        robot, {"modified": ModifiedCPG, "original": OriginalGAOFSF}[generator]
+    )
+    caption = gait_figure_numbers("original_best_landing.png", trajectory)
+    texts = [text.get_text() for text in landing_plot(trajectory, robot).axes[0].texts]
+    step = next(float(t.split()[1]) for t in texts if t.startswith("step "))
+    sole = next(float(t.split()[2]) for t in texts if " sole " in t)
+    t_landing, caption_step, caption_sole = caption_numbers(caption)
+    assert (caption_step, caption_sole) == (step, sole)
+    k = landing_indices(trajectory)[0]
+    assert t_landing == round(trajectory["t"].iloc[k], 2)
+    assert caption_step == round(trajectory["swing_foot_y"].iloc[k], 5)
+    zmp_caption = gait_figure_numbers("zmp.png", trajectory)
+    peak = np.abs(trajectory["zmp_y"].to_numpy()).max()
+    assert caption_numbers(zmp_caption)[0] == round(peak, 4)
+    # The notes themselves quote no gait's numbers.
+    for name in ("landing.png", "swing_foot_height.png", "walk_swing_height.png"):
+        assert not caption_numbers(FIGURE_NOTES[name])
+
+
+def test_walk_captions_are_the_walks_own_numbers(short_walk):
+    """Figs 25 / 29's caption says how low the swing sole came and which steps landed
+    prematurely in this walk (the dip it quoted belonged to another walk)."""
+    from gaitlab.plots.notes import walk_figure_numbers
+
+    walk, steps, _ = short_walk
+    caption = walk_figure_numbers("walk_swing_height.png", walk, steps)
+    lowest, t_lowest = caption_numbers(caption)[:2]
+    z = walk["swing_foot_z"].to_numpy() * 1000
+    assert lowest == round(z.min(), 3) and t_lowest == round(walk["t"].iloc[z.argmin()], 2)
+    bad = steps.loc[steps["premature_landing"], "step"].tolist()
+    assert bad and caption.endswith(
+        "premature landing in step(s) " + ", ".join(map(str, bad)) + "."
+    )
+    error = walk_figure_numbers("walk_steps.png", walk, steps)
+    largest = np.abs(steps["achieved_step"] - steps["commanded_step"]).max() * 1000
+    assert abs(caption_numbers(error)[0]) == round(largest, 4)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pandas as pd
 
+from gaitlab.plots.notes import gait_figure_numbers, walk_figure_numbers
 from gaitlab.tasks import report
 
 
@@ -31,6 +32,20 @@ def test_report_builds_then_reuses(tmp_path, run_cli) -> None:
     ):
         assert f"({image})" in report and (target / image).is_file()
     assert "Report built in" in report and "report:" in first.stdout
+    # Each caption quotes its own figure's data: Fig. 17 the original gait's landing.
+    original = pd.read_parquet(target / "evaluate_original" / "trajectory.parquet")
+    modified = pd.read_parquet(target / "evaluate_modified" / "trajectory.parquet")
+    fig17 = next(line for line in report.splitlines() if line.startswith("*Fig. 17:"))
+    assert gait_figure_numbers("landing.png", original) in fig17
+    assert gait_figure_numbers("landing.png", modified) not in fig17
+    walk = target / "walk_fis"
+    fig29 = next(line for line in report.splitlines() if line.startswith("*Fig. 29:"))
+    numbers = walk_figure_numbers(
+        "walk_swing_height.png",
+        pd.read_parquet(walk / "walk.parquet"),
+        pd.read_parquet(walk / "walk_steps.parquet"),
+    )
+    assert numbers in fig29
     second = run_cli(tmp_path, *args, timeout=120)
     assert second.returncode == 0, second.stderr
     assert second.stdout.count("reusing") == 8

@@ -9,6 +9,7 @@ written atomically through ``gaitlab.io.save_figure``.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -50,7 +51,7 @@ def landing_indices(trajectory: pd.DataFrame) -> np.ndarray:
     return np.where(before, switches - 1, switches)
 
 
-def _landing_times(trajectory: pd.DataFrame) -> np.ndarray:
+def landing_times(trajectory: pd.DataFrame) -> np.ndarray:
     return trajectory["t"].to_numpy()[landing_indices(trajectory)]
 
 
@@ -221,6 +222,37 @@ def stick_figure(
     return save_figure(stick_figure_plot(trajectory, robot, every, half_foot), path)
 
 
+@dataclass(frozen=True)
+class Landing:
+    """A landing of one cycle: its sample, time, the landing (swing) side, the step from the
+    support sole and the landing sole's height above the ground (m)."""
+
+    index: int
+    time: float
+    swing_side: str
+    step: float
+    sole_height: float
+
+
+def first_right_landing(trajectory: pd.DataFrame) -> Landing:
+    """The landing of the right swing leg (the first landing if no right leg lands): the
+    instant that Fig. 7 / 17 draws."""
+    trajectory = trajectory.reset_index(drop=True)
+    landings = landing_indices(trajectory)
+    if len(landings) == 0:
+        raise ValueError("the trajectory has no landing (no support switch)")
+    support = trajectory["support"].to_numpy()
+    right_swing = [k for k in landings if support[k] == "left"]
+    k = int(right_swing[0] if right_swing else landings[0])
+    return Landing(
+        index=k,
+        time=float(trajectory["t"].iloc[k]),
+        swing_side="right" if support[k] == "left" else "left",
+        step=float(trajectory["swing_foot_y"].iloc[k]),
+        sole_height=float(trajectory["swing_foot_z"].iloc[k]),
+    )
+
+
 def landing_plot(
     trajectory: pd.DataFrame,
     robot: PlanarBiped,
@@ -230,13 +262,9 @@ def landing_plot(
     """Fig. 7 / 17: the posture at the landing of the right swing leg (the first landing if
     no right leg lands), with the step length between the two soles dimensioned."""
     trajectory = trajectory.reset_index(drop=True)
-    landings = landing_indices(trajectory)
-    if len(landings) == 0:
-        raise ValueError("the trajectory has no landing (no support switch)")
+    landing = first_right_landing(trajectory)
+    k, swing_side = landing.index, landing.swing_side
     support = trajectory["support"].to_numpy()
-    right_swing = [k for k in landings if support[k] == "left"]
-    k = int(right_swing[0] if right_swing else landings[0])
-    swing_side = "right" if support[k] == "left" else "left"
     support_side = "left" if swing_side == "right" else "right"
     pos = world_positions(trajectory, robot)
     is_right = support == "right"
@@ -245,7 +273,7 @@ def landing_plot(
     ax.axhline(0.0, color="0.5", lw=0.8)
     _draw_posture(ax, pos, is_right, k, 0.0, half_foot)
     back, front = pos[f"{support_side}_sole"][k], pos[f"{swing_side}_sole"][k]
-    step = float(trajectory["swing_foot_y"].iloc[k])
+    step = landing.step
     z_dim = -0.02
     ax.annotate(
         "",
@@ -267,7 +295,7 @@ def landing_plot(
     ax.text(
         front[0] + half_foot,
         0.008,
-        f"{swing_side} sole {trajectory['swing_foot_z'].iloc[k] * 1000:+.4f} mm",
+        f"{swing_side} sole {landing.sole_height * 1000:+.4f} mm",
         ha="right",
         va="bottom",
         fontsize=8,
@@ -277,9 +305,9 @@ def landing_plot(
     ax.set_aspect("equal")
     ax.set_xlabel("forward position y (m)")
     ax.set_ylabel("height z (m)")
-    t = float(trajectory["t"].iloc[k])
     ax.set_title(
-        f"Landing instant of the {swing_side} swing leg, t = {t:.2f} s\n(cf. paper Fig. 7 / 17)"
+        f"Landing instant of the {swing_side} swing leg, t = {landing.time:.2f} s\n"
+        "(cf. paper Fig. 7 / 17)"
     )
     _leg_legend(fig, ncols=3)
     return fig
@@ -355,7 +383,7 @@ def swing_foot_height(trajectory: pd.DataFrame, path: Path) -> Path:
             label=None if swing in labelled else f"{swing} foot swinging",
         )
         labelled.add(swing)
-    times = _landing_times(trajectory)
+    times = landing_times(trajectory)
     mark_landings(ax, times)
     for tl in times:
         ax.annotate(
@@ -375,7 +403,7 @@ def swing_foot_height(trajectory: pd.DataFrame, path: Path) -> Path:
 def joint_trajectories(trajectory: pd.DataFrame, path: Path) -> Path:
     """Fig. 9 / 19: all six joint angles over the cycle."""
     t = trajectory["t"].to_numpy()
-    times = _landing_times(trajectory)
+    times = landing_times(trajectory)
     fig = new_figure(7.5, 7.0)
     axes = fig.subplots(3, 1, sharex=True)
     names = ("hip pitch $\\theta_{hs}$", "knee pitch $\\theta_{ks}$", "ankle pitch $\\theta_{as}$")
@@ -449,7 +477,7 @@ def trunk_velocity(trajectory: pd.DataFrame, path: Path) -> Path:
         lw=1.5,
         label=f"$V_{{trunk,y}}$ (mean {v.mean():.4f} m/s, std {v.std():.4f} m/s)",
     )
-    mark_landings(ax, _landing_times(trajectory))
+    mark_landings(ax, landing_times(trajectory))
     ax.set_xlabel("time t (s)")
     ax.set_ylabel("$V_{trunk,y}$ (m/s)")
     ax.set_title("Forward velocity of the trunk (cf. paper Fig. 12 / 22)")
@@ -472,7 +500,7 @@ def zmp(
     fig = zmp_figure(
         t,
         y,
-        _landing_times(trajectory),
+        landing_times(trajectory),
         half_foot,
         safety_factor,
         f"$ZMP_y$ (margin {margin:.4f} m)",

@@ -1,6 +1,8 @@
 """One line per figure: what gaitlab's file shows, what the paper's figure shows, where they
 differ. Keyed by file name without a run's prefix (``best_``, ``modified_best_``); the report
-prints ``figure_note(path)`` under each figure.
+prints ``figure_note(path)`` under each figure, after the figure's own numbers
+(``gait_figure_numbers``, ``walk_figure_numbers``), computed from the data it was drawn from
+with the helpers that draw them, so that no caption quotes another gait's numbers.
 
 Each line was written after looking at the file drawn from the paper's gait (task=evaluate,
 task=walk, task=mappers, task=step_lengths, a short search) beside the paper's caption and
@@ -9,7 +11,13 @@ its description in Section 6; the paper's figures themselves are images not in i
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from gaitlab.plots.gait import first_right_landing, landing_times
 
 FIGURE_NOTES: dict[str, str] = {
     "stick_figure.png": (
@@ -20,14 +28,13 @@ FIGURE_NOTES: dict[str, str] = {
     ),
     "landing.png": (
         "The posture at the right swing leg's landing with the step between the two soles "
-        "dimensioned (0.05000 m for the paper's modified gait), as the paper's Fig. 7/17 "
-        "shows the landing instant achieving the desired 0.05 m step; gaitlab also prints "
-        "the landing sole's height (-0.0008 mm)."
+        "dimensioned, as the paper's Fig. 7/17 shows the landing instant achieving the "
+        "desired step; gaitlab also prints the landing sole's height."
     ),
     "swing_foot_height.png": (
-        "Swing-sole height over one cycle with both landings (0.70 s, 1.70 s) and the "
-        "maximum marked, as in the paper's Fig. 8/18 (maximum within Table 3's band, landing "
-        "at t2 and t5); gaitlab colours the curve by the swinging leg."
+        "Swing-sole height over one cycle with both landings and the maximum marked, as in "
+        "the paper's Fig. 8/18 (maximum within Table 3's band, landing at t2 and t5); "
+        "gaitlab colours the curve by the swinging leg."
     ),
     "joint_trajectories.png": (
         "Hip, knee and ankle pitch of both legs over one cycle, as in the paper's Fig. 9/19; "
@@ -36,11 +43,12 @@ FIGURE_NOTES: dict[str, str] = {
     "hip_phase.png": (
         "Hip angular velocity against angle, one closed loop per leg, as in the paper's Fig. "
         "10/20 (which calls it continuous for the modified CPG, discontinuous for the "
-        "original); both legs trace the same loop because the steady gait is symmetric."
+        "original); in a symmetric gait the left leg traces the right one's loop half a "
+        "cycle later, drawn over it as dots."
     ),
     "knee_phase.png": (
         "Knee angular velocity against angle, one closed loop per leg, as in the paper's Fig. "
-        "11/21; both legs trace the same loop (symmetric gait)."
+        "11/21; in a symmetric gait the left leg's loop, drawn as dots, lies on the right's."
     ),
     "trunk_velocity.png": (
         "The trunk's forward velocity over one cycle with its mean and standard deviation "
@@ -48,12 +56,12 @@ FIGURE_NOTES: dict[str, str] = {
     ),
     "zmp.png": (
         "ZMP_y from the support sole's centre in the support polygon +-0.061 m (and S1's "
-        "limit when a safety factor applies), as in the paper's Fig. 13/23; gaitlab's margin "
-        "for the modified gait is 0.0293 m against the paper's 'at least 0.03 m', and the "
-        "original gait stays inside the polygon (the paper's S1 = 0.0002 m does not appear)."
+        "limit when a safety factor applies), as in the paper's Fig. 13/23, which claims a "
+        "margin of at least 0.03 m for the modified gait and S1 = 0.0002 m (the ZMP leaving "
+        "the sole) for the original."
     ),
     "gait.gif": (
-        "One gait cycle animated (10 frames a second, 960 px wide), legs styled as in the "
+        "One gait cycle animated (960 px wide, played in real time), legs styled as in the "
         "stick figure, the ZMP on the ground; the paper has no animation."
     ),
     "convergence.png": (
@@ -76,20 +84,19 @@ FIGURE_NOTES: dict[str, str] = {
     ),
     "r_factors.png": (
         "R factors by desired step length: gaitlab's search (filled), the paper's Table 4 "
-        "(open squares) and the fitted mapper's curves; the paper has only the table. The "
-        "FIS's R_hs,swing dips below 0 (about -0.03 near 0.35 cm), which mirrors that "
-        "joint's small swing and is kept (gaitlab.mappers.fis)."
+        "(open squares) and the fitted mapper's curves; the paper has only the table. Where "
+        "a fitted R dips below 0 its lowest value is written beside it: a negative R mirrors "
+        "that joint's small swing and is kept (gaitlab.mappers.fis)."
     ),
     "walk_steps.png": (
         "Swing-foot forward position over the walk with the commanded and achieved step at "
-        "each landing, and the error per step on a scale fitted to the errors (all below "
-        "0.05 mm with the FIS), as in the paper's Figs 24/28 (steps achieved as commanded)."
+        "each landing, and the error per step on a scale fitted to the errors, as in the "
+        "paper's Figs 24/28 (steps achieved as commanded)."
     ),
     "walk_swing_height.png": (
         "Swing-foot height over the walk with each step's Table 3 band and the steps with a "
-        "premature landing hatched, their lowest point crossed, as in the paper's Figs 25/29; "
-        "unlike the paper, the first step from rest dips 0.8 mm below the ground and the "
-        "step back to rest touches down early."
+        "premature landing hatched, their lowest point crossed, as in the paper's Figs "
+        "25/29, which show no premature landing."
     ),
     "walk_zmp.png": (
         "ZMP_y over the walk inside the support polygon, as in the paper's Fig. 26 "
@@ -98,7 +105,7 @@ FIGURE_NOTES: dict[str, str] = {
     "zmp_step_changes.png": (
         "ZMP_y of walks from rest whose step changes to 1..5 cm at t2 = 0.7 s, as in the "
         "paper's Fig. 27: the larger the change the larger the ZMP swing, all inside the "
-        "polygon (0 -> 5 cm: max |ZMP_y| 0.0317 m)."
+        "polygon (each curve's largest |ZMP_y| in the legend)."
     ),
     "walk.gif": (
         "The walk animated (960 px wide) with the commanded step of each frame; the paper "
@@ -106,7 +113,7 @@ FIGURE_NOTES: dict[str, str] = {
     ),
     "mappers.png": (
         "Step error, maximum swing height against Table 3's band, and R factors of the FIS "
-        "and the lookup table for commands 0-5 cm every mm (beyond the paper, which shows "
+        "and the lookup table over the commanded steps (beyond the paper, which shows "
         "four commanded steps); the infeasible commands are crossed."
     ),
 }
@@ -114,6 +121,91 @@ FIGURE_NOTES: dict[str, str] = {
 
 def figure_note(path: str | Path) -> str | None:
     """The note of a figure file, matching its name without a run's prefix; None if none."""
+    key = _prefix_match(path, FIGURE_NOTES)
+    return FIGURE_NOTES[key] if key else None
+
+
+def _prefix_match(path: str | Path, table: dict) -> str | None:
     name = Path(path).name
-    matches = [key for key in FIGURE_NOTES if name == key or name.endswith(f"_{key}")]
-    return FIGURE_NOTES[max(matches, key=len)] if matches else None
+    matches = [key for key in table if name == key or name.endswith(f"_{key}")]
+    return max(matches, key=len) if matches else None
+
+
+def _landing_numbers(trajectory: pd.DataFrame) -> str:
+    landing = first_right_landing(trajectory)
+    return (
+        f"The {landing.swing_side} sole lands at t = {landing.time:.2f} s, "
+        f"{landing.step:.5f} m ahead of the support sole, at {landing.sole_height * 1000:+.4f} "
+        "mm."
+    )
+
+
+def _swing_height_numbers(trajectory: pd.DataFrame) -> str:
+    t, z = trajectory["t"].to_numpy(), trajectory["swing_foot_z"].to_numpy()
+    k = int(np.argmax(z))
+    times = ", ".join(f"{tl:.2f} s" for tl in landing_times(trajectory))
+    return f"Landings at {times}; highest {z[k]:.4f} m at {t[k]:.2f} s."
+
+
+def _trunk_numbers(trajectory: pd.DataFrame) -> str:
+    v = trajectory["trunk_vy"].to_numpy()
+    return f"Mean {v.mean():.4f} m/s, standard deviation {v.std():.4f} m/s."
+
+
+def _zmp_numbers(frame: pd.DataFrame) -> str:
+    y = frame["zmp_y"].to_numpy()
+    k = int(np.argmax(np.abs(y)))
+    return f"Largest |ZMP_y| {abs(y[k]):.4f} m, at t = {frame['t'].iloc[k]:.2f} s."
+
+
+GAIT_NUMBERS: dict[str, Callable[[pd.DataFrame], str]] = {
+    "landing.png": _landing_numbers,
+    "swing_foot_height.png": _swing_height_numbers,
+    "trunk_velocity.png": _trunk_numbers,
+    "zmp.png": _zmp_numbers,
+}
+
+
+def gait_figure_numbers(path: str | Path, trajectory: pd.DataFrame) -> str | None:
+    """The numbers of a gait figure (``gaitlab.plots.gait``) from the trajectory it was drawn
+    from (``trajectory.parquet``); None for a figure without numbers."""
+    key = _prefix_match(path, GAIT_NUMBERS)
+    return GAIT_NUMBERS[key](trajectory.reset_index(drop=True)) if key else None
+
+
+def _walk_steps_numbers(walk: pd.DataFrame, steps: pd.DataFrame) -> str:
+    error = (steps["achieved_step"] - steps["commanded_step"]).to_numpy() * 1000
+    k = int(np.argmax(np.abs(error)))
+    return (
+        f"Largest step error {error[k]:+.4f} mm (step {int(steps['step'].iloc[k])}, commanded "
+        f"{steps['commanded_step'].iloc[k] * 100:.1f} cm) over {len(steps)} steps."
+    )
+
+
+def _walk_swing_numbers(walk: pd.DataFrame, steps: pd.DataFrame) -> str:
+    z = walk["swing_foot_z"].to_numpy() * 1000
+    k = int(np.argmin(z))
+    bad = steps.loc[steps["premature_landing"].to_numpy(dtype=bool), "step"].astype(int)
+    landings = (
+        "no premature landing"
+        if bad.empty
+        else "a premature landing in step(s) " + ", ".join(str(n) for n in bad)
+    )
+    return (
+        f"The swing sole comes lowest at {z[k]:+.3f} mm (t = {walk['t'].iloc[k]:.2f} s, step "
+        f"{int(walk['step'].iloc[k])}); {landings}."
+    )
+
+
+WALK_NUMBERS: dict[str, Callable[[pd.DataFrame, pd.DataFrame], str]] = {
+    "walk_steps.png": _walk_steps_numbers,
+    "walk_swing_height.png": _walk_swing_numbers,
+    "walk_zmp.png": lambda walk, steps: _zmp_numbers(walk),
+}
+
+
+def walk_figure_numbers(path: str | Path, walk: pd.DataFrame, steps: pd.DataFrame) -> str | None:
+    """The numbers of a walk figure (``gaitlab.plots.walk``) from the walk it was drawn from
+    (``walk.parquet``, ``walk_steps.parquet``); None for a figure without numbers."""
+    key = _prefix_match(path, WALK_NUMBERS)
+    return WALK_NUMBERS[key](walk, steps) if key else None

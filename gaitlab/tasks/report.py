@@ -38,7 +38,7 @@ from gaitlab.layout import job_key
 from gaitlab.mappers import PAPER_TABLE4, PAPER_TABLE5, FuzzyMapper
 from gaitlab.objective import PaperObjective
 from gaitlab.paper import PRINTED_RESULTS, PRINTED_ZMP_MARGIN, TABLE5_MISPRINT
-from gaitlab.plots.notes import figure_note
+from gaitlab.plots.notes import figure_note, gait_figure_numbers, walk_figure_numbers
 from gaitlab.tasks.common import UserError, check_config, load_robot
 
 log = logging.getLogger(__name__)
@@ -168,14 +168,27 @@ def table(header: list[str], rows: list[list[object]]) -> str:
     return "\n".join(lines)
 
 
-def figure(path: Path, root: Path, caption: str) -> str:
-    """A Markdown image (relative to the report) with its one-line note, or a note that it is
+def figure(path: Path, root: Path, caption: str, numbers: str | None = None) -> str:
+    """A Markdown image (relative to the report) with its numbers (computed from the data it
+    was drawn from, ``gaitlab.plots.notes``) and its one-line note, or a note that it is
     missing."""
     if not path.is_file():
         return f"*({caption}: not produced)*"
-    note = figure_note(path)
+    text = " ".join(part for part in (numbers, figure_note(path)) if part)
     image = f"![{caption}]({path.relative_to(root).as_posix()})"
-    return f"{image}\n\n*{caption}.* {note}\n" if note else image
+    return f"{image}\n\n*{caption}.* {text}\n" if text else image
+
+
+def walk_figure(path: Path, root: Path, caption: str, walk_dir: Path) -> str:
+    """``figure`` of a walk figure with the numbers of the walk in ``walk_dir``."""
+    numbers = None
+    if path.is_file():
+        numbers = walk_figure_numbers(
+            path,
+            pd.read_parquet(walk_dir / "walk.parquet"),
+            pd.read_parquet(walk_dir / "walk_steps.parquet"),
+        )
+    return figure(path, root, caption, numbers)
 
 
 def demote(markdown: str, below: int) -> str:
@@ -234,12 +247,9 @@ def gait_section(plan: ReportPlan, generator: str, evaluation: Path, sweep: Path
     history = pd.read_parquet(job / "history.parquet")
     optimization_figures(history, figures, prefix=f"{generator}_best_")
     robot = load_robot()
-    gait_figures(
-        pd.read_parquet(job / "best_trajectory.parquet"),
-        robot,
-        figures,
-        prefix=f"{generator}_best_",
-    )
+    best_trajectory = pd.read_parquet(job / "best_trajectory.parquet")
+    gait_figures(best_trajectory, robot, figures, prefix=f"{generator}_best_")
+    trajectory = pd.read_parquet(evaluation / "trajectory.parquet")
     column = GENERATORS.index(generator)  # the paper's figure numbers differ per generator
     best_figures = figures / f"{generator}_best_"
     paper_figs = [
@@ -251,7 +261,10 @@ def gait_section(plan: ReportPlan, generator: str, evaluation: Path, sweep: Path
     ]
     paper_figs += [
         figure(
-            evaluation / f"{name}.png", root, f"Fig. {numbers[column]}: {name.replace('_', ' ')}"
+            evaluation / f"{name}.png",
+            root,
+            f"Fig. {numbers[column]}: {name.replace('_', ' ')}",
+            gait_figure_numbers(f"{name}.png", trajectory),
         )
         for name, numbers in GAIT_FIGURES.items()
     ]
@@ -264,7 +277,12 @@ def gait_section(plan: ReportPlan, generator: str, evaluation: Path, sweep: Path
             )
         )
     paper_figs += [
-        figure(Path(f"{best_figures}{name}.png"), root, f"gaitlab's best SaDE gait: {title}")
+        figure(
+            Path(f"{best_figures}{name}.png"),
+            root,
+            f"gaitlab's best SaDE gait: {title}",
+            gait_figure_numbers(f"{name}.png", best_trajectory),
+        )
         for name, title in (
             ("stick_figure", "stick figure (cf. Figs 6-7, 16-17)"),
             ("zmp", "ZMP_y"),
@@ -383,9 +401,19 @@ def table4_section(plan: ReportPlan, lengths: Path, walk_lengths: Path) -> str:
             "achieved, the swing height is in band, no premature landing) is checked in the last "
             "three columns.\n",
             figure(lengths / "r_factors.png", root, "R factors against step length"),
-            figure(walk_lengths / "walk_steps.png", root, "Fig. 24: step lengths achieved"),
-            figure(walk_lengths / "walk_swing_height.png", root, "Fig. 25: swing-foot height"),
-            figure(walk_lengths / "walk_zmp.png", root, "Fig. 26: ZMP_y"),
+            walk_figure(
+                walk_lengths / "walk_steps.png",
+                root,
+                "Fig. 24: step lengths achieved",
+                walk_lengths,
+            ),
+            walk_figure(
+                walk_lengths / "walk_swing_height.png",
+                root,
+                "Fig. 25: swing-foot height",
+                walk_lengths,
+            ),
+            walk_figure(walk_lengths / "walk_zmp.png", root, "Fig. 26: ZMP_y", walk_lengths),
             "",
         ]
     )
@@ -456,8 +484,12 @@ def table5_section(plan: ReportPlan, walk_fis: Path, mappers: Path) -> str:
                 root,
                 "Fig. 27: ZMP_y under step-length changes from rest",
             ),
-            figure(walk_fis / "walk_steps.png", root, "Fig. 28: arbitrary step lengths"),
-            figure(walk_fis / "walk_swing_height.png", root, "Fig. 29: swing-foot height"),
+            walk_figure(
+                walk_fis / "walk_steps.png", root, "Fig. 28: arbitrary step lengths", walk_fis
+            ),
+            walk_figure(
+                walk_fis / "walk_swing_height.png", root, "Fig. 29: swing-foot height", walk_fis
+            ),
             figure(walk_fis / "walk.gif", root, "the walk, animated"),
             "",
             "### Mappers compared (0 to 5 cm every 1 mm, `gaitlab task=mappers`)\n",
