@@ -164,7 +164,8 @@ def test_gait_animation_is_wide_and_one_cycle(tmp_path, robot, trajectory):
     assert gif in written and (tmp_path / "landing.png") in written
     with Image.open(gif) as image:
         assert image.width >= 800
-        assert image.n_frames == 20  # 2 s cycle at 10 frames a second
+        assert image.n_frames == 50  # 2 s cycle at 25 frames a second, in real time
+        assert image.info["duration"] == 40
 
 
 def test_every_written_figure_has_a_note(tmp_path, robot, trajectory):
@@ -314,3 +315,89 @@ def test_walk_captions_are_the_walks_own_numbers(short_walk):
     error = walk_figure_numbers("walk_steps.png", walk, steps)
     largest = np.abs(steps["achieved_step"] - steps["commanded_step"]).max() * 1000
     assert abs(caption_numbers(error)[0]) == round(largest, 4)
+
+
+@pytest.mark.parametrize("joint", ["hs", "ks"])
+def test_phase_portraits_show_both_legs(trajectory, joint):
+    """Where the two loops coincide, the left leg's samples (dots) are drawn over the right
+    leg's broad line, so neither hides the other."""
+    from gaitlab.plots.gait import phase_portrait_plot
+
+    ax = phase_portrait_plot(trajectory, joint).axes[0]
+    right, left = (
+        next(line for line in ax.get_lines() if line.get_label().startswith(side))
+        for side in ("right", "left")
+    )
+    np.testing.assert_array_equal(right.get_xdata()[:-1], trajectory[f"theta_r{joint}"])
+    np.testing.assert_array_equal(left.get_ydata()[:-1], trajectory[f"omega_l{joint}"])
+    assert left.get_zorder() > right.get_zorder()
+    assert left.get_linestyle() == "None" and left.get_marker() == "o"
+    assert right.get_linewidth() > 2 * left.get_markersize() / 2 and right.get_alpha() < 1
+
+
+def synthetic_simulation(samples: int = 200) -> pd.DataFrame:
+    """Columns of simulation.parquet that the MuJoCo figures draw (no MuJoCo needed)."""
+    t = np.linspace(0.0, 2.0, samples)
+    forward = 0.025 * t
+    return pd.DataFrame(
+        {
+            "t": t,
+            "base_x": forward,
+            "base_z": -0.107 + 0.002 * np.sin(2 * np.pi * t),
+            "base_pitch": 0.01 * np.sin(2 * np.pi * t),
+            "cop_x": forward + 0.001,
+            "model_zmp_x": forward,
+            "sole_x_right": forward - 0.02,
+            "sole_x_left": forward + 0.02,
+        }
+    )
+
+
+def test_simulation_base_shows_hip_height_and_cop_under_zmp():
+    """The hip's height is its height above the floor (base_z + the MJCF's hip height), the
+    legend names what it lists, and the model's ZMP is drawn over the simulated CoP."""
+    from gaitlab.plots.simulation import base_plot, cop_plot
+
+    frame = synthetic_simulation()
+    landings = np.array([0.7, 1.7])
+    fig = base_plot(frame, landings, hip_height=0.3)
+    height = fig.axes[1].get_lines()[0].get_ydata()
+    np.testing.assert_allclose(height, frame["base_z"] + 0.3)
+    assert fig.axes[1].get_ylabel() == "hip height z (m)"
+    assert legend_labels(fig) == [["landing"]]
+    top = cop_plot(frame, landings).axes[0]
+    lines = {line.get_label(): line for line in top.get_lines()}
+    zmp = lines["model ZMP (eq. 1) on the simulated foot"]
+    cop = lines["simulated centre of pressure"]
+    assert zmp.get_zorder() > cop.get_zorder() and zmp.get_linewidth() < cop.get_linewidth()
+
+
+def test_forward_is_the_papers_y_in_every_figure(robot, trajectory, short_walk, tmp_path):
+    """One name for the walking direction: the paper's y, in the kinematics figures, the
+    walk and the MuJoCo ones, and in the titles of the MuJoCo animation."""
+    from gaitlab.plots.gait import landing_plot, stick_figure_plot
+    from gaitlab.plots.simulation import base_plot, cop_plot, simulation_animation
+    from gaitlab.plots.walk import achieved_steps_plot
+
+    frame = synthetic_simulation(40).assign(support=["right"] * 20 + ["left"] * 20)
+    for j in ("rhs", "rks", "ras", "lhs", "lks", "las"):
+        frame[f"q_{j}"] = 0.1
+    figures = [
+        stick_figure_plot(trajectory, robot),
+        landing_plot(trajectory, robot),
+        achieved_steps_plot(*short_walk[:2]),
+        base_plot(frame, np.array([0.7]), 0.3),
+        cop_plot(frame, np.array([0.7])),
+        simulation_animation(frame, robot, tmp_path / "simulation.gif", hip_height=0.3),
+    ]
+    labels = [
+        label
+        for fig in figures
+        for ax in fig.axes
+        for label in (ax.get_xlabel(), ax.get_ylabel(), ax.get_title())
+    ]
+    forward = [label for label in labels if "forward" in label or label.startswith("hip y")]
+    assert len(forward) == 6, forward
+    assert all("y (" in label and "the paper's frame" in label for label in forward), forward
+    assert "hip y = " in figures[-1].axes[0].get_title()
+    assert not [label for label in labels if " x (" in label or "hip x" in label]

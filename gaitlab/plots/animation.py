@@ -22,6 +22,7 @@ from matplotlib.lines import Line2D
 from PIL import Image
 
 from gaitlab.io import write_atomic
+from gaitlab.plots.common import forward_label
 
 SIDE_COLOURS = {"right": "tab:red", "left": "tab:blue"}
 ROLE_STYLE = {"support": "-", "swing": "--"}
@@ -82,7 +83,7 @@ def stick_animation(
     ax.set_ylim(*ylim)
     ax.set_aspect("equal", adjustable="box")
     ax.axhline(0.0, color="0.45", lw=1.2)
-    ax.set_xlabel("forward position y (m)", fontsize=12)
+    ax.set_xlabel(forward_label(), fontsize=12)
     ax.set_ylabel("height z (m)", fontsize=12)
     ax.tick_params(labelsize=10)
     ax.grid(alpha=0.25)

@@ -6,6 +6,14 @@ import numpy as np
 from matplotlib.figure import Figure
 
 LANDING_STYLE = {"color": "0.35", "ls": ":", "lw": 1.0}
+FORWARD = "y"
+"""The name of the forward axis in every figure: the paper's frame (y forward, z up), which
+MuJoCo's world x is (``simulation.parquet``'s ``*_x`` columns)."""
+
+
+def forward_label(what: str = "forward position", unit: str = "m") -> str:
+    """An axis label along the walking direction, named as in the paper's frame."""
+    return f"{what} {FORWARD} ({unit}, the paper's frame)"
 
 
 def new_figure(width: float = 7.0, height: float = 4.2) -> Figure:

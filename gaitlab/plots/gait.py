@@ -20,6 +20,7 @@ from matplotlib.lines import Line2D
 from gaitlab.io import save_figure
 from gaitlab.plots.animation import ROLE_STYLE, SIDE_COLOURS, stick_animation
 from gaitlab.plots.common import (
+    forward_label,
     legend_below,
     mark_landings,
     new_figure,
@@ -203,7 +204,7 @@ def stick_figure_plot(
     ax.set_xticks([])
     ax.set_ylabel("height z (m)")
     ax.set_xlabel(
-        f"forward position y: posture n drawn at its world y + n x {spacing:.3f} m "
+        f"{forward_label()}: posture n drawn at its world y + n x {spacing:.3f} m "
         f"(the robot advances {pos['hip'][-1][0] - pos['hip'][0][0]:.3f} m over the cycle)"
     )
     ax.set_title(f"Walking gait over one cycle (cf. paper Fig. 6 / 16), every {every:g} s")
@@ -303,7 +304,7 @@ def landing_plot(
     ax.set_xlim(back[0] - half_foot - 0.03, front[0] + half_foot + 0.03)
     ax.set_ylim(-0.045, pos["trunk_top"][:, 1].max() + 0.02)
     ax.set_aspect("equal")
-    ax.set_xlabel("forward position y (m)")
+    ax.set_xlabel(forward_label())
     ax.set_ylabel("height z (m)")
     ax.set_title(
         f"Landing instant of the {swing_side} swing leg, t = {landing.time:.2f} s\n"
@@ -324,10 +325,20 @@ def landing_figure(
     return save_figure(landing_plot(trajectory, robot, half_foot, desired_step), path)
 
 
+#: Frames a second of ``gait.gif``, played in real time: 50 frames over the paper's 2 s
+#: cycle, smooth enough to follow each joint (GIF frame times are whole centiseconds).
+GAIT_FPS = 25.0
+
+
 def gait_animation(
-    trajectory: pd.DataFrame, robot: PlanarBiped, path: Path, half_foot: float = 0.061
+    trajectory: pd.DataFrame,
+    robot: PlanarBiped,
+    path: Path,
+    half_foot: float = 0.061,
+    fps: float = GAIT_FPS,
 ) -> Path:
-    """``gait.gif``: one gait cycle of the stick figure, 10 frames a second of the cycle."""
+    """``gait.gif``: one gait cycle of the stick figure, ``fps`` frames a second of the cycle
+    (played in real time)."""
     trajectory = trajectory.reset_index(drop=True)
     pos = world_positions(trajectory, robot)
     is_right = trajectory["support"].to_numpy() == "right"
@@ -353,6 +364,7 @@ def gait_animation(
         caption,
         zmp_world_y=sole_y + trajectory["zmp_y"].to_numpy(dtype=float),
         half_foot=half_foot,
+        fps=fps,
     )
     return Path(path)
 
@@ -431,8 +443,23 @@ def _closed(values: np.ndarray) -> np.ndarray:
     return np.append(values, values[:1])
 
 
+#: Phase portraits: in a symmetric gait the two legs trace one loop, so the right leg is a
+#: broad pale line under the left leg's dots, both visible where they coincide.
+PHASE_STYLE = {
+    "right": {"ls": "-", "lw": 5.0, "alpha": 0.45, "zorder": 2},
+    "left": {"ls": "none", "marker": "o", "ms": 2.2, "zorder": 3},
+}
+
+
 def phase_portrait(trajectory: pd.DataFrame, path: Path, joint: str) -> Path:
-    """Fig. 10 / 20 (hips, ``joint="hs"``) or Fig. 11 / 21 (knees, ``"ks"``): omega vs theta."""
+    """Fig. 10 / 20 (hips, ``joint="hs"``) or Fig. 11 / 21 (knees, ``"ks"``): omega vs theta,
+    ``phase_portrait_plot`` written to ``path``."""
+    return save_figure(phase_portrait_plot(trajectory, joint), path)
+
+
+def phase_portrait_plot(trajectory: pd.DataFrame, joint: str) -> Figure:
+    """Omega against theta of one joint of both legs, each a closed loop over the cycle
+    (``PHASE_STYLE``: the left leg's samples as dots over the right leg's broad line)."""
     index = {"hs": 0, "ks": 1}[joint]
     figure_no = {"hs": "10 / 20", "ks": "11 / 21"}[joint]
     name = {"hs": "hip", "ks": "knee"}[joint]
@@ -442,18 +469,9 @@ def phase_portrait(trajectory: pd.DataFrame, path: Path, joint: str) -> Path:
         j = joints[index]
         theta = _closed(trajectory[f"theta_{j}"].to_numpy())
         omega = _closed(trajectory[f"omega_{j}"].to_numpy())
-        style = SIDE_STYLE[side]
-        ax.plot(
-            theta,
-            omega,
-            color=style["color"],
-            ls=style["ls"],
-            lw=1.8 if side == "right" else 1.2,
-            marker=".",
-            ms=2.5,
-            label=f"{side} ({j})",
-        )
-        ax.plot(theta[0], omega[0], "o", color=style["color"], ms=5, mfc="none")
+        colour = SIDE_STYLE[side]["color"]
+        ax.plot(theta, omega, label=f"{side} ({j})", **PHASE_STYLE[side], color=colour)
+        ax.plot(theta[0], omega[0], "o", color=colour, ms=6, mfc="none", zorder=4)
     ax.plot([], [], "o", color="0.3", mfc="none", label="t = 0")
     ax.axhline(0.0, color="0.6", lw=0.6)
     ax.set_xlabel(f"$\\theta_{{{joint}}}$ (rad)")
@@ -461,7 +479,7 @@ def phase_portrait(trajectory: pd.DataFrame, path: Path, joint: str) -> Path:
     ax.set_title(f"{name.capitalize()} angular velocity vs angle (cf. paper Fig. {figure_no})")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    return save_figure(fig, path)
+    return fig
 
 
 def trunk_velocity(trajectory: pd.DataFrame, path: Path) -> Path:

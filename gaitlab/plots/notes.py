@@ -61,8 +61,9 @@ FIGURE_NOTES: dict[str, str] = {
         "the sole) for the original."
     ),
     "gait.gif": (
-        "One gait cycle animated (960 px wide, played in real time), legs styled as in the "
-        "stick figure, the ZMP on the ground; the paper has no animation."
+        "One gait cycle animated (960 px wide, 25 frames a second played in real time), "
+        "legs styled as in the stick figure, the ZMP on the ground; the paper has no "
+        "animation."
     ),
     "convergence.png": (
         "Best and mean score per generation (of one run, or for a sweep the median and IQR "

@@ -8,23 +8,30 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from matplotlib.figure import Figure
 
 from gaitlab.generators.base import JOINTS
 from gaitlab.io import save_figure
 from gaitlab.plots.animation import SIDE_COLOURS, stick_animation
-from gaitlab.plots.common import legend_below, mark_landings, new_figure
+from gaitlab.plots.common import FORWARD, forward_label, legend_below, mark_landings, new_figure
 from gaitlab.robot import PlanarBiped
 
+#: The CoP figure's two curves, which mostly coincide: the simulated CoP a broad pale line,
+#: the model's ZMP a thin dashed line over it.
+COP_STYLE = {"color": "tab:orange", "lw": 3.0, "alpha": 0.6, "zorder": 2}
+MODEL_ZMP_STYLE = {"color": "indigo", "lw": 1.0, "ls": (0, (4, 2)), "zorder": 3}
 
-def cop_figure(frame: pd.DataFrame, landings: np.ndarray, path: Path) -> Path:
-    """Simulated centre of pressure and the model's ZMP (world x), and their difference."""
+
+def cop_plot(frame: pd.DataFrame, landings: np.ndarray) -> Figure:
+    """Simulated centre of pressure and the model's ZMP along the walking direction (the
+    paper's y, MuJoCo's x), and their difference."""
     fig = new_figure(8.0, 5.6)
     top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=(2, 1))
     t = frame["t"].to_numpy()
     cop = frame["cop_x"].to_numpy()
     zmp = frame["model_zmp_x"].to_numpy()
-    top.plot(t, zmp, color="tab:purple", lw=1.4, label="model ZMP (eq. 1) on the simulated foot")
-    top.plot(t, cop, color="tab:orange", lw=0.9, label="simulated centre of pressure")
+    top.plot(t, cop, **COP_STYLE, label="simulated centre of pressure")
+    top.plot(t, zmp, **MODEL_ZMP_STYLE, label="model ZMP (eq. 1) on the simulated foot")
     for side in ("right", "left"):
         top.plot(
             t,
@@ -35,37 +42,46 @@ def cop_figure(frame: pd.DataFrame, landings: np.ndarray, path: Path) -> Path:
             label=f"{side} sole (under the ankle)",
         )
     mark_landings(top, landings[landings <= t[-1]])
-    top.set_ylabel("forward position x (m)")
+    top.set_ylabel(forward_label())
     top.set_title("Centre of pressure in MuJoCo against the model's ZMP")
     bottom.plot(t, (cop - zmp) * 1000, color="k", lw=0.7)
     bottom.axhline(0, color="0.5", lw=0.6)
     bottom.set_ylabel("CoP - ZMP (mm)")
     bottom.set_xlabel("time t (s)")
     legend_below(fig, top, ncols=3)
-    return save_figure(fig, path)
+    return fig
 
 
-def base_figure(frame: pd.DataFrame, landings: np.ndarray, path: Path) -> Path:
-    """Forward position, height and pitch of the trunk (the base) over time."""
-    fig = new_figure(8.0, 6.0)
+def cop_figure(frame: pd.DataFrame, landings: np.ndarray, path: Path) -> Path:
+    """``cop_plot`` written to ``path``."""
+    return save_figure(cop_plot(frame, landings), path)
+
+
+def base_plot(frame: pd.DataFrame, landings: np.ndarray, hip_height: float) -> Figure:
+    """The hip's forward position, its height above the floor (``base_z`` plus the MJCF's
+    ``hip_height``) and the trunk's pitch over time, one panel each, landings dotted."""
+    fig = new_figure(8.0, 7.0)
     axes = fig.subplots(3, 1, sharex=True)
     t = frame["t"].to_numpy()
-    for ax, (col, label) in zip(
-        axes,
-        (
-            ("base_x", "hip forward x (m)"),
-            ("base_z", "hip height z (m)"),
-            ("base_pitch", "trunk pitch (rad)"),
-        ),
-        strict=True,
-    ):
-        ax.plot(t, frame[col], color="k", lw=1.0, label=label.split(" (")[0])
-        ax.set_ylabel(label)
+    panels = (
+        (frame["base_x"].to_numpy(), forward_label("hip")),
+        (frame["base_z"].to_numpy() + hip_height, "hip height z (m)"),
+        (frame["base_pitch"].to_numpy(), "trunk pitch (rad)"),
+    )
+    for ax, (values, label) in zip(axes, panels, strict=True):
+        ax.plot(t, values, color="k", lw=1.0)
+        ax.set_ylabel(label, fontsize=9)
         mark_landings(ax, landings[landings <= t[-1]], label=ax is axes[0])
+        ax.grid(alpha=0.3)
     axes[0].set_title("Base trajectory in MuJoCo")
     axes[-1].set_xlabel("time t (s)")
-    legend_below(fig, axes[0], ncols=2)
-    return save_figure(fig, path)
+    legend_below(fig, axes[0], ncols=1)
+    return fig
+
+
+def base_figure(frame: pd.DataFrame, landings: np.ndarray, path: Path, hip_height: float) -> Path:
+    """``base_plot`` written to ``path``."""
+    return save_figure(base_plot(frame, landings, hip_height), path)
 
 
 def stick_positions(frame: pd.DataFrame, robot: PlanarBiped, hip_height: float) -> dict:
@@ -102,22 +118,21 @@ def simulation_animation(
     hip_height: float,
     foot_length: float = 0.122,
     fps: float = 10.0,
-) -> Path:
+) -> Figure:
     """An animated GIF of the simulated robot (``gaitlab.plots.animation.stick_animation``,
-    played in real time) with the model's ZMP on the floor."""
+    played in real time) with the model's ZMP on the floor; returns the (closed) figure."""
     t = frame["t"].to_numpy()
     x = frame["base_x"].to_numpy()
-    stick_animation(
+    return stick_animation(
         stick_positions(frame, robot, hip_height),
         frame["support"].to_numpy() == "right",
         t,
         Path(path),
-        lambda k: f"MuJoCo playback   t = {t[k]:.1f} s   hip x = {x[k]:.3f} m",
+        lambda k: f"MuJoCo playback   t = {t[k]:.1f} s   hip {FORWARD} = {x[k]:.3f} m",
         zmp_world_y=frame["model_zmp_x"].to_numpy(),
         half_foot=0.5 * foot_length,
         fps=fps,
     )
-    return Path(path)
 
 
 def simulation_figures(
@@ -132,10 +147,9 @@ def simulation_figures(
     """simulation_cop.png, simulation_base.png and, if ``animation``, simulation.gif."""
     written = [
         cop_figure(frame, landings, out_dir / "simulation_cop.png"),
-        base_figure(frame, landings, out_dir / "simulation_base.png"),
+        base_figure(frame, landings, out_dir / "simulation_base.png", hip_height),
     ]
     if animation:
-        written.append(
-            simulation_animation(frame, robot, out_dir / "simulation.gif", hip_height, foot_length)
-        )
+        simulation_animation(frame, robot, out_dir / "simulation.gif", hip_height, foot_length)
+        written.append(out_dir / "simulation.gif")
     return written

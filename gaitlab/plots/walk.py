@@ -28,6 +28,7 @@ from gaitlab.mappers import PAPER_TABLE4
 from gaitlab.plots.animation import stick_animation
 from gaitlab.plots.common import (
     LANDING_STYLE,
+    forward_label,
     legend_below,
     mark_landings,
     new_figure,
@@ -172,7 +173,7 @@ def achieved_steps_plot(walk: pd.DataFrame, steps: pd.DataFrame) -> Figure:
         cmd = steps["commanded_step"].iloc[k] * 100
         top.plot([a, b], [cmd, cmd], color="tab:blue", lw=0.8, alpha=0.5)
     mark_landings(top, ends)
-    top.set_ylabel("forward position (cm)")
+    top.set_ylabel(forward_label(unit="cm"))
     top.set_title("Commanded and achieved step lengths (cf. paper Figs 24 / 28)")
     top.grid(alpha=0.3)
     error = (steps["achieved_step"] - steps["commanded_step"]).to_numpy() * 1000
