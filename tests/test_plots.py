@@ -401,3 +401,87 @@ def test_forward_is_the_papers_y_in_every_figure(robot, trajectory, short_walk, 
     assert all("y (" in label and "the paper's frame" in label for label in forward), forward
     assert "hip y = " in figures[-1].axes[0].get_title()
     assert not [label for label in labels if " x (" in label or "hip x" in label]
+
+
+# -- convergence: the end of the runs visible, benchmarks on a log scale ------------------
+
+
+def test_run_convergence_shows_the_end_on_a_log_gap_axis():
+    """Below the full run, every score's gap to the run's best on a log axis: the last
+    generations' improvements (here 1e-3 and less) are visible where a linear or symlog
+    axis spanning 1e4 flattens them."""
+    from gaitlab.plots.optimization import convergence_plot
+
+    history = synthetic_history(60)
+    fig = convergence_plot(history)
+    top, bottom = fig.axes
+    assert bottom.get_yscale() == "log"
+    best = history["best"].to_numpy()
+    gap_line = bottom.get_lines()[-1]
+    floor = bottom.get_ylim()[0]
+    np.testing.assert_allclose(gap_line.get_ydata(), np.maximum(best - best.min(), floor))
+    late = gap_line.get_ydata()[-10:-1]
+    assert floor < late.min() < 1e-2 and np.all(np.diff(late) < 0)  # still visibly falling
+    assert f"{best.min():.2f}" in bottom.get_title()
+
+
+def sweep_history(groups: int, benchmark: bool = False, runs: int = 3) -> pd.DataFrame:
+    rng = np.random.default_rng(1)
+    rows = []
+    for k in range(groups):
+        for seed in range(runs):
+            evaluations = 30 * np.arange(1, 101)
+            error = 10.0 * np.exp(-evaluations / (300 + 40 * k + 10 * seed))
+            best = error if benchmark else -1180 + 1e4 * error + rng.uniform(0, 1e-3)
+            rows.append(
+                pd.DataFrame(
+                    {
+                        "key": f"g{k}s{seed}",
+                        "optimizer": f"opt{k:02d}",
+                        "generator": "none" if benchmark else "modified",
+                        "evaluations": evaluations,
+                        "best": np.minimum.accumulate(best),
+                    }
+                )
+            )
+    return pd.concat(rows, ignore_index=True)
+
+
+def test_sweep_convergence_gap_panel_and_benchmark_log_scale():
+    from gaitlab.plots.analysis import convergence_plot, is_benchmark, palette
+
+    by = ["optimizer", "generator"]
+    gait = sweep_history(2)
+    fig = convergence_plot(gait, by, palette(gait, by), is_benchmark(gait))
+    top, bottom = fig.axes
+    assert bottom.get_yscale() == "log" and "Figs 5 / 15" in top.get_title()
+    medians = [line.get_ydata() for line in bottom.get_lines()]
+    assert all(np.all(m >= bottom.get_ylim()[0]) for m in medians)
+    final = gait[gait["evaluations"] == gait["evaluations"].max()]
+    by_group = final.groupby("optimizer")["best"]
+    expected = by_group.median().to_numpy() - by_group.quantile(0.25).min()
+    np.testing.assert_allclose([m[-1] for m in medians], expected)
+    assert expected[1] / expected[0] > 1.5  # the groups' ends apart on the log axis
+    # A benchmark sweep: one log axis of the error, errors below 1 kept apart from 0.
+    bench = sweep_history(2, benchmark=True)
+    assert is_benchmark(bench) and not is_benchmark(gait)
+    fig = convergence_plot(bench, by, palette(bench, by), True)
+    (ax,) = fig.axes
+    assert ax.get_yscale() == "log" and "paper" not in ax.get_title()
+    assert ax.get_title().startswith("Error to the optimum")
+    ends = sorted(line.get_ydata()[-1] for line in ax.get_lines())
+    assert ends[0] < ends[1] / 1.5 < 1e-2 and ax.get_ylim()[0] < ends[0]
+
+
+def test_many_groups_get_distinct_colours_and_styles():
+    from matplotlib.colors import to_rgba
+
+    from gaitlab.plots.analysis import convergence_plot, palette
+
+    by = ["optimizer", "generator"]
+    history = sweep_history(13, benchmark=True, runs=1)
+    colours = palette(history, by)
+    assert len({to_rgba(c) for c in colours.values()}) == 13
+    ax = convergence_plot(history, by, colours, True).axes[0]
+    looks = {(to_rgba(line.get_color()), line.get_linestyle()) for line in ax.get_lines()}
+    assert len(looks) == 13

@@ -1,7 +1,8 @@
 """Figures of an ablation (``task=analyze``) across the seeds of each group.
 
 * ``convergence.png``: best score against evaluations, median line and inter-quartile band
-  per group (cf. the paper's Figs 5 and 15, which show one run);
+  per group (cf. the paper's Figs 5 and 15, which show one run), with the gaps to the lowest
+  score on a log axis; for benchmark functions the error to the optimum on a log axis;
 * ``strategy_probabilities.png``: SaDE's strategy probabilities p1..p4 per generation,
   median and IQR across seeds, one panel per SaDE group (cf. Fig. 14);
 * ``score_f1_boxes.png``: best score and f1 per group as box plots with every run overlaid
@@ -18,13 +19,16 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
+from matplotlib import colormaps
 from matplotlib.figure import Figure
 
 from gaitlab.analysis import group_label, groups, step_quantiles
 from gaitlab.io import save_figure
+from gaitlab.plots.common import gaps_to_lowest
 
 STRATEGIES = ("rand/1", "rand/2", "current-to-best/2", "current-to-rand/2")
 COLORS = (
@@ -39,6 +43,8 @@ COLORS = (
     "tab:olive",
     "tab:cyan",
 )
+LINE_STYLES = ("-", "--", "-.", ":")
+"""The groups' line styles in the convergence figure, cycled with the colours."""
 SYMLOG_RATIO = 20.0
 """Use a symmetric-log axis when the values' range exceeds this many times their IQR."""
 
@@ -47,12 +53,23 @@ def _color(k: int) -> str:
     return COLORS[k % len(COLORS)]
 
 
-def palette(runs: pd.DataFrame, by: Sequence[str]) -> dict[str, str]:
-    """One colour per group label, in the groups' sorted order (the same in every figure)."""
-    return {group_label(values): _color(k) for k, (values, _) in enumerate(groups(runs, by))}
+def distinct_colors(n: int) -> list:
+    """``n`` colours, all different: ``COLORS`` for up to 10, else evenly spaced on a
+    perceptually ordered colour map (matplotlib's turbo)."""
+    if n <= len(COLORS):
+        return list(COLORS[:n])
+    return [tuple(c) for c in colormaps["turbo"](np.linspace(0.05, 0.95, n))]
 
 
-def _group_color(colors: dict[str, str] | None, values: tuple, k: int) -> str:
+def palette(runs: pd.DataFrame, by: Sequence[str]) -> dict[str, Any]:
+    """One colour per group label, all different, in the groups' sorted order (the same in
+    every figure)."""
+    parts = groups(runs, by)
+    colours = distinct_colors(len(parts))
+    return {group_label(values): colours[k] for k, (values, _) in enumerate(parts)}
+
+
+def _group_color(colors: dict[str, Any] | None, values: tuple, k: int) -> Any:
     return (colors or {}).get(group_label(values), _color(k))
 
 
@@ -78,59 +95,104 @@ def _empty(ax, text: str) -> None:
     ax.set_yticks([])
 
 
-def convergence(
-    history: pd.DataFrame, by: Sequence[str], path: Path, colors: dict[str, str] | None = None
-) -> Path:
-    """Best score against evaluations: per group, the median across its runs (line) and the
-    inter-quartile range (band). The full run on a symmetric-log axis; below it, the second
-    half of the evaluations on a linear axis, where the groups separate."""
-    fig = Figure(figsize=(8.0, 7.0), layout="constrained")
-    top, bottom = fig.subplots(2, 1)
-    late_values: list[np.ndarray] = []
-    late_start = 0.0
+def is_benchmark(runs: pd.DataFrame) -> bool:
+    """True when every run solved a benchmark function (``gaitlab.benchmarks``: no generator,
+    recorded as "none"), whose score is the error f(x) - f_opt >= 0."""
+    return "generator" in runs and len(runs) > 0 and bool((runs["generator"] == "none").all())
+
+
+def _convergence_curves(history: pd.DataFrame, by: Sequence[str], colors) -> list[tuple]:
+    """(colour, line style, label, grid, q1, median, q3) per group with history rows."""
     curves = []
-    parts = groups(history, by) if len(history) else []
-    for k, (values, frame) in enumerate(parts):
+    for k, (values, frame) in enumerate(groups(history, by) if len(history) else []):
         grid, (q1, med, q3) = step_quantiles(_run_curves(frame, "evaluations", "best"))
-        if grid.size == 0:
-            continue
-        n = frame["key"].nunique()
-        curves.append((_group_color(colors, values, k), values, grid, q1, med, q3, n))
-        late_start = max(late_start, grid[-1] / 2)
+        if grid.size:
+            label = f"{group_label(values)} (n={frame['key'].nunique()})"
+            style = LINE_STYLES[k % len(LINE_STYLES)]
+            curves.append((_group_color(colors, values, k), style, label, grid, q1, med, q3))
+    return curves
+
+
+def _draw_quantiles(ax, curves: list[tuple], lowest: float | None = None) -> float | None:
+    """Each group's median (line) and inter-quartile range (band); with ``lowest``, their gaps
+    to it (``gaps_to_lowest``), and the log axis' floor is returned."""
+    floor = None
+    if lowest is not None:
+        stacked = np.concatenate([np.concatenate(c[4:]) for c in curves])
+        floor = gaps_to_lowest(stacked, lowest)[1]
+    for color, style, label, grid, q1, med, q3 in curves:
+        if lowest is not None:
+            q1, med, q3 = (np.maximum(v - lowest, floor) for v in (q1, med, q3))
+        ax.fill_between(grid, q1, q3, color=color, alpha=0.2, lw=0, step="post")
+        ax.step(grid, med, where="post", color=color, ls=style, lw=1.5, label=label)
+    return floor
+
+
+def convergence(
+    history: pd.DataFrame,
+    by: Sequence[str],
+    path: Path,
+    colors: dict[str, Any] | None = None,
+    benchmark: bool = False,
+) -> Path:
+    """``convergence_plot`` written to ``path``."""
+    return save_figure(convergence_plot(history, by, colors, benchmark), path)
+
+
+def convergence_plot(
+    history: pd.DataFrame,
+    by: Sequence[str],
+    colors: dict[str, Any] | None = None,
+    benchmark: bool = False,
+) -> Figure:
+    """Best score against evaluations: per group, the median across its runs (line, one
+    colour and line style per group) and the inter-quartile range (band).
+
+    A gait objective: the full run on a symmetric-log axis and, below it, every value's gap
+    to the lowest value drawn on a log axis, where the end of the runs stays visible. A
+    benchmark (``benchmark``): the score is the error f(x) - f_opt, on one log axis (errors of
+    exactly 0, solved, leave the axis)."""
+    fig = Figure(figsize=(8.0, 4.6 if benchmark else 7.0), layout="constrained")
+    axes = [fig.add_subplot()] if benchmark else list(fig.subplots(2, 1))
+    curves = _convergence_curves(history, by, colors)
     if not curves:
-        _empty(top, "no history rows")
-        bottom.set_visible(False)
-        return save_figure(fig, path)
-    for color, values, grid, q1, med, q3, n in curves:
-        label = f"{group_label(values)} (n={n})"
-        for ax in (top, bottom):
-            ax.fill_between(grid, q1, q3, color=color, alpha=0.2, lw=0, step="post")
-            ax.step(grid, med, where="post", color=color, lw=1.5, label=label)
-        late = grid >= late_start
-        late_values.append(np.concatenate([q1[late], q3[late]]))
-    everything = np.concatenate([np.concatenate([c[3], c[5]]) for c in curves])
+        _empty(axes[0], "no history rows")
+        for ax in axes[1:]:
+            ax.set_visible(False)
+        return fig
+    top = axes[0]
+    _draw_quantiles(top, curves)
+    everything = np.concatenate([np.concatenate([c[4], c[6]]) for c in curves])
     everything = everything[np.isfinite(everything)]
-    if everything.size and np.ptp(everything) > 0:
-        top.set_yscale("symlog", linthresh=max(10.0, float(np.min(np.abs(everything)))))
-        top.set_ylabel("best score (symlog)")
+    if benchmark:
+        top.set_yscale("log", nonpositive="mask")
+        top.set_ylabel("error $f(x) - f_{opt}$ (log scale)")
+        top.set_title("Error to the optimum across seeds: median and inter-quartile range")
     else:
-        top.set_ylabel("best score")
-    top.set_title(
-        "Best score across seeds: median and inter-quartile range (cf. paper Figs 5 / 15)"
-    )
+        if everything.size and np.ptp(everything) > 0:
+            top.set_yscale("symlog", linthresh=max(10.0, float(np.min(np.abs(everything)))))
+            top.set_ylabel("best score (symlog)")
+        else:
+            top.set_ylabel("best score")
+        top.set_title(
+            "Best score across seeds: median and inter-quartile range (cf. paper Figs 5 / 15)"
+        )
+        lowest = float(everything.min()) if everything.size else 0.0
+        bottom = axes[1]
+        floor = _draw_quantiles(bottom, curves, lowest)
+        bottom.set_yscale("log")
+        bottom.set_ylim(bottom=floor)
+        bottom.set_ylabel("best score - lowest (log scale)")
+        bottom.set_title(
+            f"gap to the lowest score drawn, {lowest:.2f} (a gap of 0 runs along the bottom edge)",
+            fontsize=9,
+        )
     top.legend(fontsize=8)
-    late = np.concatenate(late_values)
-    late = late[np.isfinite(late)]
-    if late.size:
-        pad = 0.05 * max(np.ptp(late), 1e-9)
-        bottom.set_ylim(late.min() - pad, late.max() + pad)
-    bottom.set_xlim(late_start, max(c[2][-1] for c in curves))
-    bottom.set_title("second half of the evaluations (linear scale)", fontsize=9)
-    bottom.set_ylabel("best score")
-    for ax in (top, bottom):
+    for ax in axes:
         ax.grid(alpha=0.3)
         ax.set_xlabel("evaluations")
-    return save_figure(fig, path)
+        ax.set_xlim(0, max(c[3][-1] for c in curves))
+    return fig
 
 
 def strategy_probabilities(history: pd.DataFrame, by: Sequence[str], path: Path) -> Path | None:
@@ -163,7 +225,7 @@ def strategy_probabilities(history: pd.DataFrame, by: Sequence[str], path: Path)
 
 
 def score_boxes(
-    runs: pd.DataFrame, by: Sequence[str], path: Path, colors: dict[str, str] | None = None
+    runs: pd.DataFrame, by: Sequence[str], path: Path, colors: dict[str, Any] | None = None
 ) -> Path:
     """Best score and f1 of each group's completed runs: box plots with the runs overlaid
     (filled dots feasible, hollow infeasible). Failed runs have no score; their count is in
@@ -215,7 +277,7 @@ def score_boxes(
 
 
 def ecdf_evaluations_to_feasible(
-    runs: pd.DataFrame, by: Sequence[str], path: Path, colors: dict[str, str] | None = None
+    runs: pd.DataFrame, by: Sequence[str], path: Path, colors: dict[str, Any] | None = None
 ) -> Path:
     """Per group, the fraction of its runs (all of them, failed ones included) that had
     found a feasible gait within x evaluations; the curve ends at the group's rate."""
@@ -255,7 +317,7 @@ def analysis_figures(
     """Every figure above into ``out_dir``; returns the written paths."""
     out_dir = Path(out_dir)
     colors = palette(runs, by)
-    written = [convergence(history, by, out_dir / "convergence.png", colors)]
+    written = [convergence(history, by, out_dir / "convergence.png", colors, is_benchmark(runs))]
     strategies = strategy_probabilities(history, by, out_dir / "strategy_probabilities.png")
     if strategies is not None:
         written.append(strategies)

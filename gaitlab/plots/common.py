@@ -82,3 +82,13 @@ def zmp_figure(
     ax.grid(alpha=0.3)
     legend_below(fig, ax, ncols=2)
     return fig
+
+
+def gaps_to_lowest(values: np.ndarray, lowest: float) -> tuple[np.ndarray, float]:
+    """``values - lowest`` for a log axis, and the axis' floor: a tenth of the smallest
+    positive gap; gaps of 0 (the lowest value itself) are drawn at the floor, so that a curve
+    reaching the lowest value runs along the axis' bottom edge instead of leaving it."""
+    gaps = np.asarray(values, dtype=float) - lowest
+    positive = gaps[np.isfinite(gaps) & (gaps > 0)]
+    floor = float(positive.min()) / 10 if positive.size else 1.0
+    return np.where(np.isfinite(gaps), np.maximum(gaps, floor), np.nan), floor

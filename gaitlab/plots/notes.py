@@ -67,7 +67,9 @@ FIGURE_NOTES: dict[str, str] = {
     ),
     "convergence.png": (
         "Best and mean score per generation (of one run, or for a sweep the median and IQR "
-        "across seeds), as in the paper's Fig. 5/15 for its single run."
+        "across seeds), as in the paper's Fig. 5/15 for its single run; below, the gap to "
+        "the lowest score on a log axis, where the last generations' differences show (for "
+        "benchmark functions, the error to the optimum on a log axis)."
     ),
     "strategy_probabilities.png": (
         "SaDE's probability of each mutation strategy per generation (one run, or across "

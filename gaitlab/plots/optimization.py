@@ -14,6 +14,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from gaitlab.io import save_figure
+from gaitlab.plots.common import gaps_to_lowest
 
 STRATEGIES = (
     "1: rand/1 (eq. 27)",
@@ -22,25 +23,31 @@ STRATEGIES = (
     "4: current-to-rand/2 (eq. 30)",
 )
 ZOOM_RATIO = 20.0
-"""Add a zoomed panel when the scores' full range exceeds this many times the late range."""
+"""Draw the scores on a symmetric-log axis when their full range exceeds this many times the
+range of the last three quarters of the run."""
+
+
+MEAN_STYLE = {"color": "tab:blue", "lw": 1.4}
+BEST_STYLE = {"color": "tab:red", "lw": 1.6}
 
 
 def _score_lines(ax, history: pd.DataFrame) -> None:
     g = history["generation"].to_numpy()
-    ax.plot(g, history["mean"], color="tab:blue", lw=1.4, label="mean score")
-    ax.plot(g, history["best"], color="tab:red", lw=1.6, label="best score")
+    ax.plot(g, history["mean"], **MEAN_STYLE, label="mean score")
+    ax.plot(g, history["best"], **BEST_STYLE, label="best score")
     if "best_feasible" in history and history["best_feasible"].notna().any():
         ax.plot(g, history["best_feasible"], color="k", ls=":", lw=1.4, label="best feasible score")
     ax.grid(alpha=0.3)
     ax.set_ylabel("score")
 
 
-def convergence(history: pd.DataFrame, path: Path) -> Path:
+def convergence_plot(history: pd.DataFrame) -> Figure:
     """Fig. 5 / 15: the best and the mean score of the population against generation.
 
-    Early scores of infeasible populations are orders of magnitude above the final ones,
-    so the full run is drawn on a symmetric-log axis and, below it, the late generations
-    on a linear one.
+    Early scores of infeasible populations are orders of magnitude above the final ones, so
+    the full run is drawn on a symmetric-log axis when its range calls for it, and below it
+    every score's gap to the run's best score on a log axis (``gaps_to_lowest``), where the
+    last generations' differences stay visible.
     """
     g = history["generation"].to_numpy()
     values = history[["best", "mean"]].to_numpy(dtype=float)
@@ -49,34 +56,34 @@ def convergence(history: pd.DataFrame, path: Path) -> Path:
     late = late[np.isfinite(late)]
     full_range = np.ptp(finite) if finite.size else 0.0
     late_range = np.ptp(late) if late.size else 0.0
-    zoom = late.size > 0 and full_range > ZOOM_RATIO * max(late_range, 1e-12)
-    fig = Figure(figsize=(7.0, 6.5 if zoom else 4.2), layout="constrained")
-    axes = fig.subplots(2, 1) if zoom else [fig.add_subplot()]
-    _score_lines(axes[0], history)
-    axes[0].set_title("Average and best scores (cf. paper Fig. 5 / 15)")
-    axes[0].legend(fontsize=8)
-    if zoom:
-        axes[0].set_yscale("symlog", linthresh=10.0)
-        axes[0].set_ylabel("score (symlog)")
-        ax = axes[1]
-        _score_lines(ax, history)
-        pad = 0.05 * max(late_range, 1e-9)
-        ax.set_ylim(late.min() - pad, late.max() + pad)
-        ax.set_title(f"generations {g[len(g) // 4]}-{g[-1]} (linear scale)", fontsize=9)
-        best = history["best"].iloc[-1]
-        ax.annotate(
-            f"final best {best:.1f}",
-            (g[-1], best),
-            xytext=(-90, 15),
-            textcoords="offset points",
-            fontsize=8,
-            arrowprops={"arrowstyle": "->", "lw": 0.8},
-        )
-    for k, ax in enumerate(axes):
-        start = g[len(g) // 4] if k == 1 else g[0]
-        ax.set_xlim(start, g[-1] if len(g) > 1 else g[0] + 1)
-    axes[-1].set_xlabel("generation")
-    return save_figure(fig, path)
+    fig = Figure(figsize=(7.0, 6.5), layout="constrained")
+    top, bottom = fig.subplots(2, 1, sharex=True)
+    _score_lines(top, history)
+    top.set_title("Average and best scores (cf. paper Fig. 5 / 15)")
+    top.legend(fontsize=8)
+    if late.size and full_range > ZOOM_RATIO * max(late_range, 1e-12):
+        top.set_yscale("symlog", linthresh=10.0)
+        top.set_ylabel("score (symlog)")
+    best = float(finite.min()) if finite.size else 0.0
+    gaps, floor = gaps_to_lowest(values, best)
+    bottom.plot(g, gaps[:, 1], color=MEAN_STYLE["color"], lw=MEAN_STYLE["lw"])
+    bottom.plot(g, gaps[:, 0], color=BEST_STYLE["color"], lw=BEST_STYLE["lw"])
+    bottom.set_yscale("log")
+    bottom.set_ylim(bottom=floor)
+    bottom.set_ylabel("score - run's best (log scale)")
+    bottom.set_title(
+        f"gap to the run's best score, {best:.2f} (a gap of 0 runs along the bottom edge)",
+        fontsize=9,
+    )
+    bottom.grid(alpha=0.3)
+    bottom.set_xlim(g[0], g[-1] if len(g) > 1 else g[0] + 1)
+    bottom.set_xlabel("generation")
+    return fig
+
+
+def convergence(history: pd.DataFrame, path: Path) -> Path:
+    """Fig. 5 / 15: ``convergence_plot`` written to ``path``."""
+    return save_figure(convergence_plot(history), path)
 
 
 def strategy_probabilities(history: pd.DataFrame, path: Path) -> Path:
