@@ -485,3 +485,22 @@ def test_many_groups_get_distinct_colours_and_styles():
     ax = convergence_plot(history, by, colours, True).axes[0]
     looks = {(to_rgba(line.get_color()), line.get_linestyle()) for line in ax.get_lines()}
     assert len(looks) == 13
+
+
+def test_benchmark_score_boxes_have_no_f1_panel():
+    from gaitlab.plots.analysis import score_boxes_plot
+
+    runs = pd.DataFrame(
+        {
+            "optimizer": ["de", "de", "sade", "sade"],
+            "generator": "none",
+            "status": "complete",
+            "score": [3e-17, 6e-18, 1e-18, 6e-20],
+            "f1": np.nan,
+            "feasible": True,
+        }
+    )
+    by = ["optimizer", "generator"]
+    (ax,) = score_boxes_plot(runs, by, benchmark=True).axes
+    assert ax.get_yscale() == "log" and ax.get_ylabel().startswith("error")
+    assert [a.get_ylabel() for a in score_boxes_plot(runs, by).axes][1] == "f1 [m/s]"

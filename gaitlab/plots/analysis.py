@@ -225,23 +225,43 @@ def strategy_probabilities(history: pd.DataFrame, by: Sequence[str], path: Path)
 
 
 def score_boxes(
-    runs: pd.DataFrame, by: Sequence[str], path: Path, colors: dict[str, Any] | None = None
+    runs: pd.DataFrame,
+    by: Sequence[str],
+    path: Path,
+    colors: dict[str, Any] | None = None,
+    benchmark: bool = False,
 ) -> Path:
+    """``score_boxes_plot`` written to ``path``."""
+    return save_figure(score_boxes_plot(runs, by, colors, benchmark), path)
+
+
+def score_boxes_plot(
+    runs: pd.DataFrame,
+    by: Sequence[str],
+    colors: dict[str, Any] | None = None,
+    benchmark: bool = False,
+) -> Figure:
     """Best score and f1 of each group's completed runs: box plots with the runs overlaid
     (filled dots feasible, hollow infeasible). Failed runs have no score; their count is in
-    the tick label."""
+    the tick label. A benchmark (``benchmark``) has no f1: one panel of the error
+    f(x) - f_opt on a log axis."""
+    panels = (
+        [("score", "error $f(x) - f_{opt}$ (log scale)")]
+        if benchmark
+        else [("score", "best score (lower is better)"), ("f1", "f1 [m/s]")]
+    )
     fig = Figure(
-        figsize=(max(6.0, 1.4 * runs.groupby(list(by), dropna=False).ngroups + 2), 7.5),
+        figsize=(
+            max(6.0, 1.4 * runs.groupby(list(by), dropna=False).ngroups + 2),
+            3.75 * len(panels),
+        ),
         layout="constrained",
     )
-    axes = fig.subplots(2, 1, sharex=True)
+    axes = np.atleast_1d(fig.subplots(len(panels), 1, sharex=True, squeeze=False)[:, 0])
     parts = groups(runs, by)
     rng = np.random.default_rng(0)
     labels = []
-    for column, ax, title in (
-        (("score", axes[0], "best score (lower is better)")),
-        ("f1", axes[1], "f1 [m/s]"),
-    ):
+    for ax, (column, title) in zip(axes, panels, strict=True):
         data = []
         for _, frame in parts:
             done = frame[frame["status"] == "complete"]
@@ -262,7 +282,9 @@ def score_boxes(
             ax.scatter(x[ok], y[ok], s=18, color=color, zorder=3)
             ax.scatter(x[~ok], y[~ok], s=18, facecolors="none", edgecolors=color, zorder=3)
         pooled = np.concatenate(data) if data else np.empty(0)
-        if _needs_symlog(pooled):
+        if benchmark:
+            ax.set_yscale("log", nonpositive="mask")
+        elif _needs_symlog(pooled):
             ax.set_yscale("symlog", linthresh=max(1e-3, float(np.median(np.abs(pooled))) / 10))
         ax.set_ylabel(title)
         ax.grid(alpha=0.3, axis="y")
@@ -271,9 +293,9 @@ def score_boxes(
         labels.append(
             group_label(values).replace(" / ", "\n") + (f"\n({failed} failed)" if failed else "")
         )
-    axes[1].set_xticks(np.arange(len(parts)), labels, fontsize=8)
+    axes[-1].set_xticks(np.arange(len(parts)), labels, fontsize=8)
     axes[0].set_title("Per-run results (filled: feasible, hollow: infeasible)")
-    return save_figure(fig, path)
+    return fig
 
 
 def ecdf_evaluations_to_feasible(
@@ -317,11 +339,12 @@ def analysis_figures(
     """Every figure above into ``out_dir``; returns the written paths."""
     out_dir = Path(out_dir)
     colors = palette(runs, by)
-    written = [convergence(history, by, out_dir / "convergence.png", colors, is_benchmark(runs))]
+    benchmark = is_benchmark(runs)
+    written = [convergence(history, by, out_dir / "convergence.png", colors, benchmark)]
     strategies = strategy_probabilities(history, by, out_dir / "strategy_probabilities.png")
     if strategies is not None:
         written.append(strategies)
-    written.append(score_boxes(runs, by, out_dir / "score_f1_boxes.png", colors))
+    written.append(score_boxes(runs, by, out_dir / "score_f1_boxes.png", colors, benchmark))
     written.append(
         ecdf_evaluations_to_feasible(runs, by, out_dir / "ecdf_evaluations_to_feasible.png", colors)
     )
