@@ -6,6 +6,14 @@ import numpy as np
 from matplotlib.figure import Figure
 
 LANDING_STYLE = {"color": "0.35", "ls": ":", "lw": 1.0}
+FORWARD = "y"
+"""The name of the forward axis in every figure: the paper's frame (y forward, z up), which
+MuJoCo's world x is (``simulation.parquet``'s ``*_x`` columns)."""
+
+
+def forward_label(what: str = "forward position", unit: str = "m") -> str:
+    """An axis label along the walking direction, named as in the paper's frame."""
+    return f"{what} {FORWARD} ({unit}, the paper's frame)"
 
 
 def new_figure(width: float = 7.0, height: float = 4.2) -> Figure:
@@ -74,3 +82,13 @@ def zmp_figure(
     ax.grid(alpha=0.3)
     legend_below(fig, ax, ncols=2)
     return fig
+
+
+def gaps_to_lowest(values: np.ndarray, lowest: float) -> tuple[np.ndarray, float]:
+    """``values - lowest`` for a log axis, and the axis' floor: a tenth of the smallest
+    positive gap; gaps of 0 (the lowest value itself) are drawn at the floor, so that a curve
+    reaching the lowest value runs along the axis' bottom edge instead of leaving it."""
+    gaps = np.asarray(values, dtype=float) - lowest
+    positive = gaps[np.isfinite(gaps) & (gaps > 0)]
+    floor = float(positive.min()) / 10 if positive.size else 1.0
+    return np.where(np.isfinite(gaps), np.maximum(gaps, floor), np.nan), floor

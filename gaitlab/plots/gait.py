@@ -9,6 +9,7 @@ written atomically through ``gaitlab.io.save_figure``.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +20,7 @@ from matplotlib.lines import Line2D
 from gaitlab.io import save_figure
 from gaitlab.plots.animation import ROLE_STYLE, SIDE_COLOURS, stick_animation
 from gaitlab.plots.common import (
+    forward_label,
     legend_below,
     mark_landings,
     new_figure,
@@ -50,7 +52,7 @@ def landing_indices(trajectory: pd.DataFrame) -> np.ndarray:
     return np.where(before, switches - 1, switches)
 
 
-def _landing_times(trajectory: pd.DataFrame) -> np.ndarray:
+def landing_times(trajectory: pd.DataFrame) -> np.ndarray:
     return trajectory["t"].to_numpy()[landing_indices(trajectory)]
 
 
@@ -202,7 +204,7 @@ def stick_figure_plot(
     ax.set_xticks([])
     ax.set_ylabel("height z (m)")
     ax.set_xlabel(
-        f"forward position y: posture n drawn at its world y + n x {spacing:.3f} m "
+        f"{forward_label()}: posture n drawn at its world y + n x {spacing:.3f} m "
         f"(the robot advances {pos['hip'][-1][0] - pos['hip'][0][0]:.3f} m over the cycle)"
     )
     ax.set_title(f"Walking gait over one cycle (cf. paper Fig. 6 / 16), every {every:g} s")
@@ -221,6 +223,37 @@ def stick_figure(
     return save_figure(stick_figure_plot(trajectory, robot, every, half_foot), path)
 
 
+@dataclass(frozen=True)
+class Landing:
+    """A landing of one cycle: its sample, time, the landing (swing) side, the step from the
+    support sole and the landing sole's height above the ground (m)."""
+
+    index: int
+    time: float
+    swing_side: str
+    step: float
+    sole_height: float
+
+
+def first_right_landing(trajectory: pd.DataFrame) -> Landing:
+    """The landing of the right swing leg (the first landing if no right leg lands): the
+    instant that Fig. 7 / 17 draws."""
+    trajectory = trajectory.reset_index(drop=True)
+    landings = landing_indices(trajectory)
+    if len(landings) == 0:
+        raise ValueError("the trajectory has no landing (no support switch)")
+    support = trajectory["support"].to_numpy()
+    right_swing = [k for k in landings if support[k] == "left"]
+    k = int(right_swing[0] if right_swing else landings[0])
+    return Landing(
+        index=k,
+        time=float(trajectory["t"].iloc[k]),
+        swing_side="right" if support[k] == "left" else "left",
+        step=float(trajectory["swing_foot_y"].iloc[k]),
+        sole_height=float(trajectory["swing_foot_z"].iloc[k]),
+    )
+
+
 def landing_plot(
     trajectory: pd.DataFrame,
     robot: PlanarBiped,
@@ -230,13 +263,9 @@ def landing_plot(
     """Fig. 7 / 17: the posture at the landing of the right swing leg (the first landing if
     no right leg lands), with the step length between the two soles dimensioned."""
     trajectory = trajectory.reset_index(drop=True)
-    landings = landing_indices(trajectory)
-    if len(landings) == 0:
-        raise ValueError("the trajectory has no landing (no support switch)")
+    landing = first_right_landing(trajectory)
+    k, swing_side = landing.index, landing.swing_side
     support = trajectory["support"].to_numpy()
-    right_swing = [k for k in landings if support[k] == "left"]
-    k = int(right_swing[0] if right_swing else landings[0])
-    swing_side = "right" if support[k] == "left" else "left"
     support_side = "left" if swing_side == "right" else "right"
     pos = world_positions(trajectory, robot)
     is_right = support == "right"
@@ -245,7 +274,7 @@ def landing_plot(
     ax.axhline(0.0, color="0.5", lw=0.8)
     _draw_posture(ax, pos, is_right, k, 0.0, half_foot)
     back, front = pos[f"{support_side}_sole"][k], pos[f"{swing_side}_sole"][k]
-    step = float(trajectory["swing_foot_y"].iloc[k])
+    step = landing.step
     z_dim = -0.02
     ax.annotate(
         "",
@@ -267,7 +296,7 @@ def landing_plot(
     ax.text(
         front[0] + half_foot,
         0.008,
-        f"{swing_side} sole {trajectory['swing_foot_z'].iloc[k] * 1000:+.4f} mm",
+        f"{swing_side} sole {landing.sole_height * 1000:+.4f} mm",
         ha="right",
         va="bottom",
         fontsize=8,
@@ -275,11 +304,11 @@ def landing_plot(
     ax.set_xlim(back[0] - half_foot - 0.03, front[0] + half_foot + 0.03)
     ax.set_ylim(-0.045, pos["trunk_top"][:, 1].max() + 0.02)
     ax.set_aspect("equal")
-    ax.set_xlabel("forward position y (m)")
+    ax.set_xlabel(forward_label())
     ax.set_ylabel("height z (m)")
-    t = float(trajectory["t"].iloc[k])
     ax.set_title(
-        f"Landing instant of the {swing_side} swing leg, t = {t:.2f} s\n(cf. paper Fig. 7 / 17)"
+        f"Landing instant of the {swing_side} swing leg, t = {landing.time:.2f} s\n"
+        "(cf. paper Fig. 7 / 17)"
     )
     _leg_legend(fig, ncols=3)
     return fig
@@ -296,10 +325,20 @@ def landing_figure(
     return save_figure(landing_plot(trajectory, robot, half_foot, desired_step), path)
 
 
+#: Frames a second of ``gait.gif``, played in real time: 50 frames over the paper's 2 s
+#: cycle, smooth enough to follow each joint (GIF frame times are whole centiseconds).
+GAIT_FPS = 25.0
+
+
 def gait_animation(
-    trajectory: pd.DataFrame, robot: PlanarBiped, path: Path, half_foot: float = 0.061
+    trajectory: pd.DataFrame,
+    robot: PlanarBiped,
+    path: Path,
+    half_foot: float = 0.061,
+    fps: float = GAIT_FPS,
 ) -> Path:
-    """``gait.gif``: one gait cycle of the stick figure, 10 frames a second of the cycle."""
+    """``gait.gif``: one gait cycle of the stick figure, ``fps`` frames a second of the cycle
+    (played in real time)."""
     trajectory = trajectory.reset_index(drop=True)
     pos = world_positions(trajectory, robot)
     is_right = trajectory["support"].to_numpy() == "right"
@@ -325,6 +364,7 @@ def gait_animation(
         caption,
         zmp_world_y=sole_y + trajectory["zmp_y"].to_numpy(dtype=float),
         half_foot=half_foot,
+        fps=fps,
     )
     return Path(path)
 
@@ -355,7 +395,7 @@ def swing_foot_height(trajectory: pd.DataFrame, path: Path) -> Path:
             label=None if swing in labelled else f"{swing} foot swinging",
         )
         labelled.add(swing)
-    times = _landing_times(trajectory)
+    times = landing_times(trajectory)
     mark_landings(ax, times)
     for tl in times:
         ax.annotate(
@@ -375,7 +415,7 @@ def swing_foot_height(trajectory: pd.DataFrame, path: Path) -> Path:
 def joint_trajectories(trajectory: pd.DataFrame, path: Path) -> Path:
     """Fig. 9 / 19: all six joint angles over the cycle."""
     t = trajectory["t"].to_numpy()
-    times = _landing_times(trajectory)
+    times = landing_times(trajectory)
     fig = new_figure(7.5, 7.0)
     axes = fig.subplots(3, 1, sharex=True)
     names = ("hip pitch $\\theta_{hs}$", "knee pitch $\\theta_{ks}$", "ankle pitch $\\theta_{as}$")
@@ -403,8 +443,23 @@ def _closed(values: np.ndarray) -> np.ndarray:
     return np.append(values, values[:1])
 
 
+#: Phase portraits: in a symmetric gait the two legs trace one loop, so the right leg is a
+#: broad pale line under the left leg's dots, both visible where they coincide.
+PHASE_STYLE = {
+    "right": {"ls": "-", "lw": 5.0, "alpha": 0.45, "zorder": 2},
+    "left": {"ls": "none", "marker": "o", "ms": 2.2, "zorder": 3},
+}
+
+
 def phase_portrait(trajectory: pd.DataFrame, path: Path, joint: str) -> Path:
-    """Fig. 10 / 20 (hips, ``joint="hs"``) or Fig. 11 / 21 (knees, ``"ks"``): omega vs theta."""
+    """Fig. 10 / 20 (hips, ``joint="hs"``) or Fig. 11 / 21 (knees, ``"ks"``): omega vs theta,
+    ``phase_portrait_plot`` written to ``path``."""
+    return save_figure(phase_portrait_plot(trajectory, joint), path)
+
+
+def phase_portrait_plot(trajectory: pd.DataFrame, joint: str) -> Figure:
+    """Omega against theta of one joint of both legs, each a closed loop over the cycle
+    (``PHASE_STYLE``: the left leg's samples as dots over the right leg's broad line)."""
     index = {"hs": 0, "ks": 1}[joint]
     figure_no = {"hs": "10 / 20", "ks": "11 / 21"}[joint]
     name = {"hs": "hip", "ks": "knee"}[joint]
@@ -414,18 +469,9 @@ def phase_portrait(trajectory: pd.DataFrame, path: Path, joint: str) -> Path:
         j = joints[index]
         theta = _closed(trajectory[f"theta_{j}"].to_numpy())
         omega = _closed(trajectory[f"omega_{j}"].to_numpy())
-        style = SIDE_STYLE[side]
-        ax.plot(
-            theta,
-            omega,
-            color=style["color"],
-            ls=style["ls"],
-            lw=1.8 if side == "right" else 1.2,
-            marker=".",
-            ms=2.5,
-            label=f"{side} ({j})",
-        )
-        ax.plot(theta[0], omega[0], "o", color=style["color"], ms=5, mfc="none")
+        colour = SIDE_STYLE[side]["color"]
+        ax.plot(theta, omega, label=f"{side} ({j})", **PHASE_STYLE[side], color=colour)
+        ax.plot(theta[0], omega[0], "o", color=colour, ms=6, mfc="none", zorder=4)
     ax.plot([], [], "o", color="0.3", mfc="none", label="t = 0")
     ax.axhline(0.0, color="0.6", lw=0.6)
     ax.set_xlabel(f"$\\theta_{{{joint}}}$ (rad)")
@@ -433,7 +479,7 @@ def phase_portrait(trajectory: pd.DataFrame, path: Path, joint: str) -> Path:
     ax.set_title(f"{name.capitalize()} angular velocity vs angle (cf. paper Fig. {figure_no})")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    return save_figure(fig, path)
+    return fig
 
 
 def trunk_velocity(trajectory: pd.DataFrame, path: Path) -> Path:
@@ -449,7 +495,7 @@ def trunk_velocity(trajectory: pd.DataFrame, path: Path) -> Path:
         lw=1.5,
         label=f"$V_{{trunk,y}}$ (mean {v.mean():.4f} m/s, std {v.std():.4f} m/s)",
     )
-    mark_landings(ax, _landing_times(trajectory))
+    mark_landings(ax, landing_times(trajectory))
     ax.set_xlabel("time t (s)")
     ax.set_ylabel("$V_{trunk,y}$ (m/s)")
     ax.set_title("Forward velocity of the trunk (cf. paper Fig. 12 / 22)")
@@ -472,7 +518,7 @@ def zmp(
     fig = zmp_figure(
         t,
         y,
-        _landing_times(trajectory),
+        landing_times(trajectory),
         half_foot,
         safety_factor,
         f"$ZMP_y$ (margin {margin:.4f} m)",
