@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import pandas as pd
+import pytest
 
+from gaitlab.errors import UserError
 from gaitlab.plots.notes import gait_figure_numbers, walk_figure_numbers
 from gaitlab.tasks import report
 
@@ -51,12 +53,13 @@ def test_report_builds_then_reuses(tmp_path, run_cli) -> None:
     assert second.stdout.count("reusing") == 8
 
 
-def test_a_part_is_reused_only_with_its_config(tmp_path, monkeypatch, caplog) -> None:
+def test_a_part_is_reused_only_with_its_config(tmp_path, monkeypatch, caplog, request) -> None:
     """No marker files: a part's saved config decides, and another config reruns it in a
     cleared directory; each seed count has its own grid directory."""
     monkeypatch.chdir(tmp_path)
     caplog.set_level("INFO")
     plan = report.ReportPlan(root=tmp_path / "r", seeds=2, launcher="basic", seed=0)
+    request.addfinalizer(plan.commands.close)
     out = report.part(plan, "ev", "evaluation.parquet", "task=evaluate")
     (out / "left_over.txt").write_text("from this config")
     report.part(plan, "ev", "evaluation.parquet", "task=evaluate")
@@ -76,3 +79,22 @@ def test_report_rejects_bad_settings(tmp_path, run_cli) -> None:
     assert proc.returncode != 0
     assert proc.stderr.strip().startswith("gaitlab: error: report.seeds")
     assert not (tmp_path / "outputs").exists()
+
+
+def test_commands_run_in_one_process_and_a_failure_names_its_command(tmp_path, monkeypatch):
+    """The parts' commands share one child process; a failing one is a UserError with the
+    command and its one-line error, and the process goes on with the next."""
+    monkeypatch.chdir(tmp_path)
+    commands = report.Commands()
+    try:
+        commands.run("task=evaluate", "hydra.run.dir=a")
+        child = commands._process.pid
+        with pytest.raises(UserError, match=r"`gaitlab optimizer.F=7` failed: .*optimizer.F"):
+            commands.run("optimizer.F=7")
+        commands.run("task=evaluate", "hydra.run.dir=b")
+        assert commands._process.pid == child
+    finally:
+        commands.close()
+    assert commands._process is None
+    assert (tmp_path / "a" / "evaluation.parquet").is_file()
+    assert (tmp_path / "b" / "evaluation.parquet").is_file()

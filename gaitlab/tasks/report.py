@@ -1,6 +1,7 @@
 """task=report: rebuild the paper's Sections 6.1-6.7 and set them beside the paper's numbers.
 
-The report runs the other tasks through the ``gaitlab`` CLI, each into its own directory
+The report runs the other tasks through the ``gaitlab`` CLI (one child process runs them one
+after the other: ``gaitlab.commands``), each into its own directory
 under ``report.dir`` (default ``outputs/paper-report``). A part is reused only when the
 config it ran with (its ``.hydra/config.yaml``) equals the config it would run with now and
 its result file is there; otherwise its directory is moved aside (``<part>.previous-<k>``:
@@ -15,14 +16,18 @@ and conclusions computed from the results.
 from __future__ import annotations
 
 import itertools
+import json
 import logging
 import os
 import re
 import subprocess
 import sys
+import tempfile
 import time
-from dataclasses import dataclass
+from contextlib import suppress
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import IO
 
 import numpy as np
 import pandas as pd
@@ -47,6 +52,59 @@ GENERATORS = ("modified", "original")
 OPTIMIZERS = ("sade", "de", "jde")
 
 
+class Commands:
+    """``gaitlab`` commands run one after the other in one child process
+    (``python -m gaitlab.commands``, started by the first), as a user would run them; their
+    output goes to each command's own directory and log. ``close()`` ends the process."""
+
+    def __init__(self) -> None:
+        self._process: subprocess.Popen | None = None
+        self._stderr: IO[bytes] | None = None
+
+    def run(self, *args: str) -> None:
+        """``gaitlab ARGS``; a UserError naming the command if it fails."""
+        if self._process is None:
+            env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
+            self._stderr = tempfile.TemporaryFile()  # noqa: SIM115 (closed by close())
+            self._process = subprocess.Popen(
+                [sys.executable, "-m", "gaitlab.commands"],
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+                stderr=self._stderr,
+                text=True,
+                env=env,
+            )
+        assert self._process.stdin is not None and self._process.stdout is not None
+        self._process.stdin.write(json.dumps(list(args)) + "\n")
+        self._process.stdin.flush()
+        reply = self._process.stdout.readline()
+        if not reply:  # the process ended: what it wrote says why
+            assert self._stderr is not None
+            self._stderr.seek(0)
+            error = self._stderr.read().decode(errors="replace")
+            self.close()
+            raise UserError(f"`gaitlab {' '.join(args)}` failed: {error.strip()[-300:]}")
+        done = json.loads(reply)
+        if done["code"] != 0:
+            raise UserError(f"`gaitlab {' '.join(args)}` failed: {done['stderr'].strip()[-300:]}")
+
+    def close(self) -> None:
+        """End the child process (after the command it runs, if any)."""
+        if self._process is not None:
+            with suppress(OSError):
+                self._process.stdin.close()  # type: ignore[union-attr]
+            try:
+                self._process.wait(timeout=60)
+            except subprocess.TimeoutExpired:
+                self._process.kill()
+                self._process.wait()
+            self._process.stdout.close()  # type: ignore[union-attr]
+            self._process = None
+        if self._stderr is not None:
+            self._stderr.close()
+            self._stderr = None
+
+
 @dataclass
 class ReportPlan:
     """A checked report job."""
@@ -57,6 +115,7 @@ class ReportPlan:
     seed: int
     show_progress: bool = True
     steps: progress.Steps | None = None  # set by run: the parts as they start
+    commands: Commands = field(default_factory=Commands)  # the parts' gaitlab commands
 
 
 def prepare(cfg: DictConfig) -> ReportPlan:
@@ -71,15 +130,6 @@ def prepare(cfg: DictConfig) -> ReportPlan:
     return ReportPlan(
         root.resolve(), int(section.seeds), section.launcher, int(cfg.seed), bool(cfg.progress)
     )
-
-
-def gaitlab(*args: str) -> None:
-    """Run the gaitlab CLI as a user would; its output goes to this job's output."""
-    command = [sys.executable, "-m", "gaitlab.cli", *args]
-    env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
-    done = subprocess.run(command, capture_output=True, text=True, check=False, env=env)
-    if done.returncode != 0:
-        raise UserError(f"`gaitlab {' '.join(args)}` failed: {done.stderr.strip()[-300:]}")
 
 
 def _composed(overrides: list[str]) -> dict:
@@ -123,7 +173,7 @@ def part(plan: ReportPlan, name: str, result: str, *args: str) -> Path:
         out.rename(kept)
         log.info("  %s: the run of another config moved to %s", name, kept)
     start = time.perf_counter()
-    gaitlab(*overrides, f"hydra.run.dir={out}")
+    plan.commands.run(*overrides, f"hydra.run.dir={out}")
     log.info("  %s: %.1f s", name, time.perf_counter() - start)
     return out
 
@@ -145,7 +195,7 @@ def run_grid(plan: ReportPlan) -> Path:
         return sweep
     start = time.perf_counter()
     launcher = [] if plan.launcher == "basic" else [f"hydra/launcher={plan.launcher}"]
-    gaitlab(
+    plan.commands.run(
         "-m",
         f"optimizer={','.join(OPTIMIZERS)}",
         f"generator={','.join(GENERATORS)}",
@@ -641,6 +691,13 @@ def _table4_gap(found: pd.DataFrame) -> float:
 
 def run(plan: ReportPlan, out_dir: Path) -> list[Path]:
     """Run or reuse every part, then write report.md."""
+    try:
+        return _build(plan)
+    finally:
+        plan.commands.close()
+
+
+def _build(plan: ReportPlan) -> list[Path]:
     start = time.perf_counter()
     root = plan.root
     root.mkdir(parents=True, exist_ok=True)
