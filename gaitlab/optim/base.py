@@ -22,10 +22,21 @@ from typing import Any
 
 import numpy as np
 
-from gaitlab.errors import check_number
+from gaitlab.errors import InvalidValue, check_number
 from gaitlab.optim import operators as op
 
 BatchObjective = Callable[[np.ndarray], "np.ndarray | Mapping[str, np.ndarray]"]
+
+#: The values of ``Optimizer``'s ``constraints``, the first the default (``ConstraintKeys``).
+CONSTRAINT_RULES = ("penalty", "feasibility", "epsilon")
+#: The epsilon-constrained schedule (Takahama and Sakai 2006): epsilon(0) is the violation
+#: of the candidate this far (a fraction) through the initial population sorted by
+#: violation, and epsilon(t) = epsilon(0) (1 - t / T_c)^EPSILON_POWER until T_c, this
+#: fraction of the budget, then 0.
+EPSILON_QUANTILE, EPSILON_POWER, EPSILON_UNTIL = 0.2, 5.0, 0.5
+#: The feasible-side polish (``Optimizer.feasible_polish``): the least step (box widths) and
+#: the factors of the steps after a batch that moves the centre and after one that does not.
+POLISH_FLOOR, POLISH_GROW, POLISH_SHRINK = 1e-9, 1.5, 0.5
 
 
 @dataclass
@@ -162,6 +173,72 @@ class Incumbents:
         return self.feasible_x is not None
 
 
+def evaluate(
+    fun: BatchObjective, candidates: np.ndarray, seen: Incumbents, steps: ModuleType | None
+) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+    """One batch through ``fun``, observed by ``seen``: its scores (NaN as inf), feasibility
+    and violation (None where the objective returns none)."""
+    out = fun(candidates)
+    feasible = violation = None
+    if isinstance(out, dict | Mapping):  # dict first: the common case, checked fast
+        out, feasible, violation = out["score"], out.get("feasible"), out.get("violation")
+    return seen.observe(candidates, out, feasible, steps), feasible, violation
+
+
+class ConstraintKeys:
+    """The scores an optimiser is told under a constraint rule (``Optimizer.constraints``).
+
+    Every optimiser compares candidates by one number each, so a rule is a key per
+    candidate, from its score, feasibility and violation (``"violation"``, else 1 for an
+    infeasible candidate): ``penalty`` keeps the score (the objective's own penalties);
+    ``feasibility`` (Deb 2000) keeps the score of a feasible candidate and gives an
+    infeasible one the ceiling plus its violation, so a feasible candidate beats every
+    infeasible one and infeasible ones compare by violation; ``epsilon`` (Takahama and Sakai
+    2006) treats a candidate whose violation is at most epsilon as feasible, epsilon shrinking
+    to 0 on the schedule ``EPSILON_*`` over the budget of evaluations. The ceiling is the
+    worst finite score evaluated so far, so it only rises, and a key kept by an optimiser
+    from an earlier batch stays below a later one's only where the ceiling did not rise by
+    more than the violations differ. Non-finite scores (failed evaluations) stay +inf.
+    """
+
+    def __init__(self, rule: str, budget: int) -> None:
+        self.rule, self.budget = rule, budget
+        self.ceiling = -np.inf
+        self.epsilon0: float | None = None
+
+    def epsilon(self, evaluations: int) -> float:
+        """epsilon after ``evaluations`` evaluations (0 under ``feasibility``)."""
+        if self.rule != "epsilon" or self.epsilon0 is None:
+            return 0.0
+        progress = evaluations / (EPSILON_UNTIL * self.budget)
+        return self.epsilon0 * max(1.0 - progress, 0.0) ** EPSILON_POWER
+
+    def __call__(
+        self,
+        scores: np.ndarray,
+        feasible: np.ndarray | None,
+        violation: np.ndarray | None,
+        evaluations: int,
+    ) -> np.ndarray:
+        """The keys of one batch (``scores`` with NaN as inf), ``evaluations`` spent before it."""
+        if self.rule == "penalty" or feasible is None:
+            return scores
+        if violation is None:
+            violation = np.where(feasible, 0.0, 1.0)
+        feasible = np.asarray(feasible, dtype=bool)
+        violation = np.where(feasible, 0.0, np.asarray(violation, dtype=float))
+        if self.rule == "epsilon" and self.epsilon0 is None:
+            ordered = np.sort(violation)
+            self.epsilon0 = float(ordered[int(EPSILON_QUANTILE * (len(ordered) - 1))])
+        finite = np.isfinite(scores)
+        if finite.any():
+            self.ceiling = max(self.ceiling, float(scores[finite].max()))
+        epsilon = self.epsilon(evaluations)
+        counted = feasible | (violation <= epsilon) if epsilon > 0 else feasible
+        keys = np.where(counted, scores, self.ceiling + violation)
+        return np.where(finite, keys, np.inf)
+
+
 class Optimizer(ABC):
     """Population-based minimiser with an ask/tell interface.
 
@@ -185,6 +262,15 @@ class Optimizer(ABC):
         Stop once this many objective evaluations are spent (null: no limit).
     init_low, init_high:
         Box of the initial population and of out-of-range resets (null: the search bounds).
+    constraints:
+        How candidates of a constrained objective (one that returns ``"feasible"``, and
+        ``"violation"`` to grade the infeasible) are compared (``constraint_keys``):
+        ``penalty`` (the objective's own score, which penalises the constraints, eq. 23),
+        ``feasibility`` (Deb's feasibility rules) or ``epsilon`` (epsilon-constrained).
+    polish:
+        The fraction of the evaluation budget kept for a final local search from the best
+        feasible candidate that moves only to better feasible ones (``feasible_polish``);
+        0: none. The budget is the same: the optimiser stops that much earlier.
     """
 
     def __init__(
@@ -194,7 +280,12 @@ class Optimizer(ABC):
         max_evaluations: int | None = None,
         init_low: float | None = None,
         init_high: float | None = None,
+        constraints: str = "penalty",
+        polish: float = 0.0,
     ) -> None:
+        if constraints not in CONSTRAINT_RULES:
+            raise InvalidValue("constraints", constraints, ", ".join(CONSTRAINT_RULES))
+        check_number("polish", polish, 0, 0.5, high_open=True, unit="of the budget")
         check_number("pop_size", pop_size, self.min_pop_size(), integer=True)
         check_number("generations", generations, 1, integer=True)
         check_number("max_evaluations", max_evaluations, pop_size, integer=True, optional=True)
@@ -223,6 +314,8 @@ class Optimizer(ABC):
         self.max_evaluations = max_evaluations
         self.init_low = init_low
         self.init_high = init_high
+        self.constraints = constraints
+        self.polish = float(polish)
 
     #: None: compiled steps when numba is loaded already; True: whenever it imports; False: never.
     compiled: bool | None = None
@@ -419,35 +512,22 @@ class Optimizer(ABC):
         self.start(lower, upper, rng)
         history: list[dict[str, Any]] = []
         seen = Incumbents()
+        budget = self.evaluation_budget()
+        search = budget - int(self.polish * budget)  # the optimiser's share of the budget
+        keys = ConstraintKeys(self.constraints, search)
         while True:
             candidates = self.ask()
-            if self.max_evaluations is not None:
-                room = self.max_evaluations - seen.evaluations
-                if room < len(candidates):
-                    break
-            out = fun(candidates)
-            feasible = None
-            if isinstance(out, dict | Mapping):  # dict first: the common case, checked fast
-                out, feasible = out["score"], out.get("feasible")
-            scores = seen.observe(candidates, out, feasible, self.steps)
-            self._receive(candidates, scores)
-            mean, std = (finite_mean_std if self.steps is None else self.steps.finite_mean_std)(
-                self.scores
-            )
-            row: dict[str, Any] = {
-                "generation": self.generation,
-                "evaluations": seen.evaluations,
-                "best": seen.best_score,
-                "mean": mean,
-                "std": std,
-                "best_feasible": seen.feasible_score if seen.found_feasible else float("nan"),
-                **self.record(),
-            }
-            history.append(row)
-            if callback is not None:
-                callback(row)
+            if search - seen.evaluations < len(candidates):
+                break
+            before = seen.evaluations
+            scores, feasible, violation = evaluate(fun, candidates, seen, self.steps)
+            self._receive(candidates, keys(scores, feasible, violation, before))
+            spread = finite_mean_std if self.steps is None else self.steps.finite_mean_std
+            self._keep(self.generation, seen, spread(self.scores), history, callback)
             if self.finished():
                 break
+        if search < budget:
+            self.feasible_polish(fun, seen, budget, history, callback)
         x, score = (
             (seen.feasible_x, seen.feasible_score)
             if seen.found_feasible
@@ -465,6 +545,69 @@ class Optimizer(ABC):
             best_feasible=seen.best_is_feasible,
             evaluations_to_feasible=seen.first_feasible,
         )
+
+    def feasible_polish(
+        self,
+        fun: BatchObjective,
+        seen: Incumbents,
+        budget: int,
+        history: list[dict[str, Any]],
+        callback: Callable[[dict[str, Any]], None] | None,
+    ) -> None:
+        """The final local search of ``polish``, until ``budget`` evaluations are spent.
+
+        From the best feasible candidate (else the best-scoring one), batches of up to
+        ``pop_size`` Gaussian steps, each coordinate's step the spread (standard deviation)
+        of the optimiser's last population (at least ``POLISH_FLOOR`` box widths), clipped
+        to the box. The centre moves to the batch's best candidate by the feasibility rules
+        (feasible first, then the lower violation, then the lower score) when that beats it,
+        and the steps grow by ``POLISH_GROW``; else they shrink by ``POLISH_SHRINK``. Each
+        batch adds a record to ``history`` like a generation's.
+        """
+        width = self.upper - self.lower
+        step = np.maximum(self.population.std(axis=0), POLISH_FLOOR * width)
+        if seen.found_feasible:
+            centre, rank = seen.feasible_x.copy(), (0.0, 0.0, seen.feasible_score)
+        else:
+            centre, rank = seen.best_x.copy(), (1.0, np.inf, seen.best_score)
+        generation = self.generation
+        while (size := min(self.pop_size, budget - seen.evaluations)) > 0:
+            batch = centre + step * self.rng.standard_normal((size, centre.size))
+            batch = np.clip(batch, self.lower, self.upper)
+            scores, feasible, violation = evaluate(fun, batch, seen, None)
+            ok = np.ones(size, bool) if feasible is None else np.asarray(feasible, dtype=bool)
+            graded = np.where(ok, 0.0, 1.0 if violation is None else np.asarray(violation))
+            order = np.lexsort((scores, graded, ~ok))
+            best = int(order[0])
+            candidate = (float(not ok[best]), float(graded[best]), float(scores[best]))
+            if candidate < rank:
+                centre, rank, step = batch[best].copy(), candidate, step * POLISH_GROW
+            else:
+                step = step * POLISH_SHRINK
+            generation += 1
+            self._keep(generation, seen, finite_mean_std(scores), history, callback)
+
+    def _keep(
+        self,
+        generation: int,
+        seen: Incumbents,
+        mean_std: tuple[float, float],
+        history: list[dict[str, Any]],
+        callback: Callable[[dict[str, Any]], None] | None,
+    ) -> None:
+        """One generation's record (see ``minimize``) into ``history`` and to ``callback``."""
+        row: dict[str, Any] = {
+            "generation": generation,
+            "evaluations": seen.evaluations,
+            "best": seen.best_score,
+            "mean": mean_std[0],
+            "std": mean_std[1],
+            "best_feasible": seen.feasible_score if seen.found_feasible else float("nan"),
+            **self.record(),
+        }
+        history.append(row)
+        if callback is not None:
+            callback(row)
 
 
 class LibraryOptimizer(Optimizer):

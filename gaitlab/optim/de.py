@@ -36,6 +36,8 @@ class DE(Optimizer):
         max_evaluations: int | None = None,
         init_low: float | None = None,
         init_high: float | None = None,
+        constraints: str = "penalty",
+        polish: float = 0.0,
     ) -> None:
         check_number("F", F, 0, 2, low_open=True)
         check_number("CR", CR, 0, 1)
@@ -49,6 +51,8 @@ class DE(Optimizer):
             max_evaluations=max_evaluations,
             init_low=init_low,
             init_high=init_high,
+            constraints=constraints,
+            polish=polish,
         )
         self.F = float(F)
         self.CR = float(CR)

@@ -47,6 +47,8 @@ class JDE(Optimizer):
         max_evaluations: int | None = None,
         init_low: float | None = None,
         init_high: float | None = None,
+        constraints: str = "penalty",
+        polish: float = 0.0,
     ) -> None:
         for name, value in (("tau1", tau1), ("tau2", tau2), ("CR_init", CR_init)):
             check_number(name, value, 0, 1)
@@ -67,6 +69,8 @@ class JDE(Optimizer):
             max_evaluations=max_evaluations,
             init_low=init_low,
             init_high=init_high,
+            constraints=constraints,
+            polish=polish,
         )
         self.tau1 = float(tau1)
         self.tau2 = float(tau2)

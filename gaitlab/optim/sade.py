@@ -86,6 +86,8 @@ class SaDE(Optimizer):
         max_evaluations: int | None = None,
         init_low: float | None = None,
         init_high: float | None = None,
+        constraints: str = "penalty",
+        polish: float = 0.0,
     ) -> None:
         check_number("learning_period", learning_period, 1, integer=True)
         check_number("sigma", sigma, 0, 2)
@@ -108,6 +110,8 @@ class SaDE(Optimizer):
             max_evaluations=max_evaluations,
             init_low=init_low,
             init_high=init_high,
+            constraints=constraints,
+            polish=polish,
         )
         self.learning_period = int(learning_period)
         self.sigma = float(sigma)

@@ -152,6 +152,8 @@ class SaDEQin2009(Optimizer):
         max_evaluations: int | None = None,
         init_low: float | None = None,
         init_high: float | None = None,
+        constraints: str = "penalty",
+        polish: float = 0.0,
     ) -> None:
         check_number("learning_period", learning_period, 1, integer=True)
         check_number("f_sigma", f_sigma, 0)
@@ -164,6 +166,8 @@ class SaDEQin2009(Optimizer):
             max_evaluations=max_evaluations,
             init_low=init_low,
             init_high=init_high,
+            constraints=constraints,
+            polish=polish,
         )
         self.learning_period = int(learning_period)
         self.f_mean = float(f_mean)

@@ -189,6 +189,8 @@ class SHADE(Optimizer):
         max_evaluations: int | None = None,
         init_low: float | None = None,
         init_high: float | None = None,
+        constraints: str = "penalty",
+        polish: float = 0.0,
     ) -> None:
         check_number("memory_size", memory_size, 1, integer=True)
         check_number("p_best", p_best, 0, 1, low_open=True)
@@ -199,6 +201,8 @@ class SHADE(Optimizer):
             max_evaluations=max_evaluations,
             init_low=init_low,
             init_high=init_high,
+            constraints=constraints,
+            polish=polish,
         )
         self.memory_size = int(memory_size)
         self.p_best = float(p_best)
@@ -405,6 +409,8 @@ class LSHADE(SHADE):
         max_evaluations: int | None = None,
         init_low: float | None = None,
         init_high: float | None = None,
+        constraints: str = "penalty",
+        polish: float = 0.0,
     ) -> None:
         check_number("init_pop_factor", init_pop_factor, 0, low_open=True, optional=True)
         # current-to-pbest/1 needs x_i, two p-best candidates and r1
@@ -418,6 +424,8 @@ class LSHADE(SHADE):
             max_evaluations=max_evaluations,
             init_low=init_low,
             init_high=init_high,
+            constraints=constraints,
+            polish=polish,
         )
         self.init_pop_factor = None if init_pop_factor is None else float(init_pop_factor)
         self.final_pop_size = int(final_pop_size)
@@ -539,6 +547,8 @@ class JSO(LSHADE):
         max_evaluations: int | None = None,
         init_low: float | None = None,
         init_high: float | None = None,
+        constraints: str = "penalty",
+        polish: float = 0.0,
     ) -> None:
         check_number("memory_size", memory_size, 2, integer=True)
         super().__init__(
@@ -552,6 +562,8 @@ class JSO(LSHADE):
             max_evaluations=max_evaluations,
             init_low=init_low,
             init_high=init_high,
+            constraints=constraints,
+            polish=polish,
         )
 
     @staticmethod

@@ -59,12 +59,16 @@ class CMAES(LibraryOptimizer):
         init_low: float | None = None,
         init_high: float | None = None,
         x0: Sequence[float] | None = None,
+        constraints: str = "penalty",
+        polish: float = 0.0,
     ) -> None:
         if not 0 < sigma < np.inf:
             raise ValueError(
                 f"sigma must be a number > 0 (a fraction of the box width), got {sigma}"
             )
-        super().__init__(pop_size, generations, max_evaluations, init_low, init_high)
+        super().__init__(
+            pop_size, generations, max_evaluations, init_low, init_high, constraints, polish
+        )
         self.sigma = float(sigma)
         self.x0 = None if x0 is None else np.array(x0, dtype=float)
         if self.x0 is not None and not (self.x0.ndim == 1 and np.isfinite(self.x0).all()):
@@ -162,6 +166,8 @@ class CMAIPOP(CMAES):
         max_evaluations: int | None = None,
         init_low: float | None = None,
         init_high: float | None = None,
+        constraints: str = "penalty",
+        polish: float = 0.0,
     ) -> None:
         if initial_pop_size is not None and not (
             int(initial_pop_size) == initial_pop_size and initial_pop_size >= 2
@@ -171,7 +177,16 @@ class CMAIPOP(CMAES):
             )
         if not 1 < increase < np.inf:
             raise ValueError(f"increase must be a number > 1, got {increase}")
-        super().__init__(sigma, pop_size, generations, max_evaluations, init_low, init_high)
+        super().__init__(
+            sigma,
+            pop_size,
+            generations,
+            max_evaluations,
+            init_low,
+            init_high,
+            constraints=constraints,
+            polish=polish,
+        )
         self.initial_pop_size = None if initial_pop_size is None else int(initial_pop_size)
         self.increase = float(increase)
         self.budget = int(max_evaluations or pop_size * (generations + 1))

@@ -46,6 +46,8 @@ class Nevergrad(LibraryOptimizer):
         max_evaluations: int | None = None,
         init_low: float | None = None,
         init_high: float | None = None,
+        constraints: str = "penalty",
+        polish: float = 0.0,
     ) -> None:
         import nevergrad as ng  # heavy: only when this optimiser is used
 
@@ -54,7 +56,9 @@ class Nevergrad(LibraryOptimizer):
                 f"name {name!r} is not a Nevergrad optimiser; allowed: any name in "
                 f"nevergrad.optimizers.registry, e.g. {', '.join(EXAMPLES)}"
             )
-        super().__init__(pop_size, generations, max_evaluations, init_low, init_high)
+        super().__init__(
+            pop_size, generations, max_evaluations, init_low, init_high, constraints, polish
+        )
         self.name = name
 
     @classmethod

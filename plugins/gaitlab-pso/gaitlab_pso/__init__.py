@@ -46,6 +46,8 @@ class ParticleSwarm(Optimizer):
         max_evaluations: int | None = None,
         init_low: float | None = None,
         init_high: float | None = None,
+        constraints: str = "penalty",
+        polish: float = 0.0,
     ) -> None:
         if not 0 <= inertia < 1:
             raise ValueError(f"inertia must be in [0, 1), got {inertia}")
@@ -60,6 +62,8 @@ class ParticleSwarm(Optimizer):
             max_evaluations=max_evaluations,
             init_low=init_low,
             init_high=init_high,
+            constraints=constraints,
+            polish=polish,
         )
         self.inertia = float(inertia)
         self.c1 = float(c1)
