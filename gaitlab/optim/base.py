@@ -229,7 +229,9 @@ class ConstraintKeys:
         violation = np.where(feasible, 0.0, np.asarray(violation, dtype=float))
         if self.rule == "epsilon" and self.epsilon0 is None:
             ordered = np.sort(violation)
-            self.epsilon0 = float(ordered[int(EPSILON_QUANTILE * (len(ordered) - 1))])
+            self.epsilon0 = float(
+                ordered[min(int(EPSILON_QUANTILE * len(ordered)), len(ordered) - 1)]
+            )
         finite = np.isfinite(scores)
         if finite.any():
             self.ceiling = max(self.ceiling, float(scores[finite].max()))
