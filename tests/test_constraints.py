@@ -78,6 +78,20 @@ def test_feasibility_rules_order_feasible_first_then_violation() -> None:
     assert keys(scores[:2], feasible[:2], None, 0)[1] == 5.0 + 1.0
 
 
+def test_keys_kept_from_earlier_batches_move_with_the_ceiling() -> None:
+    """A DE population keeps its keys between generations: when the ceiling (the worst
+    feasible score so far) moves, a kept infeasible key must stay above every feasible one
+    and keep its order by violation against the new batch's."""
+    keys = ConstraintKeys("feasibility", budget=100)
+    kept = keys(np.array([50.0, 60.0]), np.array([False, False]), np.array([0.2, 0.4]), 0)
+    assert np.array_equal(kept, [0.2, 0.4])  # no feasible candidate yet: by violation
+    batch = keys(np.array([900.0, 70.0]), np.array([True, False]), np.array([0.0, 0.3]), 2, kept)
+    assert batch[0] == 900.0 and np.all(kept > batch[0])
+    assert kept[0] < batch[1] < kept[1]
+    later = keys(np.array([1000.0]), np.array([True]), np.array([0.0]), 4, kept)
+    assert np.all(kept > later[0]) and kept[0] == pytest.approx(1000.2)
+
+
 def test_penalty_keys_are_the_scores_themselves() -> None:
     scores = np.array([1.0, 2.0])
     assert ConstraintKeys("penalty", 10)(scores, np.array([True, False]), None, 0) is scores

@@ -192,18 +192,18 @@ class ConstraintKeys:
     candidate, from its score, feasibility and violation (``"violation"``, else 1 for an
     infeasible candidate): ``penalty`` keeps the score (the objective's own penalties);
     ``feasibility`` (Deb 2000) keeps the score of a feasible candidate and gives an
-    infeasible one the ceiling plus its violation, so a feasible candidate beats every
-    infeasible one and infeasible ones compare by violation; ``epsilon`` (Takahama and Sakai
-    2006) treats a candidate whose violation is at most epsilon as feasible, epsilon shrinking
-    to 0 on the schedule ``EPSILON_*`` over the budget of evaluations. The ceiling is the
-    worst finite score evaluated so far, so it only rises, and a key kept by an optimiser
-    from an earlier batch stays below a later one's only where the ceiling did not rise by
-    more than the violations differ. Non-finite scores (failed evaluations) stay +inf.
+    infeasible one the ceiling, the worst feasible score evaluated so far (0 before one),
+    plus its violation, so a feasible candidate beats every infeasible one and infeasible
+    ones compare by violation; ``epsilon`` (Takahama and Sakai 2006) counts a candidate
+    whose violation is at most epsilon as feasible, epsilon shrinking to 0 on the schedule
+    ``EPSILON_*`` over the budget of evaluations. When the ceiling moves, the keys an
+    optimiser keeps from earlier batches (its population's scores) move with it, so the
+    comparisons stay the rule's. Non-finite scores (failed evaluations) stay +inf.
     """
 
     def __init__(self, rule: str, budget: int) -> None:
         self.rule, self.budget = rule, budget
-        self.ceiling = -np.inf
+        self.ceiling: float | None = None  # None: no feasible candidate yet (a ceiling of 0)
         self.epsilon0: float | None = None
 
     def epsilon(self, evaluations: int) -> float:
@@ -219,26 +219,36 @@ class ConstraintKeys:
         feasible: np.ndarray | None,
         violation: np.ndarray | None,
         evaluations: int,
+        kept: np.ndarray | None = None,
     ) -> np.ndarray:
-        """The keys of one batch (``scores`` with NaN as inf), ``evaluations`` spent before it."""
+        """The keys of one batch (``scores`` with NaN as inf), ``evaluations`` spent before
+        it; ``kept``, the keys the optimiser holds from earlier batches, moves in place with
+        the ceiling."""
         if self.rule == "penalty" or feasible is None:
             return scores
-        if violation is None:
-            violation = np.where(feasible, 0.0, 1.0)
         feasible = np.asarray(feasible, dtype=bool)
-        violation = np.where(feasible, 0.0, np.asarray(violation, dtype=float))
+        graded = np.where(feasible, 0.0, 1.0) if violation is None else violation
+        graded = np.where(feasible, 0.0, np.nan_to_num(graded, nan=np.inf))
         if self.rule == "epsilon" and self.epsilon0 is None:
-            ordered = np.sort(violation)
+            ordered = np.sort(graded)
             self.epsilon0 = float(
                 ordered[min(int(EPSILON_QUANTILE * len(ordered)), len(ordered) - 1)]
             )
-        finite = np.isfinite(scores)
-        if finite.any():
-            self.ceiling = max(self.ceiling, float(scores[finite].max()))
         epsilon = self.epsilon(evaluations)
-        counted = feasible | (violation <= epsilon) if epsilon > 0 else feasible
-        keys = np.where(counted, scores, self.ceiling + violation)
-        return np.where(finite, keys, np.inf)
+        counted = (feasible | (graded <= epsilon) if epsilon > 0 else feasible) & np.isfinite(
+            scores
+        )
+        if counted.any():
+            worst = float(scores[counted].max())
+            before = 0.0 if self.ceiling is None else self.ceiling
+            if self.ceiling is None or worst > self.ceiling:
+                if kept is not None:  # an infeasible key is above the ceiling it was made at
+                    above = (kept > before) if self.ceiling is not None else np.isfinite(kept)
+                    kept[above & np.isfinite(kept)] += worst - before
+                self.ceiling = worst
+        ceiling = 0.0 if self.ceiling is None else self.ceiling
+        keys = np.where(counted, scores, ceiling + graded)
+        return np.where(np.isfinite(scores), keys, np.inf)
 
 
 class Optimizer(ABC):
@@ -523,7 +533,7 @@ class Optimizer(ABC):
                 break
             before = seen.evaluations
             scores, feasible, violation = evaluate(fun, candidates, seen, self.steps)
-            self._receive(candidates, keys(scores, feasible, violation, before))
+            self._receive(candidates, keys(scores, feasible, violation, before, self.scores))
             spread = finite_mean_std if self.steps is None else self.steps.finite_mean_std
             self._keep(self.generation, seen, spread(self.scores), history, callback)
             if self.finished():
