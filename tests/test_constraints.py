@@ -186,3 +186,39 @@ def test_cli_refuses_bad_values_in_one_line(tmp_path, run_cli, args, expected) -
     (line,) = proc.stderr.strip().splitlines()
     assert line == f"gaitlab: error: {expected}"
     assert not (tmp_path / "outputs").exists()
+
+
+def sphere(X: np.ndarray) -> np.ndarray:
+    return (X**2).sum(axis=1)
+
+
+@pytest.mark.parametrize("name", ["de", "jde", "sade", "sade_qin2009", "shade", "lshade", "jso"])
+def test_restart_when_the_spread_collapses_keeps_the_best_and_the_budget(name: str) -> None:
+    opt = optimizers.get(name)(pop_size=10, generations=150, restart_spread=1e-3)
+    result = opt.minimize(sphere, LOWER, UPPER, seed=0)
+    restarts = [row["restarts"] for row in result.history]
+    assert opt.restarts > 0 and restarts[-1] == opt.restarts and restarts[0] == 0
+    # the run after a restart goes on from the best candidate, which it keeps
+    first = restarts.index(1.0)
+    assert result.history[first]["std"] > 100 * result.history[first - 1]["std"]
+    assert result.score <= result.history[first - 1]["best"]
+    assert result.evaluations <= opt.evaluation_budget()
+    without = optimizers.get(name)(pop_size=10, generations=150).minimize(sphere, LOWER, UPPER)
+    assert "restarts" not in without.history[-1]
+
+
+@pytest.mark.parametrize("name", ["shade", "jso"])
+def test_restarts_are_bit_identical_on_the_compiled_and_numpy_steps(name: str) -> None:
+    runs = []
+    for compiled in (True, False):
+        opt = optimizers.get(name)(pop_size=10, generations=120, restart_spread=1e-3)
+        opt.compiled = compiled
+        runs.append(opt.minimize(sphere, LOWER, UPPER, seed=4))
+    assert runs[0].history == runs[1].history and np.array_equal(runs[0].x, runs[1].x)
+
+
+@pytest.mark.parametrize("value", [0.0, 2.0, "wide"])
+def test_bad_restart_spreads_are_refused_in_one_line(value: object) -> None:
+    with pytest.raises(ValueError) as info:
+        optimizers.get("lshade")(restart_spread=value)
+    assert "\n" not in str(info.value) and str(info.value).startswith("restart_spread")

@@ -283,6 +283,12 @@ class Optimizer(ABC):
         The fraction of the evaluation budget kept for a final local search from the best
         feasible candidate that moves only to better feasible ones (``feasible_polish``);
         0: none. The budget is the same: the optimiser stops that much earlier.
+    restart_spread:
+        Restart when the population's spread (the largest standard deviation of a
+        coordinate, in box widths) falls below this: every candidate but the best is drawn
+        anew, uniform in the initialisation box, and the run goes on (``restarts`` in the
+        records); null: never. Optimisers that keep their own sampling state (the library
+        ones) do not take it.
     """
 
     def __init__(
@@ -294,10 +300,12 @@ class Optimizer(ABC):
         init_high: float | None = None,
         constraints: str = "penalty",
         polish: float = 0.0,
+        restart_spread: float | None = None,
     ) -> None:
         if constraints not in CONSTRAINT_RULES:
             raise InvalidValue("constraints", constraints, ", ".join(CONSTRAINT_RULES))
         check_number("polish", polish, 0, 0.5, high_open=True, unit="of the budget")
+        check_number("restart_spread", restart_spread, 0, 1, low_open=True, optional=True)
         check_number("pop_size", pop_size, self.min_pop_size(), integer=True)
         check_number("generations", generations, 1, integer=True)
         check_number("max_evaluations", max_evaluations, pop_size, integer=True, optional=True)
@@ -328,6 +336,7 @@ class Optimizer(ABC):
         self.init_high = init_high
         self.constraints = constraints
         self.polish = float(polish)
+        self.restart_spread = None if restart_spread is None else float(restart_spread)
 
     #: None: compiled steps when numba is loaded already; True: whenever it imports; False: never.
     compiled: bool | None = None
@@ -388,6 +397,7 @@ class Optimizer(ABC):
         self.generation = 0
         self.evaluations = 0
         self.steps: ModuleType | None = None  # chosen once the first population is scored
+        self.restarting, self.restarts = False, 0  # see ``restart_spread``
         self._start()
 
     def _start(self) -> None:  # noqa: B027 (an optional hook, empty by default)
@@ -437,6 +447,8 @@ class Optimizer(ABC):
             if self.initial is not None:
                 return self._warm_population()
             return self.sample((self.initial_size(), self.lower.size))
+        if self.restarting:
+            return self.sample((len(self.population) - 1, self.lower.size))
         return self._ask()
 
     def _warm_population(self) -> np.ndarray:
@@ -469,9 +481,19 @@ class Optimizer(ABC):
             self.population, self.scores = np.array(candidates, dtype=float), scores.copy()
             # after the first evaluation: an objective on its kernel has loaded numba
             self.steps = self._compiled_steps()
+        elif self.restarting:  # the best candidate and the new ones
+            best = int(np.argmin(self.scores))
+            self.population = np.vstack([self.population[best], candidates])
+            self.scores = np.concatenate([self.scores[best : best + 1], scores])
+            self.restarting, self.restarts = False, self.restarts + 1
+            self.generation += 1
         else:
             self._tell(candidates, scores)
             self.generation += 1
+        if self.restart_spread is not None:
+            spread = (self.population.std(axis=0) / (self.upper - self.lower)).max()
+            room = self.evaluation_budget() - self.evaluations
+            self.restarting = spread < self.restart_spread and room >= 2 * len(self.population)
 
     @abstractmethod
     def _ask(self) -> np.ndarray:
@@ -617,6 +639,8 @@ class Optimizer(ABC):
             "best_feasible": seen.feasible_score if seen.found_feasible else float("nan"),
             **self.record(),
         }
+        if self.restart_spread is not None:
+            row["restarts"] = float(self.restarts)
         history.append(row)
         if callback is not None:
             callback(row)

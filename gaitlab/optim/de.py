@@ -38,6 +38,7 @@ class DE(Optimizer):
         init_high: float | None = None,
         constraints: str = "penalty",
         polish: float = 0.0,
+        restart_spread: float | None = None,
     ) -> None:
         check_number("F", F, 0, 2, low_open=True)
         check_number("CR", CR, 0, 1)
@@ -53,6 +54,7 @@ class DE(Optimizer):
             init_high=init_high,
             constraints=constraints,
             polish=polish,
+            restart_spread=restart_spread,
         )
         self.F = float(F)
         self.CR = float(CR)

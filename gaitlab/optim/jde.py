@@ -49,6 +49,7 @@ class JDE(Optimizer):
         init_high: float | None = None,
         constraints: str = "penalty",
         polish: float = 0.0,
+        restart_spread: float | None = None,
     ) -> None:
         for name, value in (("tau1", tau1), ("tau2", tau2), ("CR_init", CR_init)):
             check_number(name, value, 0, 1)
@@ -71,6 +72,7 @@ class JDE(Optimizer):
             init_high=init_high,
             constraints=constraints,
             polish=polish,
+            restart_spread=restart_spread,
         )
         self.tau1 = float(tau1)
         self.tau2 = float(tau2)

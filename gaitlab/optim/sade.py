@@ -88,6 +88,7 @@ class SaDE(Optimizer):
         init_high: float | None = None,
         constraints: str = "penalty",
         polish: float = 0.0,
+        restart_spread: float | None = None,
     ) -> None:
         check_number("learning_period", learning_period, 1, integer=True)
         check_number("sigma", sigma, 0, 2)
@@ -112,6 +113,7 @@ class SaDE(Optimizer):
             init_high=init_high,
             constraints=constraints,
             polish=polish,
+            restart_spread=restart_spread,
         )
         self.learning_period = int(learning_period)
         self.sigma = float(sigma)

@@ -154,6 +154,7 @@ class SaDEQin2009(Optimizer):
         init_high: float | None = None,
         constraints: str = "penalty",
         polish: float = 0.0,
+        restart_spread: float | None = None,
     ) -> None:
         check_number("learning_period", learning_period, 1, integer=True)
         check_number("f_sigma", f_sigma, 0)
@@ -168,6 +169,7 @@ class SaDEQin2009(Optimizer):
             init_high=init_high,
             constraints=constraints,
             polish=polish,
+            restart_spread=restart_spread,
         )
         self.learning_period = int(learning_period)
         self.f_mean = float(f_mean)

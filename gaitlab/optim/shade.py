@@ -191,6 +191,7 @@ class SHADE(Optimizer):
         init_high: float | None = None,
         constraints: str = "penalty",
         polish: float = 0.0,
+        restart_spread: float | None = None,
     ) -> None:
         check_number("memory_size", memory_size, 1, integer=True)
         check_number("p_best", p_best, 0, 1, low_open=True)
@@ -203,6 +204,7 @@ class SHADE(Optimizer):
             init_high=init_high,
             constraints=constraints,
             polish=polish,
+            restart_spread=restart_spread,
         )
         self.memory_size = int(memory_size)
         self.p_best = float(p_best)
@@ -411,6 +413,7 @@ class LSHADE(SHADE):
         init_high: float | None = None,
         constraints: str = "penalty",
         polish: float = 0.0,
+        restart_spread: float | None = None,
     ) -> None:
         check_number("init_pop_factor", init_pop_factor, 0, low_open=True, optional=True)
         # current-to-pbest/1 needs x_i, two p-best candidates and r1
@@ -426,6 +429,7 @@ class LSHADE(SHADE):
             init_high=init_high,
             constraints=constraints,
             polish=polish,
+            restart_spread=restart_spread,
         )
         self.init_pop_factor = None if init_pop_factor is None else float(init_pop_factor)
         self.final_pop_size = int(final_pop_size)
@@ -549,6 +553,7 @@ class JSO(LSHADE):
         init_high: float | None = None,
         constraints: str = "penalty",
         polish: float = 0.0,
+        restart_spread: float | None = None,
     ) -> None:
         check_number("memory_size", memory_size, 2, integer=True)
         super().__init__(
@@ -564,6 +569,7 @@ class JSO(LSHADE):
             init_high=init_high,
             constraints=constraints,
             polish=polish,
+            restart_spread=restart_spread,
         )
 
     @staticmethod
