@@ -341,6 +341,39 @@ GENERATOR_GRID = (
     ("task=analyze", "analyze.sweeps=[outputs/grid]", "analyze.figures=false"),
 )
 
+#: The constraint rules, the feasible-side polish and the DE family's restarts at the
+#: paper's budget from a random start (``docs/guide/optimum.md``).
+CONSTRAINT_OPTIONS = (
+    (
+        "-m",
+        "optimizer=cma,cma_bipop,shade,lshade,jso",
+        "optimizer.constraints=penalty,feasibility,epsilon",
+        "seed=0-9",
+        "hydra.sweep.dir=outputs/constraints",
+    ),
+    (
+        "-m",
+        "optimizer=cma,cma_bipop,shade,lshade,jso",
+        "optimizer.polish=0.1",
+        "seed=0-9",
+        "hydra.sweep.dir=outputs/polish",
+    ),
+    (
+        "-m",
+        "optimizer=shade,lshade,jso",
+        "optimizer.restart_spread=0.001",
+        "seed=0-9",
+        "hydra.sweep.dir=outputs/restarts",
+    ),
+    (
+        "task=analyze",
+        "analyze.sweeps=[outputs/constraints,outputs/polish,outputs/restarts]",
+        "analyze.by=[optimizer,optimizer.constraints,optimizer.polish,optimizer.restart_spread]",
+        "analyze.baseline=[cma_bipop,penalty,0.0,nan]",
+        "analyze.figures=false",
+    ),
+)
+
 #: task=simulate without its figures and animation.
 NO_FIGURES = ("simulate.figures=false", "simulate.animation=false")
 #: objective=mujoco: a CMA-ES search from a random start, one from the paper's published
@@ -477,6 +510,7 @@ TABLES = {
         Table("table4", (("task=step_lengths",),), render_table4, deterministic=False),
         Table("optimizers", OPTIMIZER_GRID, ablation_table, deterministic=False),
         Table("grid", GENERATOR_GRID, ablation_table, deterministic=False),
+        Table("constraints", CONSTRAINT_OPTIONS, ablation_table, deterministic=False),
         Table("mujoco", MUJOCO_SEARCHES, render_mujoco, deterministic=False),
         Table("in_the_loop", IN_THE_LOOP, render_in_the_loop, deterministic=False),
     )
