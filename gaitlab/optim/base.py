@@ -276,7 +276,7 @@ class Optimizer(ABC):
         Box of the initial population and of out-of-range resets (null: the search bounds).
     constraints:
         How candidates of a constrained objective (one that returns ``"feasible"``, and
-        ``"violation"`` to grade the infeasible) are compared (``constraint_keys``):
+        ``"violation"`` to grade the infeasible) are compared (``ConstraintKeys``):
         ``penalty`` (the objective's own score, which penalises the constraints, eq. 23),
         ``feasibility`` (Deb's feasibility rules) or ``epsilon`` (epsilon-constrained).
     polish:
