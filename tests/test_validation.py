@@ -409,7 +409,8 @@ def test_a_fifo_in_a_config_dir_is_one_line(tmp_path, monkeypatch, capsys):
         (
             ["-m", "optimizer=de,sade", "optimizer.FF=0.5"],
             "cannot set optimizer.FF: no optimizer of the sweep takes FF; allowed: de: F, CR, "
-            "pop_size, generations, max_evaluations, init_low, init_high; sade: pop_size,",
+            "pop_size, generations, max_evaluations, init_low, init_high, constraints, polish, "
+            "restart_spread; sade: pop_size,",
         ),
         (
             ["-m", "optimizer=de,sade", "optimizer.F=0.5"],
