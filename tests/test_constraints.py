@@ -24,8 +24,8 @@ from gaitlab.optim.base import (
 from gaitlab.registry import optimizers
 
 LOWER, UPPER = np.full(3, -1.0), np.full(3, 1.0)
-#: The optimisers of the DE family and the PSO plug-in (the CMA-ES plug-ins: test_plugins).
-NAMES = ["de", "jde", "sade", "sade_qin2009", "shade", "lshade", "jso", "pso"]
+#: The optimisers of the DE family, the PSO plug-in and the CMA-ES plug-ins.
+NAMES = ["de", "jde", "sade", "sade_qin2009", "shade", "lshade", "jso", "pso", "cma", "cma_bipop"]
 
 
 def bounded(X: np.ndarray) -> dict[str, np.ndarray]:
@@ -56,6 +56,8 @@ BEFORE = {
     "lshade": "8dcee252874a7fe1",
     "jso": "0e9c8c181ccc80bf",
     "pso": "f575df9aca9ab64c",
+    "cma": "501ffd5766d6d189",
+    "cma_bipop": "36873426d393a970",
 }
 
 
