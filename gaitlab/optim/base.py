@@ -539,8 +539,12 @@ class Optimizer(ABC):
         ``fun`` takes a P x D array and returns P scores, or a mapping with ``"score"`` and
         optionally ``"feasible"`` (see the module docstring). ``callback`` receives each
         generation's record as it is made: generation, evaluations, best (the best score
-        evaluated so far), mean and std (of the optimiser's current scores), best_feasible
-        (the best feasible score so far, NaN before one) and the optimiser's ``record()``.
+        evaluated so far), mean and std (of the optimiser's current scores, its keys under
+        ``constraints``), best_feasible (the best feasible score so far, NaN before one),
+        the optimiser's ``record()`` and, with ``restart_spread``, ``restarts``. The
+        optimiser is told each batch's keys (``ConstraintKeys``) and stops where
+        ``polish`` keeps the rest of the budget for ``feasible_polish``, whose batches add
+        the last records.
         """
         rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         self.start(lower, upper, rng)
