@@ -61,7 +61,7 @@ def main(argv: list[str] | None = None) -> list[Path]:
     out = args.out or args.sweep
     out.mkdir(parents=True, exist_ok=True)
 
-    results = pd.read_parquet(args.sweep / "results")  # one row per job
+    results = pd.read_parquet(args.sweep / "results.parquet")  # one row per job
     history = pd.read_parquet(args.sweep / "history")  # one row per job and generation
     table = results.groupby(["optimizer", "generator"]).agg(
         runs=("score", "size"), feasible=("feasible", "sum"), median_score=("score", "median")

@@ -13,6 +13,8 @@ Reading back: ``read_table`` is the one reader of every table gaitlab reads back
 handed sweep's results, a summary, a Table 4, a walk); ``read_text`` reads configs and JSON.
 Both read regular files only, up to a size limit (a device or FIFO would hang or never end),
 and ``read_table`` checks every value it knows (``gaitlab.records.READ_BACK``).
+``union_tables`` joins tables of different columns into one (a sweep's results of different
+configs), so that a file of it reads whole in any Parquet reader.
 
 ``recording_writes`` records what a block writes (each file ``write_atomic`` puts into place,
 each directory ``ensure_directory`` creates); ``remove_written`` removes exactly those, so a
@@ -22,12 +24,13 @@ failed run takes back its own files and nothing else, whatever else appeared mea
 from __future__ import annotations
 
 import errno
+import fcntl
 import os
 import socket
 import stat as stat_mode
 import tempfile
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager, suppress
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -154,6 +157,46 @@ def table_problem(table: pa.Table) -> str | None:
             )
             return f"{name} = {shown} in row {row}; allowed: {allowed}"
     return None
+
+
+def union_tables(tables: Sequence[pa.Table]) -> pa.Table:
+    """``tables`` as one table: every column of any of them, in the order they first appear,
+    null in the rows of a table without it. A column's types are promoted (integer to
+    float, string to large string; a table where it is all null does not count); where they
+    cannot be (a number in one table, text in another) the column becomes text."""
+    names = list(dict.fromkeys(name for table in tables for name in table.column_names))
+    types = {}
+    for name in names:
+        columns = [t.column(name) for t in tables if name in t.column_names]
+        valued = [c for c in columns if c.null_count < len(c)] or columns[:1]
+        try:
+            schemas = [pa.schema([(name, c.type)]) for c in valued]
+            types[name] = pa.unify_schemas(schemas, promote_options="permissive").field(0).type
+        except (pa.ArrowTypeError, pa.ArrowInvalid):
+            types[name] = pa.large_string()
+
+    def column(table: pa.Table, name: str) -> pa.ChunkedArray | pa.Array:
+        if name not in table.column_names or table.column(name).null_count == table.num_rows:
+            return pa.nulls(table.num_rows, types[name])
+        return table.column(name).cast(types[name])
+
+    aligned = [pa.table({name: column(table, name) for name in names}) for table in tables]
+    return pa.concat_tables(aligned) if aligned else pa.table({})
+
+
+@contextmanager
+def exclusive(path: Path) -> Iterator[None]:
+    """The block holds an exclusive lock on the file ``path`` (created if missing), which
+    other processes wait for; the lock goes with the block or the process (``flock``)."""
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    except OSError as exc:
+        raise OutputError(f"cannot lock {os_problem(exc, path)}") from None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)
 
 
 def _host() -> str:

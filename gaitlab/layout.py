@@ -7,6 +7,8 @@ readers (``gaitlab.analysis``, ``task=report``). A sweep directory holds::
     <sweep>/results/<job key>.parquet one summary row per completed job (written last)
     <sweep>/history/<job key>.parquet per-generation rows of that job
     <sweep>/failed/<job key>.json     jobs that raised (removed when the job completes)
+    <sweep>/results.parquet           every results/ row in one table, all columns of all
+                                      configs (rewritten by gaitlab's sweeper as it ends)
 
 The job key ``<optimizer>-<generator>-seed<seed>-<config hash>`` (``<task>-<config hash>``
 for tasks other than optimize) names a job by everything that can change its result, so a
@@ -87,6 +89,16 @@ class SweepPaths:
             sweep / "history" / f"{key}.parquet",
             sweep / "failed" / f"{key}.json",
         )
+
+
+def results_table(sweep: Path) -> Path:
+    """The file holding every row of the sweep's results/ files as one table."""
+    return Path(sweep) / "results.parquet"
+
+
+def results_table_lock(sweep: Path) -> Path:
+    """The lock file (``gaitlab.io.exclusive``) of the sweep's ``results_table``."""
+    return Path(sweep) / ".results.parquet.lock"
 
 
 def sweep_files(sweep: Path) -> tuple[list[Path], list[Path], list[Path]]:

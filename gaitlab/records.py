@@ -18,7 +18,8 @@ Every Parquet file and its columns (units in brackets):
     lks, las; zmp_y [m] (from the support foot's centre), swing_foot_y, swing_foot_z [m]
     (from the support sole), trunk_vy [m/s], support ("right" or "left"); tau_j [N m] and
     power_j [W] (tau_j omega_j) for each joint j (task=evaluate).
-``summary.parquet`` (task=optimize, one row per run; also ``results/`` of a sweep)
+``summary.parquet`` (task=optimize, one row per run; also a sweep's ``results/<job
+key>.parquet`` and, every job's row in one table, its ``results.parquet``)
     optimizer, generator, robot, objective (``paper``, or a benchmark's name such as
     ``rastrigin`` or ``bbob_f3_i1``; generator and robot are ``none`` for benchmarks),
     seed, status ("complete"), one column per overridden config value (its dotted key),
@@ -39,6 +40,9 @@ Every Parquet file and its columns (units in brackets):
     evaluated, feasible or not (best_score_feasible says which); when it is feasible it is
     the reported gait. Benchmark objectives have every candidate feasible, null gait terms
     and x1..xD for their dimension D; their score is the error f - f_opt.
+    A sweep's ``results.parquet`` has every column of any of its jobs, null in the rows of
+    the jobs without it (``optimizer.F`` of a CMA-ES job, x11 of a 10-dimensional benchmark);
+    a column holding numbers in some jobs and text in others holds text.
 ``history.parquet`` (one row per generation)
     generation, evaluations, best (the best score evaluated so far), mean, std (of the
     optimiser's current scores), best_feasible (the best score so far among feasible

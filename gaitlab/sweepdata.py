@@ -36,7 +36,7 @@ from omegaconf import OmegaConf
 
 from gaitlab.errors import UserError
 from gaitlab.io import read_table as checked_table
-from gaitlab.io import read_text
+from gaitlab.io import read_text, union_tables
 from gaitlab.layout import (
     IDENTITY,
     PRESENTATION_KEYS,
@@ -138,10 +138,8 @@ def read_table(
 
 def _concat(tables: list[pa.Table]) -> pd.DataFrame:
     """Tables with possibly different columns/types (a null column in one file, integers
-    in another) as one frame."""
-    if not tables:
-        return pd.DataFrame()
-    return pa.concat_tables(tables, promote_options="permissive").to_pandas()
+    in another, text in a third) as one frame (``gaitlab.io.union_tables``)."""
+    return union_tables(tables).to_pandas() if tables else pd.DataFrame()
 
 
 def _table_keys(path: Path, table: pa.Table) -> list[str]:

@@ -30,6 +30,7 @@ from gaitlab.analysis import (
     wilson_interval,
 )
 from gaitlab.best_known import BEST_KNOWN
+from gaitlab.io import union_tables
 from gaitlab.layout import config_hash
 from gaitlab.sweepdata import AnalysisInputError, check_pooling, load_sweeps
 from gaitlab.tasks import analyze
@@ -408,34 +409,71 @@ def test_cli_end_to_end(real_sweep, tmp_path, run_cli):
     assert (tmp_path / "out" / "strategy_probabilities.png").is_file()
 
 
-def _rows(frame: pd.DataFrame) -> pd.DataFrame:
-    frame = frame.sort_values(["optimizer", "seed"]).reset_index(drop=True)
-    return frame.astype({"evaluations_to_feasible": float})
+@pytest.fixture(scope="module")
+def mixed_sweep(tmp_path_factory, run_cli) -> Path:
+    """One sweep directory holding three configs' runs, as the README's reruns make them:
+    DE and CMA-ES (different keys), then DE with optimizer.F=0.7 (a column the others lack)
+    and a benchmark (x1..x10 against x1..x11, no gait terms)."""
+    root = tmp_path_factory.mktemp("mixed")
+    common = ("optimizer.generations=3", "optimizer.pop_size=10", "progress=false")
+    for extra in (
+        ("optimizer=de,cma", "seed=0-1"),
+        ("optimizer=de", "optimizer.F=0.7", "seed=0"),
+        ("optimizer=de", "objective=sphere", "seed=0"),
+    ):
+        result = run_cli(root, "-m", *extra, *common, "hydra.sweep.dir=sweep")
+        assert result.returncode == 0, result.stderr
+    return root / "sweep"
 
 
-def test_results_read_whole_by_other_readers(real_sweep):
-    by_pandas = _rows(pd.read_parquet(real_sweep / "results"))
-    by_arrow = _rows(ds.dataset(real_sweep / "results").to_table().to_pandas())
-    assert len(by_pandas) == 4
-    pd.testing.assert_frame_equal(by_pandas, by_arrow)
-    ours = load_sweeps([real_sweep]).runs
-    assert sorted(ours["config_hash"]) == sorted(by_pandas["config_hash"])
+def _sorted(frame: pd.DataFrame) -> pd.DataFrame:
+    return frame.sort_values("config_hash").reset_index(drop=True)
 
 
-def test_results_read_by_duckdb(real_sweep):
+def test_sweep_results_table_read_whole_by_every_reader(mixed_sweep):
+    """results.parquet of a sweep of different configs: every row and every column of every
+    job (null where a job's config has none), by each reader's plain call."""
     duckdb = pytest.importorskip("duckdb")
-    frame = duckdb.sql(f"select * from read_parquet('{real_sweep / 'results' / '*.parquet'}')").df()
-    assert sorted(frame["config_hash"]) == sorted(
-        pd.read_parquet(real_sweep / "results")["config_hash"]
-    )
-
-
-def test_results_read_by_polars(real_sweep):
     polars = pytest.importorskip("polars")
-    frame = polars.read_parquet(real_sweep / "results" / "*.parquet").to_pandas()
-    assert sorted(frame["config_hash"]) == sorted(
-        pd.read_parquet(real_sweep / "results")["config_hash"]
-    )
+    table = mixed_sweep / "results.parquet"
+    per_job = [pd.read_parquet(f) for f in sorted((mixed_sweep / "results").glob("*.parquet"))]
+    columns = set().union(*(f.columns for f in per_job))
+    assert len(per_job) == 6 and {"optimizer.F", "x11", "S1"} <= columns
+    frames = {
+        "pandas": pd.read_parquet(table),
+        "pyarrow": ds.dataset(table).to_table().to_pandas(),
+        "duckdb": duckdb.sql(f"select * from '{table}'").df(),
+        "polars": polars.read_parquet(table).to_pandas(),
+        "polars scan": polars.scan_parquet(table).collect().to_pandas(),
+    }
+    for reader, frame in frames.items():
+        assert len(frame) == 6 and set(frame.columns) == columns, reader
+        frame = _sorted(frame)
+        assert sorted(frame["optimizer.F"].dropna()) == [0.7], reader
+        assert frame["optimizer.F"].isna().sum() == 5, reader
+        assert frame["x11"].isna().sum() == 1, reader  # the 10-dimensional sphere's
+        for job in per_job:
+            row = frame[frame["config_hash"] == job["config_hash"][0]].iloc[0]
+            for name in job.columns:
+                want, got = job[name][0], row[name]
+                assert (pd.isna(want) and pd.isna(got)) or want == got, (reader, name)
+    ours = load_sweeps([mixed_sweep]).runs
+    assert sorted(ours["config_hash"]) == sorted(frames["pandas"]["config_hash"])
+
+
+def test_union_tables_keeps_every_column_and_value():
+    """A column of numbers in one table and text in another becomes text; integers meeting
+    floats become floats; a column missing from a table is null there."""
+    a = pa.table({"seed": [0], "key": [1], "F": [1]})
+    b = pa.table({"seed": [1], "key": ["[1, 2]"], "CR": [0.9], "F": [0.7]})
+    union = union_tables([a, b])
+    assert union.column_names == ["seed", "key", "F", "CR"]
+    assert union.to_pydict() == {
+        "seed": [0, 1],
+        "key": ["1", "[1, 2]"],
+        "F": [1.0, 0.7],
+        "CR": [None, 0.9],
+    }
 
 
 # -- bad input: one line, non-zero exit, nothing written -----------------------------------

@@ -112,6 +112,7 @@ def test_value_wrong_for_some_jobs_fails_only_those(tmp_path, run_cli) -> None:
     assert errors[0].startswith("gaitlab: error: sade/modified/seed0: optimizer.pop_size = 4;")
     assert "1 of 2 jobs failed" in errors[-1]
     assert results(sweep).optimizer.tolist() == ["de"]
+    assert pd.read_parquet(sweep / "results.parquet").optimizer.tolist() == ["de"]
     (failed,) = (sweep / "failed").glob("*.json")
     assert failed.name.startswith("sade-modified-seed0-")
     assert "pop_size" in json.loads(failed.read_text())["error"]

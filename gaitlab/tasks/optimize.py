@@ -4,8 +4,10 @@ Writes, into the job's directory, ``history.parquet`` (one row per generation),
 ``best_trajectory.parquet`` (the best gait's cycle) and ``summary.parquet`` (one row). In a
 multirun, the summary row also goes to ``<sweep dir>/results/<job key>.parquet`` and the
 history to ``<sweep dir>/history/<job key>.parquet``: one file per job, so parallel jobs
-never share a file, and ``pandas.read_parquet(sweep_dir / "results")`` reads the sweep whole.
-The results file is written last and atomically: its presence means the job is complete.
+never share a file. The results file is written last and atomically: its presence means the
+job is complete. ``write_results_table`` joins the results files into
+``<sweep dir>/results.parquet``, one table with every column of every config (gaitlab's
+sweeper calls it as the sweep ends), which pandas, pyarrow, DuckDB and polars read whole.
 A rerun into the same sweep directory skips every job whose results file exists for the
 same config (same ``config_hash``). File names and keys come from ``gaitlab.layout``.
 ``run`` returns the best score (a :class:`gaitlab.layout.JobScore`), so Hydra's sweepers
@@ -26,6 +28,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+import pyarrow.parquet as pq
 from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
@@ -33,14 +36,24 @@ from omegaconf import DictConfig, OmegaConf
 from gaitlab import progress
 from gaitlab.components import naming_the_key
 from gaitlab.errors import one_line
-from gaitlab.io import remove_stale_temporaries, write_atomic, write_parquet
+from gaitlab.io import (
+    exclusive,
+    read_table,
+    remove_stale_temporaries,
+    union_tables,
+    write_atomic,
+    write_parquet,
+)
 from gaitlab.layout import (
     PRESENTATION_KEYS,
     JobScore,
     SweepPaths,
     config_hash,
     job_key,
+    results_table,
+    results_table_lock,
     setup_hash,
+    sweep_files,
 )
 from gaitlab.objective import PaperObjective
 from gaitlab.optim.base import Optimizer, OptimizeResult
@@ -423,6 +436,21 @@ def skip_complete(paths: SweepPaths, config_hash_: str) -> float | None:
     for path in (paths.results, paths.history, paths.failed):
         remove_stale_temporaries(path)
     return completed_score(paths.results, config_hash_)
+
+
+def write_results_table(sweep: Path) -> Path | None:
+    """Rewrite ``<sweep>/results.parquet`` (``gaitlab.layout.results_table``) from every
+    ``results/*.parquet`` file of the sweep: one row per complete job, every column of any
+    job (null where a job's config has no such key), atomically, while holding the sweep's
+    lock, so that of two sweeps ending into one directory the later one writes every job of
+    both. None (nothing written) when the sweep has no results yet."""
+    sweep = Path(sweep)
+    if not sweep_files(sweep)[0]:
+        return None
+    with exclusive(results_table_lock(sweep)):
+        files = sweep_files(sweep)[0]
+        table = union_tables([read_table(path) for path in files])
+        return write_atomic(results_table(sweep), lambda tmp: pq.write_table(table, tmp))
 
 
 def run(plan: OptimizePlan, out_dir: Path) -> JobScore:

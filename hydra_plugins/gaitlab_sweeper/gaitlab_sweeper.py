@@ -18,6 +18,8 @@ uses it unless another sweeper is chosen). Against Hydra's basic sweeper it
   ``max_batch_size`` at a time;
 * logs "job k of n done" as results come back, then a count of complete, skipped and
   failed jobs;
+* as it ends, however it ends, rewrites the sweep's ``results.parquet``: every job's results
+  row in one table (``gaitlab.tasks.optimize.write_results_table``);
 * keeps going when a job fails on its own input (it has written its ``failed/`` record),
   stops launching after a job fails to write its files (an OSError or OutputError), and
   reports both as :class:`gaitlab.errors.SweepIncomplete` at the end;
@@ -36,6 +38,7 @@ import logging
 import os
 import warnings
 from collections.abc import Iterator, Sequence
+from contextlib import suppress
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple  # noqa: UP035 - OmegaConf needs typing's
@@ -50,7 +53,7 @@ from omegaconf import OmegaConf
 from gaitlab.config import expand_integer_ranges
 from gaitlab.errors import Interrupted, OutputError, SweepIncomplete, UserError
 from gaitlab.layout import JobScore, SweepPaths
-from gaitlab.tasks.optimize import completed_score, skip_complete
+from gaitlab.tasks.optimize import completed_score, skip_complete, write_results_table
 from hydra_plugins.gaitlab_sweeper._jobs import (
     NotTemplated,
     SweepConfigs,
@@ -225,11 +228,22 @@ class GaitlabSweeper(BasicSweeper):
     def sweep(self, arguments: List[str]) -> Any:  # noqa: UP006
         assert self.config is not None and self.launcher is not None
         assert self.hydra_context is not None
+        sweep_dir = Path(self.config.hydra.sweep.dir)
+        try:
+            returns = self._sweep(arguments, sweep_dir)
+        except BaseException:
+            with suppress(UserError, OSError):  # what stopped the sweep is what to report
+                write_results_table(sweep_dir)
+            raise
+        write_results_table(sweep_dir)
+        return returns
+
+    def _sweep(self, arguments: List[str], sweep_dir: Path) -> List[JobReturn]:  # noqa: UP006
+        """Run the jobs; the results table is ``sweep``'s."""
         params = [f"{k}={v}" for k, v in (self.params or {}).items()]
         parser = OverridesParser.create(config_loader=self.hydra_context.config_loader)
         overrides = parser.parse_overrides(expand_integer_ranges(params + list(arguments)))
         (jobs,) = self.split_arguments(overrides, None)
-        sweep_dir = Path(self.config.hydra.sweep.dir)
         sweep_dir.mkdir(parents=True, exist_ok=True)
         OmegaConf.save(self.config, sweep_dir / "multirun.yaml")
         total = self.total = len(jobs)
