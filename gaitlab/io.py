@@ -34,6 +34,7 @@ from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager, suppress
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -89,12 +90,16 @@ def read_text(path: Path, limit: int = MAX_TEXT_BYTES) -> str:
 
 
 def read_table(
-    path: Path, required: tuple[str, ...] | list[str] = (), columns: list[str] | None = None
+    path: Path,
+    required: tuple[str, ...] | list[str] = (),
+    columns: list[str] | None = None,
+    check_values: bool = True,
 ) -> pa.Table:
     """A table gaitlab reads back, checked: a regular Parquet file of at most
     ``MAX_TABLE_BYTES``, with the ``required`` columns and at least one row, whose known
-    columns hold what ``gaitlab.records.READ_BACK`` allows; else a one-line UserError naming
-    the file, the column, the row and the value. ``columns``: read only these."""
+    columns hold what ``gaitlab.records.READ_BACK`` allows (unless not ``check_values``: a
+    table only copied, not used); else a one-line UserError naming the file, the column,
+    the row and the value. ``columns``: read only these."""
     path = Path(path)
     fd = _open_regular(path, MAX_TABLE_BYTES)
     try:
@@ -115,7 +120,7 @@ def read_table(
         raise UserError(f"cannot read {path}: not a readable Parquet file ({lines[0]})") from None
     if table.num_rows == 0:
         raise UserError(f"{path}: no rows; allowed: a table with at least one row")
-    problem = table_problem(table)
+    problem = table_problem(table) if check_values else None
     if problem is not None:
         raise UserError(f"{path}: {problem}")
     return table
@@ -164,23 +169,32 @@ def union_tables(tables: Sequence[pa.Table]) -> pa.Table:
     null in the rows of a table without it. A column's types are promoted (integer to
     float, string to large string; a table where it is all null does not count); where they
     cannot be (a number in one table, text in another) the column becomes text."""
-    names = list(dict.fromkeys(name for table in tables for name in table.column_names))
+    same_schema: dict[pa.Schema, list[pa.Table]] = {}
+    for table in tables:
+        table = table.replace_schema_metadata(None)
+        same_schema.setdefault(table.schema, []).append(table)
+    parts = [pa.concat_tables(group) for group in same_schema.values()]
+    columns = [dict(zip(part.column_names, part.columns, strict=True)) for part in parts]
+    names = list(dict.fromkeys(name for part in parts for name in part.column_names))
     types = {}
     for name in names:
-        columns = [t.column(name) for t in tables if name in t.column_names]
-        valued = [c for c in columns if c.null_count < len(c)] or columns[:1]
+        present = [c[name] for c in columns if name in c]
+        valued = [c for c in present if c.null_count < len(c)] or present[:1]
         try:
             schemas = [pa.schema([(name, c.type)]) for c in valued]
             types[name] = pa.unify_schemas(schemas, promote_options="permissive").field(0).type
         except (pa.ArrowTypeError, pa.ArrowInvalid):
             types[name] = pa.large_string()
 
-    def column(table: pa.Table, name: str) -> pa.ChunkedArray | pa.Array:
-        if name not in table.column_names or table.column(name).null_count == table.num_rows:
-            return pa.nulls(table.num_rows, types[name])
-        return table.column(name).cast(types[name])
+    def column(part: pa.Table, present: dict[str, pa.ChunkedArray], name: str) -> Any:
+        if name not in present or present[name].null_count == part.num_rows:
+            return pa.nulls(part.num_rows, types[name])
+        return present[name].cast(types[name])
 
-    aligned = [pa.table({name: column(table, name) for name in names}) for table in tables]
+    aligned = [
+        pa.table({name: column(part, present, name) for name in names})
+        for part, present in zip(parts, columns, strict=True)
+    ]
     return pa.concat_tables(aligned) if aligned else pa.table({})
 
 

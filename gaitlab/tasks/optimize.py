@@ -449,7 +449,7 @@ def write_results_table(sweep: Path) -> Path | None:
         return None
     with exclusive(results_table_lock(sweep)):
         files = sweep_files(sweep)[0]
-        table = union_tables([read_table(path) for path in files])
+        table = union_tables([read_table(path, check_values=False) for path in files])
         return write_atomic(results_table(sweep), lambda tmp: pq.write_table(table, tmp))
 
 
