@@ -31,6 +31,7 @@ import os
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -92,6 +93,11 @@ class Benchmark:
     terms = ("score", "feasible")
     name = "benchmark"
 
+    @staticmethod
+    def name_of(**params: Any) -> str:
+        """The name a problem of these constructor arguments has (its ``name``)."""
+        return "benchmark"
+
     def __init__(self, lower: np.ndarray, upper: np.ndarray, f_opt: float) -> None:
         self.lower = np.asarray(lower, dtype=float)
         self.upper = np.asarray(upper, dtype=float)
@@ -133,7 +139,12 @@ class StandardFunction(Benchmark):
         self.fun, low, high, x_opt = FUNCTIONS[function]
         f_opt = float(self.fun(np.full((1, dim), x_opt))[0])
         super().__init__(np.full(dim, low), np.full(dim, high), f_opt)
-        self.name = function
+        self.name = self.name_of(function=function)
+
+    @staticmethod
+    def name_of(**params: Any) -> str:
+        """The function's name: ``sphere``."""
+        return str(params["function"])
 
     def f(self, X: np.ndarray) -> np.ndarray:
         """The function's values."""
@@ -164,7 +175,12 @@ class BBOB(Benchmark):
         options = f"function_indices:{function} dimensions:{dim} instance_indices:{instance}"
         self.problem = cocoex.Suite("bbob", "", options)[0]
         super().__init__(self.problem.lower_bounds, self.problem.upper_bounds, self._f_opt())
-        self.name = f"bbob_f{function}_i{instance}"
+        self.name = self.name_of(function=function, instance=instance)
+
+    @staticmethod
+    def name_of(**params: Any) -> str:
+        """The function and instance: ``bbob_f3_i1``."""
+        return f"bbob_f{params['function']}_i{params['instance']}"
 
     def _f_opt(self) -> float:
         """f(x_opt); COCO writes x_opt to a file in the working directory: a temporary one."""

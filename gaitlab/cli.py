@@ -29,7 +29,7 @@ import logging
 import os
 import signal
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from contextlib import suppress
 from pathlib import Path
 from typing import Any
@@ -45,6 +45,7 @@ from omegaconf.errors import OmegaConfBaseException
 from yaml import YAMLError
 
 import gaitlab
+from gaitlab.components import benchmark_name
 from gaitlab.config import check_config_files, config_dir, register_configs
 from gaitlab.errors import (
     Interrupted,
@@ -61,11 +62,18 @@ log = logging.getLogger("gaitlab")
 
 
 def job_label(cfg: DictConfig) -> str:
-    """optimizer/generator/seed of an optimisation job, else the task's name."""
+    """An optimisation job's ``optimize_job_label``, else the task's name."""
     if cfg.task != "optimize" or not HydraConfig.initialized():
         return str(cfg.task)
-    choices = HydraConfig.get().runtime.choices
-    return f"{choices.get('optimizer')}/{choices.get('generator')}/seed{cfg.seed}"
+    return optimize_job_label(HydraConfig.get().runtime.choices, cfg)
+
+
+def optimize_job_label(choices: Mapping[str, Any], cfg: Mapping[str, Any]) -> str:
+    """optimizer/<what it searches>/seed of the optimisation job of the config ``cfg`` (a
+    node or its plain container) and Hydra's group ``choices``, as its progress lines name
+    it: the generator, or a benchmark's name (``de/sphere/seed0``)."""
+    searched = benchmark_name(cfg["objective"]) or choices.get("generator")
+    return f"{choices.get('optimizer')}/{searched}/seed{cfg['seed']}"
 
 
 def _failed_record(cfg: DictConfig) -> Path | None:

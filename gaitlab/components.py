@@ -202,6 +202,21 @@ class Components:
     generator_name: str
 
 
+def benchmark_name(node: Any) -> str | None:
+    """The name of the benchmark problem an objective config (a node or its plain
+    container) makes (``sphere``, ``bbob_f3_i1``, as the built objective names itself),
+    without building it; None for a gait objective or a config that does not say (the
+    build reports it)."""
+    try:
+        target = registered_target(str(node.get("_target_")))
+        if not (isinstance(target, type) and issubclass(target, Benchmark)):
+            return None
+        params = OmegaConf.to_container(node, resolve=True) if OmegaConf.is_config(node) else node
+        return target.name_of(**params)
+    except Exception:  # a key missing or not a value: the build reports it
+        return None
+
+
 def _is_benchmark(node: Any) -> bool:
     """True when the objective config targets a benchmark function (gaitlab.benchmarks)."""
     try:

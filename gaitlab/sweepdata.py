@@ -46,7 +46,7 @@ from gaitlab.layout import (
     setup_hash,
     sweep_files,
 )
-from gaitlab.records import PARAM_COLUMNS, TERM_COLUMNS
+from gaitlab.records import ADDED_TERM_COLUMNS, PARAM_COLUMNS, TERM_COLUMNS
 from gaitlab.sim.results import attach_simulations
 
 RESULT_COLUMNS = (
@@ -76,10 +76,14 @@ HISTORY_COLUMNS = (
 OUTCOME_COLUMNS = frozenset(
     (
         *TERM_COLUMNS,
+        *ADDED_TERM_COLUMNS,
         "evaluations",
         "generations",
         "wall_s",
         "evaluations_to_feasible",
+        "model_score",
+        "model_evaluations",
+        "model_wall_s",
         *PARAM_COLUMNS,
         "source",
         "error",
@@ -448,8 +452,9 @@ def is_outcome(column: str) -> bool:
 
 
 def grouping_columns(runs: pd.DataFrame) -> list[str]:
-    """The columns that describe a run's configuration (offered for ``by``)."""
-    return [c for c in runs.columns if not is_outcome(c)]
+    """The columns that describe a run's configuration (offered for ``by``): not its
+    outcomes, nor ``config_hash``, which names one config's runs, not a setting."""
+    return [c for c in runs.columns if not is_outcome(c) and c != "config_hash"]
 
 
 def check_by(runs: pd.DataFrame, by: Sequence[str]) -> list[str]:

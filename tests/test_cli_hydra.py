@@ -118,6 +118,30 @@ def test_value_wrong_for_some_jobs_fails_only_those(tmp_path, run_cli) -> None:
     assert "pop_size" in json.loads(failed.read_text())["error"]
 
 
+@pytest.mark.parametrize("launch", [(), ("hydra.job.chdir=true",)], ids=["sweeper", "launcher"])
+def test_failed_benchmark_job_is_named_by_its_problem(tmp_path, run_cli, launch) -> None:
+    """A benchmark job's error line names its function, as its progress lines do, not the
+    gait's generator choice it never uses; run by gaitlab's sweeper or by the launcher (SaDE
+    needs 6 candidates, DE 4: pop_size=4 fails the SaDE jobs)."""
+    proc = run_cli(
+        tmp_path,
+        "-m",
+        "optimizer=sade,de",
+        "objective=sphere,bbob",
+        "optimizer.pop_size=4",
+        "optimizer.generations=3",
+        "progress=false",
+        *launch,
+        "hydra.sweep.dir=s",
+    )
+    errors = [line for line in proc.stderr.splitlines() if line.startswith("gaitlab: error:")]
+    assert proc.returncode == 2
+    assert sorted(errors[:2]) == [
+        "gaitlab: error: sade/bbob_f1_i1/seed0: optimizer.pop_size = 4; allowed: an integer >= 6",
+        "gaitlab: error: sade/sphere/seed0: optimizer.pop_size = 4; allowed: an integer >= 6",
+    ]
+
+
 def test_reruns_never_overwrite_another_jobs_files(tmp_path, run_cli) -> None:
     """F=0.5 then F=0.6, seeds 0-1 then 1-2, into one sweep directory: every job keeps its
     own directory and files, and the second run skips seed 1 of F=0.5 only."""

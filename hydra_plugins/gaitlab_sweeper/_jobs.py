@@ -47,7 +47,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 from omegaconf._utils import get_omega_conf_dumper
 from omegaconf.errors import OmegaConfBaseException
 
-from gaitlab.cli import record_failure, run_guarded
+from gaitlab.cli import optimize_job_label, record_failure, run_guarded
 from gaitlab.errors import Interrupted
 from gaitlab.layout import SweepPaths, config_hash, job_key
 from gaitlab.tasks import optimize
@@ -412,15 +412,13 @@ def run_job(job: SweepJob, shape: Shape, sweep_dir: Path) -> JobReturn:
         working_dir=os.getcwd(),
         task_name=job.hydra["job"]["name"],
     )
-    choices = shape.choices
-    label = f"{choices['optimizer']}/{choices['generator']}/seed{job.container['seed']}"
     failed = sweep_dir / "failed" / f"{job.key}.json"
     try:
         ret.return_value = run_guarded(
             lambda: optimize.run(_plan(job, shape, sweep_dir), output_dir),
             [output_dir, sweep_dir],
             True,
-            lambda: label,
+            lambda: optimize_job_label(shape.choices, job.container),
             lambda: failed,
         )
         ret.status = JobStatus.COMPLETED
