@@ -193,6 +193,18 @@ def baseline_of(values: tuple, by: Sequence[str], base_values: tuple) -> tuple:
     )
 
 
+def baseline_description(by: Sequence[str], base_values: tuple) -> str:
+    """The baseline as the report names it: its label, or, where ``by`` holds problem
+    columns (PROBLEM_COLUMNS), its other values within each problem (``cma, within each
+    objective``)."""
+    problem = [c for c in by if c in PROBLEM_COLUMNS]
+    if not problem:
+        return group_label(base_values)
+    others = tuple(v for c, v in zip(by, base_values, strict=True) if c not in PROBLEM_COLUMNS)
+    within = "within each " + " / ".join(problem)
+    return f"{group_label(others)}, {within}" if others else within
+
+
 def comparisons(
     runs: pd.DataFrame, by: Sequence[str], baseline: Sequence[Any] | None = None
 ) -> pd.DataFrame:
@@ -306,6 +318,10 @@ def ablation_table(
     base_values = resolve_baseline(runs, by, baseline)
     table["is_baseline"] = [
         _same(values, baseline_of(values, by, base_values))
+        for values in table[list(by)].itertuples(index=False, name=None)
+    ]
+    table["baseline"] = [
+        group_label(baseline_of(values, by, base_values))
         for values in table[list(by)].itertuples(index=False, name=None)
     ]
     extra = comp[["group", "median_difference", "U", "p", "p_holm", "A12"]]

@@ -34,6 +34,7 @@ import pyarrow as pa
 import yaml
 from omegaconf import OmegaConf
 
+from gaitlab.components import benchmark_name
 from gaitlab.errors import UserError
 from gaitlab.io import read_table as checked_table
 from gaitlab.io import read_text, union_tables
@@ -267,10 +268,16 @@ def _failed_job_row(job: _Job, status: str, error: str | None) -> dict[str, Any]
     """A failed run's row, its group values recovered from the job's .hydra files."""
     cfg = job.config if job.config is not None else _job_config(job.path)
     match = KEY.match(job.key or "")
+    problem = benchmark_name(cfg.get("objective") or {})  # as its results would name it
     row: dict[str, Any] = {
         "optimizer": job.choices.get("optimizer", match["optimizer"] if match else None),
-        "generator": job.choices.get("generator", match["generator"] if match else None),
-        "robot": _select(cfg, "robot.name", default=job.choices.get("robot")),
+        "generator": "none"
+        if problem
+        else job.choices.get("generator", match["generator"] if match else None),
+        "robot": "none"
+        if problem
+        else _select(cfg, "robot.name", default=job.choices.get("robot")),
+        "objective": problem or job.choices.get("objective"),
         "seed": cfg.get("seed"),
         "dt": cfg.get("dt"),
         "pop_size": _select(cfg, "optimizer.pop_size"),
@@ -528,8 +535,12 @@ def check_pooling(runs: pd.DataFrame, by: Sequence[str]) -> None:
         differing = [c for c in shown if frame[c].map(str).nunique() > 1]
         label = " / ".join(str(v) for v in (values if isinstance(values, tuple) else (values,)))
         what = ", ".join(differing) if differing else "keys not recorded as columns"
-        hint = f"[{', '.join([*by, differing[0]])}]" if differing else "to one sweep per config"
+        split = (
+            f"split them with analyze.by=[{', '.join([*by, differing[0]])}], or "
+            if differing
+            else ""
+        )
         raise AnalysisInputError(
             f"group {label} would pool runs of {len(hashes)} different configs (they differ "
-            f"in {what}); split them with analyze.by={hint}, or analyze the sweeps separately"
+            f"in {what}); {split}analyze the sweeps separately"
         )

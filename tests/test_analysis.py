@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -32,7 +33,7 @@ from gaitlab.analysis import (
 from gaitlab.best_known import BEST_KNOWN
 from gaitlab.io import union_tables
 from gaitlab.layout import config_hash
-from gaitlab.sweepdata import AnalysisInputError, check_pooling, load_sweeps
+from gaitlab.sweepdata import AnalysisInputError, check_by, check_pooling, load_sweeps
 from gaitlab.tasks import analyze
 
 BY = ["optimizer", "generator"]
@@ -566,6 +567,10 @@ def test_pooling_error_suggests_only_config_columns():
             "best_x1": [0.1, 0.2, 0.3, 0.4],
             "x12": [0.0, 0.1, 0.2, 0.3],
             "optimizer.F": [0.5, 0.5, 0.9, 0.9],
+            "config_hash": ["h0", "h1", "h2", "h3"],
+            "generations": [5, 6, 7, 8],
+            "sole_penetration": [0.0, 1e-4, 2e-4, 3e-4],  # objective=walkable's term
+            "model_score": [-1.0, -2.0, -3.0, -4.0],  # search=two_stage's model search
         }
     )
     with pytest.raises(AnalysisInputError) as info:
@@ -574,6 +579,66 @@ def test_pooling_error_suggests_only_config_columns():
     assert "they differ in optimizer.F)" in message
     assert "analyze.by=[optimizer, generator, optimizer.F]" in message
     assert "best_" not in message and "x12" not in message
+    with pytest.raises(AnalysisInputError) as info:
+        check_by(runs, ["colour"])
+    assert str(info.value).endswith("available: optimizer, generator, seed, optimizer.F")
+
+
+def _delimiter_cells(markdown: str) -> list[str]:
+    """The cells of every delimiter row (the second line of each table) of ``markdown``."""
+    lines = markdown.splitlines()
+    rows = [
+        lines[k + 1]
+        for k in range(len(lines) - 1)
+        if lines[k].startswith("|") and (k == 0 or not lines[k - 1].startswith("|"))
+    ]
+    return [cell.strip() for row in rows for cell in row.strip("|").split("|")]
+
+
+def test_markdown_table_narrow_right_aligned_column_renders():
+    """A one-character column (U = 0) still gets a dash in its delimiter: '--:', not ':'."""
+    text = analyze.markdown_table(["g", "U"], [["a", "0"], ["b", "1"]], ["l", "r"])
+    cells = _delimiter_cells(text)
+    assert cells == ["---", "--:"]
+
+
+def test_benchmark_sweep_analysis_within_each_function(tmp_path, run_cli):
+    """A benchmark sweep (SaDE's jobs fail: it needs 6 candidates): each group against the
+    baseline optimiser on its own function, failed jobs in their function's group, no
+    gait-only columns, and tables that render."""
+    sweep = tmp_path / "sweep"
+    run_cli(
+        tmp_path,
+        "-m",
+        "optimizer=de,cma,sade",
+        "objective=sphere,ackley",
+        "seed=0-1",
+        "optimizer.pop_size=4",
+        "optimizer.generations=3",
+        "progress=false",
+        f"hydra.sweep.dir={sweep}",
+    )
+    result = run_cli(
+        tmp_path,
+        "task=analyze",
+        f"analyze.sweeps=[{sweep}]",
+        "analyze.by=[optimizer,objective]",
+        "analyze.baseline=[de,sphere]",
+        "analyze.figures=false",
+        "hydra.run.dir=out",
+    )
+    assert result.returncode == 0, result.stderr
+    text = (tmp_path / "out" / "ablation.md").read_text()
+    assert all(re.fullmatch(r":?-+:?", cell) for cell in _delimiter_cells(text))
+    assert "baseline group (de, within each objective)" in text
+    for gait_only in ("feasible", "f1 median", "f2 median", "gap to best known", "95 % CI"):
+        assert f"| {gait_only}" not in text, gait_only
+    table = pd.read_parquet(tmp_path / "out" / "ablation.parquet").set_index("group")
+    assert table.loc["sade / sphere", ["n_runs", "n_failed"]].tolist() == [2, 2]
+    assert table["baseline"].to_dict() == {
+        f"{o} / {f}": f"de / {f}" for o in ("cma", "de", "sade") for f in ("ackley", "sphere")
+    }
+    assert table["is_baseline"].sum() == 2
 
 
 def test_benchmark_groups_are_compared_within_their_function():

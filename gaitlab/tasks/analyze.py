@@ -10,10 +10,14 @@ every run of the sweeps (failed and killed jobs included, as failed runs; see
     score_median, score_q1, score_q3, score_iqr, gap_to_best_known (score_median minus the
     best known score, ``gaitlab.best_known``; NaN for other setups), f1_median, f2_median,
     evals_to_feasible_median and n_found_feasible (runs that found a feasible gait),
-    wall_s_median [s], is_baseline, baseline (its label), and against the baseline:
-    median_difference (group - baseline), U, p (two-sided Mann-Whitney), p_holm, A12.
+    wall_s_median [s], is_baseline, baseline (the label of the group it is compared with:
+    the baseline's values, in the problem columns objective, objective.function, .dim and
+    .instance the group's own), and against it: median_difference (group - baseline), U,
+    p (two-sided Mann-Whitney), p_holm, A12.
 ``ablation.md``
-    the same as readable Markdown tables (groups, then comparisons), also printed.
+    the same as readable Markdown tables (groups, then comparisons), also printed; without
+    the gait's columns (feasibility, f1, f2, the best known gait) when no run searched a
+    gait.
 figures (``analyze.figures``)
     convergence.png, strategy_probabilities.png (when SaDE ran), score_f1_boxes.png,
     ecdf_evaluations_to_feasible.png (see ``gaitlab.plots.analysis``).
@@ -35,8 +39,8 @@ from omegaconf import DictConfig, OmegaConf
 
 from gaitlab.analysis import (
     ablation_table,
+    baseline_description,
     comparisons,
-    group_label,
     history_with_groups,
     resolve_baseline,
 )
@@ -146,10 +150,9 @@ def fmt_p(p: float) -> str:
 def markdown_table(
     header: Sequence[str], rows: Sequence[Sequence[str]], align: Sequence[str]
 ) -> str:
-    """A GitHub-flavoured Markdown table; align holds "l" or "r" per column."""
-    widths = [
-        max(len(h), *(len(r[k]) for r in rows)) if rows else len(h) for k, h in enumerate(header)
-    ]
+    """A GitHub-flavoured Markdown table; align holds "l" or "r" per column. Columns are at
+    least 3 wide, so that a right-aligned one's delimiter has its dash (``--:``)."""
+    widths = [max(3, len(h), *(len(r[k]) for r in rows)) for k, h in enumerate(header)]
 
     def line(cells: Sequence[str]) -> str:
         padded = [
@@ -169,14 +172,23 @@ def markdown_table(
     return "\n".join([line(header), rule, *(line(r) for r in rows)])
 
 
+#: The group table's columns that describe gaits (feasibility, the paper's f1 and f2, the
+#: best known gait): left out when no run searched a gait (benchmark problems, where every
+#: point is feasible and the score is the error f - f_opt).
+GAIT_HEADER = ("feasible", "95 % CI", "gap to best known", "f1 median", "f2 median")
+GAIT_HEADER_EVALS = "evals to feasible (n)"
+
+
 def ablation_markdown(
     table: pd.DataFrame,
     comp: pd.DataFrame,
     by: Sequence[str],
     baseline_label: str,
     notes: Sequence[str] = (),
+    gait: bool = True,
 ) -> str:
-    """The readable report: the group table, the comparisons table and their conventions."""
+    """The readable report: the group table, the comparisons table and their conventions;
+    ``gait`` False (no run searched a gait) leaves out the gait's columns (GAIT_HEADER)."""
     header = [
         *by,
         "runs",
@@ -188,7 +200,7 @@ def ablation_markdown(
         "gap to best known",
         "f1 median",
         "f2 median",
-        "evals to feasible (n)",
+        GAIT_HEADER_EVALS,
         "wall s",
     ]
     simulated = "fall_rate" in table
@@ -244,16 +256,26 @@ def ablation_markdown(
                 *falls,
             ]
         )
+    if not gait:
+        kept = [k for k, h in enumerate(header) if h not in (*GAIT_HEADER, GAIT_HEADER_EVALS)]
+        header = [header[k] for k in kept]
+        rows = [[row[k] for k in kept] for row in rows]
+    conventions = (
+        "Failed runs (jobs that raised or were killed) count as infeasible; scores, f1, f2 "
+        "and wall times are over completed runs. Feasible: the run's best gait is feasible; "
+        "CI: Wilson score interval. Evals to feasible: median over the (n) runs that found a "
+        "feasible gait. Quartiles by linear interpolation."
+        if gait
+        else "Score: the error f - f_opt of the best point. Failed runs are jobs that raised "
+        "or were killed; scores and wall times are over completed runs. Quartiles by linear "
+        "interpolation."
+    )
     parts = [
         "## Ablation by " + ", ".join(by),
         "",
         markdown_table(header, rows, ["l"] * len(by) + ["r"] * (len(header) - len(by))),
         "",
-        f"\\* baseline group ({baseline_label}). Failed runs (jobs that raised or were "
-        "killed) count as infeasible; scores, f1, f2 and wall times are over completed "
-        "runs. Feasible: the run's best gait is feasible; CI: Wilson score interval. "
-        "Evals to feasible: median over the (n) runs that found a feasible gait. "
-        "Quartiles by linear interpolation.",
+        f"\\* baseline group ({baseline_label}). {conventions}",
         "",
         f"## Best score against the baseline ({baseline_label})",
         "",
@@ -287,7 +309,7 @@ def ablation_markdown(
             "diff = group median - baseline median (negative: better).",
         ]
     else:
-        parts.append("(only one group: nothing to compare)")
+        parts.append("(no group has a baseline to compare with)")
     if notes:
         parts += ["", *(f"Note: {n}" for n in notes)]
     return "\n".join(parts) + "\n"
@@ -302,9 +324,9 @@ def run(plan: AnalyzePlan, out_dir: Path) -> list[Path]:
     baseline = list(plan.baseline)
     table = ablation_table(runs, by, baseline)
     comp = comparisons(runs, by, baseline)
-    label = group_label(plan.baseline)
-    table["baseline"] = label
-    text = ablation_markdown(table, comp, by, label, plan.data.notes)
+    label = baseline_description(by, plan.baseline)
+    gait = "generator" not in runs or bool((runs["generator"] != "none").any())
+    text = ablation_markdown(table, comp, by, label, plan.data.notes, gait)
     out_dir = Path(out_dir)
     written = []
     if plan.figures:
