@@ -169,11 +169,11 @@ def union_tables(tables: Sequence[pa.Table]) -> pa.Table:
     null in the rows of a table without it. A column's types are promoted (integer to
     float, string to large string; a table where it is all null does not count); where they
     cannot be (a number in one table, text in another) the column becomes text."""
-    same_schema: dict[pa.Schema, list[pa.Table]] = {}
-    for table in tables:
-        table = table.replace_schema_metadata(None)
-        same_schema.setdefault(table.schema, []).append(table)
-    parts = [pa.concat_tables(group) for group in same_schema.values()]
+    same_schema: dict[pa.Schema, list[int]] = {}  # tables of one schema concatenate at once
+    bare = [table.replace_schema_metadata(None) for table in tables]
+    for index, table in enumerate(bare):
+        same_schema.setdefault(table.schema, []).append(index)
+    parts = [pa.concat_tables([bare[k] for k in group]) for group in same_schema.values()]
     columns = [dict(zip(part.column_names, part.columns, strict=True)) for part in parts]
     names = list(dict.fromkeys(name for part in parts for name in part.column_names))
     types = {}
@@ -195,15 +195,21 @@ def union_tables(tables: Sequence[pa.Table]) -> pa.Table:
         pa.table({name: column(part, present, name) for name in names})
         for part, present in zip(parts, columns, strict=True)
     ]
-    return pa.concat_tables(aligned) if aligned else pa.table({})
+    if not aligned:
+        return pa.table({})
+    rows = np.concatenate(  # each row's place: the rows of ``tables`` in their order
+        [np.repeat(group, [bare[k].num_rows for k in group]) for group in same_schema.values()]
+    )
+    return pa.concat_tables(aligned).take(np.argsort(rows, kind="stable"))
 
 
 @contextmanager
 def exclusive(path: Path) -> Iterator[None]:
-    """The block holds an exclusive lock on the file ``path`` (created if missing), which
-    other processes wait for; the lock goes with the block or the process (``flock``)."""
+    """The block holds an exclusive lock on the file ``path`` (created if missing; never
+    through a symbolic link), which other processes wait for; the lock goes with the block
+    or the process (``flock``)."""
     try:
-        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+        fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o666)
     except OSError as exc:
         raise OutputError(f"cannot lock {os_problem(exc, path)}") from None
     try:

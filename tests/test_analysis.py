@@ -467,13 +467,13 @@ def test_union_tables_keeps_every_column_and_value():
     floats become floats; a column missing from a table is null there."""
     a = pa.table({"seed": [0], "key": [1], "F": [1]})
     b = pa.table({"seed": [1], "key": ["[1, 2]"], "CR": [0.9], "F": [0.7]})
-    union = union_tables([a, b])
+    union = union_tables([a, b, a.set_column(0, "seed", pa.array([2]))])
     assert union.column_names == ["seed", "key", "F", "CR"]
-    assert union.to_pydict() == {
-        "seed": [0, 1],
-        "key": ["1", "[1, 2]"],
-        "F": [1.0, 0.7],
-        "CR": [None, 0.9],
+    assert union.to_pydict() == {  # the rows in the tables' order
+        "seed": [0, 1, 2],
+        "key": ["1", "[1, 2]", "1"],
+        "F": [1.0, 0.7, 1.0],
+        "CR": [None, 0.9, None],
     }
 
 
