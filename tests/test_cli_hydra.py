@@ -280,8 +280,14 @@ def _wait_for(path_glob: Path, pattern: str, timeout: float = 60) -> None:
 
 
 @pytest.mark.parametrize(("signum", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
-def test_interrupted_sweep_is_one_line_and_resumes(tmp_path, signum, code) -> None:
+def test_interrupted_sweep_is_one_line_and_resumes(tmp_path, signum, code, run_cli) -> None:
+    """SIGINT or SIGTERM ends a sweep in one line, resumable; the sweep still joins the
+    complete jobs of its directory into results.parquet (here one of an earlier sweep,
+    whose table is removed first)."""
     sweep = tmp_path / "s"
+    done = run_cli(tmp_path, "-m", "seed=7", *QUICK, f"hydra.sweep.dir={sweep}")
+    assert done.returncode == 0, done.stderr
+    (sweep / "results.parquet").unlink()
     command = [
         sys.executable,
         "-m",
@@ -301,7 +307,10 @@ def test_interrupted_sweep_is_one_line_and_resumes(tmp_path, signum, code) -> No
         stderr=subprocess.PIPE,
         text=True,
     )
-    _wait_for(sweep, "*/.hydra")
+    earlier = set(sweep.glob("*/.hydra"))
+    deadline = time.monotonic() + 60
+    while set(sweep.glob("*/.hydra")) == earlier and time.monotonic() < deadline:
+        time.sleep(0.1)  # until a job of this sweep has started
     time.sleep(1.5)
     proc.send_signal(signum)
     out, err = proc.communicate(timeout=60)
@@ -312,7 +321,8 @@ def test_interrupted_sweep_is_one_line_and_resumes(tmp_path, signum, code) -> No
     ]
     (failed,) = (sweep / "failed").glob("*.json")
     assert json.loads(failed.read_text())["error"] == "interrupted"
-    assert not list((sweep).glob("results/*.parquet"))
+    assert len(list((sweep).glob("results/*.parquet"))) == 1
+    assert pd.read_parquet(sweep / "results.parquet").seed.tolist() == [7]
 
 
 def test_sweep_paths_of_a_job() -> None:
