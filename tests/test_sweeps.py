@@ -10,6 +10,7 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -19,6 +20,9 @@ import pytest
 
 from gaitlab.config import expand_integer_ranges
 from gaitlab.errors import UserError
+from gaitlab.io import exclusive
+from gaitlab.layout import results_table, results_table_lock
+from gaitlab.tasks.optimize import write_results_table
 
 ROOT = Path(__file__).resolve().parents[1]
 QUICK = ("optimizer.generations=15", "progress=false")
@@ -301,3 +305,22 @@ def test_example_plugin_installs_registers_and_runs(tmp_path, run_cli) -> None:
         check=False,
     )
     assert "pso" in one_error_line(unknown)
+
+
+def test_results_table_of_two_sweeps_ending_at_once_has_both(tmp_path) -> None:
+    """A sweep rewriting results.parquet waits for the lock another holds, then joins every
+    results file, also one written meanwhile: the later writer leaves both sweeps' jobs."""
+    results = tmp_path / "results"
+    results.mkdir()
+    pd.DataFrame({"seed": [0], "config_hash": ["a"]}).to_parquet(results / "a.parquet")
+    with exclusive(results_table_lock(tmp_path)):
+        writer = threading.Thread(target=write_results_table, args=(tmp_path,))
+        writer.start()
+        writer.join(timeout=0.5)
+        assert writer.is_alive() and not results_table(tmp_path).exists()
+        frame = pd.DataFrame({"seed": [1], "config_hash": ["b"], "optimizer.F": [0.7]})
+        frame.to_parquet(results / "b.parquet")
+    writer.join(timeout=30)
+    table = pd.read_parquet(results_table(tmp_path))
+    assert table["config_hash"].tolist() == ["a", "b"]
+    assert table["optimizer.F"].isna().tolist() == [True, False]
