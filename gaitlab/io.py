@@ -13,6 +13,8 @@ Reading back: ``read_table`` is the one reader of every table gaitlab reads back
 handed sweep's results, a summary, a Table 4, a walk); ``read_text`` reads configs and JSON.
 Both read regular files only, up to a size limit (a device or FIFO would hang or never end),
 and ``read_table`` checks every value it knows (``gaitlab.records.READ_BACK``).
+``union_tables`` joins tables of different columns into one (a sweep's results of different
+configs), so that a file of it reads whole in any Parquet reader.
 
 ``recording_writes`` records what a block writes (each file ``write_atomic`` puts into place,
 each directory ``ensure_directory`` creates); ``remove_written`` removes exactly those, so a
@@ -22,15 +24,17 @@ failed run takes back its own files and nothing else, whatever else appeared mea
 from __future__ import annotations
 
 import errno
+import fcntl
 import os
 import socket
 import stat as stat_mode
 import tempfile
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager, suppress
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -86,12 +90,16 @@ def read_text(path: Path, limit: int = MAX_TEXT_BYTES) -> str:
 
 
 def read_table(
-    path: Path, required: tuple[str, ...] | list[str] = (), columns: list[str] | None = None
+    path: Path,
+    required: tuple[str, ...] | list[str] = (),
+    columns: list[str] | None = None,
+    check_values: bool = True,
 ) -> pa.Table:
     """A table gaitlab reads back, checked: a regular Parquet file of at most
     ``MAX_TABLE_BYTES``, with the ``required`` columns and at least one row, whose known
-    columns hold what ``gaitlab.records.READ_BACK`` allows; else a one-line UserError naming
-    the file, the column, the row and the value. ``columns``: read only these."""
+    columns hold what ``gaitlab.records.READ_BACK`` allows (unless not ``check_values``: a
+    table only copied, not used); else a one-line UserError naming the file, the column,
+    the row and the value. ``columns``: read only these."""
     path = Path(path)
     fd = _open_regular(path, MAX_TABLE_BYTES)
     try:
@@ -112,7 +120,7 @@ def read_table(
         raise UserError(f"cannot read {path}: not a readable Parquet file ({lines[0]})") from None
     if table.num_rows == 0:
         raise UserError(f"{path}: no rows; allowed: a table with at least one row")
-    problem = table_problem(table)
+    problem = table_problem(table) if check_values else None
     if problem is not None:
         raise UserError(f"{path}: {problem}")
     return table
@@ -154,6 +162,61 @@ def table_problem(table: pa.Table) -> str | None:
             )
             return f"{name} = {shown} in row {row}; allowed: {allowed}"
     return None
+
+
+def union_tables(tables: Sequence[pa.Table]) -> pa.Table:
+    """``tables`` as one table: every column of any of them, in the order they first appear,
+    null in the rows of a table without it. A column's types are promoted (integer to
+    float, string to large string; a table where it is all null does not count); where they
+    cannot be (a number in one table, text in another) the column becomes text."""
+    same_schema: dict[pa.Schema, list[int]] = {}  # tables of one schema concatenate at once
+    bare = [table.replace_schema_metadata(None) for table in tables]
+    for index, table in enumerate(bare):
+        same_schema.setdefault(table.schema, []).append(index)
+    parts = [pa.concat_tables([bare[k] for k in group]) for group in same_schema.values()]
+    columns = [dict(zip(part.column_names, part.columns, strict=True)) for part in parts]
+    names = list(dict.fromkeys(name for part in parts for name in part.column_names))
+    types = {}
+    for name in names:
+        present = [c[name] for c in columns if name in c]
+        valued = [c for c in present if c.null_count < len(c)] or present[:1]
+        try:
+            schemas = [pa.schema([(name, c.type)]) for c in valued]
+            types[name] = pa.unify_schemas(schemas, promote_options="permissive").field(0).type
+        except (pa.ArrowTypeError, pa.ArrowInvalid):
+            types[name] = pa.large_string()
+
+    def column(part: pa.Table, present: dict[str, pa.ChunkedArray], name: str) -> Any:
+        if name not in present or present[name].null_count == part.num_rows:
+            return pa.nulls(part.num_rows, types[name])
+        return present[name].cast(types[name])
+
+    aligned = [
+        pa.table({name: column(part, present, name) for name in names})
+        for part, present in zip(parts, columns, strict=True)
+    ]
+    if not aligned:
+        return pa.table({})
+    rows = np.concatenate(  # each row's place: the rows of ``tables`` in their order
+        [np.repeat(group, [bare[k].num_rows for k in group]) for group in same_schema.values()]
+    )
+    return pa.concat_tables(aligned).take(np.argsort(rows, kind="stable"))
+
+
+@contextmanager
+def exclusive(path: Path) -> Iterator[None]:
+    """The block holds an exclusive lock on the file ``path`` (created if missing; never
+    through a symbolic link), which other processes wait for; the lock goes with the block
+    or the process (``flock``)."""
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o666)
+    except OSError as exc:
+        raise OutputError(f"cannot lock {os_problem(exc, path)}") from None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)
 
 
 def _host() -> str:

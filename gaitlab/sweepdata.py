@@ -34,9 +34,10 @@ import pyarrow as pa
 import yaml
 from omegaconf import OmegaConf
 
+from gaitlab.components import benchmark_name
 from gaitlab.errors import UserError
 from gaitlab.io import read_table as checked_table
-from gaitlab.io import read_text
+from gaitlab.io import read_text, union_tables
 from gaitlab.layout import (
     IDENTITY,
     PRESENTATION_KEYS,
@@ -46,7 +47,7 @@ from gaitlab.layout import (
     setup_hash,
     sweep_files,
 )
-from gaitlab.records import PARAM_COLUMNS, TERM_COLUMNS
+from gaitlab.records import ADDED_TERM_COLUMNS, PARAM_COLUMNS, TERM_COLUMNS
 from gaitlab.sim.results import attach_simulations
 
 RESULT_COLUMNS = (
@@ -76,10 +77,14 @@ HISTORY_COLUMNS = (
 OUTCOME_COLUMNS = frozenset(
     (
         *TERM_COLUMNS,
+        *ADDED_TERM_COLUMNS,
         "evaluations",
         "generations",
         "wall_s",
         "evaluations_to_feasible",
+        "model_score",
+        "model_evaluations",
+        "model_wall_s",
         *PARAM_COLUMNS,
         "source",
         "error",
@@ -138,10 +143,8 @@ def read_table(
 
 def _concat(tables: list[pa.Table]) -> pd.DataFrame:
     """Tables with possibly different columns/types (a null column in one file, integers
-    in another) as one frame."""
-    if not tables:
-        return pd.DataFrame()
-    return pa.concat_tables(tables, promote_options="permissive").to_pandas()
+    in another, text in a third) as one frame (``gaitlab.io.union_tables``)."""
+    return union_tables(tables).to_pandas() if tables else pd.DataFrame()
 
 
 def _table_keys(path: Path, table: pa.Table) -> list[str]:
@@ -265,10 +268,16 @@ def _failed_job_row(job: _Job, status: str, error: str | None) -> dict[str, Any]
     """A failed run's row, its group values recovered from the job's .hydra files."""
     cfg = job.config if job.config is not None else _job_config(job.path)
     match = KEY.match(job.key or "")
+    problem = benchmark_name(cfg.get("objective") or {})  # as its results would name it
     row: dict[str, Any] = {
         "optimizer": job.choices.get("optimizer", match["optimizer"] if match else None),
-        "generator": job.choices.get("generator", match["generator"] if match else None),
-        "robot": _select(cfg, "robot.name", default=job.choices.get("robot")),
+        "generator": "none"
+        if problem
+        else job.choices.get("generator", match["generator"] if match else None),
+        "robot": "none"
+        if problem
+        else _select(cfg, "robot.name", default=job.choices.get("robot")),
+        "objective": problem or job.choices.get("objective"),
         "seed": cfg.get("seed"),
         "dt": cfg.get("dt"),
         "pop_size": _select(cfg, "optimizer.pop_size"),
@@ -450,8 +459,9 @@ def is_outcome(column: str) -> bool:
 
 
 def grouping_columns(runs: pd.DataFrame) -> list[str]:
-    """The columns that describe a run's configuration (offered for ``by``)."""
-    return [c for c in runs.columns if not is_outcome(c)]
+    """The columns that describe a run's configuration (offered for ``by``): not its
+    outcomes, nor ``config_hash``, which names one config's runs, not a setting."""
+    return [c for c in runs.columns if not is_outcome(c) and c != "config_hash"]
 
 
 def check_by(runs: pd.DataFrame, by: Sequence[str]) -> list[str]:
@@ -525,8 +535,12 @@ def check_pooling(runs: pd.DataFrame, by: Sequence[str]) -> None:
         differing = [c for c in shown if frame[c].map(str).nunique() > 1]
         label = " / ".join(str(v) for v in (values if isinstance(values, tuple) else (values,)))
         what = ", ".join(differing) if differing else "keys not recorded as columns"
-        hint = f"[{', '.join([*by, differing[0]])}]" if differing else "to one sweep per config"
+        split = (
+            f"split them with analyze.by=[{', '.join([*by, differing[0]])}], or "
+            if differing
+            else ""
+        )
         raise AnalysisInputError(
             f"group {label} would pool runs of {len(hashes)} different configs (they differ "
-            f"in {what}); split them with analyze.by={hint}, or analyze the sweeps separately"
+            f"in {what}); {split}analyze the sweeps separately"
         )

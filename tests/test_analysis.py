@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import shutil
 from pathlib import Path
 
@@ -28,8 +29,9 @@ from gaitlab.analysis import (
     wilson_interval,
 )
 from gaitlab.best_known import BEST_KNOWN
+from gaitlab.io import union_tables
 from gaitlab.layout import config_hash
-from gaitlab.sweepdata import AnalysisInputError, check_pooling, load_sweeps
+from gaitlab.sweepdata import AnalysisInputError, check_by, check_pooling, load_sweeps
 from gaitlab.tasks import analyze
 
 BY = ["optimizer", "generator"]
@@ -406,34 +408,71 @@ def test_cli_end_to_end(real_sweep, tmp_path, run_cli):
     assert (tmp_path / "out" / "strategy_probabilities.png").is_file()
 
 
-def _rows(frame: pd.DataFrame) -> pd.DataFrame:
-    frame = frame.sort_values(["optimizer", "seed"]).reset_index(drop=True)
-    return frame.astype({"evaluations_to_feasible": float})
+@pytest.fixture(scope="module")
+def mixed_sweep(tmp_path_factory, run_cli) -> Path:
+    """One sweep directory holding three configs' runs, as the README's reruns make them:
+    DE and CMA-ES (different keys), then DE with optimizer.F=0.7 (a column the others lack)
+    and a benchmark (x1..x10 against x1..x11, no gait terms)."""
+    root = tmp_path_factory.mktemp("mixed")
+    common = ("optimizer.generations=3", "optimizer.pop_size=10", "progress=false")
+    for extra in (
+        ("optimizer=de,cma", "seed=0-1"),
+        ("optimizer=de", "optimizer.F=0.7", "seed=0"),
+        ("optimizer=de", "objective=sphere", "seed=0"),
+    ):
+        result = run_cli(root, "-m", *extra, *common, "hydra.sweep.dir=sweep")
+        assert result.returncode == 0, result.stderr
+    return root / "sweep"
 
 
-def test_results_read_whole_by_other_readers(real_sweep):
-    by_pandas = _rows(pd.read_parquet(real_sweep / "results"))
-    by_arrow = _rows(ds.dataset(real_sweep / "results").to_table().to_pandas())
-    assert len(by_pandas) == 4
-    pd.testing.assert_frame_equal(by_pandas, by_arrow)
-    ours = load_sweeps([real_sweep]).runs
-    assert sorted(ours["config_hash"]) == sorted(by_pandas["config_hash"])
+def _sorted(frame: pd.DataFrame) -> pd.DataFrame:
+    return frame.sort_values("config_hash").reset_index(drop=True)
 
 
-def test_results_read_by_duckdb(real_sweep):
+def test_sweep_results_table_read_whole_by_every_reader(mixed_sweep):
+    """results.parquet of a sweep of different configs: every row and every column of every
+    job (null where a job's config has none), by each reader's plain call."""
     duckdb = pytest.importorskip("duckdb")
-    frame = duckdb.sql(f"select * from read_parquet('{real_sweep / 'results' / '*.parquet'}')").df()
-    assert sorted(frame["config_hash"]) == sorted(
-        pd.read_parquet(real_sweep / "results")["config_hash"]
-    )
-
-
-def test_results_read_by_polars(real_sweep):
     polars = pytest.importorskip("polars")
-    frame = polars.read_parquet(real_sweep / "results" / "*.parquet").to_pandas()
-    assert sorted(frame["config_hash"]) == sorted(
-        pd.read_parquet(real_sweep / "results")["config_hash"]
-    )
+    table = mixed_sweep / "results.parquet"
+    per_job = [pd.read_parquet(f) for f in sorted((mixed_sweep / "results").glob("*.parquet"))]
+    columns = set().union(*(f.columns for f in per_job))
+    assert len(per_job) == 6 and {"optimizer.F", "x11", "S1"} <= columns
+    frames = {
+        "pandas": pd.read_parquet(table),
+        "pyarrow": ds.dataset(table).to_table().to_pandas(),
+        "duckdb": duckdb.sql(f"select * from '{table}'").df(),
+        "polars": polars.read_parquet(table).to_pandas(),
+        "polars scan": polars.scan_parquet(table).collect().to_pandas(),
+    }
+    for reader, frame in frames.items():
+        assert len(frame) == 6 and set(frame.columns) == columns, reader
+        frame = _sorted(frame)
+        assert sorted(frame["optimizer.F"].dropna()) == [0.7], reader
+        assert frame["optimizer.F"].isna().sum() == 5, reader
+        assert frame["x11"].isna().sum() == 1, reader  # the 10-dimensional sphere's
+        for job in per_job:
+            row = frame[frame["config_hash"] == job["config_hash"][0]].iloc[0]
+            for name in job.columns:
+                want, got = job[name][0], row[name]
+                assert (pd.isna(want) and pd.isna(got)) or want == got, (reader, name)
+    ours = load_sweeps([mixed_sweep]).runs
+    assert sorted(ours["config_hash"]) == sorted(frames["pandas"]["config_hash"])
+
+
+def test_union_tables_keeps_every_column_and_value():
+    """A column of numbers in one table and text in another becomes text; integers meeting
+    floats become floats; a column missing from a table is null there."""
+    a = pa.table({"seed": [0], "key": [1], "F": [1]})
+    b = pa.table({"seed": [1], "key": ["[1, 2]"], "CR": [0.9], "F": [0.7]})
+    union = union_tables([a, b, a.set_column(0, "seed", pa.array([2]))])
+    assert union.column_names == ["seed", "key", "F", "CR"]
+    assert union.to_pydict() == {  # the rows in the tables' order
+        "seed": [0, 1, 2],
+        "key": ["1", "[1, 2]", "1"],
+        "F": [1.0, 0.7, 1.0],
+        "CR": [None, 0.9, None],
+    }
 
 
 # -- bad input: one line, non-zero exit, nothing written -----------------------------------
@@ -511,6 +550,10 @@ def test_pooling_error_suggests_only_config_columns():
             "best_x1": [0.1, 0.2, 0.3, 0.4],
             "x12": [0.0, 0.1, 0.2, 0.3],
             "optimizer.F": [0.5, 0.5, 0.9, 0.9],
+            "config_hash": ["h0", "h1", "h2", "h3"],
+            "generations": [5, 6, 7, 8],
+            "sole_penetration": [0.0, 1e-4, 2e-4, 3e-4],  # objective=walkable's term
+            "model_score": [-1.0, -2.0, -3.0, -4.0],  # search=two_stage's model search
         }
     )
     with pytest.raises(AnalysisInputError) as info:
@@ -519,6 +562,66 @@ def test_pooling_error_suggests_only_config_columns():
     assert "they differ in optimizer.F)" in message
     assert "analyze.by=[optimizer, generator, optimizer.F]" in message
     assert "best_" not in message and "x12" not in message
+    with pytest.raises(AnalysisInputError) as info:
+        check_by(runs, ["colour"])
+    assert str(info.value).endswith("available: optimizer, generator, seed, optimizer.F")
+
+
+def _delimiter_cells(markdown: str) -> list[str]:
+    """The cells of every delimiter row (the second line of each table) of ``markdown``."""
+    lines = markdown.splitlines()
+    rows = [
+        lines[k + 1]
+        for k in range(len(lines) - 1)
+        if lines[k].startswith("|") and (k == 0 or not lines[k - 1].startswith("|"))
+    ]
+    return [cell.strip() for row in rows for cell in row.strip("|").split("|")]
+
+
+def test_markdown_table_narrow_right_aligned_column_renders():
+    """A one-character column (U = 0) still gets a dash in its delimiter: '--:', not ':'."""
+    text = analyze.markdown_table(["g", "U"], [["a", "0"], ["b", "1"]], ["l", "r"])
+    cells = _delimiter_cells(text)
+    assert cells == ["---", "--:"]
+
+
+def test_benchmark_sweep_analysis_within_each_function(tmp_path, run_cli):
+    """A benchmark sweep (SaDE's jobs fail: it needs 6 candidates): each group against the
+    baseline optimiser on its own function, failed jobs in their function's group, no
+    gait-only columns, and tables that render."""
+    sweep = tmp_path / "sweep"
+    run_cli(
+        tmp_path,
+        "-m",
+        "optimizer=de,cma,sade",
+        "objective=sphere,ackley",
+        "seed=0-1",
+        "optimizer.pop_size=4",
+        "optimizer.generations=3",
+        "progress=false",
+        f"hydra.sweep.dir={sweep}",
+    )
+    result = run_cli(
+        tmp_path,
+        "task=analyze",
+        f"analyze.sweeps=[{sweep}]",
+        "analyze.by=[optimizer,objective]",
+        "analyze.baseline=[de,sphere]",
+        "analyze.figures=false",
+        "hydra.run.dir=out",
+    )
+    assert result.returncode == 0, result.stderr
+    text = (tmp_path / "out" / "ablation.md").read_text()
+    assert all(re.fullmatch(r":?-+:?", cell) for cell in _delimiter_cells(text))
+    assert "baseline group (de, within each objective)" in text
+    for gait_only in ("feasible", "f1 median", "f2 median", "gap to best known", "95 % CI"):
+        assert f"| {gait_only}" not in text, gait_only
+    table = pd.read_parquet(tmp_path / "out" / "ablation.parquet").set_index("group")
+    assert table.loc["sade / sphere", ["n_runs", "n_failed"]].tolist() == [2, 2]
+    assert table["baseline"].to_dict() == {
+        f"{o} / {f}": f"de / {f}" for o in ("cma", "de", "sade") for f in ("ackley", "sphere")
+    }
+    assert table["is_baseline"].sum() == 2
 
 
 def test_benchmark_groups_are_compared_within_their_function():

@@ -112,9 +112,34 @@ def test_value_wrong_for_some_jobs_fails_only_those(tmp_path, run_cli) -> None:
     assert errors[0].startswith("gaitlab: error: sade/modified/seed0: optimizer.pop_size = 4;")
     assert "1 of 2 jobs failed" in errors[-1]
     assert results(sweep).optimizer.tolist() == ["de"]
+    assert pd.read_parquet(sweep / "results.parquet").optimizer.tolist() == ["de"]
     (failed,) = (sweep / "failed").glob("*.json")
     assert failed.name.startswith("sade-modified-seed0-")
     assert "pop_size" in json.loads(failed.read_text())["error"]
+
+
+@pytest.mark.parametrize("launch", [(), ("hydra.job.chdir=true",)], ids=["sweeper", "launcher"])
+def test_failed_benchmark_job_is_named_by_its_problem(tmp_path, run_cli, launch) -> None:
+    """A benchmark job's error line names its function, as its progress lines do, not the
+    gait's generator choice it never uses; run by gaitlab's sweeper or by the launcher (SaDE
+    needs 6 candidates, DE 4: pop_size=4 fails the SaDE jobs)."""
+    proc = run_cli(
+        tmp_path,
+        "-m",
+        "optimizer=sade,de",
+        "objective=sphere,bbob",
+        "optimizer.pop_size=4",
+        "optimizer.generations=3",
+        "progress=false",
+        *launch,
+        "hydra.sweep.dir=s",
+    )
+    errors = [line for line in proc.stderr.splitlines() if line.startswith("gaitlab: error:")]
+    assert proc.returncode == 2
+    assert sorted(errors[:2]) == [
+        "gaitlab: error: sade/bbob_f1_i1/seed0: optimizer.pop_size = 4; allowed: an integer >= 6",
+        "gaitlab: error: sade/sphere/seed0: optimizer.pop_size = 4; allowed: an integer >= 6",
+    ]
 
 
 def test_reruns_never_overwrite_another_jobs_files(tmp_path, run_cli) -> None:
@@ -255,8 +280,14 @@ def _wait_for(path_glob: Path, pattern: str, timeout: float = 60) -> None:
 
 
 @pytest.mark.parametrize(("signum", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
-def test_interrupted_sweep_is_one_line_and_resumes(tmp_path, signum, code) -> None:
+def test_interrupted_sweep_is_one_line_and_resumes(tmp_path, signum, code, run_cli) -> None:
+    """SIGINT or SIGTERM ends a sweep in one line, resumable; the sweep still joins the
+    complete jobs of its directory into results.parquet (here one of an earlier sweep,
+    whose table is removed first)."""
     sweep = tmp_path / "s"
+    done = run_cli(tmp_path, "-m", "seed=7", *QUICK, f"hydra.sweep.dir={sweep}")
+    assert done.returncode == 0, done.stderr
+    (sweep / "results.parquet").unlink()
     command = [
         sys.executable,
         "-m",
@@ -276,7 +307,10 @@ def test_interrupted_sweep_is_one_line_and_resumes(tmp_path, signum, code) -> No
         stderr=subprocess.PIPE,
         text=True,
     )
-    _wait_for(sweep, "*/.hydra")
+    earlier = set(sweep.glob("*/.hydra"))
+    deadline = time.monotonic() + 60
+    while set(sweep.glob("*/.hydra")) == earlier and time.monotonic() < deadline:
+        time.sleep(0.1)  # until a job of this sweep has started
     time.sleep(1.5)
     proc.send_signal(signum)
     out, err = proc.communicate(timeout=60)
@@ -287,7 +321,8 @@ def test_interrupted_sweep_is_one_line_and_resumes(tmp_path, signum, code) -> No
     ]
     (failed,) = (sweep / "failed").glob("*.json")
     assert json.loads(failed.read_text())["error"] == "interrupted"
-    assert not list((sweep).glob("results/*.parquet"))
+    assert len(list((sweep).glob("results/*.parquet"))) == 1
+    assert pd.read_parquet(sweep / "results.parquet").seed.tolist() == [7]
 
 
 def test_sweep_paths_of_a_job() -> None:
