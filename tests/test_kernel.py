@@ -322,7 +322,8 @@ def test_continuous_time_terms_match_numpy(robot, kind, dt, count):
         assert_agree(got, want, (*KEYS, *CONTINUOUS))
     want = reference.evaluate(X)
     assert (want["clearance_deficit"] > 0).any()
-    assert kind == "original" or want["clearance_deficit"][0] == 0  # the paper's modified gait
+    # the paper's modified gait keeps 1.04 mm at the window's ends: 0.46 mm short of 1.5 mm
+    assert kind == "original" or want["clearance_deficit"][0] == pytest.approx(4.606e-4, rel=1e-3)
     assert (want["sole_penetration"] > 0).any()
     threaded = WalkableObjective(robot, GENERATORS[kind](), dt=dt, backend="numba", threads=2)
     two = threaded.evaluate(X, R)

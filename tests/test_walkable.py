@@ -57,7 +57,8 @@ def _dense_swing(robot, X, dt=1e-4):
 def test_continuous_terms_match_a_fine_grid(robot, paper_modified):
     rng = np.random.default_rng(1)
     X = np.vstack([paper_modified, GRAZING_GAIT, paper_modified + rng.normal(0, 0.02, (6, 11))])
-    coarse = WalkableObjective(robot, ModifiedCPG(), dt=0.01, backend="numpy").evaluate(X)
+    coarse_objective = WalkableObjective(robot, ModifiedCPG(), dt=0.01, backend="numpy")
+    coarse = coarse_objective.evaluate(X)
     fine, z = _dense_swing(robot, X)
     np.testing.assert_allclose(coarse["max_swing_height"], z.max(axis=1), atol=1e-8)
     depth = np.maximum(-z.min(axis=1) - np.maximum(-z[:, -1], 0), 0)
@@ -65,7 +66,7 @@ def test_continuous_terms_match_a_fine_grid(robot, paper_modified):
     # The clearance window: [lift-off + 0.03 s, landing - 0.03 s].
     t = fine.dt * np.arange(fine.n_step + 1)
     window = (t >= 0.03 - 1e-12) & (t <= 1.0 - 0.03 + 1e-12)
-    deficit = np.maximum(0.001 - z[:, window].min(axis=1), 0)
+    deficit = np.maximum(coarse_objective.clearance - z[:, window].min(axis=1), 0)
     np.testing.assert_allclose(coarse["clearance_deficit"], deficit, atol=1e-8)
 
 
@@ -85,8 +86,9 @@ def test_a_grazing_gait_is_feasible_only_as_sampled(robot):
 def test_continuous_time_does_not_depend_on_dt(robot, paper_modified, seed):
     rng = np.random.default_rng(seed)
     X = np.vstack([paper_modified, GRAZING_GAIT, paper_modified + rng.normal(0, 0.03, (20, 11))])
+    # a clearance the paper's gait keeps, so that the batch mixes feasible and infeasible gaits
     coarse, fine = (
-        WalkableObjective(robot, ModifiedCPG(), dt=dt, backend="numpy").evaluate(X)
+        WalkableObjective(robot, ModifiedCPG(), dt=dt, backend="numpy", clearance=0.001).evaluate(X)
         for dt in (0.01, 0.001)
     )
     np.testing.assert_array_equal(coarse["feasible"], fine["feasible"])

@@ -9,7 +9,7 @@ defaults:
 
 _target_: gaitlab.walkable.WalkableObjective
 continuous_time: true
-clearance: 0.001        # m above the floor
+clearance: 0.0015       # m above the floor
 clearance_time: 0.03    # s after lift-off and before landing when the sole may be lower
 # score per unit of sole_penetration (m), knee_overextension (rad), clearance_deficit (m)
 continuous_weights: [25000.0, 2200.0, 25000.0]
