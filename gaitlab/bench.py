@@ -413,17 +413,18 @@ def bench_sweeps(work: Path) -> None:
 
 
 def _min_call_time(fns, rounds: int = 15, calls: int = 10) -> list[float]:
-    """The shortest mean call time (s) of each function over ``rounds`` interleaved rounds of
-    ``calls`` calls: the minimum is robust to other load on a shared machine."""
+    """The shortest mean CPU time (s) of a call of each function over ``rounds`` interleaved
+    rounds of ``calls`` calls: CPU time and the minimum are robust to other load on a shared
+    machine."""
     best = [float("inf")] * len(fns)
     for fn in fns:
         fn()
     for _ in range(rounds):
         for k, fn in enumerate(fns):
-            start = time.perf_counter()
+            start = time.process_time()
             for _ in range(calls):
                 fn()
-            best[k] = min(best[k], (time.perf_counter() - start) / calls)
+            best[k] = min(best[k], (time.process_time() - start) / calls)
     return best
 
 
@@ -438,7 +439,7 @@ def bench_against_paper(name: str, variant: type, repeats: int = 7) -> None:
     X = np.random.default_rng(0).uniform(-0.5, 0.5, (30, 11))
     print(f"\n## objective={name} against the paper's, population of 30")
     print(
-        f"(median [range] of {repeats} measurements, each the shortest of 15 interleaved rounds "
+        f"(median [range] of {repeats} measurements, each the shortest CPU time of 15 interleaved rounds "
         f"of 10 calls; objective=paper runs none of {name}'s code)"
     )
     print(f"| dt (s) | objective path | paper (ms) | {name} (ms) | added time |")

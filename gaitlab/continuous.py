@@ -14,8 +14,9 @@ Most intervals cannot hold the extreme that matters (a sole below the floor, the
 point of the swing): the interpolant never leaves its chord by more than
 ``chord_deviation``, so the quadratic is solved only for the intervals whose bound reaches
 past the threshold and past the samples' own extreme, and the result is exact wherever it
-matters. ``batched_extrema`` solves every such interval of a population in one call (the
-objective's numpy path); ``gaitlab.kernel`` does the same per candidate in compiled code.
+matters. The objective's numpy path solves every such interval of a population in one
+call of ``interval_extrema``; ``gaitlab.kernel`` does the same per candidate in compiled
+code.
 """
 
 from __future__ import annotations
@@ -50,13 +51,16 @@ def stationary_fractions(
     a = 6 * d + 3 * h * (m0 + m1)
     b = -6 * d - h * (4 * m0 + 2 * m1)
     c = h * m0
-    disc = b * b - 4 * a * c
     with np.errstate(invalid="ignore", divide="ignore"):
-        root = np.sqrt(np.where(disc >= 0, disc, np.nan))
-        # The numerically stable pair: q = -(b + sign(b) sqrt(disc)) / 2, roots q/a and c/q.
-        q = -0.5 * (b + np.copysign(root, b))
-        first = np.where(a != 0, q / a, np.where(b != 0, -c / b, np.nan))
-        second = np.where((a != 0) & (q != 0), c / q, np.nan)
+        # The numerically stable pair: q = -(b + sign(b) sqrt(disc)) / 2, roots q/a and c/q
+        # (the square root of a negative discriminant, and so both roots, NaN; q = 0 only
+        # where c = 0 too, so c/q is NaN there).
+        q = -0.5 * (b + np.copysign(np.sqrt(b * b - 4 * a * c), b))
+        first, second = q / a, c / q
+        linear = a == 0
+        if linear.any():  # the rate is linear: its one root -c/b
+            first = np.where(linear, np.where(b != 0, -c / b, np.nan), first)
+            second = np.where(linear, np.nan, second)
     return first, second
 
 
@@ -71,37 +75,19 @@ def interval_extrema(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Minimum and maximum of the interpolant on the fractions [lo, hi] of each interval.
 
-    Arrays broadcast together; ``lo`` and ``hi`` (default None: the whole interval, whose
-    ends are p0 and p1) restrict an interval to its part inside a window.
+    Arrays broadcast together; ``lo`` and ``hi`` (default None: the whole interval)
+    restrict an interval to its part inside a window. The interpolant is evaluated once, at
+    the window's ends and the stationary points inside it, of every interval together.
     """
-    if lo is None and hi is None:
-        low, high = np.minimum(p0, p1), np.maximum(p0, p1)
-        lo, hi = 0.0, 1.0
-    else:
-        lo = np.broadcast_to(0.0 if lo is None else lo, np.shape(p0))
-        hi = np.broadcast_to(1.0 if hi is None else hi, np.shape(p0))
-        a, b = hermite_value(p0, m0, p1, m1, h, lo), hermite_value(p0, m0, p1, m1, h, hi)
-        low, high = np.minimum(a, b), np.maximum(a, b)
-    for s in stationary_fractions(p0, m0, p1, m1, h):
-        inside = (s > lo) & (s < hi)
-        if inside.any():
-            value = hermite_value(p0, m0, p1, m1, h, np.where(inside, s, 0.0))
-            low = np.where(inside, np.minimum(low, value), low)
-            high = np.where(inside, np.maximum(high, value), high)
-    return low, high
-
-
-def batched_extrema(h: float, *jobs: tuple[np.ndarray, ...]) -> list[tuple[np.ndarray, np.ndarray]]:
-    """``interval_extrema`` of several sets of intervals in one call: each job is (p0, m0,
-    p1, m1, lo, hi), 1-d arrays of equal length (lo, hi the fractions); returns each job's
-    (minimum, maximum)."""
-    sizes = [job[0].size for job in jobs]
-    if not sum(sizes):
-        return [(job[0], job[0]) for job in jobs]
-    columns = [np.concatenate([job[k] for job in jobs]) for k in range(6)]
-    low, high = interval_extrema(*columns[:4], h, columns[4], columns[5])
-    ends = np.cumsum(sizes)[:-1]
-    return list(zip(np.split(low, ends), np.split(high, ends), strict=True))
+    lo = 0.0 if lo is None else lo
+    hi = 1.0 if hi is None else hi
+    s = np.empty((4, *np.broadcast_shapes(np.shape(p0), np.shape(lo), np.shape(hi))))
+    s[0], s[1] = stationary_fractions(p0, m0, p1, m1, h)
+    s[2], s[3] = lo, hi
+    roots = s[:2]
+    roots[~((roots > lo) & (roots < hi))] = np.nan  # fmin and fmax leave them out
+    value = hermite_value(p0, m0, p1, m1, h, s)
+    return np.fmin.reduce(value, axis=0), np.fmax.reduce(value, axis=0)
 
 
 def chord_deviation(

@@ -37,7 +37,7 @@ from types import ModuleType
 
 import numpy as np
 
-from gaitlab.continuous import batched_extrema, chord_deviation, window_intervals
+from gaitlab.continuous import chord_deviation, interval_extrema, window_intervals
 from gaitlab.errors import InvalidValue, check_number, check_numbers
 from gaitlab.generators.base import GaitTrajectories, Generator, RProfile
 from gaitlab.limits import PARAMETER_RANGE
@@ -479,27 +479,26 @@ class PaperObjective:
         # Eq. (18): the left knee over the cycle is the right knee shifted by half a cycle.
         terms["S5"] = np.maximum(-leg[0, 1], 0).sum(axis=1)
         terms["S6"] = np.abs(step - land_y)  # eq. (19)
-        max_height = height.max(axis=1)
-        in_band = (max_height >= lower) & (max_height <= self.swing_height_upper)
-        terms["S7"] = np.where(  # eqs. (20)-(21)
-            in_band, 0.0, 2 * np.abs(desired - height).sum(axis=1)
-        )
         penetration = np.maximum(-height, 0)
         terms["S8"] = 2 * penetration.sum(axis=1)  # eq. (22): the support sole is at 0
         terms["S9"] = 2 * np.abs(land_z)  # both landings, t2 and t5
         terms.update(
             step_length=land_y,
-            max_swing_height=max_height,
             zmp_min=zmp.min(axis=1),
             zmp_max=zmp.max(axis=1),
             # A foot below the ground at landing is a landing error (S9), not an S8 violation.
             landing_penetration=penetration[:, -1],
         )
-        if self.continuous_time:
+        if self.continuous_time:  # S7's band judges the continuous maximum
             terms.update(self._between_samples(leg, kin))
-            max_height = terms["max_swing_height"]
-            in_band = (max_height >= lower) & (max_height <= self.swing_height_upper)
-            terms["S7"] = np.where(in_band, 0.0, 2 * np.abs(desired - height).sum(axis=1))
+        else:
+            terms["max_swing_height"] = height.max(axis=1)
+        max_height = terms["max_swing_height"]
+        in_band = (max_height >= lower) & (max_height <= self.swing_height_upper)
+        terms["S7"] = np.where(  # eqs. (20)-(21)
+            in_band, 0.0, 2 * np.abs(desired - height).sum(axis=1)
+        )
+        if self.continuous_time:
             for key in SAMPLED_SUMS:  # Riemann sums on the paper's grid
                 terms[key] = terms[key] * (self.dt / REFERENCE_DT)
         return terms
@@ -513,62 +512,83 @@ class PaperObjective:
         (position and velocity -(y, z)(t5) relative to the new support sole), to the landing
         at t5. The knee: the right leg's 2 n samples cover the whole cycle in order and
         wrap around (the sample after the last is the first, one period on).
+
+        Every interval of the population is one column of one array (the sole's n, then
+        the knee's 2 n), bounded by its chord (``chord_deviation``) in one pass; the
+        quadratic is solved, in one call, only for the intervals whose bound reaches past
+        what matters (below the floor and the lowest sample, above the highest sample,
+        below straight knee, below the clearance) and for the clearance window's partial
+        ends.
         """
         dt = self.dt
         z, vz = kin.swing_z, kin.swing_vz
-        z0 = np.concatenate([-z[:, -1:], z[:, :-1]], axis=1)
-        v0 = np.concatenate([-vz[:, -1:], vz[:, :-1]], axis=1)
-        knee, knee_rate = leg[0, 1], leg[1, 1]
-        knee1, rate1 = np.roll(knee, -1, axis=1), np.roll(knee_rate, -1, axis=1)
-        # Each interval's ends and chord bounds; the quadratic is solved only where a bound
-        # reaches past what matters (gaitlab.continuous): below the floor and the lowest
-        # sample, above the highest sample, below straight knee, below the clearance.
-        low, high = np.minimum(z0, z), np.maximum(z0, z)
-        dev = chord_deviation(z0, v0, z, vz, dt)
-        bound = low - dev
-        need = (bound < np.minimum(low.min(axis=1, keepdims=True), 0.0)) | (
-            high + dev > high.max(axis=1, keepdims=True)
-        )
-        knee_low = np.minimum(knee, knee1)
-        knee_bound = knee_low - chord_deviation(knee, knee_rate, knee1, rate1, dt)
-        knee_need = knee_bound < np.minimum(knee_low.min(axis=1, keepdims=True), 0.0)
-        edges = np.zeros_like(need)
+        P, n = z.shape
+        # The samples' values and rates in one row a candidate: the sole's n + 1 from
+        # lift-off, then the knee's 2 n + 1 (the first again at the end). Each interval runs
+        # from a sample to the next in the flattened rows, so that every pass is over one
+        # contiguous array; the intervals from a sole's last sample to the knee's first and
+        # from a row's last sample to the next row's first are none, and never solved.
+        width = n + leg.shape[-1] + 2
+        samples = np.empty((2, P, width))
+        np.negative(z[:, -1], out=samples[0, :, 0])
+        np.negative(vz[:, -1], out=samples[1, :, 0])
+        samples[0, :, 1 : n + 1], samples[1, :, 1 : n + 1] = z, vz
+        samples[:, :, n + 1 : -1] = leg[:2, 1]
+        samples[:, :, -1] = leg[:2, 1, :, 0]
+        value, rate = samples.reshape(2, -1)
+        p0, p1 = value[:-1], value[1:]
+        # Each interval's lowest and highest end, and its bounds by the chord deviation.
+        low, high, bound, top = np.zeros((4, P * width))
+        np.minimum(p0, p1, out=low[:-1])
+        np.maximum(p0, p1, out=high[:-1])
+        dev = chord_deviation(p0, rate[:-1], p1, rate[1:], dt)
+        np.subtract(low[:-1], dev, out=bound[:-1])
+        np.add(high[:-1], dev, out=top[:-1])
+        low2, high2 = low.reshape(P, width), high.reshape(P, width)
+        sole_low, knee_low = low2[:, :n], low2[:, n + 1 : -1]
+        # Solve where a bound reaches below the floor and the lowest sample, above the
+        # highest sample, below straight knee and its lowest sample, below the clearance.
+        floor, ceiling = np.full((P, width), -np.inf), np.full((P, width), np.inf)
+        floor[:, :n] = np.minimum(sole_low.min(axis=1, keepdims=True), 0.0)
+        floor[:, n + 1 : -1] = np.minimum(knee_low.min(axis=1, keepdims=True), 0.0)
+        ceiling[:, :n] = high2[:, :n].max(axis=1, keepdims=True)
+        edges: list[tuple[int, float, float]] = []
         if self.clearance_time is not None:
+            # The window's whole intervals w0..w1 - 1 by their bounds, its partial ends (the
+            # fractions lo, hi of intervals k0 and k1) always.
             k0, k1, first, last = self._clearance_window()
-            inside = np.zeros(z.shape[1], dtype=bool)
-            inside[k0 : k1 + 1] = True
-            edges[:, k0] = first > 0.0
-            edges[:, k1] |= last < 1.0
-            whole = inside & ~edges[0]
-            floor = np.minimum(low[:, whole].min(axis=1, keepdims=True), self.clearance)
-            need |= (bound < floor) & whole
-            lo = np.zeros(z.shape[1])
-            hi = np.ones(z.shape[1])
-            lo[k0], hi[k1] = first, last
-        sole, bent, edge = batched_extrema(
-            dt,
-            (z0[need], v0[need], z[need], vz[need], np.zeros(need.sum()), np.ones(need.sum())),
-            (knee[knee_need], knee_rate[knee_need], knee1[knee_need], rate1[knee_need],
-             np.zeros(knee_need.sum()), np.ones(knee_need.sum())),
-            (z0[edges], v0[edges], z[edges], vz[edges],
-             np.broadcast_to(lo, z.shape)[edges] if edges.any() else np.zeros(0),
-             np.broadcast_to(hi, z.shape)[edges] if edges.any() else np.zeros(0)),
-        )  # fmt: skip
-        low[need], high[need] = sole
-        knee_low[knee_need] = bent[0]
+            w0, w1 = k0 + (first > 0.0), k1 + (last == 1.0)
+            if first > 0.0:
+                edges.append((k0, first, last if k0 == k1 else 1.0))
+            if last < 1.0 and (k1 != k0 or first == 0.0):
+                edges.append((k1, 0.0, last))
+            lowest = sole_low[:, w0:w1].min(axis=1, keepdims=True, initial=np.inf)
+            np.maximum(floor[:, w0:w1], np.minimum(lowest, self.clearance), out=floor[:, w0:w1])
+        index = np.flatnonzero((bound < floor.reshape(-1)) | (top > ceiling.reshape(-1)))
+        count = index.size
+        start = np.concatenate([index, *(width * np.arange(P) + k for k, _, _ in edges)])
+        fractions = np.zeros((2, start.size))
+        fractions[1, :count] = 1.0
+        for e, (_, lo, hi) in enumerate(edges):
+            fractions[:, count + e * P : count + (e + 1) * P] = ((lo,), (hi,))
+        solved_low, solved_high = interval_extrema(
+            value[start], rate[start], value[start + 1], rate[start + 1], dt, *fractions
+        )
+        low[index], high[index] = solved_low[:count], solved_high[:count]
         # A sole below the floor at the landing is S9's landing error; so is the part of a
         # dip before it that is no deeper. (A sole landing above the floor lifts off from
         # below the new support sole, by symmetry: that counts, as S8's samples count it.)
         landing_depth = np.maximum(-z[:, -1], 0.0)
         out = {
-            "max_swing_height": high.max(axis=1),
-            "sole_penetration": np.maximum(-low.min(axis=1) - landing_depth, 0.0),
+            "max_swing_height": high2[:, :n].max(axis=1),
+            "sole_penetration": np.maximum(-sole_low.min(axis=1) - landing_depth, 0.0),
             "knee_overextension": np.maximum(-knee_low.min(axis=1), 0.0),
         }
         if self.clearance_time is not None:
-            window = np.where(inside & ~edges, low, np.inf)
-            window[edges] = edge[0]
-            out["clearance_deficit"] = np.maximum(self.clearance - window.min(axis=1), 0.0)
+            window = sole_low[:, w0:w1].min(axis=1, initial=np.inf)
+            for e in range(len(edges)):
+                window = np.minimum(window, solved_low[count + e * P : count + (e + 1) * P])
+            out["clearance_deficit"] = np.maximum(self.clearance - window, 0.0)
         return out
 
     # -- the compiled path -----------------------------------------------------------------
