@@ -439,8 +439,8 @@ def bench_against_paper(name: str, variant: type, repeats: int = 7) -> None:
     X = np.random.default_rng(0).uniform(-0.5, 0.5, (30, 11))
     print(f"\n## objective={name} against the paper's, population of 30")
     print(
-        f"(median [range] of {repeats} measurements, each the shortest CPU time of 15 interleaved rounds "
-        f"of 10 calls; objective=paper runs none of {name}'s code)"
+        f"(median [range] of {repeats} measurements, each the shortest CPU time of 15 "
+        f"interleaved rounds of 10 calls; objective=paper runs none of {name}'s code)"
     )
     print(f"| dt (s) | objective path | paper (ms) | {name} (ms) | added time |")
     print("|---|---|---|---|---|")
