@@ -505,39 +505,68 @@ def _interval_extrema(p0, m0, p1, m1, h, lo, hi) -> tuple[float, float]:
     return low, high
 
 
+@intrinsic
+def _minnum(typingctx, a, b):
+    """min(a, b) as LLVM's ``minnum``, as ``_maxnum``: for finite values only."""
+    signature = types.float64(types.float64, types.float64)
+
+    def codegen(context, builder, sig, args):
+        double = llvm_ir.DoubleType()
+        function = cgutils.get_or_insert_function(
+            builder.module, llvm_ir.FunctionType(double, [double, double]), "llvm.minnum.f64"
+        )
+        return builder.call(function, args, fastmath=("nnan", "nsz"))
+
+    return signature, codegen
+
+
+@njit(
+    cache=True, error_model="numpy", fastmath={"contract", "nnan", "ninf", "nsz"}, inline="always"
+)
+def _chord_bound(p0, m0, p1, m1, h) -> tuple[float, float]:
+    """The lower and upper bounds of an interval's interpolant: its ends -+ the chord
+    deviation (``gaitlab.continuous.chord_deviation``)."""
+    d = p1 - p0
+    dev = 0.25 * _maxnum(abs(h * m0 - d), abs(h * m1 - d))
+    return _minnum(p0, p1) - dev, _maxnum(p0, p1) + dev
+
+
 @njit(cache=True, error_model="numpy", fastmath={"contract", "nnan", "ninf", "nsz"})
-def _chord_bounds(p0, m0, p1, m1, h, lower, upper) -> None:
-    """For each interval, the lower and upper bounds of its interpolant: its ends -+ the
-    chord deviation (``gaitlab.continuous.chord_deviation``), in one vectorised pass.
+def _chord_bounds(p, m, h, lower, upper) -> tuple[float, float, float, float]:
+    """For the intervals from sample j to j + 1 of (values p, rates m), the bounds of each
+    interval's interpolant (``_chord_bound``) into ``lower[j]`` and ``upper[j]``, in one
+    vectorised pass; returns the lowest and highest sample, the lowest lower and the
+    highest upper bound.
 
     Compiled on the assumption of finite values, like ``_extrema``."""
-    for j in range(p0.size):
-        d = p1[j] - p0[j]
-        dev = 0.25 * max(abs(h * m0[j] - d), abs(h * m1[j] - d))
-        lower[j] = min(p0[j], p1[j]) - dev
-        upper[j] = max(p0[j], p1[j]) + dev
+    ends_low, ends_high = p[0], p[0]
+    bound_low, bound_high = np.inf, -np.inf
+    for j in range(p.size - 1):
+        low, high = _chord_bound(p[j], m[j], p[j + 1], m[j + 1], h)
+        lower[j], upper[j] = low, high
+        ends_low = _minnum(ends_low, p[j + 1])
+        ends_high = _maxnum(ends_high, p[j + 1])
+        bound_low = _minnum(bound_low, low)
+        bound_high = _maxnum(bound_high, high)
+    return ends_low, ends_high, bound_low, bound_high
+
+
+@njit(cache=True, error_model="numpy", fastmath={"nnan", "ninf", "nsz"})
+def _lowest(values) -> float:
+    """The minimum of ``values`` (vectorised; finite values, like ``_extrema``)."""
+    low = np.inf
+    for v in values:
+        low = _minnum(low, v)
+    return low
 
 
 @njit(cache=True, error_model="numpy")
-def _exact_minimum(p0, m0, p1, m1, h, lower, k0, k1, first, last, below) -> float:
-    """``gaitlab.continuous.row_minimum`` over the intervals k0..k1, the first from the
-    fraction ``first``, the last to ``last``: the partial ones solved exactly, the others'
-    lower ends, and the exact minimum of those whose bound ``lower`` reaches below
-    ``below`` and the lowest of all that."""
-    low = np.inf
-    for j in range(k0, k1 + 1):
-        lo = first if j == k0 else 0.0
-        hi = last if j == k1 else 1.0
-        if lo > 0.0 or hi < 1.0:
-            value, _ = _interval_extrema(p0[j], m0[j], p1[j], m1[j], h, lo, hi)
-            low = min(low, value)
-        else:
-            low = min(low, p0[j], p1[j])
-    floor = min(low, below)
-    for j in range(k0, k1 + 1):
-        whole = (j != k0 or first == 0.0) and (j != k1 or last == 1.0)
-        if whole and lower[j] < floor:
-            value, _ = _interval_extrema(p0[j], m0[j], p1[j], m1[j], h, 0.0, 1.0)
+def _solve_below(p, m, h, lower, floor, low) -> float:
+    """The lowest of ``low`` and the exact minima of the intervals (sample j to j + 1 of
+    values p, rates m) whose bound ``lower[j]`` reaches below ``floor``."""
+    for j in range(p.size - 1):
+        if lower[j] < floor:
+            value, _ = _interval_extrema(p[j], m[j], p[j + 1], m[j + 1], h, 0.0, 1.0)
             low = min(low, value)
     return low
 
@@ -548,46 +577,72 @@ def _between_samples(legs, kin, continuous, result) -> None:
     as ``PaperObjective._between_samples``: the swing sole from lift-off (its state mirrored
     from the landing's) to the landing, the knee over the whole cycle, wrapping around.
 
-    As there (``gaitlab.continuous``), a vectorised pass bounds every interval by its chord,
-    and the quadratic is solved only for the intervals whose bound reaches past what
-    matters: below the floor, the clearance or straight knee and the lowest sample, above
-    the highest sample."""
+    As there (``gaitlab.continuous``), a vectorised pass bounds every interval by its chord
+    and finds the lowest and highest bounds, and the quadratic is solved only where a
+    bound reaches past what matters: below the floor, the clearance or straight knee and
+    the lowest sample, above the highest sample. The intervals run from each sample to the
+    next in one work array: the sole's samples with lift-off's first, the knee's with the
+    first again at the end."""
     dt, clearance = continuous[0], continuous[1]
     k0, k1 = int(continuous[2]), int(continuous[3])
     first, last = continuous[4], continuous[5]
     z, vz = kin[2], kin[5]
     n = z.size
-    sole = np.empty((4, n))  # the intervals' start value and rate, lower and upper bounds
-    sole[0, 0], sole[1, 0] = -z[n - 1], -vz[n - 1]
-    sole[0, 1:], sole[1, 1:] = z[: n - 1], vz[: n - 1]
-    _chord_bounds(sole[0], sole[1], z, vz, dt, sole[2], sole[3])
-    lowest = _exact_minimum(sole[0], sole[1], z, vz, dt, sole[2], 0, n - 1, 0.0, 1.0, 0.0)
-    highest = -np.inf
-    for j in range(n):
-        highest = max(highest, sole[0, j], z[j])
-    top = highest
-    for j in range(n):
-        if sole[3, j] > top:
-            _, high = _interval_extrema(sole[0, j], sole[1, j], z[j], vz[j], dt, 0.0, 1.0)
-            highest = max(highest, high)
-    window = np.inf
-    if k0 <= k1:
-        window = _exact_minimum(
-            sole[0], sole[1], z, vz, dt, sole[2], k0, k1, first, last, clearance
-        )
     knee, knee_rate = legs[0, _KNEE_ROW], legs[1, _KNEE_ROW]
     T2 = knee.size
-    after = np.empty((4, T2))  # the next sample's value and rate, lower and upper bounds
-    after[0, : T2 - 1], after[1, : T2 - 1] = knee[1:], knee_rate[1:]
-    after[0, T2 - 1], after[1, T2 - 1] = knee[0], knee_rate[0]
-    _chord_bounds(knee, knee_rate, after[0], after[1], dt, after[2], after[3])
-    knee_low = _exact_minimum(
-        knee, knee_rate, after[0], after[1], dt, after[2], 0, T2 - 1, 0.0, 1.0, 0.0
-    )
+    work = np.empty((6, T2 + 1))  # sole, knee cycle (values, rates), bounds (lower, upper)
+    sole, cycle, bounds = work[0:2, : n + 1], work[2:4], work[4:6]
+    sole[0, 0], sole[1, 0] = -z[n - 1], -vz[n - 1]
+    sole[0, 1:], sole[1, 1:] = z, vz
+    lower, upper = bounds[0, :n], bounds[1, :n]
+    lowest, highest, below, above = _chord_bounds(sole[0], sole[1], dt, lower, upper)
+    if below < min(lowest, 0.0):
+        lowest = _solve_below(sole[0], sole[1], dt, lower, min(lowest, 0.0), lowest)
+    if above > highest:
+        top = highest
+        for j in range(n):
+            if upper[j] > top:
+                _, high = _interval_extrema(
+                    sole[0, j], sole[1, j], sole[0, j + 1], sole[1, j + 1], dt, 0.0, 1.0
+                )
+                highest = max(highest, high)
+    window = np.inf
+    if k0 <= k1:
+        window = _window_minimum(sole[0], sole[1], dt, lower, k0, k1, first, last, clearance)
+    cycle[0, :T2], cycle[1, :T2] = knee, knee_rate
+    cycle[0, T2], cycle[1, T2] = knee[0], knee_rate[0]
+    knee_low, _, below, _ = _chord_bounds(cycle[0], cycle[1], dt, bounds[0], bounds[1])
+    if below < min(knee_low, 0.0):
+        knee_low = _solve_below(cycle[0], cycle[1], dt, bounds[0], min(knee_low, 0.0), knee_low)
     result[0] = highest
     result[1] = max(-lowest - max(-z[n - 1], 0.0), 0.0)
     result[2] = max(-knee_low, 0.0)
     result[3] = max(clearance - window, 0.0)
+
+
+@njit(cache=True, error_model="numpy")
+def _window_minimum(p, m, h, lower, k0, k1, first, last, below) -> float:
+    """The minimum of the interpolant (intervals from sample j to j + 1 of values p, rates
+    m) over the intervals k0..k1, the first from the fraction ``first``, the last to
+    ``last``: the partial ones solved exactly, the others' ends, and the exact minimum of
+    those whose bound ``lower`` reaches below ``below`` and the lowest of all that."""
+    low = np.inf
+    if first > 0.0 or (k0 == k1 and last < 1.0):
+        hi = last if k0 == k1 else 1.0
+        low, _ = _interval_extrema(p[k0], m[k0], p[k0 + 1], m[k0 + 1], h, first, hi)
+    if k1 != k0 and last < 1.0:
+        value, _ = _interval_extrema(p[k1], m[k1], p[k1 + 1], m[k1 + 1], h, 0.0, last)
+        low = min(low, value)
+    w0, w1 = k0 + (first > 0.0), k1 + (last == 1.0)  # the whole intervals w0..w1 - 1
+    if w0 < w1:
+        low = min(low, _lowest(p[w0 : w1 + 1]))
+        floor = min(low, below)
+        if _lowest(lower[w0:w1]) < floor:
+            for j in range(w0, w1):
+                if lower[j] < floor:
+                    value, _ = _interval_extrema(p[j], m[j], p[j + 1], m[j + 1], h, 0.0, 1.0)
+                    low = min(low, value)
+    return low
 
 
 @njit(cache=True, error_model="numpy")
