@@ -551,6 +551,19 @@ def _chord_bounds(p, m, h, lower, upper) -> tuple[float, float, float, float]:
     return ends_low, ends_high, bound_low, bound_high
 
 
+@njit(cache=True, error_model="numpy", fastmath={"contract", "nnan", "ninf", "nsz"})
+def _lower_bounds(p, m, h, lower) -> tuple[float, float]:
+    """As ``_chord_bounds``, the lower bounds alone: returns the lowest sample and the
+    lowest lower bound."""
+    ends_low, bound_low = p[0], np.inf
+    for j in range(p.size - 1):
+        low, _ = _chord_bound(p[j], m[j], p[j + 1], m[j + 1], h)
+        lower[j] = low
+        ends_low = _minnum(ends_low, p[j + 1])
+        bound_low = _minnum(bound_low, low)
+    return ends_low, bound_low
+
+
 @njit(cache=True, error_model="numpy", fastmath={"nnan", "ninf", "nsz"})
 def _lowest(values) -> float:
     """The minimum of ``values`` (vectorised; finite values, like ``_extrema``)."""
@@ -580,9 +593,9 @@ def _between_samples(legs, kin, continuous, result) -> None:
     As there (``gaitlab.continuous``), a vectorised pass bounds every interval by its chord
     and finds the lowest and highest bounds, and the quadratic is solved only where a
     bound reaches past what matters: below the floor, the clearance or straight knee and
-    the lowest sample, above the highest sample. The intervals run from each sample to the
-    next in one work array: the sole's samples with lift-off's first, the knee's with the
-    first again at the end."""
+    the lowest sample, above the highest sample. The sole's intervals run from each sample
+    to the next of a copy with lift-off's first, the knee's over its own row and from its
+    last sample to the first."""
     dt, clearance = continuous[0], continuous[1]
     k0, k1 = int(continuous[2]), int(continuous[3])
     first, last = continuous[4], continuous[5]
@@ -590,30 +603,33 @@ def _between_samples(legs, kin, continuous, result) -> None:
     n = z.size
     knee, knee_rate = legs[0, _KNEE_ROW], legs[1, _KNEE_ROW]
     T2 = knee.size
-    work = np.empty((6, T2 + 1))  # sole, knee cycle (values, rates), bounds (lower, upper)
-    sole, cycle, bounds = work[0:2, : n + 1], work[2:4], work[4:6]
+    work = np.empty((4, T2 + 1))  # the sole's values and rates; lower and upper bounds
+    sole, lower, upper, lower_knee = work[0:2, : n + 1], work[2, :n], work[3, :n], work[2]
     sole[0, 0], sole[1, 0] = -z[n - 1], -vz[n - 1]
     sole[0, 1:], sole[1, 1:] = z, vz
-    lower, upper = bounds[0, :n], bounds[1, :n]
     lowest, highest, below, above = _chord_bounds(sole[0], sole[1], dt, lower, upper)
-    if below < min(lowest, 0.0):
-        lowest = _solve_below(sole[0], sole[1], dt, lower, min(lowest, 0.0), lowest)
-    if above > highest:
-        top = highest
+    floor, top = min(lowest, 0.0), highest
+    if below < floor or above > top:
         for j in range(n):
-            if upper[j] > top:
-                _, high = _interval_extrema(
+            if lower[j] < floor or upper[j] > top:
+                low, high = _interval_extrema(
                     sole[0, j], sole[1, j], sole[0, j + 1], sole[1, j + 1], dt, 0.0, 1.0
                 )
-                highest = max(highest, high)
+                lowest, highest = min(lowest, low), max(highest, high)
     window = np.inf
     if k0 <= k1:
         window = _window_minimum(sole[0], sole[1], dt, lower, k0, k1, first, last, clearance)
-    cycle[0, :T2], cycle[1, :T2] = knee, knee_rate
-    cycle[0, T2], cycle[1, T2] = knee[0], knee_rate[0]
-    knee_low, _, below, _ = _chord_bounds(cycle[0], cycle[1], dt, bounds[0], bounds[1])
-    if below < min(knee_low, 0.0):
-        knee_low = _solve_below(cycle[0], cycle[1], dt, bounds[0], min(knee_low, 0.0), knee_low)
+    # The knee's intervals from each sample to the next, and from the last to the first.
+    knee_low, below = _lower_bounds(knee, knee_rate, dt, lower_knee)
+    wrap, _ = _chord_bound(knee[T2 - 1], knee_rate[T2 - 1], knee[0], knee_rate[0], dt)
+    floor = min(knee_low, 0.0)
+    if wrap < floor:
+        value, _ = _interval_extrema(
+            knee[T2 - 1], knee_rate[T2 - 1], knee[0], knee_rate[0], dt, 0.0, 1.0
+        )
+        knee_low = min(knee_low, value)
+    if below < floor:
+        knee_low = _solve_below(knee, knee_rate, dt, lower_knee, floor, knee_low)
     result[0] = highest
     result[1] = max(-lowest - max(-z[n - 1], 0.0), 0.0)
     result[2] = max(-knee_low, 0.0)
