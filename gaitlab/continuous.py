@@ -21,6 +21,8 @@ code.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -81,7 +83,7 @@ def interval_extrema(
     """
     lo = 0.0 if lo is None else lo
     hi = 1.0 if hi is None else hi
-    s = np.empty((4, *np.broadcast_shapes(np.shape(p0), np.shape(lo), np.shape(hi))))
+    s = np.empty((4, *np.broadcast(p0, lo, hi).shape))
     s[0], s[1] = stationary_fractions(p0, m0, p1, m1, h)
     s[2], s[3] = lo, hi
     roots = s[:2]
@@ -106,8 +108,8 @@ def window_intervals(n: int, h: float, begin: float, end: float) -> tuple[int, i
     """The intervals [k h, (k + 1) h] of n that meet the window [begin, end] (begin <= end):
     the first and last index and the fractions of those two where the window starts and
     ends."""
-    k0 = min(max(int(np.floor(begin / h)), 0), n - 1)
-    k1 = min(max(int(np.ceil(end / h)) - 1, k0), n - 1)
+    k0 = min(max(math.floor(begin / h), 0), n - 1)
+    k1 = min(max(math.ceil(end / h) - 1, k0), n - 1)
     first = min(max(begin / h - k0, 0.0), 1.0)
     last = min(max(end / h - k1, 0.0), 1.0)
     return k0, k1, first, last

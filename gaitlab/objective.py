@@ -523,35 +523,45 @@ class PaperObjective:
         dt = self.dt
         z, vz = kin.swing_z, kin.swing_vz
         P, n = z.shape
-        # The samples' values and rates in one row a candidate: the sole's n + 1 from
-        # lift-off, then the knee's 2 n + 1 (the first again at the end). Each interval runs
-        # from a sample to the next in the flattened rows, so that every pass is over one
-        # contiguous array; the intervals from a sole's last sample to the knee's first and
-        # from a row's last sample to the next row's first are none, and never solved.
-        width = n + leg.shape[-1] + 2
-        samples = np.empty((2, P, width))
-        np.negative(z[:, -1], out=samples[0, :, 0])
-        np.negative(vz[:, -1], out=samples[1, :, 0])
-        samples[0, :, 1 : n + 1], samples[1, :, 1 : n + 1] = z, vz
-        samples[:, :, n + 1 : -1] = leg[:2, 1]
-        samples[:, :, -1] = leg[:2, 1, :, 0]
-        value, rate = samples.reshape(2, -1)
+        # The samples' values and rates, the sole's of every candidate (n + 1 a row, from
+        # lift-off), then the knee's (2 n + 1, the first again at the end). Each interval
+        # runs from a sample to the next of the flattened rows, so that every pass is over
+        # one contiguous array; those from a row's last sample to the next one's first are
+        # none, and never solved.
+        T2 = leg.shape[-1]
+        S = P * (n + 1)
+        samples = np.empty((2, S + P * (T2 + 1)))
+        sole = samples[:, :S].reshape(2, P, n + 1)
+        knee = samples[:, S:].reshape(2, P, T2 + 1)
+        np.negative(z[:, -1], out=sole[0, :, 0])
+        np.negative(vz[:, -1], out=sole[1, :, 0])
+        sole[0, :, 1:], sole[1, :, 1:] = z, vz
+        knee[:, :, :-1] = leg[:2, 1]
+        knee[:, :, -1] = leg[:2, 1, :, 0]
+        value, rate = samples
         p0, p1 = value[:-1], value[1:]
-        # Each interval's lowest and highest end, and its bounds by the chord deviation.
-        low, high, bound, top = np.zeros((4, P * width))
+        # Each interval's lowest (and the sole's highest) end, and its bounds by the chord
+        # deviation (the last element of each, no interval, is not used).
+        low, bound = np.empty((2, value.size))
+        high, top = np.empty((2, S))
         np.minimum(p0, p1, out=low[:-1])
-        np.maximum(p0, p1, out=high[:-1])
+        np.maximum(p0[:S], p1[:S], out=high)
         dev = chord_deviation(p0, rate[:-1], p1, rate[1:], dt)
         np.subtract(low[:-1], dev, out=bound[:-1])
-        np.add(high[:-1], dev, out=top[:-1])
-        low2, high2 = low.reshape(P, width), high.reshape(P, width)
-        sole_low, knee_low = low2[:, :n], low2[:, n + 1 : -1]
+        np.add(high, dev[:S], out=top)
+        low_s, high_s = low[:S].reshape(P, n + 1), high.reshape(P, n + 1)
+        low_k = low[S:].reshape(P, T2 + 1)
+        sole_low, knee_low = low_s[:, :n], low_k[:, :T2]
         # Solve where a bound reaches below the floor and the lowest sample, above the
         # highest sample, below straight knee and its lowest sample, below the clearance.
-        floor, ceiling = np.full((P, width), -np.inf), np.full((P, width), np.inf)
-        floor[:, :n] = np.minimum(sole_low.min(axis=1, keepdims=True), 0.0)
-        floor[:, n + 1 : -1] = np.minimum(knee_low.min(axis=1, keepdims=True), 0.0)
-        ceiling[:, :n] = high2[:, :n].max(axis=1, keepdims=True)
+        floor, ceiling = np.empty(value.size), np.empty(S)
+        floor_s, floor_k = floor[:S].reshape(P, n + 1), floor[S:].reshape(P, T2 + 1)
+        floor_s[:, :n] = np.minimum(sole_low.min(axis=1, keepdims=True), 0.0)
+        floor_k[:, :T2] = np.minimum(knee_low.min(axis=1, keepdims=True), 0.0)
+        floor_s[:, n] = floor_k[:, T2] = -np.inf
+        ceiling_s = ceiling.reshape(P, n + 1)
+        ceiling_s[:, :n] = high_s[:, :n].max(axis=1, keepdims=True)
+        ceiling_s[:, n] = np.inf
         edges: list[tuple[int, float, float]] = []
         if self.clearance_time is not None:
             # The window's whole intervals w0..w1 - 1 by their bounds, its partial ends (the
@@ -563,10 +573,13 @@ class PaperObjective:
             if last < 1.0 and (k1 != k0 or first == 0.0):
                 edges.append((k1, 0.0, last))
             lowest = sole_low[:, w0:w1].min(axis=1, keepdims=True, initial=np.inf)
-            np.maximum(floor[:, w0:w1], np.minimum(lowest, self.clearance), out=floor[:, w0:w1])
-        index = np.flatnonzero((bound < floor.reshape(-1)) | (top > ceiling.reshape(-1)))
+            window = floor_s[:, w0:w1]
+            np.maximum(window, np.minimum(lowest, self.clearance), out=window)
+        need = bound < floor
+        need[:S] |= top > ceiling
+        index = np.flatnonzero(need)
         count = index.size
-        start = np.concatenate([index, *(width * np.arange(P) + k for k, _, _ in edges)])
+        start = np.concatenate([index, *((n + 1) * np.arange(P) + k for k, _, _ in edges)])
         fractions = np.zeros((2, start.size))
         fractions[1, :count] = 1.0
         for e, (_, lo, hi) in enumerate(edges):
@@ -574,13 +587,15 @@ class PaperObjective:
         solved_low, solved_high = interval_extrema(
             value[start], rate[start], value[start + 1], rate[start + 1], dt, *fractions
         )
-        low[index], high[index] = solved_low[:count], solved_high[:count]
+        low[index] = solved_low[:count]
+        soles = np.searchsorted(index, S)  # the sole's intervals come first
+        high[index[:soles]] = solved_high[:soles]
         # A sole below the floor at the landing is S9's landing error; so is the part of a
         # dip before it that is no deeper. (A sole landing above the floor lifts off from
         # below the new support sole, by symmetry: that counts, as S8's samples count it.)
         landing_depth = np.maximum(-z[:, -1], 0.0)
         out = {
-            "max_swing_height": high2[:, :n].max(axis=1),
+            "max_swing_height": high_s[:, :n].max(axis=1),
             "sole_penetration": np.maximum(-sole_low.min(axis=1) - landing_depth, 0.0),
             "knee_overextension": np.maximum(-knee_low.min(axis=1), 0.0),
         }
