@@ -146,3 +146,70 @@ def test_walkable_bad_constants_are_one_line_errors(tmp_path, run_cli, override,
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("gaitlab: error:") and named in lines[0]
     assert not (tmp_path / "x").exists()
+
+
+def _every_interval_solved(objective, X):
+    """The continuous-time terms with the quadratic solved on every interval (no bound
+    skips any): the sole from lift-off to the landing, the knee over the cycle, the
+    clearance window with its partial ends."""
+    dt = objective.dt
+    leg, kin = objective.step_kinematics(X)
+    z, vz = kin.swing_z, kin.swing_vz
+    z0, v0 = np.hstack([-z[:, -1:], z[:, :-1]]), np.hstack([-vz[:, -1:], vz[:, :-1]])
+    low, high = interval_extrema(z0, v0, z, vz, dt)
+    knee, rate = leg[0, 1], leg[1, 1]
+    knee_low, _ = interval_extrema(knee, rate, np.roll(knee, -1, 1), np.roll(rate, -1, 1), dt)
+    k0, k1, first, last = objective._clearance_window()
+    lo, hi = np.zeros(z.shape[1]), np.ones(z.shape[1])
+    lo[k0], hi[k1] = first, last
+    part = slice(k0, k1 + 1)
+    window, _ = interval_extrema(
+        z0[:, part], v0[:, part], z[:, part], vz[:, part], dt, lo[part], hi[part]
+    )
+    return {
+        "max_swing_height": high.max(axis=1),
+        "sole_penetration": np.maximum(-low.min(axis=1) - np.maximum(-z[:, -1], 0), 0),
+        "knee_overextension": np.maximum(-knee_low.min(axis=1), 0),
+        "clearance_deficit": np.maximum(objective.clearance - window.min(axis=1), 0),
+    }
+
+
+@pytest.mark.parametrize(
+    "dt, clearance_time",
+    [(0.01, 0.03), (0.01, 0.0137), (0.01, 0.0), (0.01, 0.4999), (0.005, 0.0213), (0.001, 0.03)],
+)
+def test_bounds_skip_no_interval_that_matters(robot, paper_modified, dt, clearance_time):
+    # The bound-based culling against the quadratic solved everywhere, on gaits near the
+    # paper's, a grazing one and random ones (knees overextended, soles deep below the
+    # floor), with clearance windows whose ends fall inside intervals, on samples, cover
+    # the whole swing or lie inside one interval.
+    rng = np.random.default_rng(7)
+    X = np.vstack(
+        [
+            paper_modified,
+            GRAZING_GAIT,
+            paper_modified + rng.normal(0, 0.03, (20, 11)),
+            rng.uniform(-0.5, 0.5, (20, 11)),
+        ]
+    )
+    for backend in ("numpy", "numba") if dt == 0.001 else ("numpy",):
+        objective = WalkableObjective(
+            robot, ModifiedCPG(), dt=dt, clearance_time=clearance_time, backend=backend
+        )
+        got, want = objective.evaluate(X), _every_interval_solved(objective, X)
+        for key, value in want.items():
+            if backend == "numpy":  # the same arithmetic on the intervals that matter
+                np.testing.assert_array_equal(got[key], value, err_msg=key)
+            else:  # compiled (contracted multiply-adds): to rounding
+                np.testing.assert_allclose(got[key], value, rtol=1e-12, atol=1e-15, err_msg=key)
+        assert (want["sole_penetration"] > 0).any() and (want["knee_overextension"] > 0).any()
+
+
+def test_interval_extrema_of_a_linear_rate():
+    # a = 6 (p0 - p1) + 3 h (m0 + m1) = 0: the rate is linear, with its one root -c / b.
+    h = 0.5
+    p0, m0, p1, m1 = np.array([[0.0, 1.0], [1.0, -2.0], [0.0, 1.0], [-1.0, 2.0]])
+    lo, hi = interval_extrema(p0, m0, p1, m1, h)
+    dense = hermite_value(p0, m0, p1, m1, h, np.linspace(0, 1, 20001)[:, None])
+    np.testing.assert_allclose(lo, dense.min(axis=0), atol=1e-8)
+    np.testing.assert_allclose(hi, dense.max(axis=0), atol=1e-8)
