@@ -7,7 +7,8 @@ paper-scale SaDE run with each and the optimiser's own share of a generation; (3
 its table, beside scipy.optimize.differential_evolution at the same budget; (4) the
 step_lengths task against one optimisation run; (5) task=analyze on the grid; with
 ``--fine-grid N`` the 60-job grid at dt = 0.001 s, best of N; and, with ``--physics`` alone or
-as part of the full run, (6) the torque-limited objective against the paper's, (7) a 5-cycle
+as part of the full run, (6) the torque-limited and the walkable objective against the
+paper's (``--continuous-time`` alone: the walkable one into docs/generated), (7) a 5-cycle
 MuJoCo playback against real time on one core and (8) the 48-variant robustness grid of both
 published gaits on 2 processes; and (9) the start-up of a 100-seed sweep and how soon a
 bad value in it is reported. ``--sweeps`` alone: (10) what a sweep costs besides its
@@ -45,6 +46,7 @@ from scipy.optimize import differential_evolution
 
 from gaitlab.benchmarks import BBOB, FUNCTIONS, StandardFunction
 from gaitlab.components import load_robot
+from gaitlab.doctables import GENERATED
 from gaitlab.generators import ModifiedCPG, OriginalGAOFSF
 from gaitlab.layout import job_key
 from gaitlab.objective import PaperObjective
@@ -428,22 +430,25 @@ def _min_call_time(fns, rounds: int = 15, calls: int = 10) -> list[float]:
     return best
 
 
-def bench_against_paper(name: str, variant: type, repeats: int = 7) -> None:
+def bench_against_paper(name: str, variant: type, repeats: int = 7) -> str:
     """Evaluation time of objective=``name`` (class ``variant``) against objective=paper,
-    population of 30, interleaved.
+    population of 30, interleaved; prints the table and returns it (Markdown).
 
-    Each of ``repeats`` measurements is the shortest of 15 interleaved rounds of 10 calls of
-    each; on a shared machine the ratio still moves from one measurement to the next, so
-    the median is printed with the range.
+    Each of ``repeats`` measurements is the shortest CPU time of 15 interleaved rounds of
+    10 calls of each; on a shared machine the ratio still moves from one measurement to
+    the next, so the median is printed with the range.
     """
     X = np.random.default_rng(0).uniform(-0.5, 0.5, (30, 11))
-    print(f"\n## objective={name} against the paper's, population of 30")
-    print(
+    lines = [
         f"(median [range] of {repeats} measurements, each the shortest CPU time of 15 "
-        f"interleaved rounds of 10 calls; objective=paper runs none of {name}'s code)"
-    )
-    print(f"| dt (s) | objective path | paper (ms) | {name} (ms) | added time |")
-    print("|---|---|---|---|---|")
+        f"interleaved rounds of 10 calls; objective=paper runs none of {name}'s code; "
+        f"{_load()})",
+        "",
+        f"| dt (s) | objective path | paper (ms) | {name} (ms) | added time |",
+        "|---|---|---|---|---|",
+    ]
+    print(f"\n## objective={name} against the paper's, population of 30")
+    print(*lines[:1], *lines[2:], sep="\n")
     for dt in (0.001, 0.01):
         paper = PaperObjective(robot(), ModifiedCPG(), dt=dt)
         other = variant(robot(), ModifiedCPG(), dt=dt)
@@ -453,10 +458,12 @@ def bench_against_paper(name: str, variant: type, repeats: int = 7) -> None:
         )
         added = times[:, 1] / times[:, 0] - 1
         a, b = np.median(times, axis=0)
-        print(
+        lines.append(
             f"| {dt} | {path} | {a * 1e3:.2f} | {b * 1e3:.2f} | {np.median(added):.1%} "
             f"[{added.min():.1%}-{added.max():.1%}] |"
         )
+        print(lines[-1])
+    return "\n".join(lines) + "\n"
 
 
 def bench_torque_objective(repeats: int = 7) -> None:
@@ -464,10 +471,23 @@ def bench_torque_objective(repeats: int = 7) -> None:
     bench_against_paper("paper_torque", TorqueLimitedObjective, repeats)
 
 
-def bench_walkable_objective(repeats: int = 7) -> None:
+def bench_walkable_objective(repeats: int = 7) -> str:
     """objective=walkable (the continuous-time checks and the clearance) against
-    objective=paper (``bench_against_paper``)."""
-    bench_against_paper("walkable", WalkableObjective, repeats)
+    objective=paper (``bench_against_paper``); returns the table."""
+    return bench_against_paper("walkable", WalkableObjective, repeats)
+
+
+def write_continuous_time(repeats: int = 7) -> Path:
+    """``bench_walkable_objective`` into ``docs/generated/continuous_time.md`` (run in
+    the checkout), headed by the command that wrote it."""
+    table = bench_walkable_objective(repeats)
+    target = GENERATED / "continuous_time.md"
+    target.write_text(
+        f"`OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python -m gaitlab.bench --continuous-time`"
+        f"\n{table}"
+    )
+    print(f"wrote {target}")
+    return target
 
 
 def bench_simulation() -> None:
@@ -999,6 +1019,11 @@ def main() -> None:
     )
     parser.add_argument("--physics", action="store_true", help="torques and MuJoCo only")
     parser.add_argument(
+        "--continuous-time",
+        action="store_true",
+        help="objective=walkable against objective=paper into docs/generated/continuous_time.md",
+    )
+    parser.add_argument(
         "--sweeps", action="store_true", help="per-job cost, dispatch, resume, first compile"
     )
     parser.add_argument("--overhead", action="store_true", help="every optimiser's own time")
@@ -1026,6 +1051,9 @@ def main() -> None:
         help="clearance measures against the distance walked, over a simulated sweep",
     )
     args = parser.parse_args()
+    if args.continuous_time:
+        write_continuous_time()
+        return
     if args.mujoco_search:
         bench_mujoco_objective(search=True)
         return
