@@ -573,14 +573,31 @@ def _lowest(values) -> float:
     return low
 
 
+@njit(cache=True, error_model="numpy", fastmath={"nnan", "ninf", "nsz"})
+def _highest(values) -> float:
+    """The maximum of ``values`` (vectorised; finite values, like ``_extrema``)."""
+    high = -np.inf
+    for v in values:
+        high = _maxnum(high, v)
+    return high
+
+
+#: Intervals a block of the scans for bounds past a threshold: a block's bounds are first
+#: reduced in one vectorised pass, and only a block that reaches past it is scanned.
+_BLOCK = 64
+
+
 @njit(cache=True, error_model="numpy")
 def _solve_below(p, m, h, lower, floor, low) -> float:
     """The lowest of ``low`` and the exact minima of the intervals (sample j to j + 1 of
-    values p, rates m) whose bound ``lower[j]`` reaches below ``floor``."""
-    for j in range(p.size - 1):
-        if lower[j] < floor:
-            value, _ = _interval_extrema(p[j], m[j], p[j + 1], m[j + 1], h, 0.0, 1.0)
-            low = min(low, value)
+    values p, rates m) whose bound ``lower[j]`` reaches below ``floor``, by ``_BLOCK``."""
+    for b0 in range(0, p.size - 1, _BLOCK):
+        b1 = min(b0 + _BLOCK, p.size - 1)
+        if _lowest(lower[b0:b1]) < floor:
+            for j in range(b0, b1):
+                if lower[j] < floor:
+                    value, _ = _interval_extrema(p[j], m[j], p[j + 1], m[j + 1], h, 0.0, 1.0)
+                    low = min(low, value)
     return low
 
 
@@ -610,12 +627,16 @@ def _between_samples(legs, kin, continuous, result) -> None:
     lowest, highest, below, above = _chord_bounds(sole[0], sole[1], dt, lower, upper)
     floor, top = min(lowest, 0.0), highest
     if below < floor or above > top:
-        for j in range(n):
-            if lower[j] < floor or upper[j] > top:
-                low, high = _interval_extrema(
-                    sole[0, j], sole[1, j], sole[0, j + 1], sole[1, j + 1], dt, 0.0, 1.0
-                )
-                lowest, highest = min(lowest, low), max(highest, high)
+        for b0 in range(0, n, _BLOCK):
+            b1 = min(b0 + _BLOCK, n)
+            if _lowest(lower[b0:b1]) >= floor and _highest(upper[b0:b1]) <= top:
+                continue
+            for j in range(b0, b1):
+                if lower[j] < floor or upper[j] > top:
+                    low, high = _interval_extrema(
+                        sole[0, j], sole[1, j], sole[0, j + 1], sole[1, j + 1], dt, 0.0, 1.0
+                    )
+                    lowest, highest = min(lowest, low), max(highest, high)
     window = np.inf
     if k0 <= k1:
         window = _window_minimum(sole[0], sole[1], dt, lower, k0, k1, first, last, clearance)
@@ -654,10 +675,7 @@ def _window_minimum(p, m, h, lower, k0, k1, first, last, below) -> float:
         low = min(low, _lowest(p[w0 : w1 + 1]))
         floor = min(low, below)
         if _lowest(lower[w0:w1]) < floor:
-            for j in range(w0, w1):
-                if lower[j] < floor:
-                    value, _ = _interval_extrema(p[j], m[j], p[j + 1], m[j + 1], h, 0.0, 1.0)
-                    low = min(low, value)
+            low = _solve_below(p[w0 : w1 + 1], m[w0 : w1 + 1], h, lower[w0:w1], floor, low)
     return low
 
 
