@@ -535,8 +535,8 @@ def _chord_bound(p0, m0, p1, m1, h) -> tuple[float, float]:
 def _chord_bounds(p, m, h, lower, upper) -> tuple[float, float, float, float]:
     """For the intervals from sample j to j + 1 of (values p, rates m), the bounds of each
     interval's interpolant (``_chord_bound``) into ``lower[j]`` and ``upper[j]``, in one
-    vectorised pass; returns the lowest and highest sample, the lowest lower and the
-    highest upper bound.
+    pass (which LLVM does not vectorise: the stores may alias the inputs); returns the
+    lowest and highest sample, the lowest lower and the highest upper bound.
 
     Compiled on the assumption of finite values, like ``_extrema``."""
     ends_low, ends_high = p[0], p[0]
@@ -607,12 +607,12 @@ def _between_samples(legs, kin, continuous, result) -> None:
     as ``PaperObjective._between_samples``: the swing sole from lift-off (its state mirrored
     from the landing's) to the landing, the knee over the whole cycle, wrapping around.
 
-    As there (``gaitlab.continuous``), a vectorised pass bounds every interval by its chord
-    and finds the lowest and highest bounds, and the quadratic is solved only where a
-    bound reaches past what matters: below the floor, the clearance or straight knee and
-    the lowest sample, above the highest sample. The sole's intervals run from each sample
-    to the next of a copy with lift-off's first, the knee's over its own row and from its
-    last sample to the first."""
+    As there (``gaitlab.continuous``), one pass bounds every interval by its chord and
+    finds the lowest and highest bounds, and the quadratic is solved only where a bound
+    reaches past what matters (scanning only the ``_BLOCK`` blocks that do): below the
+    floor, the clearance or straight knee and the lowest sample, above the highest sample.
+    The sole's intervals run from each sample to the next of a copy with lift-off's first,
+    the knee's over its own row and from its last sample to the first."""
     dt, clearance = continuous[0], continuous[1]
     k0, k1 = int(continuous[2]), int(continuous[3])
     first, last = continuous[4], continuous[5]
