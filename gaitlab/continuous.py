@@ -33,10 +33,11 @@ def hermite_value(
     interval of length h, at the fractions ``s`` in [0, 1] of the interval."""
     s2 = s * s
     s3 = s2 * s
+    twice, thrice = 2 * s3, 3 * s2  # of the Hermite basis 2 s^3 - 3 s^2 + 1, 3 s^2 - 2 s^3
     return (
-        (2 * s3 - 3 * s2 + 1) * p0
+        (twice - thrice + 1) * p0
         + (s3 - 2 * s2 + s) * (h * m0)
-        + (3 * s2 - 2 * s3) * p1
+        + (thrice - twice) * p1
         + (s3 - s2) * (h * m1)
     )
 
