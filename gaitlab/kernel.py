@@ -505,40 +505,99 @@ def _interval_extrema(p0, m0, p1, m1, h, lo, hi) -> tuple[float, float]:
     return low, high
 
 
+@intrinsic
+def _minnum(typingctx, a, b):
+    """min(a, b) as LLVM's ``minnum``, as ``_maxnum``: for finite values only."""
+    signature = types.float64(types.float64, types.float64)
+
+    def codegen(context, builder, sig, args):
+        double = llvm_ir.DoubleType()
+        function = cgutils.get_or_insert_function(
+            builder.module, llvm_ir.FunctionType(double, [double, double]), "llvm.minnum.f64"
+        )
+        return builder.call(function, args, fastmath=("nnan", "nsz"))
+
+    return signature, codegen
+
+
+@njit(
+    cache=True, error_model="numpy", fastmath={"contract", "nnan", "ninf", "nsz"}, inline="always"
+)
+def _chord_bound(p0, m0, p1, m1, h) -> tuple[float, float]:
+    """The lower and upper bounds of an interval's interpolant: its ends -+ the chord
+    deviation (``gaitlab.continuous.chord_deviation``)."""
+    d = p1 - p0
+    dev = 0.25 * _maxnum(abs(h * m0 - d), abs(h * m1 - d))
+    return _minnum(p0, p1) - dev, _maxnum(p0, p1) + dev
+
+
 @njit(cache=True, error_model="numpy", fastmath={"contract", "nnan", "ninf", "nsz"})
-def _chord_bounds(p0, m0, p1, m1, h, lower, upper) -> None:
-    """For each interval, the lower and upper bounds of its interpolant: its ends -+ the
-    chord deviation (``gaitlab.continuous.chord_deviation``), in one vectorised pass.
+def _chord_bounds(p, m, h, lower, upper) -> tuple[float, float, float, float]:
+    """For the intervals from sample j to j + 1 of (values p, rates m), the bounds of each
+    interval's interpolant (``_chord_bound``) into ``lower[j]`` and ``upper[j]``, in one
+    pass (which LLVM does not vectorise: the stores may alias the inputs); returns the
+    lowest and highest sample, the lowest lower and the highest upper bound.
 
     Compiled on the assumption of finite values, like ``_extrema``."""
-    for j in range(p0.size):
-        d = p1[j] - p0[j]
-        dev = 0.25 * max(abs(h * m0[j] - d), abs(h * m1[j] - d))
-        lower[j] = min(p0[j], p1[j]) - dev
-        upper[j] = max(p0[j], p1[j]) + dev
+    ends_low, ends_high = p[0], p[0]
+    bound_low, bound_high = np.inf, -np.inf
+    for j in range(p.size - 1):
+        low, high = _chord_bound(p[j], m[j], p[j + 1], m[j + 1], h)
+        lower[j], upper[j] = low, high
+        ends_low = _minnum(ends_low, p[j + 1])
+        ends_high = _maxnum(ends_high, p[j + 1])
+        bound_low = _minnum(bound_low, low)
+        bound_high = _maxnum(bound_high, high)
+    return ends_low, ends_high, bound_low, bound_high
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract", "nnan", "ninf", "nsz"})
+def _lower_bounds(p, m, h, lower) -> tuple[float, float]:
+    """As ``_chord_bounds``, the lower bounds alone: returns the lowest sample and the
+    lowest lower bound."""
+    ends_low, bound_low = p[0], np.inf
+    for j in range(p.size - 1):
+        low, _ = _chord_bound(p[j], m[j], p[j + 1], m[j + 1], h)
+        lower[j] = low
+        ends_low = _minnum(ends_low, p[j + 1])
+        bound_low = _minnum(bound_low, low)
+    return ends_low, bound_low
+
+
+@njit(cache=True, error_model="numpy", fastmath={"nnan", "ninf", "nsz"})
+def _lowest(values) -> float:
+    """The minimum of ``values`` (vectorised; finite values, like ``_extrema``)."""
+    low = np.inf
+    for v in values:
+        low = _minnum(low, v)
+    return low
+
+
+@njit(cache=True, error_model="numpy", fastmath={"nnan", "ninf", "nsz"})
+def _highest(values) -> float:
+    """The maximum of ``values`` (vectorised; finite values, like ``_extrema``)."""
+    high = -np.inf
+    for v in values:
+        high = _maxnum(high, v)
+    return high
+
+
+#: Intervals a block of the scans for bounds past a threshold: a block's bounds are first
+#: reduced in one vectorised pass, and only a block that reaches past it is scanned.
+_BLOCK = 64
 
 
 @njit(cache=True, error_model="numpy")
-def _exact_minimum(p0, m0, p1, m1, h, lower, k0, k1, first, last, below) -> float:
-    """``gaitlab.continuous.row_minimum`` over the intervals k0..k1, the first from the
-    fraction ``first``, the last to ``last``: the partial ones solved exactly, the others'
-    lower ends, and the exact minimum of those whose bound ``lower`` reaches below
-    ``below`` and the lowest of all that."""
-    low = np.inf
-    for j in range(k0, k1 + 1):
-        lo = first if j == k0 else 0.0
-        hi = last if j == k1 else 1.0
-        if lo > 0.0 or hi < 1.0:
-            value, _ = _interval_extrema(p0[j], m0[j], p1[j], m1[j], h, lo, hi)
-            low = min(low, value)
-        else:
-            low = min(low, p0[j], p1[j])
-    floor = min(low, below)
-    for j in range(k0, k1 + 1):
-        whole = (j != k0 or first == 0.0) and (j != k1 or last == 1.0)
-        if whole and lower[j] < floor:
-            value, _ = _interval_extrema(p0[j], m0[j], p1[j], m1[j], h, 0.0, 1.0)
-            low = min(low, value)
+def _solve_below(p, m, h, lower, floor, low) -> float:
+    """The lowest of ``low`` and the exact minima of the intervals (sample j to j + 1 of
+    values p, rates m) whose bound ``lower[j]`` reaches below ``floor``, by ``_BLOCK``."""
+    for b0 in range(0, p.size - 1, _BLOCK):
+        b1 = min(b0 + _BLOCK, p.size - 1)
+        if _lowest(lower[b0:b1]) < floor:
+            for j in range(b0, b1):
+                if lower[j] < floor:
+                    value, _ = _interval_extrema(p[j], m[j], p[j + 1], m[j + 1], h, 0.0, 1.0)
+                    low = min(low, value)
     return low
 
 
@@ -548,46 +607,76 @@ def _between_samples(legs, kin, continuous, result) -> None:
     as ``PaperObjective._between_samples``: the swing sole from lift-off (its state mirrored
     from the landing's) to the landing, the knee over the whole cycle, wrapping around.
 
-    As there (``gaitlab.continuous``), a vectorised pass bounds every interval by its chord,
-    and the quadratic is solved only for the intervals whose bound reaches past what
-    matters: below the floor, the clearance or straight knee and the lowest sample, above
-    the highest sample."""
+    As there (``gaitlab.continuous``), one pass bounds every interval by its chord and
+    finds the lowest and highest bounds, and the quadratic is solved only where a bound
+    reaches past what matters (scanning only the ``_BLOCK`` blocks that do): below the
+    floor, the clearance or straight knee and the lowest sample, above the highest sample.
+    The sole's intervals run from each sample to the next of a copy with lift-off's first,
+    the knee's over its own row and from its last sample to the first."""
     dt, clearance = continuous[0], continuous[1]
     k0, k1 = int(continuous[2]), int(continuous[3])
     first, last = continuous[4], continuous[5]
     z, vz = kin[2], kin[5]
     n = z.size
-    sole = np.empty((4, n))  # the intervals' start value and rate, lower and upper bounds
-    sole[0, 0], sole[1, 0] = -z[n - 1], -vz[n - 1]
-    sole[0, 1:], sole[1, 1:] = z[: n - 1], vz[: n - 1]
-    _chord_bounds(sole[0], sole[1], z, vz, dt, sole[2], sole[3])
-    lowest = _exact_minimum(sole[0], sole[1], z, vz, dt, sole[2], 0, n - 1, 0.0, 1.0, 0.0)
-    highest = -np.inf
-    for j in range(n):
-        highest = max(highest, sole[0, j], z[j])
-    top = highest
-    for j in range(n):
-        if sole[3, j] > top:
-            _, high = _interval_extrema(sole[0, j], sole[1, j], z[j], vz[j], dt, 0.0, 1.0)
-            highest = max(highest, high)
-    window = np.inf
-    if k0 <= k1:
-        window = _exact_minimum(
-            sole[0], sole[1], z, vz, dt, sole[2], k0, k1, first, last, clearance
-        )
     knee, knee_rate = legs[0, _KNEE_ROW], legs[1, _KNEE_ROW]
     T2 = knee.size
-    after = np.empty((4, T2))  # the next sample's value and rate, lower and upper bounds
-    after[0, : T2 - 1], after[1, : T2 - 1] = knee[1:], knee_rate[1:]
-    after[0, T2 - 1], after[1, T2 - 1] = knee[0], knee_rate[0]
-    _chord_bounds(knee, knee_rate, after[0], after[1], dt, after[2], after[3])
-    knee_low = _exact_minimum(
-        knee, knee_rate, after[0], after[1], dt, after[2], 0, T2 - 1, 0.0, 1.0, 0.0
-    )
+    work = np.empty((4, T2 + 1))  # the sole's values and rates; lower and upper bounds
+    sole, lower, upper, lower_knee = work[0:2, : n + 1], work[2, :n], work[3, :n], work[2]
+    sole[0, 0], sole[1, 0] = -z[n - 1], -vz[n - 1]
+    sole[0, 1:], sole[1, 1:] = z, vz
+    lowest, highest, below, above = _chord_bounds(sole[0], sole[1], dt, lower, upper)
+    floor, top = min(lowest, 0.0), highest
+    if below < floor or above > top:
+        for b0 in range(0, n, _BLOCK):
+            b1 = min(b0 + _BLOCK, n)
+            if _lowest(lower[b0:b1]) >= floor and _highest(upper[b0:b1]) <= top:
+                continue
+            for j in range(b0, b1):
+                if lower[j] < floor or upper[j] > top:
+                    low, high = _interval_extrema(
+                        sole[0, j], sole[1, j], sole[0, j + 1], sole[1, j + 1], dt, 0.0, 1.0
+                    )
+                    lowest, highest = min(lowest, low), max(highest, high)
+    window = np.inf
+    if k0 <= k1:
+        window = _window_minimum(sole[0], sole[1], dt, lower, k0, k1, first, last, clearance)
+    # The knee's intervals from each sample to the next, and from the last to the first.
+    knee_low, below = _lower_bounds(knee, knee_rate, dt, lower_knee)
+    wrap, _ = _chord_bound(knee[T2 - 1], knee_rate[T2 - 1], knee[0], knee_rate[0], dt)
+    floor = min(knee_low, 0.0)
+    if wrap < floor:
+        value, _ = _interval_extrema(
+            knee[T2 - 1], knee_rate[T2 - 1], knee[0], knee_rate[0], dt, 0.0, 1.0
+        )
+        knee_low = min(knee_low, value)
+    if below < floor:
+        knee_low = _solve_below(knee, knee_rate, dt, lower_knee, floor, knee_low)
     result[0] = highest
     result[1] = max(-lowest - max(-z[n - 1], 0.0), 0.0)
     result[2] = max(-knee_low, 0.0)
     result[3] = max(clearance - window, 0.0)
+
+
+@njit(cache=True, error_model="numpy")
+def _window_minimum(p, m, h, lower, k0, k1, first, last, below) -> float:
+    """The minimum of the interpolant (intervals from sample j to j + 1 of values p, rates
+    m) over the intervals k0..k1, the first from the fraction ``first``, the last to
+    ``last``: the partial ones solved exactly, the others' ends, and the exact minimum of
+    those whose bound ``lower`` reaches below ``below`` and the lowest of all that."""
+    low = np.inf
+    if first > 0.0 or (k0 == k1 and last < 1.0):
+        hi = last if k0 == k1 else 1.0
+        low, _ = _interval_extrema(p[k0], m[k0], p[k0 + 1], m[k0 + 1], h, first, hi)
+    if k1 != k0 and last < 1.0:
+        value, _ = _interval_extrema(p[k1], m[k1], p[k1 + 1], m[k1 + 1], h, 0.0, last)
+        low = min(low, value)
+    w0, w1 = k0 + (first > 0.0), k1 + (last == 1.0)  # the whole intervals w0..w1 - 1
+    if w0 < w1:
+        low = min(low, _lowest(p[w0 : w1 + 1]))
+        floor = min(low, below)
+        if _lowest(lower[w0:w1]) < floor:
+            low = _solve_below(p[w0 : w1 + 1], m[w0 : w1 + 1], h, lower[w0:w1], floor, low)
+    return low
 
 
 @njit(cache=True, error_model="numpy")
