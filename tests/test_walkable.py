@@ -200,10 +200,10 @@ def test_bounds_skip_no_interval_that_matters(robot, paper_modified, dt, clearan
         )
         got, want = objective.evaluate(X), _every_interval_solved(objective, X)
         for key, value in want.items():
-            if backend == "numpy":  # the same arithmetic on the intervals that matter
-                np.testing.assert_array_equal(got[key], value, err_msg=key)
-            else:  # compiled (contracted multiply-adds): to rounding
-                np.testing.assert_allclose(got[key], value, rtol=1e-12, atol=1e-15, err_msg=key)
+            # to rounding: an extremum may come from a sample or from its interval's
+            # quadratic (numpy) and from contracted multiply-adds (compiled)
+            rtol = 1e-14 if backend == "numpy" else 1e-12
+            np.testing.assert_allclose(got[key], value, rtol=rtol, atol=1e-15, err_msg=key)
         assert (want["sole_penetration"] > 0).any() and (want["knee_overextension"] > 0).any()
 
 
