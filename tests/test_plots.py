@@ -156,22 +156,29 @@ def test_landing_figure_dimensions_the_step(robot, trajectory):
     assert "right swing leg, t = 0.70 s" in fig.axes[0].get_title()
 
 
-def test_gait_animation_is_wide_and_one_cycle(tmp_path, robot, trajectory):
+@pytest.fixture(scope="module")
+def animated(tmp_path_factory, robot, trajectory) -> tuple[Path, list[Path]]:
+    """Every gait figure with the animation, prefixed ``best_``: their directory and files."""
+    out = tmp_path_factory.mktemp("animated")
+    return out, gait_figures(trajectory, robot, out, prefix="best_", animation=True)
+
+
+def test_gait_animation_is_wide_and_one_cycle(animated):
     from PIL import Image
 
-    written = gait_figures(trajectory, robot, tmp_path, animation=True)
-    gif = tmp_path / "gait.gif"
-    assert gif in written and (tmp_path / "landing.png") in written
+    out, written = animated
+    gif = out / "best_gait.gif"
+    assert gif in written and (out / "best_landing.png") in written
     with Image.open(gif) as image:
         assert image.width >= 800
         assert image.n_frames == 50  # 2 s cycle at 25 frames a second, in real time
         assert image.info["duration"] == 40
 
 
-def test_every_written_figure_has_a_note(tmp_path, robot, trajectory):
+def test_every_written_figure_has_a_note(animated):
     from gaitlab.plots.notes import FIGURE_NOTES, figure_note
 
-    for path in gait_figures(trajectory, robot, tmp_path, prefix="best_", animation=True):
+    for path in animated[1]:
         assert figure_note(path) == FIGURE_NOTES[path.name.removeprefix("best_")]
     for name in ("walk_steps.png", "walk_swing_height.png", "walk_zmp.png", "walk.gif"):
         assert figure_note(Path("x") / name)
