@@ -196,17 +196,49 @@ def check_schema(cfg: DictConfig, key: str | None = None) -> None:
     ``key``, only its section is built (the other sections keep their defaults): a cheap
     check of one changed value.
     """
-    section = None if key is None else key.split(".", 1)[0]
-    values: dict[str, Any] = {}
-    try:
-        for spec in dataclasses.fields(GaitlabConfig):
-            if spec.name in COMPONENT_GROUPS or spec.name not in cfg:
+    SchemaCheck(cfg, key)(cfg)
+
+
+class SchemaCheck:
+    """``check_schema(cfg, key)`` of configs that differ from ``cfg`` only in the section
+    of ``key``: the values of the other sections are read once, here, so that each call
+    reads and builds just that section (a sweep checks every value of a swept key so)."""
+
+    def __init__(self, cfg: DictConfig, key: str | None = None) -> None:
+        self.section = None if key is None else key.split(".", 1)[0]
+        names = [spec.name for spec in dataclasses.fields(GaitlabConfig)]
+        self.varying = [n for n in names if self.section in (None, n)]
+        self.fixed: dict[str, Any] = {}
+        self.error: UserError | None = None
+        try:
+            self.fixed = self._values(cfg, [n for n in names if n not in self.varying])
+            for spec in dataclasses.fields(GaitlabConfig):  # the defaults, made once
+                absent = spec.name not in self.fixed and spec.name not in self.varying
+                if absent and spec.default_factory is not dataclasses.MISSING:
+                    self.fixed[spec.name] = spec.default_factory()
+        except (ValueError, TypeError, OmegaConfBaseException) as exc:
+            self.error = UserError(one_line(exc.__cause__ or exc))
+
+    def _values(self, cfg: DictConfig, names: list[str]) -> dict[str, Any]:
+        """The arguments of GaitlabConfig for the fields ``names`` (dict sections other
+        than the checked one keep their defaults; lists and dict sections are built, which
+        runs their ``__post_init__``)."""
+        values: dict[str, Any] = {}
+        for name in names:
+            if name in COMPONENT_GROUPS or name not in cfg:
                 continue
-            node = cfg[spec.name]
+            node = cfg[name]
             if not OmegaConf.is_config(node):
-                values[spec.name] = node
-            elif not OmegaConf.is_dict(node) or section in (None, spec.name):
-                values[spec.name] = OmegaConf.to_object(node)  # runs its __post_init__
-        GaitlabConfig(**values)
-    except (ValueError, TypeError, OmegaConfBaseException) as exc:
-        raise UserError(one_line(exc.__cause__ or exc)) from None
+                values[name] = node
+            elif not OmegaConf.is_dict(node) or self.section in (None, name):
+                values[name] = OmegaConf.to_object(node)
+        return values
+
+    def __call__(self, cfg: DictConfig) -> None:
+        """The check of ``cfg`` (a UserError)."""
+        if self.error is not None:
+            raise self.error
+        try:
+            GaitlabConfig(**self.fixed, **self._values(cfg, self.varying))
+        except (ValueError, TypeError, OmegaConfBaseException) as exc:
+            raise UserError(one_line(exc.__cause__ or exc)) from None

@@ -426,3 +426,23 @@ def test_a_key_a_component_does_not_take_lists_those_it_does(
 ):
     line = cli_error(tmp_path, monkeypatch, capsys, *args)
     assert words in line and "TypeError" not in line, line
+
+
+#: Sweeps whose last value alone is out of range, by section: a top-level number, a list,
+#: a key of a dict section (each value is checked with the other sections read once).
+LAST_VALUE_BAD = {
+    "seed": ("seed=" + ",".join(map(str, range(500))) + ",-1", "seed = -1; allowed: an integer"),
+    "progress_every": ("progress_every=1,5,0", "progress_every = 0"),
+    "R": ("R=[1,1,1,1],[-1,1,1,1]", "R[0] = -1"),
+    "step_lengths.upper": ("step_lengths.upper=0.5,0.9,-0.5", "step_lengths.upper = -0.5"),
+}
+
+
+@pytest.mark.parametrize("case", list(LAST_VALUE_BAD))
+def test_sweep_with_a_bad_last_value_is_refused_before_any_job(
+    tmp_path, monkeypatch, capsys, case
+) -> None:
+    sweep, words = LAST_VALUE_BAD[case]
+    line = cli_error(tmp_path, monkeypatch, capsys, "-m", sweep, "hydra.sweep.dir=sweep")
+    assert words in line, line
+    assert not (tmp_path / "sweep").exists()

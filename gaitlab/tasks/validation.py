@@ -38,7 +38,7 @@ from omegaconf.errors import OmegaConfBaseException
 from yaml import YAMLError
 
 from gaitlab.components import build, build_components, component_keys, constructor_keys
-from gaitlab.config import COMPONENT_GROUPS, check_schema, config_dir, expand_integer_ranges
+from gaitlab.config import COMPONENT_GROUPS, SchemaCheck, config_dir, expand_integer_ranges
 from gaitlab.errors import UserError, one_line
 from gaitlab.io import check_output_dir
 from gaitlab.registry import ALL
@@ -90,35 +90,42 @@ def _section(key: str) -> str:
     return key.split(".", 1)[0]
 
 
-def cheap_check(cfg: DictConfig, key: str) -> None:
-    """Check the part of ``cfg`` that the value at ``key`` can break (a UserError)."""
+def cheap_check(cfg: DictConfig, key: str) -> Callable[[DictConfig], None]:
+    """The check of the part of a config that the value at ``key`` can break, for configs
+    that differ from ``cfg`` only there: called on each, it raises a UserError. What does
+    not depend on that value is read once, here (``SchemaCheck``)."""
     section = _section(key)
     if section in ("robot", "generator", "objective", "dt"):
-        build_components(cfg)
-    elif section in COMPONENT_GROUPS:
-        build(cfg[section])
-    else:
-        check_schema(cfg, key)
+        return build_components
+    if section in COMPONENT_GROUPS:
+        return lambda changed: build(changed[section])
+    return SchemaCheck(cfg, key)
 
 
 def _set(cfg: DictConfig, override: Override, value: Any) -> None:
     """``key=value`` applied to ``cfg`` as Hydra would (type-checked by OmegaConf)."""
     key = override.get_key_element().lstrip("+~")
     try:
-        with read_write(cfg), open_dict(cfg) if override.is_add() else nullcontext():
+        writable = read_write(cfg) if OmegaConf.is_readonly(cfg) else nullcontext()
+        with writable, open_dict(cfg) if override.is_add() else nullcontext():
             OmegaConf.update(cfg, key, value, merge=True)
     except (OmegaConfBaseException, ValueError) as exc:
         raise UserError(f"invalid value {key}={value!r}: {str(exc).splitlines()[0]}") from None
 
 
-def _error_in_every(contexts: list[DictConfig], override: Override, value: Any) -> Any:
-    """None if ``key=value`` passes the cheap check in some context, else the first error."""
-    key = override.get_key_element().lstrip("+~")
+def _error_in_every(
+    contexts: list[DictConfig],
+    checks: list[Callable[[DictConfig], None]],
+    override: Override,
+    value: Any,
+) -> Any:
+    """None if ``key=value`` passes the cheap check (``checks``, one per context) in some
+    context, else the first error."""
     first: UserError | None = None
-    for cfg in contexts:
+    for cfg, check in zip(contexts, checks, strict=True):
         try:
             _set(cfg, override, value)
-            cheap_check(cfg, key)
+            check(cfg)
             return None
         except UserError as exc:
             first = first or exc
@@ -220,8 +227,10 @@ def check_sweep(config: DictConfig, config_name: str | None) -> None:
     if not contexts:
         raise errors[0]
     for override, values in value_sweeps:
+        key = override.get_key_element().lstrip("+~")
+        checks = [cheap_check(cfg, key) for cfg in contexts]
         for value in values[1:]:
-            error = _error_in_every(contexts, override, value)
+            error = _error_in_every(contexts, checks, override, value)
             if error is not None:
                 raise error
         for cfg in contexts:
