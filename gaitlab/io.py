@@ -170,6 +170,22 @@ def _pid_running(pid: int) -> bool:
     return True
 
 
+def with_temporaries(directory: Path) -> set[Path]:
+    """The files of ``directory`` that have ``.<name>.<host>.<pid>.<random>.tmp`` files
+    beside them (one listing: where ``remove_stale_temporaries`` has anything to do)."""
+    found = set()
+    try:
+        names = os.listdir(directory)
+    except OSError:  # no such directory: no temporaries
+        return found
+    for name in names:
+        if name.startswith(".") and name.endswith(".tmp"):
+            target, *parts = name[1 : -len(".tmp")].rsplit(".", 3)
+            if len(parts) == 3:
+                found.add(Path(directory) / target)
+    return found
+
+
 def remove_stale_temporaries(path: Path) -> list[Path]:
     """Remove stale ``.<name>.*.tmp`` files beside ``path`` (see the module docstring)."""
     removed = []

@@ -301,3 +301,31 @@ def test_example_plugin_installs_registers_and_runs(tmp_path, run_cli) -> None:
         check=False,
     )
     assert "pso" in one_error_line(unknown)
+
+
+def test_rerun_of_a_complete_sweep_reads_no_result_table(tmp_path, monkeypatch) -> None:
+    """A complete job is told from its result file's footer (``footer_row``), and the
+    sweep's directories are listed once, not per job."""
+    from gaitlab import cli, io
+    from gaitlab.tasks import optimize
+
+    monkeypatch.chdir(tmp_path)
+    command = ["-m", "seed=0-2", "optimizer.generations=2", "progress=false", "hydra.sweep.dir=s"]
+    cli.main(command)
+    tables, listings = [], []
+    read_parquet, glob = pd.read_parquet, Path.glob
+    monkeypatch.setattr(
+        pd, "read_parquet", lambda *a, **k: tables.append(a) or read_parquet(*a, **k)
+    )
+    monkeypatch.setattr(Path, "glob", lambda self, p: listings.append(p) or glob(self, p))
+    cli.main(command)
+    assert tables == [] and listings == []
+    # A result file whose footer does not tell (two rows) is read as a table.
+    (results,) = (tmp_path / "s" / "results").glob("*seed0-*.parquet")
+    row = read_parquet(results)
+    pd.concat([row, row]).to_parquet(results, index=False)
+    assert optimize.footer_row(results, optimize.COMPLETED_COLUMNS) is None
+    score = optimize.completed_score(results, row.config_hash[0])
+    assert score == row.score[0] and len(tables) == 1
+    assert optimize.completed_score(results, "another") is None
+    assert io.with_temporaries(tmp_path / "none") == set()

@@ -19,7 +19,7 @@ import json
 import logging
 import shutil
 import time
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Container, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -404,24 +404,60 @@ def summary_row(plan: OptimizePlan, outcome: OptimizeOutcome) -> dict[str, Any]:
     return row
 
 
+#: The columns of a result file that tell whether it is complete and for which config.
+COMPLETED_COLUMNS = ("status", "config_hash", "score")
+
+
+def footer_row(file: Path, columns: Iterable[str]) -> dict[str, Any] | None:
+    """The values of ``columns`` in the one-row Parquet ``file``, read from its footer's
+    column statistics (the table itself is not read); None where the footer does not hold
+    them (several rows, a null or NaN value, a column missing)."""
+    import pyarrow.parquet as pq
+
+    footer = pq.read_metadata(file)
+    if footer.num_rows != 1 or footer.num_row_groups != 1:
+        return None
+    group = footer.row_group(0)
+    stats = {
+        group.column(k).path_in_schema: group.column(k).statistics for k in range(group.num_columns)
+    }
+    row = {}
+    for name in columns:
+        column = stats.get(name)
+        if column is None or not column.has_min_max or column.min != column.max:
+            return None
+        row[name] = column.min
+    return row
+
+
 def completed_score(results_file: Path, config_hash_: str) -> float | None:
-    """The score of a complete result for the same config, if one is already there."""
+    """The score of a complete result for the same config, if one is already there (a
+    one-row result file is judged from its footer, ``footer_row``)."""
     if not results_file.is_file():
         return None
     try:
-        done = pd.read_parquet(results_file, columns=["status", "config_hash", "score"])
+        row = footer_row(results_file, COMPLETED_COLUMNS)
+        if row is not None:
+            complete = row["status"] == "complete" and row["config_hash"] == config_hash_
+            return float(row["score"]) if complete else None
+        done = pd.read_parquet(results_file, columns=list(COMPLETED_COLUMNS))
     except Exception:  # an unreadable file is not a result
         return None
     same = done[(done.status == "complete") & (done.config_hash == config_hash_)]
     return float(same.score.iloc[0]) if len(same) else None
 
 
-def skip_complete(paths: SweepPaths, config_hash_: str) -> float | None:
+def skip_complete(
+    paths: SweepPaths, config_hash_: str, with_temporaries: Container[Path] | None = None
+) -> float | None:
     """The score of the sweep job's complete result for the same config (None: the job is
     to run), after removing the temporary files of a killed write of this very job (never
-    a live process's)."""
+    a live process's). ``with_temporaries``, the files that had temporaries beside them
+    when the sweep started (``gaitlab.io.with_temporaries``), spares a sweep a directory
+    listing per job."""
     for path in (paths.results, paths.history, paths.failed):
-        remove_stale_temporaries(path)
+        if with_temporaries is None or path in with_temporaries:
+            remove_stale_temporaries(path)
     return completed_score(paths.results, config_hash_)
 
 

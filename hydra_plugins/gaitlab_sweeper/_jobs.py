@@ -195,6 +195,7 @@ class SweepConfigs:
         self.by_token: Dict[str, Shape] = {}  # noqa: UP006
         self._parsed: Dict[str, Override] = {}  # noqa: UP006
         self._groups: Dict[str, bool] = {}  # noqa: UP006
+        self._kinds: Dict[str, bool] = {}  # noqa: UP006 - _is_value of each override
         self._values: Dict[Tuple[str, str], Any] = {}  # noqa: UP006
         self._scratch: Dict[str, DictConfig] = {}  # noqa: UP006 - a copy per shape
         self._parser = OverridesParser.create(config_loader=config_loader)
@@ -206,6 +207,12 @@ class SweepConfigs:
 
     def _is_value(self, override: Override) -> bool:
         """A plain ``key=value`` that Hydra applies after composing (not a group choice)."""
+        text = override.input_line
+        if text not in self._kinds:
+            self._kinds[text] = self._judge_value(override)
+        return self._kinds[text]
+
+    def _judge_value(self, override: Override) -> bool:
         key = override.key_or_group
         if override.is_hydra_override() or key.startswith("hydra") or override.package:
             return False

@@ -49,6 +49,7 @@ from omegaconf import OmegaConf
 
 from gaitlab.config import expand_integer_ranges
 from gaitlab.errors import Interrupted, OutputError, SweepIncomplete, UserError
+from gaitlab.io import with_temporaries
 from gaitlab.layout import JobScore, SweepPaths
 from gaitlab.tasks.optimize import completed_score, skip_complete
 from hydra_plugins.gaitlab_sweeper._jobs import (
@@ -107,7 +108,8 @@ class GaitlabSweeper(BasicSweeper):
 
     def _skipped(self, job: SweepJob) -> bool:
         """Whether the job's complete result is there already (then counted and logged)."""
-        if skip_complete(SweepPaths.of(self.sweep_dir, job.key), job.config_hash) is None:
+        paths = SweepPaths.of(self.sweep_dir, job.key)
+        if skip_complete(paths, job.config_hash, self.with_temporaries) is None:
             return False
         self.counts["skipped"] += 1
         self.done += 1
@@ -234,6 +236,10 @@ class GaitlabSweeper(BasicSweeper):
         OmegaConf.save(self.config, sweep_dir / "multirun.yaml")
         total = self.total = len(jobs)
         self.sweep_dir = sweep_dir
+        files = SweepPaths.of(sweep_dir, "any")
+        self.with_temporaries = set().union(
+            *(with_temporaries(f.parent) for f in (files.results, files.history, files.failed))
+        )
         counts = self.counts = {"complete": 0, "skipped": 0, "failed": 0}
         self.done = 0
         bad_input = True
