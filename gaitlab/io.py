@@ -386,7 +386,11 @@ def _umask() -> int:
 
 def write_parquet(frame: pd.DataFrame, path: Path) -> Path:
     """Write ``frame`` (without its index) to ``path`` atomically."""
-    return write_atomic(path, lambda tmp: frame.to_parquet(tmp, index=False))
+    # What ``frame.to_parquet(path, index=False)`` writes, without pandas' path handling.
+    if frame.attrs or not all(isinstance(name, str) for name in frame.columns):
+        return write_atomic(path, lambda tmp: frame.to_parquet(tmp, index=False))
+    table = pa.Table.from_pandas(frame, preserve_index=False)
+    return write_atomic(path, lambda tmp: pq.write_table(table, tmp, compression="snappy"))
 
 
 def write_text(text: str, path: Path) -> Path:

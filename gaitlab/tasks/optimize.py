@@ -461,11 +461,16 @@ def skip_complete(
     return completed_score(paths.results, config_hash_)
 
 
-def run(plan: OptimizePlan, out_dir: Path) -> JobScore:
-    """Search, log the best gait, write the run's Parquet files; return the best score."""
+def run(
+    plan: OptimizePlan, out_dir: Path, with_temporaries: Container[Path] | None = None
+) -> JobScore:
+    """Search, log the best gait, write the run's Parquet files; return the best score.
+
+    ``with_temporaries`` as in ``skip_complete`` (a sweeper that has just checked the job
+    passes what it found)."""
     paths = plan.sweep
     if paths is not None:
-        done = skip_complete(paths, plan.config_hash)
+        done = skip_complete(paths, plan.config_hash, with_temporaries)
         if done is not None:
             log.info("skipping %s: a complete result for this config exists", paths.results.stem)
             return JobScore(done, "skipped")

@@ -424,7 +424,8 @@ def run_job(job: SweepJob, shape: Shape, sweep_dir: Path) -> JobReturn:
     failed = sweep_dir / "failed" / f"{job.key}.json"
     try:
         ret.return_value = run_guarded(
-            lambda: optimize.run(_plan(job, shape, sweep_dir), output_dir),
+            # The sweeper has removed the job's stale temporaries when it checked the job.
+            lambda: optimize.run(_plan(job, shape, sweep_dir), output_dir, with_temporaries=()),
             [output_dir, sweep_dir],
             True,
             lambda: label,
