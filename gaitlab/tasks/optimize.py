@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+import pyarrow.parquet as pq
 from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
@@ -412,8 +413,6 @@ def footer_row(file: Path, columns: Iterable[str]) -> dict[str, Any] | None:
     """The values of ``columns`` in the one-row Parquet ``file``, read from its footer's
     column statistics (the table itself is not read); None where the footer does not hold
     them (several rows, a null or NaN value, a column missing)."""
-    import pyarrow.parquet as pq
-
     footer = pq.read_metadata(file)
     if footer.num_rows != 1 or footer.num_row_groups != 1:
         return None
