@@ -233,6 +233,22 @@ def _pid_running(pid: int) -> bool:
     return True
 
 
+def with_temporaries(directory: Path) -> set[Path]:
+    """The files of ``directory`` that have ``.<name>.<host>.<pid>.<random>.tmp`` files
+    beside them (one listing: where ``remove_stale_temporaries`` has anything to do)."""
+    found = set()
+    try:
+        names = os.listdir(directory)
+    except OSError:  # no such directory: no temporaries
+        return found
+    for name in names:
+        if name.startswith(".") and name.endswith(".tmp"):
+            target, *parts = name[1 : -len(".tmp")].rsplit(".", 3)
+            if len(parts) == 3:
+                found.add(Path(directory) / target)
+    return found
+
+
 def remove_stale_temporaries(path: Path) -> list[Path]:
     """Remove stale ``.<name>.*.tmp`` files beside ``path`` (see the module docstring)."""
     removed = []
@@ -433,7 +449,11 @@ def _umask() -> int:
 
 def write_parquet(frame: pd.DataFrame, path: Path) -> Path:
     """Write ``frame`` (without its index) to ``path`` atomically."""
-    return write_atomic(path, lambda tmp: frame.to_parquet(tmp, index=False))
+    # What ``frame.to_parquet(path, index=False)`` writes, without pandas' path handling.
+    if frame.attrs or not all(isinstance(name, str) for name in frame.columns):
+        return write_atomic(path, lambda tmp: frame.to_parquet(tmp, index=False))
+    table = pa.Table.from_pandas(frame, preserve_index=False)
+    return write_atomic(path, lambda tmp: pq.write_table(table, tmp, compression="snappy"))
 
 
 def write_text(text: str, path: Path) -> Path:

@@ -19,7 +19,8 @@ uses it unless another sweeper is chosen). Against Hydra's basic sweeper it
 * logs "job k of n done" as results come back, then a count of complete, skipped and
   failed jobs;
 * as it ends, however it ends, rewrites the sweep's ``results.parquet``: every job's results
-  row in one table (``gaitlab.tasks.optimize.write_results_table``);
+  row in one table (``gaitlab.tasks.optimize.write_results_table``), unless every job was
+  skipped as complete and the table exists;
 * keeps going when a job fails on its own input (it has written its ``failed/`` record),
   stops launching after a job fails to write its files (an OSError or OutputError), and
   reports both as :class:`gaitlab.errors.SweepIncomplete` at the end;
@@ -52,7 +53,8 @@ from omegaconf import OmegaConf
 
 from gaitlab.config import expand_integer_ranges
 from gaitlab.errors import Interrupted, OutputError, SweepIncomplete, UserError
-from gaitlab.layout import JobScore, SweepPaths
+from gaitlab.io import with_temporaries
+from gaitlab.layout import JobScore, SweepPaths, results_table
 from gaitlab.tasks.optimize import completed_score, skip_complete, write_results_table
 from hydra_plugins.gaitlab_sweeper._jobs import (
     NotTemplated,
@@ -110,7 +112,8 @@ class GaitlabSweeper(BasicSweeper):
 
     def _skipped(self, job: SweepJob) -> bool:
         """Whether the job's complete result is there already (then counted and logged)."""
-        if skip_complete(SweepPaths.of(self.sweep_dir, job.key), job.config_hash) is None:
+        paths = SweepPaths.of(self.sweep_dir, job.key)
+        if skip_complete(paths, job.config_hash, self.with_temporaries) is None:
             return False
         self.counts["skipped"] += 1
         self.done += 1
@@ -235,7 +238,10 @@ class GaitlabSweeper(BasicSweeper):
             with suppress(UserError, OSError):  # what stopped the sweep is what to report
                 write_results_table(sweep_dir)
             raise
-        write_results_table(sweep_dir)
+        # A re-run that only skipped complete jobs leaves an existing table as it is.
+        ran = any(self._status(result) != "skipped" for result in returns)
+        if ran or not results_table(sweep_dir).exists():
+            write_results_table(sweep_dir)
         return returns
 
     def _sweep(self, arguments: List[str], sweep_dir: Path) -> List[JobReturn]:  # noqa: UP006
@@ -248,6 +254,10 @@ class GaitlabSweeper(BasicSweeper):
         OmegaConf.save(self.config, sweep_dir / "multirun.yaml")
         total = self.total = len(jobs)
         self.sweep_dir = sweep_dir
+        files = SweepPaths.of(sweep_dir, "any")
+        self.with_temporaries = set().union(
+            *(with_temporaries(f.parent) for f in (files.results, files.history, files.failed))
+        )
         counts = self.counts = {"complete": 0, "skipped": 0, "failed": 0}
         self.done = 0
         bad_input = True
