@@ -19,8 +19,8 @@ the lowest height of the swing sole over the swing but its first and last ``clea
 seconds, found between the samples too. A gait is feasible only when it keeps the clearance;
 the deficit enters the score with its weight (``continuous_weights``). The default
 clearance, 1.5 mm, exceeds the toe's drop under the servos' sag (up to about 0.9 mm) with
-a margin; at 1 mm a fifth of SHADE's best gaits still touched down early in MuJoCo and
-walked under 0.9 of the nominal distance. The paper's own modified gait keeps 1.04 mm at
+a margin; at 1 mm some of SHADE's best gaits still touch down early in MuJoCo and walk
+under 0.9 of the nominal distance. The paper's own modified gait keeps 1.04 mm at
 30 ms before landing, so it is not feasible here. Select it with ``objective=walkable``
 (conf/objective/walkable.yaml).
 """
