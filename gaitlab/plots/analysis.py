@@ -28,7 +28,7 @@ from matplotlib.figure import Figure
 
 from gaitlab.analysis import group_label, groups, step_quantiles
 from gaitlab.io import save_figure
-from gaitlab.plots.common import gaps_to_lowest
+from gaitlab.plots.common import gap_axis, gaps_to_lowest
 
 STRATEGIES = ("rand/1", "rand/2", "current-to-best/2", "current-to-rand/2")
 COLORS = (
@@ -180,13 +180,8 @@ def convergence_plot(
         lowest = float(everything.min()) if everything.size else 0.0
         bottom = axes[1]
         floor = _draw_quantiles(bottom, curves, lowest)
-        bottom.set_yscale("log")
-        bottom.set_ylim(bottom=floor)
-        bottom.set_ylabel("best score - lowest (log scale)")
-        bottom.set_title(
-            f"gap to the lowest score drawn, {lowest:.2f} (a gap of 0 runs along the bottom edge)",
-            fontsize=9,
-        )
+        title = f"gap to the lowest score drawn, {lowest:.2f}"
+        gap_axis(bottom, floor, "best score - lowest (log scale)", title)
     top.legend(fontsize=8)
     for ax in axes:
         ax.grid(alpha=0.3)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 LANDING_STYLE = {"color": "0.35", "ls": ":", "lw": 1.0}
@@ -92,3 +93,11 @@ def gaps_to_lowest(values: np.ndarray, lowest: float) -> tuple[np.ndarray, float
     positive = gaps[np.isfinite(gaps) & (gaps > 0)]
     floor = float(positive.min()) / 10 if positive.size else 1.0
     return np.where(np.isfinite(gaps), np.maximum(gaps, floor), np.nan), floor
+
+
+def gap_axis(ax: Axes, floor: float, ylabel: str, title: str) -> None:
+    """A panel of gaps to the lowest score (``gaps_to_lowest``): a log axis from ``floor``."""
+    ax.set_yscale("log")
+    ax.set_ylim(bottom=floor)
+    ax.set_ylabel(ylabel)
+    ax.set_title(f"{title} (a gap of 0 runs along the bottom edge)", fontsize=9)

@@ -14,7 +14,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from gaitlab.io import save_figure
-from gaitlab.plots.common import gaps_to_lowest
+from gaitlab.plots.common import gap_axis, gaps_to_lowest
 
 STRATEGIES = (
     "1: rand/1 (eq. 27)",
@@ -68,13 +68,8 @@ def convergence_plot(history: pd.DataFrame) -> Figure:
     gaps, floor = gaps_to_lowest(values, best)
     bottom.plot(g, gaps[:, 1], color=MEAN_STYLE["color"], lw=MEAN_STYLE["lw"])
     bottom.plot(g, gaps[:, 0], color=BEST_STYLE["color"], lw=BEST_STYLE["lw"])
-    bottom.set_yscale("log")
-    bottom.set_ylim(bottom=floor)
-    bottom.set_ylabel("score - run's best (log scale)")
-    bottom.set_title(
-        f"gap to the run's best score, {best:.2f} (a gap of 0 runs along the bottom edge)",
-        fontsize=9,
-    )
+    title = f"gap to the run's best score, {best:.2f}"
+    gap_axis(bottom, floor, "score - run's best (log scale)", title)
     bottom.grid(alpha=0.3)
     bottom.set_xlim(g[0], g[-1] if len(g) > 1 else g[0] + 1)
     bottom.set_xlabel("generation")
