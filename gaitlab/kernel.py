@@ -27,6 +27,7 @@ inputs then give exactly numpy's outputs.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numba
 import numpy as np
@@ -248,21 +249,31 @@ _T_DT = CHAIN_SIZE
 _SIGN0, _SIGN1, _SIGN2, _SIGN3 = STEP_SIGNS
 
 
-@intrinsic
-def _maxnum(typingctx, a, b):
-    """max(a, b) as LLVM's ``maxnum`` with no-NaN flags, which LLVM vectorises as a running
-    maximum (numba's ``max`` it does not). For finite values only: a NaN gives an undefined
-    result, so callers check finiteness by other means."""
-    signature = types.float64(types.float64, types.float64)
+def _llvm_float_pair(name: str) -> Any:
+    """An intrinsic calling LLVM's ``llvm.<name>.f64`` on two float64 with no-NaN flags."""
 
-    def codegen(context, builder, sig, args):
-        double = llvm_ir.DoubleType()
-        function = cgutils.get_or_insert_function(
-            builder.module, llvm_ir.FunctionType(double, [double, double]), "llvm.maxnum.f64"
-        )
-        return builder.call(function, args, fastmath=("nnan", "nsz"))
+    def typer(typingctx, a, b):
+        signature = types.float64(types.float64, types.float64)
 
-    return signature, codegen
+        def codegen(context, builder, sig, args):
+            double = llvm_ir.DoubleType()
+            function = cgutils.get_or_insert_function(
+                builder.module, llvm_ir.FunctionType(double, [double, double]), f"llvm.{name}.f64"
+            )
+            return builder.call(function, args, fastmath=("nnan", "nsz"))
+
+        return signature, codegen
+
+    typer.__name__ = f"_{name}"
+    return intrinsic(typer)
+
+
+#: max(a, b) as LLVM's ``maxnum``, which LLVM vectorises as a running maximum (numba's
+#: ``max`` it does not). For finite values only: a NaN gives an undefined result, so callers
+#: check finiteness by other means.
+_maxnum = _llvm_float_pair("maxnum")
+#: min(a, b) as LLVM's ``minnum``, as ``_maxnum``: for finite values only.
+_minnum = _llvm_float_pair("minnum")
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"}, inline="always")
@@ -503,21 +514,6 @@ def _interval_extrema(p0, m0, p1, m1, h, lo, hi) -> tuple[float, float]:
                 v = _hermite(p0, m0, p1, m1, h, r)
                 low, high = min(low, v), max(high, v)
     return low, high
-
-
-@intrinsic
-def _minnum(typingctx, a, b):
-    """min(a, b) as LLVM's ``minnum``, as ``_maxnum``: for finite values only."""
-    signature = types.float64(types.float64, types.float64)
-
-    def codegen(context, builder, sig, args):
-        double = llvm_ir.DoubleType()
-        function = cgutils.get_or_insert_function(
-            builder.module, llvm_ir.FunctionType(double, [double, double]), "llvm.minnum.f64"
-        )
-        return builder.call(function, args, fastmath=("nnan", "nsz"))
-
-    return signature, codegen
 
 
 @njit(
