@@ -17,7 +17,8 @@ reaches it into one line on stderr and an exit code:
 ``HYDRA_FULL_ERROR=1`` set by the user shows Hydra's full traceback instead. The command
 line is Hydra's parser, read with argparse's ``parse_intermixed_args`` so that overrides
 may stand on both sides of a flag (``gaitlab optimizer=sade -m seed=0-9``); this (and
-``--version``, gaitlab's own) is all that differs from ``@hydra.main``.
+``--version``, gaitlab's own) and one composition of the config instead of two
+(``composed_once``) are all that differ from ``@hydra.main``.
 """
 
 from __future__ import annotations
@@ -29,13 +30,15 @@ import logging
 import os
 import signal
 import sys
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import suppress
 from pathlib import Path
 from typing import Any
 
 import hydra
 from hydra import version
+from hydra._internal.config_loader_impl import ConfigLoaderImpl
+from hydra._internal.hydra import Hydra
 from hydra._internal.utils import _run_hydra, get_args_parser
 from hydra.core.hydra_config import HydraConfig
 from hydra.errors import HydraException
@@ -196,6 +199,67 @@ def main(argv: list[str] | None = None) -> None:
                 signal.signal(signum, handler)
 
 
+#: The override Hydra adds to a command without ``-m`` whose config leaves ``hydra.mode`` unset.
+RUN_MODE_OVERRIDE = "hydra.mode=RUN"
+
+
+@contextlib.contextmanager
+def composed_once(multirun: bool) -> Iterator[None]:
+    """Compose a command's config once, where Hydra composes it twice.
+
+    Hydra first composes the whole config only to read ``hydra.mode`` (``Hydra.get_mode``),
+    then composes it again to run (about 0.3 s each). With ``-m`` the mode is a multirun
+    whatever the config says (a config's ``hydra.mode: RUN`` would only add a warning),
+    so no config is composed for it: ``None``, as Hydra returns for a config that leaves
+    the mode unset. Without ``-m`` the config is composed once in run mode, its mode
+    read from it, and the run is given that config with the ``hydra.mode=RUN`` override
+    applied as Hydra applies it (the mode set, the override recorded in
+    ``hydra.overrides.hydra``); ``tests/test_cli_hydra.py`` checks that the saved configs
+    are the same as from two compositions. Any failure of the first composition falls
+    back to Hydra's own ``get_mode``, so errors are Hydra's.
+    """
+    get_mode, load = Hydra.get_mode, ConfigLoaderImpl.load_configuration
+    stored: dict[str, Any] = {}
+
+    def mode_of(self: Hydra, config_name: str | None, overrides: list[str]) -> Any:
+        if multirun:
+            return None
+        try:
+            cfg = load(self.config_loader, config_name, list(overrides), RunMode.RUN)
+        except Exception:  # Hydra's get_mode words nothing either; the run will
+            return get_mode(self, config_name, overrides)
+        if cfg.hydra.mode is None:
+            stored.update(name=config_name, overrides=[*overrides, RUN_MODE_OVERRIDE], cfg=cfg)
+        return cfg.hydra.mode
+
+    def load_configuration(
+        self: ConfigLoaderImpl,
+        config_name: str | None,
+        overrides: list[str],
+        run_mode: RunMode,
+        from_shell: bool = True,
+        validate_sweep_overrides: bool = True,
+    ) -> DictConfig:
+        first = stored.pop("cfg", None)
+        if (
+            first is not None
+            and run_mode == RunMode.RUN
+            and (config_name, list(overrides)) == (stored["name"], stored["overrides"])
+            and from_shell
+            and validate_sweep_overrides
+        ):
+            first.hydra.mode = RunMode.RUN
+            first.hydra.overrides.hydra.append(RUN_MODE_OVERRIDE)
+            return first
+        return load(self, config_name, overrides, run_mode, from_shell, validate_sweep_overrides)
+
+    Hydra.get_mode, ConfigLoaderImpl.load_configuration = mode_of, load_configuration
+    try:
+        yield
+    finally:
+        Hydra.get_mode, ConfigLoaderImpl.load_configuration = get_mode, load
+
+
 def _main(user_traceback: bool) -> None:
     """Run Hydra and turn whatever ends the command into one line and an exit code."""
     # A previous command in this process (gaitlab.cli.main called again) left its Hydra
@@ -212,13 +276,14 @@ def _main(user_traceback: bool) -> None:
         swept = list(args.overrides) if args.multirun else None
         if args.config_dir:
             check_config_files(Path(args.config_dir))
-        _run_hydra(
-            args=args,
-            args_parser=parser,
-            task_function=job,
-            config_path=str(config_dir()),
-            config_name="config",
-        )
+        with composed_once(args.multirun):
+            _run_hydra(
+                args=args,
+                args_parser=parser,
+                task_function=job,
+                config_path=str(config_dir()),
+                config_name="config",
+            )
     except KeyboardInterrupt as exc:
         signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
         done = getattr(exc, "done", None)

@@ -5,6 +5,7 @@ Each command runs through the CLI in its own working directory, at small budgets
 
 from __future__ import annotations
 
+import contextlib
 import fnmatch
 import json
 import os
@@ -450,3 +451,53 @@ def test_an_unknown_key_of_a_component_lists_its_keys(tmp_path, run_cli) -> None
     line = one_error_line(run_cli(tmp_path, "optimizer.FF=1"))
     assert "cannot set optimizer.FF" in line
     assert "(pop_size, generations, learning_period, sigma" in line  # SaDE's keys
+
+
+def _saved_configs(run_dir: Path) -> dict[str, str]:
+    return {p.name: p.read_text() for p in sorted((run_dir / ".hydra").iterdir())}
+
+
+def test_one_composition_saves_the_configs_of_hydras_two(tmp_path, run_cli, monkeypatch) -> None:
+    """``composed_once`` composes a run's config once, not twice, and hands the run the
+    config Hydra would compose the second time: the saved config, hydra config and
+    overrides are the same text either way."""
+    from hydra._internal.config_loader_impl import ConfigLoaderImpl
+
+    from gaitlab import cli
+
+    compositions = []
+    load = ConfigLoaderImpl.load_configuration
+
+    def counted(self, *args, **kwargs):
+        compositions.append(self)
+        return load(self, *args, **kwargs)
+
+    monkeypatch.setattr(ConfigLoaderImpl, "load_configuration", counted)
+    args = ("task=evaluate", "generator=original", "dt=0.02", "hydra.run.dir=run")
+    assert run_cli(tmp_path, *args).returncode == 0
+    assert len(compositions) == 1
+    once = _saved_configs(tmp_path / "run")
+    (tmp_path / "run").rename(tmp_path / "once")
+    monkeypatch.setattr(cli, "composed_once", lambda multirun: contextlib.nullcontext())
+    assert run_cli(tmp_path, *args).returncode == 0
+    assert len(compositions) == 3  # Hydra's own: the mode's, then the run's
+    assert _saved_configs(tmp_path / "run") == once
+    assert "- hydra.mode=RUN" in once["hydra.yaml"] and "mode: RUN" in once["hydra.yaml"]
+
+
+def test_a_config_that_sets_multirun_mode_still_sweeps(tmp_path, run_cli) -> None:
+    """The mode is read from the composed config: an experiment with ``hydra.mode:
+    MULTIRUN`` sweeps without ``-m``, with a swept value or without one."""
+    experiments = tmp_path / "conf" / "experiment"
+    experiments.mkdir(parents=True)
+    (experiments / "sweep.yaml").write_text(
+        "# @package _global_\nhydra:\n  mode: MULTIRUN\n"
+        "optimizer:\n  generations: 2\n  pop_size: 6\n"
+    )
+    base = ("--config-dir", str(tmp_path / "conf"), "+experiment=sweep", "progress=false")
+    swept = run_cli(tmp_path, *base, "seed=0,1", "hydra.sweep.dir=swept")
+    assert swept.returncode == 0, swept.stderr
+    assert len(list((tmp_path / "swept").glob("results/*.parquet"))) == 2
+    single = run_cli(tmp_path, *base, "hydra.sweep.dir=single")
+    assert single.returncode == 0, single.stderr
+    assert len(list((tmp_path / "single").glob("results/*.parquet"))) == 1
