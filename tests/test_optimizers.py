@@ -502,6 +502,13 @@ def test_compiled_helpers_match_numpy_operators() -> None:
     p = rng.random(4)
     u = rng.random(1000)
     np.testing.assert_array_equal(compiled.strategies(p, u), op.strategies(p, u))
+    # the stable argsort: numpy's mergesort order, ties, infinities and NaNs (last) included
+    for size in (0, 1, 2, 7, 8, 9, 64, 181):
+        values = rng.choice([0.0, 1.0, -1.0, np.inf, -np.inf, np.nan, 0.5], size=size)
+        values[::3] = rng.random(values[::3].size)
+        np.testing.assert_array_equal(
+            compiled.stable_argsort(values), np.argsort(values, kind="mergesort")
+        )
     # the incumbents' compiled search: the numpy search's indices, NaN, inf and ties included
     for seed in range(30):
         g = np.random.default_rng(seed)

@@ -118,9 +118,21 @@ def incumbent_indices(scores, feasible):
 def strategies(p, u):
     """Strategy per trial with probabilities p (SaDE's Step 5) from uniforms u: the
     ``searchsorted`` of each in the normalised cumulative sum, capped at the last one."""
-    cum = np.cumsum(p)
-    cum = cum / cum[-1]
-    return np.minimum(np.searchsorted(cum, u, side="right"), p.size - 1)
+    n = p.size
+    cum = np.empty(n)
+    total = 0.0
+    for i in range(n):
+        total += p[i]
+        cum[i] = total
+    for i in range(n):
+        cum[i] = cum[i] / total
+    out = np.empty(u.size, dtype=np.int64)
+    for k in range(u.size):
+        i = 0
+        while i < n - 1 and cum[i] <= u[k]:
+            i += 1
+        out[k] = i
+    return out
 
 
 @njit(cache=True)
@@ -242,7 +254,9 @@ def qin_ask(
     cr, drawn = bounded_normal(means, cr_sigma, normals[n:])
     if not drawn:
         return pop, strategy, cr, f, False
-    crossover_cr = np.where(strategy == 3, 1.0, cr)
+    crossover_cr = np.empty(n)
+    for k in range(n):
+        crossover_cr[k] = 1.0 if strategy[k] == 3 else cr[k]
     start = n + n * (n - 1) + n + n * d  # the keys, K and the crossover's uniforms, in order
     forced = np.empty(n, dtype=np.int64)
     for k in range(n):
@@ -315,9 +329,10 @@ def qin_tally(population, scores, trials, trial_scores, strategy, cr, slot, ns, 
             ns[slot, strategy[k]] += 1
         else:
             nf[slot, strategy[k]] += 1
-    ring_cr[slot] = cr
-    ring_strategy[slot] = strategy
-    ring_won[slot] = won
+    for k in range(won.size):  # element by element: see _pairwise_sum
+        ring_cr[slot, k] = cr[k]
+        ring_strategy[slot, k] = strategy[k]
+        ring_won[slot, k] = won[k]
 
 
 @njit(cache=True)
@@ -359,15 +374,20 @@ def bounded_normal(means, sigma, normals):
     for k in range(n):
         values[k] = means[k] + sigma * normals[k]
     used = n
+    out = np.empty(n, dtype=np.int64)
     while True:
-        out = np.flatnonzero((values < 0) | (values > 1))
-        if out.size == 0:
+        m = 0
+        for k in range(n):
+            if values[k] < 0 or values[k] > 1:
+                out[m] = k
+                m += 1
+        if m == 0:
             return values, True
-        if used + out.size > normals.size:
+        if used + m > normals.size:
             return values, False
-        for i in range(out.size):
+        for i in range(m):
             values[out[i]] = means[out[i]] + sigma * normals[used + i]
-        used += out.size
+        used += m
 
 
 @njit(cache=True)
@@ -432,13 +452,53 @@ def _pairwise_sum(a):
 def finite_mean_std(scores):
     """``base.finite_mean_std`` with numpy's very sums: mean and population standard
     deviation of the finite scores (NaN, NaN if none)."""
-    finite = scores[np.isfinite(scores)]
-    n = finite.size
+    finite = np.empty(scores.size)
+    n = 0
+    for v in scores:
+        if np.isfinite(v):
+            finite[n] = v
+            n += 1
     if n == 0:
         return np.nan, np.nan
+    finite = finite[:n]
     mean = _pairwise_sum(finite) / n
-    squares = (finite - mean) ** 2
+    squares = np.empty(n)
+    for i in range(n):
+        squares[i] = (finite[i] - mean) ** 2
     return mean, np.sqrt(_pairwise_sum(squares) / n)
+
+
+@njit(cache=True, error_model="numpy")
+def _before(x, y):
+    """x sorts strictly before y: smaller, or a number before a NaN (numpy's order)."""
+    return x < y or (np.isnan(y) and not np.isnan(x))
+
+
+@njit(cache=True, error_model="numpy")
+def stable_argsort(values):
+    """``np.argsort(values, kind="mergesort")``: positions by increasing value, ties and
+    NaNs (last) in position order. A bottom-up merge sort: numba's own ``argsort``
+    compiles for seconds."""
+    n = values.size
+    order = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        order[i] = i
+    merged = np.empty(n, dtype=np.int64)
+    width = 1
+    while width < n:
+        for lo in range(0, n, 2 * width):
+            mid, hi = min(lo + width, n), min(lo + 2 * width, n)
+            i, j = lo, mid
+            for k in range(lo, hi):
+                if j < hi and (i >= mid or _before(values[order[j]], values[order[i]])):
+                    merged[k] = order[j]
+                    j += 1
+                else:
+                    merged[k] = order[i]
+                    i += 1
+        order, merged = merged, order
+        width *= 2
+    return order
 
 
 @njit(cache=True, error_model="numpy")
@@ -453,16 +513,24 @@ def _truncated_cauchy(loc, normals, cap):
     for k in range(n):
         f[k] = loc[k] + 0.1 * (normals[2 * k] / normals[2 * k + 1])
     used = n
+    low = np.empty(n, dtype=np.int64)
     while True:
-        low = np.flatnonzero(f <= 0)
-        if low.size == 0:
-            return np.minimum(f, cap), True
-        if used + low.size > pairs:
+        m = 0
+        for k in range(n):
+            if f[k] <= 0:
+                low[m] = k
+                m += 1
+        if m == 0:
+            for k in range(n):
+                if f[k] > cap:  # np.minimum(f, cap): NaN stays NaN
+                    f[k] = cap
+            return f, True
+        if used + m > pairs:
             return f, False
-        for i in range(low.size):
+        for i in range(m):
             j = used + i
             f[low[i]] = loc[low[i]] + 0.1 * (normals[2 * j] / normals[2 * j + 1])
-        used += low.size
+        used += m
 
 
 @njit(cache=True, error_model="numpy")
@@ -486,7 +554,7 @@ def shade_trials(
     f, drawn = _truncated_cauchy(loc, normals[n:], f_cap)
     if not drawn:
         return pop, cr, f, False
-    order = np.argsort(scores, kind="mergesort")
+    order = stable_argsort(scores)
     union = np.concatenate((pop, archive)) if archive.shape[0] else pop
     size = union.shape[0]
     pbest = np.empty(n, dtype=np.int64)
@@ -513,18 +581,67 @@ def shade_trials(
 
 
 @njit(cache=True, error_model="numpy")
+def _product(a, b):
+    """a * b element by element (an array expression compiles numba's broadcasting, seconds
+    of compilation)."""
+    out = np.empty(a.size)
+    for i in range(a.size):
+        out[i] = a[i] * b[i]
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def _take(a, index):
+    """a[index] for vectors, element by element."""
+    out = np.empty(index.size, dtype=a.dtype)
+    for i in range(index.size):
+        out[i] = a[index[i]]
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def _rows(a, index):
+    """a[index] for a matrix ``a`` and an index vector, element by element (a row
+    assignment compiles numba's shape checks: see ``_pairwise_sum``)."""
+    out = np.empty((index.size, a.shape[1]), dtype=a.dtype)
+    for i in range(index.size):
+        for j in range(a.shape[1]):
+            out[i, j] = a[index[i], j]
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def _smallest_in_order(values, count):
+    """The positions of the ``count`` smallest of ``values`` (stable: ties by position),
+    in increasing position: ``np.sort(np.argsort(values, kind="mergesort")[:count])``."""
+    chosen = np.zeros(values.size, dtype=np.bool_)
+    order = stable_argsort(values)
+    for i in range(count):
+        chosen[order[i]] = True
+    out = np.empty(count, dtype=np.int64)
+    m = 0
+    for i in range(values.size):
+        if chosen[i]:
+            out[m] = i
+            m += 1
+    return out
+
+
+@njit(cache=True, error_model="numpy")
 def _lehmer_mean(s, w):
     """``operators.weighted_lehmer_mean`` with numpy's sums."""
-    ws = w * s
+    ws = _product(w, s)
     den = _pairwise_sum(ws)
-    return _pairwise_sum(ws * s) / den if den > 0 else 0.0
+    return _pairwise_sum(_product(ws, s)) / den if den > 0 else 0.0
 
 
 @njit(cache=True, error_model="numpy")
 def _memory_means(M_F, M_CR):
     """``SHADE.memory_means`` for ``shade_tell``: the means of M_F and M_CR, terminal
     (NaN) slots as 0."""
-    cr = np.where(np.isnan(M_CR), 0.0, M_CR)
+    cr = np.empty(M_CR.size)
+    for k in range(M_CR.size):
+        cr[k] = 0.0 if np.isnan(M_CR[k]) else M_CR[k]
     return _pairwise_sum(M_F) / M_F.size, _pairwise_sum(cr) / cr.size
 
 
@@ -553,22 +670,36 @@ def shade_tell(
     archive trimmed to ``size`` rows by ``keys``. Returns (population, scores, archive,
     slot, F_mean, CR_mean)."""
     m = trials.shape[0]
-    better = np.flatnonzero(trial_scores < scores[:m])
-    gain = scores[better] - trial_scores[better]
-    parents = population[better]
+    better = np.empty(m, dtype=np.int64)
+    count = 0
+    for k in range(m):
+        if trial_scores[k] < scores[k]:
+            better[count] = k
+            count += 1
+    better = better[:count]
+    gain = np.empty(count)
+    for i in range(count):
+        gain[i] = scores[better[i]] - trial_scores[better[i]]
+    parents = _rows(population, better)
     for k in range(m):
         if trial_scores[k] <= scores[k]:
             for j in range(population.shape[1]):  # not a row assignment: see _pairwise_sum
                 population[k, j] = trials[k, j]
             scores[k] = trial_scores[k]
-    if better.size:
-        s_cr, s_f = cr[better], f[better]
-        infinite = np.isinf(gain)
-        weights = infinite.astype(np.float64) if infinite.any() else gain
-        w = weights / _pairwise_sum(weights)
+    if count:
+        s_cr, s_f = _take(cr, better), _take(f, better)
+        weights = gain
+        if np.isinf(gain).any():
+            weights = np.empty(count)
+            for i in range(count):
+                weights[i] = 1.0 if np.isinf(gain[i]) else 0.0
+        total = _pairwise_sum(weights)
+        w = np.empty(count)
+        for i in range(count):
+            w[i] = weights[i] / total
         old_f, old_cr = M_F[slot], M_CR[slot]
         if not lehmer_cr:
-            M_CR[slot] = _pairwise_sum(w * s_cr)
+            M_CR[slot] = _pairwise_sum(_product(w, s_cr))
         elif np.isnan(old_cr) or s_cr.max() == 0:
             M_CR[slot] = np.nan
         else:
@@ -579,10 +710,9 @@ def shade_tell(
         slot = (slot + 1) % slots
         archive = np.concatenate((archive, parents))
     if n_after < population.shape[0]:
-        keep = np.sort(np.argsort(scores, kind="mergesort")[:n_after])
-        population, scores = population[keep], scores[keep]
+        keep = _smallest_in_order(scores, n_after)
+        population, scores = _rows(population, keep), _take(scores, keep)
     if archive.shape[0] > size:
-        keep = np.sort(np.argsort(keys[: archive.shape[0]], kind="mergesort")[:size])
-        archive = archive[keep]
+        archive = _rows(archive, _smallest_in_order(keys[: archive.shape[0]], size))
     f_mean, cr_mean = _memory_means(M_F, M_CR)
     return population, scores, archive, slot, f_mean, cr_mean
