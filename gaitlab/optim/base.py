@@ -172,6 +172,13 @@ class Incumbents:
         """True once a feasible candidate has been evaluated."""
         return self.feasible_x is not None
 
+    def reported(self) -> tuple[np.ndarray, float]:
+        """The candidate a run reports and its score: the best feasible one evaluated, or,
+        where none was feasible, the best-scoring one."""
+        if self.found_feasible:
+            return self.feasible_x, self.feasible_score
+        return self.best_x, self.best_score
+
 
 def evaluate(
     fun: BatchObjective, candidates: np.ndarray, seen: Incumbents, steps: ModuleType | None
@@ -566,11 +573,7 @@ class Optimizer(ABC):
                 break
         if search < budget:
             self.feasible_polish(fun, seen, budget, history, callback)
-        x, score = (
-            (seen.feasible_x, seen.feasible_score)
-            if seen.found_feasible
-            else (seen.best_x, seen.best_score)
-        )
+        x, score = seen.reported()
         return OptimizeResult(
             x=x.copy(),
             score=score,
