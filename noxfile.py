@@ -34,6 +34,6 @@ def lint(session: nox.Session) -> None:
 @nox.session
 def bench(session: nox.Session) -> None:
     """Benchmark figures for the README (one BLAS thread, so figures are per core)."""
-    session.install(".[sim,bbob]", *(str(p) for p in Path("plugins").iterdir() if p.is_dir()))
+    session.install(".[sim,bbob,peers]", *(str(p) for p in Path("plugins").iterdir() if p.is_dir()))
     env = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
     session.run("python", "-m", "gaitlab.bench", *session.posargs, env=env)

@@ -23,9 +23,12 @@ and with its numpy steps), ``--optimizer-grid`` (every optimiser at the paper's 
 seeds 0-9, through the CLI and task=analyze, scipy's differential_evolution beside them, and
 the winner again at dt = 0.001 s), ``--functions`` (L-SHADE's defaults at 100,000
 evaluations on five standard functions at D = 10, then L-SHADE against pygmo's de1220 on the
-six at D = 10 and 30 with 10,000 D evaluations; pygmo is imported only there and is not a
-gaitlab dependency) and ``--bbob`` (BBOB f1-f24 at D = 10, 100,000 evaluations, seeds 0-4:
-jSO and L-SHADE against pycma with IPOP restarts, the cma plug-in's ``cma_ipop``).
+six at D = 10 and 30 with 10,000 D evaluations), ``--peers`` (gaitlab's
+``PEER_CONFIGURATIONS`` against the peer libraries of ``gaitlab.peers`` at the paper's
+budget, into docs/generated/peers.md) and ``--bbob`` (BBOB f1-f24 at D = 10, 100,000
+evaluations, seeds 0-4: jSO and L-SHADE against pycma with IPOP restarts, the cma plug-in's
+``cma_ipop``). pygmo, pymoo and the other peer libraries come from the ``peers`` extra and
+are imported only by the sections that use them.
 """
 
 from __future__ import annotations
@@ -37,6 +40,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from importlib import metadata
 from pathlib import Path
 
 import numpy as np
@@ -45,12 +49,14 @@ from scipy import stats
 from scipy.optimize import differential_evolution
 
 from gaitlab.benchmarks import BBOB, FUNCTIONS, StandardFunction
+from gaitlab.best_known import BEST_KNOWN
 from gaitlab.components import load_robot
 from gaitlab.doctables import GENERATED
 from gaitlab.generators import ModifiedCPG, OriginalGAOFSF
 from gaitlab.layout import job_key
 from gaitlab.objective import PaperObjective
 from gaitlab.optim import LSHADE, Incumbents, SaDE
+from gaitlab.peers import BUDGET, PEERS, STARTS, STEP, block_tables, run_peer
 from gaitlab.records import PARAM_COLUMNS
 from gaitlab.registry import optimizers
 from gaitlab.sim.results import load_simulations
@@ -708,7 +714,7 @@ def scipy_results(seeds: range, dt: float, objective_name: str = "paper") -> lis
             vectorized=True, updating="deferred", tol=0,
         )  # fmt: skip
         wall = time.perf_counter() - start
-        x = seen.feasible_x if seen.found_feasible else seen.best_x
+        x = seen.reported()[0]
         terms = objective.evaluate(x[None])
         row = {
             "optimizer": "scipy_de",
@@ -778,6 +784,111 @@ def bench_optimizer_grid(work: Path) -> None:
     print(f"winner at dt = 0.01 s: {winner} (median {medians[winner]:.2f})")
     fine = grid_sweep(work, "winner_dt0.001", f"sade,{winner}", 0.001)
     print(analyze_markdown(work, fine, "winner_analysis"))
+
+
+#: gaitlab's configurations against the peers (``--peers``), each with its start
+#: (``gaitlab.peers.STARTS``): the published-gait start is compared in both blocks.
+PEER_CONFIGURATIONS = {
+    "cma_published_start": "published",
+    "cma_bipop": "random",
+    "cma": "random",
+    "shade": "random",
+}
+
+
+def peer_runs(seeds: range, dt: float = 0.01) -> pd.DataFrame:
+    """Every peer of ``gaitlab.peers.PEERS`` from each start it takes, seeds ``seeds``: one
+    row per run (``run_peer``), the published-gait runs named "<peer>, published start"."""
+    objective = PaperObjective(robot(), ModifiedCPG(), dt=dt)
+    rows = []
+    for peer in PEERS:
+        for start in STARTS if peer.takes_start else STARTS[:1]:
+            for seed in seeds:
+                row = run_peer(peer, objective, seed, start)
+                if start != "random":
+                    row["optimizer"] += ", published start"
+                rows.append(row)
+            print(f"{peer.name} from {start}: {rows[-1]['cpu_s']:.1f} s CPU (last run)", flush=True)
+    return pd.DataFrame(rows)
+
+
+def _cpu_so_far() -> float:
+    """CPU seconds (user + system) of this process and its finished children."""
+    own, children = (
+        resource.getrusage(who) for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN)
+    )
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
+def peers_page(runs: pd.DataFrame, cpu: float, dt: float = 0.01) -> str:
+    """The page of ``--peers``: its command, both starts' tables (``block_tables``) and
+    notes with each peer's settings and library version."""
+    names = list(PEER_CONFIGURATIONS)
+    random_peers = [p.name for p in PEERS] + ["scipy DE"]
+    published_peers = [f"{p.name}, published start" for p in PEERS if p.takes_start]
+    warm = [c for c, start in PEER_CONFIGURATIONS.items() if start == "published"]
+    sweep = (
+        f"gaitlab -m optimizer={','.join(names)} seed=0-9 dt={dt} objective=paper "
+        "hydra/launcher=joblib"
+    )
+    versions = {p.library: metadata.version(p.library) for p in PEERS}
+    versions["scipy"] = metadata.version("scipy")
+    notes = [f"- **{p.name}** ({p.library} {versions[p.library]}): {p.settings}" for p in PEERS]
+    notes.append(
+        f"- **scipy DE** (scipy {versions['scipy']}): `differential_evolution`, population 30, "
+        "200 generations, polish off, tol = 0, vectorised with deferred updating, the initial "
+        "population uniform from the seed (`gaitlab.bench.scipy_results`)."
+    )
+    return (
+        "\n".join(
+            [
+                "`OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python -m gaitlab.bench --peers`",
+                "",
+                f"gaitlab's side is the sweep `{sweep}`; every peer runs through its own "
+                f"library on the same objective (modified CPG, dt = {dt} s, gaitlab's box) for "
+                f"{BUDGET:,} evaluations, seeds 0-9, and reports its best feasible gait by "
+                "gaitlab's rule (`gaitlab.peers`). Scores: median [IQR] over the ten seeds, "
+                f"gap to the best known {BEST_KNOWN[dt].score} (`gaitlab.best_known`). Each "
+                "peer against each gaitlab configuration: two-sided Mann-Whitney U, "
+                "Holm-adjusted over that configuration's comparisons; the verdict is the "
+                "configuration's: better or worse where Holm p < 0.05, else tied. CPU time of "
+                f"the whole `--peers` run: {cpu / 60:.1f} min ({_load()}).",
+                "",
+                "### From a random start",
+                "",
+                f"{', '.join(warm)} starts from the published gait: its column is not a "
+                "like-for-like comparison, the next block is.",
+                "",
+                block_tables(runs, names, random_peers, dt),
+                "",
+                f"### From the published gait, step {STEP} box widths",
+                "",
+                block_tables(runs, warm, published_peers, dt),
+                "",
+                "### The peers' settings",
+                "",
+                *notes,
+            ]
+        )
+        + "\n"
+    )
+
+
+def write_peers(work: Path, seeds: range = range(10)) -> Path:
+    """gaitlab's ``PEER_CONFIGURATIONS`` (through the CLI, ``grid_sweep``, with scipy's
+    differential_evolution) and every peer (``peer_runs``) at the paper's budget, into
+    ``docs/generated/peers.md`` (run in the checkout)."""
+    began = _cpu_so_far()
+    sweep = grid_sweep(work, "peers", ",".join(PEER_CONFIGURATIONS), 0.01)
+    ours = pd.read_parquet(sweep / "results")
+    ours["optimizer"] = ours["optimizer"].replace({"scipy_de": "scipy DE"})
+    runs = pd.concat([ours, peer_runs(seeds)], ignore_index=True)
+    page = peers_page(runs, _cpu_so_far() - began)
+    target = GENERATED / "peers.md"
+    target.write_text(page)
+    print(page)
+    print(f"wrote {target}")
+    return target
 
 
 #: The servo models of the walking grid's playbacks: task=simulate's overrides.
@@ -1035,6 +1146,11 @@ def main() -> None:
     )
     parser.add_argument("--bbob", action="store_true", help="BBOB f1-f24: jSO, L-SHADE, pycma IPOP")
     parser.add_argument(
+        "--peers",
+        action="store_true",
+        help="gaitlab's best against peer libraries into docs/generated/peers.md (needs [peers])",
+    )
+    parser.add_argument(
         "--walking-grid",
         action="store_true",
         help="every optimiser with objective=paper and walkable, their gaits in MuJoCo",
@@ -1053,6 +1169,10 @@ def main() -> None:
     args = parser.parse_args()
     if args.continuous_time:
         write_continuous_time()
+        return
+    if args.peers:
+        with tempfile.TemporaryDirectory() as tmp:
+            write_peers(Path(tmp))
         return
     if args.mujoco_search:
         bench_mujoco_objective(search=True)
