@@ -19,10 +19,15 @@ PACKAGE = ROOT / "gaitlab"
 #: What a function may import locally: libraries that are slow to import or optional
 #: (gaitlab.kernel is the numba kernel and gaitlab.optim.compiled the optimisers' numba steps,
 #: gaitlab.sim MuJoCo, gaitlab.plots matplotlib; cocoex is optional, for objective=bbob, and
-#: pygmo exists only in the bench's environment).
+#: the peer libraries of gaitlab.peers are in the peers extra, cma and nevergrad taking
+#: over 2 s to import).
 HEAVY = (
     "cocoex",
     "pygmo",
+    "pymoo",
+    "optuna",
+    "nevergrad",
+    "cma",
     "matplotlib",
     "mujoco",
     "numba",
