@@ -19,6 +19,11 @@ configs), so that a file of it reads whole in any Parquet reader.
 ``recording_writes`` records what a block writes (each file ``write_atomic`` puts into place,
 each directory ``ensure_directory`` creates); ``remove_written`` removes exactly those, so a
 failed run takes back its own files and nothing else, whatever else appeared meanwhile.
+
+pandas is imported by the functions that use it (here, in ``gaitlab.records`` and in the
+optimize task), not at the top of the module: importing it costs about 0.8 s of CPU, as much
+as the rest of a command's start, and a sweep that only skips its complete jobs, or a job
+until it writes its records, never needs it.
 """
 
 from __future__ import annotations
@@ -34,14 +39,16 @@ from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager, suppress
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
 from gaitlab.errors import OutputError, UserError, os_problem
+
+if TYPE_CHECKING:
+    import pandas as pd
 from gaitlab.records import READ_BACK, READ_BACK_REQUIRED
 
 #: Temporary files of another host older than this (s) are stale.
@@ -129,6 +136,8 @@ def read_table(
 def table_problem(table: pa.Table) -> str | None:
     """The first value of ``table`` that ``gaitlab.records.READ_BACK`` does not allow, as
     '<column> = <value> in row <k>; allowed: ...', or None."""
+    import pandas as pd  # here, not at the top: see the module docstring
+
     names = table.column_names
     gait_rows = np.ones(table.num_rows, dtype=bool)
     if "generator" in names:

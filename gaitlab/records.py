@@ -110,14 +110,18 @@ its ``sweep`` directory)
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import pandas as pd
 
 from gaitlab.dynamics import JointTorques
 from gaitlab.generators.base import JOINTS, R_FACTORS
 from gaitlab.limits import PARAMETER_RANGE, R_RANGE
 from gaitlab.objective import CycleSimulation
 from gaitlab.terms import BOOLEAN_TERMS, CONTINUOUS, MEASURES, SIMULATED_COLUMNS, TERMS, UNITS
+
+if TYPE_CHECKING:
+    import pandas as pd
 from gaitlab.torque import TORQUE_TERMS
 
 PARAM_COLUMNS = tuple(f"x{k}" for k in range(1, 12))
@@ -190,6 +194,8 @@ def vector_columns(names: tuple[str, ...], values: np.ndarray) -> dict[str, floa
 
 def trajectory_frame(sim: CycleSimulation, index: int = 0) -> pd.DataFrame:
     """The time series of one candidate of a simulation (see the module docstring)."""
+    import pandas as pd  # here, not at the top: see gaitlab.io's module docstring
+
     traj, kin = sim.trajectories, sim.kinematics
     columns: dict[str, np.ndarray] = {"t": traj.t}
     for j, joint in enumerate(JOINTS):
@@ -215,6 +221,8 @@ def torque_columns(torques: JointTorques, index: int = 0) -> dict[str, np.ndarra
 
 def history_frame(history: list[dict[str, object]]) -> pd.DataFrame:
     """Per-generation records; the optimisers' own columns are always present (null elsewhere)."""
+    import pandas as pd  # here, not at the top: see gaitlab.io's module docstring
+
     frame = pd.DataFrame(history)
     for column in OPTIMIZER_HISTORY:
         if column not in frame:

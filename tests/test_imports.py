@@ -20,8 +20,10 @@ PACKAGE = ROOT / "gaitlab"
 #: (gaitlab.kernel is the numba kernel and gaitlab.optim.compiled the optimisers' numba steps,
 #: gaitlab.sim MuJoCo, gaitlab.plots matplotlib; cocoex is optional, for objective=bbob, and
 #: the peer libraries of gaitlab.peers are in the peers extra, cma and nevergrad taking
-#: over 2 s to import).
+#: over 2 s to import; pandas, about 0.8 s, by what reads or writes tables, so that a sweep
+#: that only skips complete jobs never imports it: see gaitlab.io).
 HEAVY = (
+    "pandas",
     "cocoex",
     "pygmo",
     "pymoo",

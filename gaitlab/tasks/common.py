@@ -10,7 +10,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pandas as pd
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
@@ -108,6 +107,8 @@ def sweep_results(sweep: Path, where: str, needed: list[str]) -> tuple[list[Path
     """The results files of the sweep directory ``sweep`` and their rows (one per file, in
     the files' order; each with the ``needed`` columns), or a UserError naming ``where``
     (the config key)."""
+    import pandas as pd  # here, not at the top: see gaitlab.io's module docstring
+
     files = sorted((sweep / "results").glob("*.parquet"))
     if not files:
         raise UserError(

@@ -24,10 +24,9 @@ import time
 from collections.abc import Callable, Container, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 import pyarrow.parquet as pq
 from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
@@ -79,6 +78,9 @@ from gaitlab.tasks.common import (
     format_terms,
     progress_line,
 )
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 log = logging.getLogger(__name__)
 
@@ -451,6 +453,8 @@ def completed_score(results_file: Path, config_hash_: str) -> float | None:
         if row is not None:
             complete = row["status"] == "complete" and row["config_hash"] == config_hash_
             return float(row["score"]) if complete else None
+        import pandas as pd  # only for a table of several rows: see gaitlab.io's docstring
+
         done = pd.read_parquet(results_file, columns=list(COMPLETED_COLUMNS))
     except Exception:  # an unreadable file is not a result
         return None
@@ -494,6 +498,8 @@ def run(
 
     ``with_temporaries`` as in ``skip_complete`` (a sweeper that has just checked the job
     passes what it found)."""
+    import pandas as pd  # here, not at the top: see gaitlab.io's module docstring
+
     paths = plan.sweep
     if paths is not None:
         done = skip_complete(paths, plan.config_hash, with_temporaries)
