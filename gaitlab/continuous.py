@@ -11,12 +11,13 @@ interval are closed-form (the roots of a quadratic), so the continuous-time mini
 maximum cost a few operations per sample.
 
 Most intervals cannot hold the extreme that matters (a sole below the floor, the highest
-point of the swing): the interpolant never leaves its chord by more than
-``chord_deviation``, so the quadratic is solved only for the intervals whose bound reaches
-past the threshold and past the samples' own extreme, and the result is exact wherever it
-matters. The objective's numpy path solves every such interval of a population in one
-call of ``interval_extrema``; ``gaitlab.kernel`` does the same per candidate in compiled
-code.
+point of the swing): the interpolant lies in the convex hull of its Bezier control points
+(``control_points``), so it passes below the lower end of an interval, or above the upper,
+only where an inner control point does. The quadratic is solved only for the intervals whose
+inner control points reach past the threshold, itself at or beyond the samples' own extreme,
+and the result is exact wherever it matters. The objective's numpy path solves every such
+interval of a population in one call of ``interval_extrema``; ``gaitlab.kernel`` does the
+same per candidate in compiled code.
 """
 
 from __future__ import annotations
@@ -93,16 +94,16 @@ def interval_extrema(
     return np.fmin.reduce(value, axis=0), np.fmax.reduce(value, axis=0)
 
 
-def chord_deviation(
-    p0: np.ndarray, m0: np.ndarray, p1: np.ndarray, m1: np.ndarray, h: float
-) -> np.ndarray:
-    """A bound on how far the interpolant leaves its chord on the interval.
+def control_points(p: np.ndarray, m: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """The inner Bezier control points next to samples of values p and rates m: p + h m / 3
+    of the interval that starts at each, p - h m / 3 of the one that ends there.
 
-    The interpolant is the chord plus s (1 - s) ((1 - s) a - s b) with a = h m0 - (p1 - p0)
-    and b = h m1 - (p1 - p0), so it stays within max(|a|, |b|) / 4 of the chord.
+    The interpolant on an interval is the cubic Bezier curve of (p0, p0 + h m0 / 3,
+    p1 - h m1 / 3, p1), so it stays within the least and the greatest of the four: below
+    its lower end, or above its upper, only where an inner control point is.
     """
-    d = p1 - p0
-    return 0.25 * np.maximum(np.abs(h * m0 - d), np.abs(h * m1 - d))
+    third = h / 3
+    return p + third * m, p - third * m
 
 
 def window_intervals(n: int, h: float, begin: float, end: float) -> tuple[int, int, float, float]:

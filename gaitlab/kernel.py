@@ -36,7 +36,7 @@ from numba import njit, prange, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from gaitlab.continuous import hermite_value
+from gaitlab.continuous import control_points, hermite_value
 from gaitlab.dynamics import CHAIN_INERTIA, CHAIN_SIZE, CHAIN_TRUNK, STEP_SIGNS
 from gaitlab.numba_cache import use_cache_dir
 
@@ -516,48 +516,9 @@ def _interval_extrema(p0, m0, p1, m1, h, lo, hi) -> tuple[float, float]:
     return low, high
 
 
-@njit(
-    cache=True, error_model="numpy", fastmath={"contract", "nnan", "ninf", "nsz"}, inline="always"
-)
-def _chord_bound(p0, m0, p1, m1, h) -> tuple[float, float]:
-    """The lower and upper bounds of an interval's interpolant: its ends -+ the chord
-    deviation (``gaitlab.continuous.chord_deviation``)."""
-    d = p1 - p0
-    dev = 0.25 * _maxnum(abs(h * m0 - d), abs(h * m1 - d))
-    return _minnum(p0, p1) - dev, _maxnum(p0, p1) + dev
-
-
-@njit(cache=True, error_model="numpy", fastmath={"contract", "nnan", "ninf", "nsz"})
-def _chord_bounds(p, m, h, lower, upper) -> tuple[float, float, float, float]:
-    """For the intervals from sample j to j + 1 of (values p, rates m), the bounds of each
-    interval's interpolant (``_chord_bound``) into ``lower[j]`` and ``upper[j]``, in one
-    pass (which LLVM does not vectorise: the stores may alias the inputs); returns the
-    lowest and highest sample, the lowest lower and the highest upper bound.
-
-    Compiled on the assumption of finite values, like ``_extrema``."""
-    ends_low, ends_high = p[0], p[0]
-    bound_low, bound_high = np.inf, -np.inf
-    for j in range(p.size - 1):
-        low, high = _chord_bound(p[j], m[j], p[j + 1], m[j + 1], h)
-        lower[j], upper[j] = low, high
-        ends_low = _minnum(ends_low, p[j + 1])
-        ends_high = _maxnum(ends_high, p[j + 1])
-        bound_low = _minnum(bound_low, low)
-        bound_high = _maxnum(bound_high, high)
-    return ends_low, ends_high, bound_low, bound_high
-
-
-@njit(cache=True, error_model="numpy", fastmath={"contract", "nnan", "ninf", "nsz"})
-def _lower_bounds(p, m, h, lower) -> tuple[float, float]:
-    """As ``_chord_bounds``, the lower bounds alone: returns the lowest sample and the
-    lowest lower bound."""
-    ends_low, bound_low = p[0], np.inf
-    for j in range(p.size - 1):
-        low, _ = _chord_bound(p[j], m[j], p[j + 1], m[j + 1], h)
-        lower[j] = low
-        ends_low = _minnum(ends_low, p[j + 1])
-        bound_low = _minnum(bound_low, low)
-    return ends_low, bound_low
+#: Intervals a block of the bounds: a block's control points are reduced in one vectorised
+#: pass, and only a block that reaches past a threshold is scanned interval by interval.
+_BLOCK = 64
 
 
 @njit(cache=True, error_model="numpy", fastmath={"nnan", "ninf", "nsz"})
@@ -569,32 +530,68 @@ def _lowest(values) -> float:
     return low
 
 
-@njit(cache=True, error_model="numpy", fastmath={"nnan", "ninf", "nsz"})
-def _highest(values) -> float:
-    """The maximum of ``values`` (vectorised; finite values, like ``_extrema``)."""
-    high = -np.inf
-    for v in values:
-        high = _maxnum(high, v)
-    return high
+#: The inner Bezier control points next to a sample (``gaitlab.continuous``).
+_control_points = njit(
+    cache=True, error_model="numpy", fastmath={"contract", "nnan", "ninf", "nsz"}, inline="always"
+)(control_points)
 
 
-#: Intervals a block of the scans for bounds past a threshold: a block's bounds are first
-#: reduced in one vectorised pass, and only a block that reaches past it is scanned.
-_BLOCK = 64
+@njit(cache=True, error_model="numpy", fastmath={"contract", "nnan", "ninf", "nsz"})
+def _block_bounds(p, m, h, lower, upper) -> tuple[float, float]:
+    """For each ``_BLOCK`` block of the intervals from sample j to j + 1 of (values p, rates
+    m), the lowest inner control point (``_control_points``) into ``lower`` and, unless
+    ``upper`` is None, the highest into ``upper``, one vectorised reduction a block;
+    returns the lowest and the highest sample.
+
+    Compiled on the assumption of finite values, like ``_extrema``."""
+    count = p.size - 1
+    ends_low, ends_high = p[0], p[0]
+    for b in range(lower.size):
+        # slices indexed from 0, which LLVM vectorises (indices from j0 it does not)
+        j0, j1 = b * _BLOCK, min((b + 1) * _BLOCK, count)
+        p0, m0, p1, m1 = p[j0:j1], m[j0:j1], p[j0 + 1 : j1 + 1], m[j0 + 1 : j1 + 1]
+        low, high = np.inf, -np.inf
+        for i in range(p0.size):
+            after, _ = _control_points(p0[i], m0[i], h)
+            _, before = _control_points(p1[i], m1[i], h)
+            low = _minnum(low, _minnum(after, before))
+            ends_low = _minnum(ends_low, p1[i])
+            if upper is not None:
+                high = _maxnum(high, _maxnum(after, before))
+                ends_high = _maxnum(ends_high, p1[i])
+        lower[b] = low
+        if upper is not None:
+            upper[b] = high
+    return ends_low, ends_high
 
 
 @njit(cache=True, error_model="numpy")
-def _solve_below(p, m, h, lower, floor, low) -> float:
-    """The lowest of ``low`` and the exact minima of the intervals (sample j to j + 1 of
-    values p, rates m) whose bound ``lower[j]`` reaches below ``floor``, by ``_BLOCK``."""
-    for b0 in range(0, p.size - 1, _BLOCK):
-        b1 = min(b0 + _BLOCK, p.size - 1)
-        if _lowest(lower[b0:b1]) < floor:
-            for j in range(b0, b1):
-                if lower[j] < floor:
-                    value, _ = _interval_extrema(p[j], m[j], p[j + 1], m[j + 1], h, 0.0, 1.0)
-                    low = min(low, value)
-    return low
+def _solve_past(
+    p, m, h, lower, upper, floor, top, w0, w1, window_floor, low, high, window
+) -> tuple[float, float, float]:
+    """The exact extremes of the intervals (sample j to j + 1 of values p, rates m) whose
+    inner control points reach below ``floor`` (below the higher of it and ``window_floor``
+    for w0 <= j < w1) or, unless ``upper`` is None, above ``top``, scanning only the blocks
+    whose bounds (``_block_bounds``) do: returns ``low`` and ``high`` lowered and raised by
+    them, and ``window`` by those of the window's intervals."""
+    inside = max(floor, window_floor)
+    count = p.size - 1
+    for b in range(lower.size):
+        j0, j1 = b * _BLOCK, min((b + 1) * _BLOCK, count)
+        threshold = inside if j0 < w1 and w0 < j1 else floor
+        if lower[b] >= threshold and (upper is None or upper[b] <= top):
+            continue
+        for j in range(j0, j1):
+            after, _ = _control_points(p[j], m[j], h)
+            _, before = _control_points(p[j + 1], m[j + 1], h)
+            in_window = w0 <= j < w1
+            threshold = inside if in_window else floor
+            if min(after, before) < threshold or (upper is not None and max(after, before) > top):
+                value, peak = _interval_extrema(p[j], m[j], p[j + 1], m[j + 1], h, 0.0, 1.0)
+                low, high = min(low, value), max(high, peak)
+                if in_window:
+                    window = min(window, value)
+    return low, high, window
 
 
 @njit(cache=True, error_model="numpy")
@@ -603,8 +600,8 @@ def _between_samples(legs, kin, continuous, result) -> None:
     as ``PaperObjective._between_samples``: the swing sole from lift-off (its state mirrored
     from the landing's) to the landing, the knee over the whole cycle, wrapping around.
 
-    As there (``gaitlab.continuous``), one pass bounds every interval by its chord and
-    finds the lowest and highest bounds, and the quadratic is solved only where a bound
+    As there (``gaitlab.continuous``), one pass bounds every interval by its inner control
+    points, a block at a time, and the quadratic is solved only where a control point
     reaches past what matters (scanning only the ``_BLOCK`` blocks that do): below the
     floor, the clearance or straight knee and the lowest sample, above the highest sample.
     The sole's intervals run from each sample to the next of a copy with lift-off's first,
@@ -616,37 +613,45 @@ def _between_samples(legs, kin, continuous, result) -> None:
     n = z.size
     knee, knee_rate = legs[0, _KNEE_ROW], legs[1, _KNEE_ROW]
     T2 = knee.size
-    work = np.empty((4, T2 + 1))  # the sole's values and rates; lower and upper bounds
-    sole, lower, upper, lower_knee = work[0:2, : n + 1], work[2, :n], work[3, :n], work[2]
+    sole = np.empty((2, n + 1))  # the sole's values and rates
     sole[0, 0], sole[1, 0] = -z[n - 1], -vz[n - 1]
     sole[0, 1:], sole[1, 1:] = z, vz
-    lowest, highest, below, above = _chord_bounds(sole[0], sole[1], dt, lower, upper)
-    floor, top = min(lowest, 0.0), highest
-    if below < floor or above > top:
-        for b0 in range(0, n, _BLOCK):
-            b1 = min(b0 + _BLOCK, n)
-            if _lowest(lower[b0:b1]) >= floor and _highest(upper[b0:b1]) <= top:
-                continue
-            for j in range(b0, b1):
-                if lower[j] < floor or upper[j] > top:
-                    low, high = _interval_extrema(
-                        sole[0, j], sole[1, j], sole[0, j + 1], sole[1, j + 1], dt, 0.0, 1.0
-                    )
-                    lowest, highest = min(lowest, low), max(highest, high)
-    window = np.inf
+    bounds = np.empty((3, (T2 + _BLOCK - 2) // _BLOCK))  # the sole's lower, upper; the knee's
+    blocks = (n + _BLOCK - 1) // _BLOCK
+    lower, upper = bounds[0, :blocks], bounds[1, :blocks]
+    lowest, highest = _block_bounds(sole[0], sole[1], dt, lower, upper)
+    window, window_floor, w0, w1 = np.inf, -np.inf, 0, 0
     if k0 <= k1:
-        window = _window_minimum(sole[0], sole[1], dt, lower, k0, k1, first, last, clearance)
+        window, w0, w1 = _window_ends(sole[0], sole[1], dt, k0, k1, first, last)
+        window_floor = min(window, clearance)
+    lowest, highest, window = _solve_past(
+        sole[0],
+        sole[1],
+        dt,
+        lower,
+        upper,
+        min(lowest, 0.0),
+        highest,
+        w0,
+        w1,
+        window_floor,
+        lowest,
+        highest,
+        window,
+    )
     # The knee's intervals from each sample to the next, and from the last to the first.
-    knee_low, below = _lower_bounds(knee, knee_rate, dt, lower_knee)
-    wrap, _ = _chord_bound(knee[T2 - 1], knee_rate[T2 - 1], knee[0], knee_rate[0], dt)
+    knee_low, _ = _block_bounds(knee, knee_rate, dt, bounds[2], None)
     floor = min(knee_low, 0.0)
-    if wrap < floor:
+    after, _ = _control_points(knee[T2 - 1], knee_rate[T2 - 1], dt)
+    _, before = _control_points(knee[0], knee_rate[0], dt)
+    if min(after, before) < floor:
         value, _ = _interval_extrema(
             knee[T2 - 1], knee_rate[T2 - 1], knee[0], knee_rate[0], dt, 0.0, 1.0
         )
         knee_low = min(knee_low, value)
-    if below < floor:
-        knee_low = _solve_below(knee, knee_rate, dt, lower_knee, floor, knee_low)
+    knee_low, _, _ = _solve_past(
+        knee, knee_rate, dt, bounds[2], None, floor, np.inf, 0, 0, -np.inf, knee_low, 0.0, 0.0
+    )
     result[0] = highest
     result[1] = max(-lowest - max(-z[n - 1], 0.0), 0.0)
     result[2] = max(-knee_low, 0.0)
@@ -654,11 +659,11 @@ def _between_samples(legs, kin, continuous, result) -> None:
 
 
 @njit(cache=True, error_model="numpy")
-def _window_minimum(p, m, h, lower, k0, k1, first, last, below) -> float:
-    """The minimum of the interpolant (intervals from sample j to j + 1 of values p, rates
-    m) over the intervals k0..k1, the first from the fraction ``first``, the last to
-    ``last``: the partial ones solved exactly, the others' ends, and the exact minimum of
-    those whose bound ``lower`` reaches below ``below`` and the lowest of all that."""
+def _window_ends(p, m, h, k0, k1, first, last) -> tuple[float, int, int]:
+    """The clearance window over the intervals k0..k1 (sample j to j + 1 of values p, rates
+    m), the first from the fraction ``first``, the last to ``last``: the minimum of its
+    partial ends, solved exactly, and of the samples of its whole intervals w0..w1 - 1,
+    with w0 and w1."""
     low = np.inf
     if first > 0.0 or (k0 == k1 and last < 1.0):
         hi = last if k0 == k1 else 1.0
@@ -666,13 +671,10 @@ def _window_minimum(p, m, h, lower, k0, k1, first, last, below) -> float:
     if k1 != k0 and last < 1.0:
         value, _ = _interval_extrema(p[k1], m[k1], p[k1 + 1], m[k1 + 1], h, 0.0, last)
         low = min(low, value)
-    w0, w1 = k0 + (first > 0.0), k1 + (last == 1.0)  # the whole intervals w0..w1 - 1
+    w0, w1 = k0 + (first > 0.0), k1 + (last == 1.0)
     if w0 < w1:
         low = min(low, _lowest(p[w0 : w1 + 1]))
-        floor = min(low, below)
-        if _lowest(lower[w0:w1]) < floor:
-            low = _solve_below(p[w0 : w1 + 1], m[w0 : w1 + 1], h, lower[w0:w1], floor, low)
-    return low
+    return low, w0, w1
 
 
 @njit(cache=True, error_model="numpy")

@@ -37,7 +37,7 @@ from types import ModuleType
 
 import numpy as np
 
-from gaitlab.continuous import chord_deviation, interval_extrema, window_intervals
+from gaitlab.continuous import control_points, interval_extrema, window_intervals
 from gaitlab.errors import InvalidValue, check_number, check_numbers
 from gaitlab.generators.base import GaitTrajectories, Generator, RProfile
 from gaitlab.limits import PARAMETER_RANGE
@@ -514,14 +514,14 @@ class PaperObjective:
         wrap around (the sample after the last is the first, one period on).
 
         Every interval of the population is one column of one array (the sole's n, then
-        the knee's 2 n), bounded by its chord (``chord_deviation``) in one pass; the
-        quadratic is solved, in one call, only for the intervals whose bound reaches past
-        what matters (below the floor and the lowest sample, above the highest sample,
-        below straight knee, below the clearance) and for the clearance window's partial
-        ends.
+        the knee's 2 n), bounded by its inner control points (``control_points``) in one
+        pass; the quadratic is solved, in one call, only for the intervals whose control
+        points reach past what matters (below the floor and the lowest sample, above the
+        highest sample, below straight knee, below the clearance) and for the clearance
+        window's partial ends.
         """
         dt = self.dt
-        z, vz = kin.swing_z, kin.swing_vz
+        z = kin.swing_z
         P, n = z.shape
         # The samples' values and rates, the sole's of every candidate (n + 1 a row, from
         # lift-off), then the knee's (2 n + 1, the first again at the end). Each interval
@@ -533,74 +533,80 @@ class PaperObjective:
         samples = np.empty((2, S + P * (T2 + 1)))
         sole = samples[:, :S].reshape(2, P, n + 1)
         knee = samples[:, S:].reshape(2, P, T2 + 1)
-        np.negative(z[:, -1], out=sole[0, :, 0])
-        np.negative(vz[:, -1], out=sole[1, :, 0])
-        sole[0, :, 1:], sole[1, :, 1:] = z, vz
-        knee[:, :, :-1] = leg[:2, 1]
-        knee[:, :, -1] = leg[:2, 1, :, 0]
-        value, rate = samples
-        p0, p1 = value[:-1], value[1:]
-        # Each interval's lowest (and the sole's highest) end, and its bounds by the chord
-        # deviation (the last element of each, no interval, is not used).
-        low, bound = np.empty((2, value.size))
-        high, top = np.empty((2, S))
-        np.minimum(p0, p1, out=low[:-1])
-        np.maximum(p0[:S], p1[:S], out=high)
-        dev = chord_deviation(p0, rate[:-1], p1, rate[1:], dt)
-        np.subtract(low[:-1], dev, out=bound[:-1])
-        np.add(high, dev[:S], out=top)
-        low_s, high_s = low[:S].reshape(P, n + 1), high.reshape(P, n + 1)
-        low_k = low[S:].reshape(P, T2 + 1)
-        sole_low, knee_low = low_s[:, :n], low_k[:, :T2]
-        # Solve where a bound reaches below the floor and the lowest sample, above the
-        # highest sample, below straight knee and its lowest sample, below the clearance.
-        floor, ceiling = np.empty(value.size), np.empty(S)
-        floor_s, floor_k = floor[:S].reshape(P, n + 1), floor[S:].reshape(P, T2 + 1)
-        floor_s[:, :n] = np.minimum(sole_low.min(axis=1, keepdims=True), 0.0)
-        floor_k[:, :T2] = np.minimum(knee_low.min(axis=1, keepdims=True), 0.0)
-        floor_s[:, n] = floor_k[:, T2] = -np.inf
-        ceiling_s = ceiling.reshape(P, n + 1)
-        ceiling_s[:, :n] = high_s[:, :n].max(axis=1, keepdims=True)
-        ceiling_s[:, n] = np.inf
+        sole[0, :, 1:] = z
+        sole[1, :, 1:] = kin.swing_vz
+        np.negative(sole[:, :, n], out=sole[:, :, 0])
+        knee[:, :, :T2] = leg[:2, 1]
+        knee[:, :, T2] = leg[:2, 1, :, 0]
+        value, rate = samples[0], samples[1]
+        # Each interval's lowest and (the sole's) highest inner control point; the last
+        # element of each row of these, no interval, is never compared.
+        lower = np.empty(value.size)
+        after, before = control_points(value, rate, dt)
+        np.minimum(after[:-1], before[1:], out=lower[:-1])
+        upper = np.maximum(after[:S], before[1 : S + 1]).reshape(P, n + 1)[:, :n]
+        lower_s = lower[:S].reshape(P, n + 1)[:, :n]
+        lower_k = lower[S:].reshape(P, T2 + 1)[:, :T2]
+        # Solve where a control point reaches below the floor and the lowest sample, above
+        # the highest sample, below straight knee and its lowest sample, below the
+        # clearance: none of these thresholds is above an interval's lower end or below its
+        # upper end, so the interpolant passes them only where a control point does.
+        sole_low, sole_high = sole[0].min(axis=1), sole[0].max(axis=1)
+        need = np.zeros(value.size, dtype=bool)
+        need_s = need[:S].reshape(P, n + 1)[:, :n]
+        np.less(lower_s, np.minimum(sole_low, 0.0)[:, None], out=need_s)
+        np.less(
+            lower_k,
+            np.minimum(knee[0].min(axis=1), 0.0)[:, None],
+            out=need[S:].reshape(P, T2 + 1)[:, :T2],
+        )
         edges: list[tuple[int, float, float]] = []
         if self.clearance_time is not None:
-            # The window's whole intervals w0..w1 - 1 by their bounds, its partial ends (the
-            # fractions lo, hi of intervals k0 and k1) always.
+            # The window's whole intervals w0..w1 - 1 by their control points, its partial
+            # ends (the fractions lo, hi of intervals k0 and k1) always.
             k0, k1, first, last = self._clearance_window()
             w0, w1 = k0 + (first > 0.0), k1 + (last == 1.0)
             if first > 0.0:
                 edges.append((k0, first, last if k0 == k1 else 1.0))
             if last < 1.0 and (k1 != k0 or first == 0.0):
                 edges.append((k1, 0.0, last))
-            lowest = sole_low[:, w0:w1].min(axis=1, keepdims=True, initial=np.inf)
-            window = floor_s[:, w0:w1]
-            np.maximum(window, np.minimum(lowest, self.clearance), out=window)
-        need = bound < floor
-        need[:S] |= top > ceiling
+            if w0 < w1:  # the window's samples w0..w1
+                lowest = sole[0, :, w0 : w1 + 1].min(axis=1)
+                floor = np.maximum(np.minimum(sole_low, 0.0), np.minimum(lowest, self.clearance))
+                np.less(lower_s[:, w0:w1], floor[:, None], out=need_s[:, w0:w1])
+        need_s |= upper > sole_high[:, None]
         index = np.flatnonzero(need)
         count = index.size
-        start = np.concatenate([index, *((n + 1) * np.arange(P) + k for k, _, _ in edges)])
+        soles = np.count_nonzero(need_s)  # the sole's intervals come first
+        rows = np.arange(0, S, n + 1)
+        start = np.concatenate([index, *(rows + k for k, _, _ in edges)])
         fractions = np.zeros((2, start.size))
         fractions[1, :count] = 1.0
         for e, (_, lo, hi) in enumerate(edges):
             fractions[:, count + e * P : count + (e + 1) * P] = ((lo,), (hi,))
-        solved_low, solved_high = interval_extrema(
-            value[start], rate[start], value[start + 1], rate[start + 1], dt, *fractions
-        )
-        low[index] = solved_low[:count]
-        soles = np.searchsorted(index, S)  # the sole's intervals come first
-        high[index[:soles]] = solved_high[:soles]
+        ends = start + 1
+        p0, m0 = samples[:, start]
+        p1, m1 = samples[:, ends]
+        solved_low, solved_high = interval_extrema(p0, m0, p1, m1, dt, *fractions)
+        # Each solved interval's extremes to its row: its minimum in place of the sample
+        # that ends it (no higher), its maximum by row.
+        np.maximum.at(sole_high, index[:soles] // (n + 1), solved_high[:soles])
+        window = np.inf
+        if self.clearance_time is not None and w0 < w1:
+            window = sole[0, :, w0].copy()  # the window's first sample, before it is lowered
+        value[ends[:count]] = solved_low[:count]
         # A sole below the floor at the landing is S9's landing error; so is the part of a
         # dip before it that is no deeper. (A sole landing above the floor lifts off from
         # below the new support sole, by symmetry: that counts, as S8's samples count it.)
-        landing_depth = np.maximum(-z[:, -1], 0.0)
+        landing_depth = np.maximum(sole[0, :, 0], 0.0)
         out = {
-            "max_swing_height": high_s[:, :n].max(axis=1),
-            "sole_penetration": np.maximum(-sole_low.min(axis=1) - landing_depth, 0.0),
-            "knee_overextension": np.maximum(-knee_low.min(axis=1), 0.0),
+            "max_swing_height": sole_high,
+            "sole_penetration": np.maximum(-sole[0].min(axis=1) - landing_depth, 0.0),
+            "knee_overextension": np.maximum(-knee[0].min(axis=1), 0.0),
         }
         if self.clearance_time is not None:
-            window = sole_low[:, w0:w1].min(axis=1, initial=np.inf)
+            if w0 < w1:
+                window = np.minimum(window, sole[0, :, w0 + 1 : w1 + 1].min(axis=1))
             for e in range(len(edges)):
                 window = np.minimum(window, solved_low[count + e * P : count + (e + 1) * P])
             out["clearance_deficit"] = np.maximum(self.clearance - window, 0.0)
