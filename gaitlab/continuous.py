@@ -44,9 +44,15 @@ def hermite_value(
 
 
 def stationary_fractions(
-    p0: np.ndarray, m0: np.ndarray, p1: np.ndarray, m1: np.ndarray, h: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """The two fractions s where the interpolant's rate is zero (NaN where there is none).
+    p0: np.ndarray,
+    m0: np.ndarray,
+    p1: np.ndarray,
+    m1: np.ndarray,
+    h: float,
+    out: np.ndarray | None = None,
+) -> np.ndarray:
+    """The two fractions s where the interpolant's rate is zero (NaN where there is none),
+    stacked (into ``out`` where given).
 
     The rate is h^-1 (a s^2 + b s + c) with a = 6 (p0 - p1) + 3 h (m0 + m1),
     b = -6 (p0 - p1) - h (4 m0 + 2 m1), c = h m0.
@@ -55,17 +61,20 @@ def stationary_fractions(
     a = 6 * d + 3 * h * (m0 + m1)
     b = -6 * d - h * (4 * m0 + 2 * m1)
     c = h * m0
+    if out is None:
+        out = np.empty((2, *np.shape(a)))
     with np.errstate(invalid="ignore", divide="ignore"):
         # The numerically stable pair: q = -(b + sign(b) sqrt(disc)) / 2, roots q/a and c/q
         # (the square root of a negative discriminant, and so both roots, NaN; q = 0 only
         # where c = 0 too, so c/q is NaN there).
         q = -0.5 * (b + np.copysign(np.sqrt(b * b - 4 * a * c), b))
-        first, second = q / a, c / q
-        linear = a == 0
-        if linear.any():  # the rate is linear: its one root -c/b
-            first = np.where(linear, np.where(b != 0, -c / b, np.nan), first)
-            second = np.where(linear, np.nan, second)
-    return first, second
+        np.divide(q, a, out=out[0])
+        np.divide(c, q, out=out[1])
+        if np.count_nonzero(a) < a.size:  # where a = 0 the rate is linear: its root -c/b
+            linear = a == 0
+            out[0] = np.where(linear, np.where(b != 0, -c / b, np.nan), out[0])
+            out[1] = np.where(linear, np.nan, out[1])
+    return out
 
 
 def interval_extrema(
@@ -86,10 +95,11 @@ def interval_extrema(
     lo = 0.0 if lo is None else lo
     hi = 1.0 if hi is None else hi
     s = np.empty((4, *np.broadcast(p0, lo, hi).shape))
-    s[0], s[1] = stationary_fractions(p0, m0, p1, m1, h)
+    roots = stationary_fractions(p0, m0, p1, m1, h, out=s[:2])
     s[2], s[3] = lo, hi
-    roots = s[:2]
-    roots[~((roots > lo) & (roots < hi))] = np.nan  # fmin and fmax leave them out
+    # A root outside the window evaluates at its nearer end, whose value is there already
+    # (fmin and fmax leave out the NaN of no root).
+    np.minimum(np.maximum(roots, lo, out=roots), hi, out=roots)
     value = hermite_value(p0, m0, p1, m1, h, s)
     return np.fmin.reduce(value, axis=0), np.fmax.reduce(value, axis=0)
 
@@ -104,6 +114,15 @@ def control_points(p: np.ndarray, m: np.ndarray, h: float) -> tuple[np.ndarray, 
     """
     third = h / 3
     return p + third * m, p - third * m
+
+
+def control_reach(m: np.ndarray, h: float) -> np.ndarray:
+    """How far the inner control points next to samples of rates m lie from the samples'
+    values (``control_points``): h |m| / 3. No interval that starts or ends at a sample
+    reaches past its value -+ this."""
+    reach = np.abs(m)
+    reach *= h / 3
+    return reach
 
 
 def window_intervals(n: int, h: float, begin: float, end: float) -> tuple[int, int, float, float]:

@@ -37,7 +37,7 @@ from types import ModuleType
 
 import numpy as np
 
-from gaitlab.continuous import control_points, interval_extrema, window_intervals
+from gaitlab.continuous import control_reach, interval_extrema, window_intervals
 from gaitlab.errors import InvalidValue, check_number, check_numbers
 from gaitlab.generators.base import GaitTrajectories, Generator, RProfile
 from gaitlab.limits import PARAMETER_RANGE
@@ -91,6 +91,22 @@ class CycleSimulation:
     trajectories: GaitTrajectories
     kinematics: Kinematics
     support_right: np.ndarray
+
+
+@dataclass(frozen=True)
+class IntervalLayout:
+    """Where the continuous-time checks of ``PaperObjective`` find each interval in their
+    array of a population's sole and knee samples: the lengths of each row's segments of
+    samples of one threshold (the sole's before, in and after the clearance window, the
+    knee's), which of the array's intervals are ones (not from a row's last sample to the
+    next row's first), the window's whole intervals w0..w1 - 1, the starts of its partial
+    ends in every row, and their fractions, followed by those of whole intervals."""
+
+    segments: np.ndarray
+    intervals: np.ndarray
+    window: tuple[int, int]
+    edge_starts: np.ndarray
+    fractions: np.ndarray
 
 
 def simulate(
@@ -308,6 +324,7 @@ class PaperObjective:
         self.clearance = 0.0
         self.clearance_time: float | None = None
         self._kernel_inputs: dict[str, np.ndarray] | None = None
+        self._layouts: dict[int, IntervalLayout] = {}
 
         g = generator
         if abs((g.t5 - g.t2) / dt - round((g.t5 - g.t2) / dt)) > 1e-6:
@@ -464,10 +481,10 @@ class PaperObjective:
         zmp, trunk_vy, height = kin.zmp_y, kin.trunk_vy, kin.swing_z
         land_y, land_z = kin.swing_y[:, -1], kin.swing_z[:, -1]
 
-        terms = {
-            "f1": trunk_vy.std(axis=1),  # eq. (13)
-            "f2": np.hypot(kin.swing_vy[:, -1], kin.swing_vz[:, -1]),  # eq. (14)
-        }
+        # S7's band judges the continuous maximum (the samples' still in cache)
+        terms = self._between_samples(leg, kin) if self.continuous_time else {}
+        terms["f1"] = trunk_vy.std(axis=1)  # eq. (13)
+        terms["f2"] = np.hypot(kin.swing_vy[:, -1], kin.swing_vz[:, -1])  # eq. (14)
         limit = self.support_half_length - self.safety_factor
         terms["S1"] = 2 * np.maximum(np.abs(zmp) - limit, 0).sum(axis=1)  # eq. (15)
         terms["S2"] = np.maximum(-trunk_vy.mean(axis=1), 0)  # eq. (16)
@@ -489,16 +506,14 @@ class PaperObjective:
             # A foot below the ground at landing is a landing error (S9), not an S8 violation.
             landing_penetration=penetration[:, -1],
         )
-        if self.continuous_time:  # S7's band judges the continuous maximum
-            terms.update(self._between_samples(leg, kin))
-        else:
+        if not self.continuous_time:
             terms["max_swing_height"] = height.max(axis=1)
         max_height = terms["max_swing_height"]
         in_band = (max_height >= lower) & (max_height <= self.swing_height_upper)
         terms["S7"] = np.where(  # eqs. (20)-(21)
             in_band, 0.0, 2 * np.abs(desired - height).sum(axis=1)
         )
-        if self.continuous_time:
+        if self.continuous_time and self.dt != REFERENCE_DT:
             for key in SAMPLED_SUMS:  # Riemann sums on the paper's grid
                 terms[key] = terms[key] * (self.dt / REFERENCE_DT)
         return terms
@@ -539,62 +554,51 @@ class PaperObjective:
         knee[:, :, :T2] = leg[:2, 1]
         knee[:, :, T2] = leg[:2, 1, :, 0]
         value, rate = samples[0], samples[1]
-        # Each interval's lowest and (the sole's) highest inner control point; the last
-        # element of each row of these, no interval, is never compared.
-        lower = np.empty(value.size)
-        after, before = control_points(value, rate, dt)
-        np.minimum(after[:-1], before[1:], out=lower[:-1])
-        upper = np.maximum(after[:S], before[1 : S + 1]).reshape(P, n + 1)[:, :n]
-        lower_s = lower[:S].reshape(P, n + 1)[:, :n]
-        lower_k = lower[S:].reshape(P, T2 + 1)[:, :T2]
-        # Solve where a control point reaches below the floor and the lowest sample, above
-        # the highest sample, below straight knee and its lowest sample, below the
+        layout = self._interval_layout(P, n, T2)
+        # Solve where an inner control point reaches below the floor and the lowest sample,
+        # above the highest sample, below straight knee and its lowest sample, below the
         # clearance: none of these thresholds is above an interval's lower end or below its
-        # upper end, so the interpolant passes them only where a control point does.
+        # upper end, so the interpolant passes them only where a control point does, and
+        # that only where the bound of one of its samples (``control_reach``) does. Each
+        # row's thresholds by its segments of samples (``_interval_layout``).
+        lower = control_reach(rate, dt)
+        upper = value[:S] + lower[:S]
+        np.subtract(value, lower, out=lower)
         sole_low, sole_high = sole[0].min(axis=1), sole[0].max(axis=1)
-        need = np.zeros(value.size, dtype=bool)
+        thresholds = np.empty(layout.segments.size)
+        by_row = thresholds[: 3 * P].reshape(P, 3)
+        by_row[:, 0] = by_row[:, 1] = by_row[:, 2] = floor = np.minimum(sole_low, 0.0)
+        thresholds[3 * P :] = np.minimum(knee[0].min(axis=1), 0.0)
+        w0, w1 = layout.window
+        if self.clearance_time is not None and w0 < w1:  # the window's samples w0..w1
+            lowest = sole[0, :, w0 : w1 + 1].min(axis=1)
+            np.maximum(floor, np.minimum(lowest, self.clearance), out=by_row[:, 1])
+        below = lower < np.repeat(thresholds, layout.segments)
+        above = upper.reshape(P, n + 1) > sole_high[:, None]
+        need = below[:-1] | below[1:]
         need_s = need[:S].reshape(P, n + 1)[:, :n]
-        np.less(lower_s, np.minimum(sole_low, 0.0)[:, None], out=need_s)
-        np.less(
-            lower_k,
-            np.minimum(knee[0].min(axis=1), 0.0)[:, None],
-            out=need[S:].reshape(P, T2 + 1)[:, :T2],
-        )
-        edges: list[tuple[int, float, float]] = []
-        if self.clearance_time is not None:
-            # The window's whole intervals w0..w1 - 1 by their control points, its partial
-            # ends (the fractions lo, hi of intervals k0 and k1) always.
-            k0, k1, first, last = self._clearance_window()
-            w0, w1 = k0 + (first > 0.0), k1 + (last == 1.0)
-            if first > 0.0:
-                edges.append((k0, first, last if k0 == k1 else 1.0))
-            if last < 1.0 and (k1 != k0 or first == 0.0):
-                edges.append((k1, 0.0, last))
-            if w0 < w1:  # the window's samples w0..w1
-                lowest = sole[0, :, w0 : w1 + 1].min(axis=1)
-                floor = np.maximum(np.minimum(sole_low, 0.0), np.minimum(lowest, self.clearance))
-                np.less(lower_s[:, w0:w1], floor[:, None], out=need_s[:, w0:w1])
-        need_s |= upper > sole_high[:, None]
+        need_s |= above[:, :-1]
+        need_s |= above[:, 1:]
+        need &= layout.intervals
         index = np.flatnonzero(need)
-        count = index.size
-        soles = np.count_nonzero(need_s)  # the sole's intervals come first
-        rows = np.arange(0, S, n + 1)
-        start = np.concatenate([index, *(rows + k for k, _, _ in edges)])
-        fractions = np.zeros((2, start.size))
-        fractions[1, :count] = 1.0
-        for e, (_, lo, hi) in enumerate(edges):
-            fractions[:, count + e * P : count + (e + 1) * P] = ((lo,), (hi,))
+        soles = np.count_nonzero(need[:S])  # the sole's intervals come first
+        # the window's partial ends, then the intervals found
+        start = np.concatenate([layout.edge_starts, index])
+        edges = layout.edge_starts.size
         ends = start + 1
         p0, m0 = samples[:, start]
         p1, m1 = samples[:, ends]
+        fractions = layout.fractions[:, : start.size]
         solved_low, solved_high = interval_extrema(p0, m0, p1, m1, dt, *fractions)
         # Each solved interval's extremes to its row: its minimum in place of the sample
         # that ends it (no higher), its maximum by row.
-        np.maximum.at(sole_high, index[:soles] // (n + 1), solved_high[:soles])
-        window = np.inf
-        if self.clearance_time is not None and w0 < w1:
-            window = sole[0, :, w0].copy()  # the window's first sample, before it is lowered
-        value[ends[:count]] = solved_low[:count]
+        found = slice(edges, edges + soles)
+        np.maximum.at(sole_high, index[:soles] // (n + 1), solved_high[found])
+        if self.clearance_time is not None:
+            window = solved_low[:edges].reshape(-1, P).min(axis=0, initial=np.inf)
+            if w0 < w1:  # its first sample, before it is lowered
+                window = np.minimum(window, sole[0, :, w0])
+        value[ends[edges:]] = solved_low[edges:]
         # A sole below the floor at the landing is S9's landing error; so is the part of a
         # dip before it that is no deeper. (A sole landing above the floor lifts off from
         # below the new support sole, by symmetry: that counts, as S8's samples count it.)
@@ -607,10 +611,45 @@ class PaperObjective:
         if self.clearance_time is not None:
             if w0 < w1:
                 window = np.minimum(window, sole[0, :, w0 + 1 : w1 + 1].min(axis=1))
-            for e in range(len(edges)):
-                window = np.minimum(window, solved_low[count + e * P : count + (e + 1) * P])
             out["clearance_deficit"] = np.maximum(self.clearance - window, 0.0)
         return out
+
+    def _interval_layout(self, P: int, n: int, T2: int) -> IntervalLayout:
+        """The interval array's layout for ``_between_samples`` (P candidates, n sole and
+        T2 knee intervals a row), made once per population size."""
+        layout = self._layouts.get(P)
+        if layout is not None:
+            return layout
+        w0 = w1 = 0
+        edges: list[tuple[int, float, float]] = []
+        if self.clearance_time is not None:
+            # The window's whole intervals w0..w1 - 1 are found by their control points,
+            # its partial ends (the fractions lo, hi of intervals k0 and k1) always solved.
+            k0, k1, first, last = self._clearance_window()
+            w0, w1 = k0 + (first > 0.0), k1 + (last == 1.0)
+            if first > 0.0:
+                edges.append((k0, first, last if k0 == k1 else 1.0))
+            if last < 1.0 and (k1 != k0 or first == 0.0):
+                edges.append((k1, 0.0, last))
+        rows = np.arange(0, P * (n + 1), n + 1)
+        size = P * (n + 1 + T2 + 1)
+        fractions = np.zeros((2, len(edges) * P + size))
+        fractions[1] = 1.0
+        for e, (_, lo, hi) in enumerate(edges):
+            fractions[:, e * P : (e + 1) * P] = ((lo,), (hi,))
+        sole = (w0, w1 + 1 - w0, n - w1) if w0 < w1 else (n + 1, 0, 0)  # around the window
+        intervals = np.ones(size, dtype=bool)  # each row's last sample starts none
+        intervals[n : P * (n + 1) : n + 1] = False
+        intervals[P * (n + 1) + T2 :: T2 + 1] = False
+        layout = IntervalLayout(
+            segments=np.array([*sole * P, *(T2 + 1,) * P]),
+            intervals=intervals[:-1],
+            window=(w0, w1),
+            edge_starts=np.concatenate([np.empty(0, dtype=int), *(rows + k for k, _, _ in edges)]),
+            fractions=fractions,
+        )
+        self._layouts[P] = layout
+        return layout
 
     # -- the compiled path -----------------------------------------------------------------
 
