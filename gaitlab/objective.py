@@ -580,14 +580,13 @@ class PaperObjective:
         need_s |= above[:, :-1]
         need_s |= above[:, 1:]
         need &= layout.intervals
-        index = np.flatnonzero(need)
+        index = need.nonzero()[0]
         soles = np.count_nonzero(need[:S])  # the sole's intervals come first
         # the window's partial ends, then the intervals found
         start = np.concatenate([layout.edge_starts, index])
         edges = layout.edge_starts.size
         ends = start + 1
-        p0, m0 = samples[:, start]
-        p1, m1 = samples[:, ends]
+        p0, m0, p1, m1 = value[start], rate[start], value[ends], rate[ends]
         fractions = layout.fractions[:, : start.size]
         solved_low, solved_high = interval_extrema(p0, m0, p1, m1, dt, *fractions)
         # Each solved interval's extremes to its row: its minimum in place of the sample
