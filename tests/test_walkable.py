@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from gaitlab.continuous import hermite_value, interval_extrema
+from gaitlab.continuous import control_points, control_reach, hermite_value, interval_extrema
 from gaitlab.generators import ModifiedCPG
 from gaitlab.objective import PaperObjective
 from gaitlab.walkable import WalkableObjective
@@ -44,6 +44,26 @@ def test_interval_extrema_are_the_cubics_extremes():
     # Ends of the interval: the interpolant meets the values and rates given.
     np.testing.assert_allclose(hermite_value(p0, m0, p1, m1, h, 0.0), p0)
     np.testing.assert_allclose(hermite_value(p0, m0, p1, m1, h, 1.0), p1)
+
+
+def test_control_points_bound_the_interpolant():
+    # The interpolant stays within its ends and inner control points, and control_reach is
+    # how far each inner control point lies from its sample, so that a sample's value -+
+    # it bounds every interval that starts or ends there.
+    rng = np.random.default_rng(3)
+    p0, m0, p1, m1 = rng.normal(size=(4, 2000)) * [[1.0], [10.0], [1.0], [10.0]]
+    h = 0.05
+    after, _ = control_points(p0, m0, h)
+    _, before = control_points(p1, m1, h)
+    dense = hermite_value(p0, m0, p1, m1, h, np.linspace(0, 1, 2001)[:, None])
+    ends = np.stack([p0, p1, after, before])
+    assert (dense >= ends.min(axis=0) - 1e-12).all() and (dense <= ends.max(axis=0) + 1e-12).all()
+    # the bound is the hull's: reached where an inner control point is outside the ends
+    reaches = (np.minimum(after, before) < np.minimum(p0, p1)).mean()
+    assert 0.2 < reaches < 0.8
+    reach = np.abs(control_points(np.zeros_like(m0), m0, h)[0])
+    np.testing.assert_array_equal(control_reach(m0, h), reach)
+    np.testing.assert_array_equal(p1 - control_reach(m1, h), np.minimum(*control_points(p1, m1, h)))
 
 
 def _dense_swing(robot, X, dt=1e-4):
@@ -150,6 +170,21 @@ def test_walkable_bad_constants_are_one_line_errors(tmp_path, run_cli, override,
     assert not (tmp_path / "x").exists()
 
 
+def test_continuous_terms_do_not_depend_on_the_population(robot):
+    # The interval layout is made once per population size (numpy blocks of 40 candidates
+    # at dt = 0.01 s): a candidate's terms are the same in any population and block (to the
+    # rounding of the matrix products of its kinematics), and again in the first.
+    X = np.random.default_rng(4).uniform(-0.5, 0.5, (100, 11))
+    objective = WalkableObjective(robot, ModifiedCPG(), dt=0.01, backend="numpy")
+    whole = objective.evaluate(X)
+    parts = [objective.evaluate(X[a:b]) for a, b in ((0, 7), (7, 30), (30, 31), (31, 100))]
+    again = objective.evaluate(X)
+    for key, value in whole.items():
+        joined = np.concatenate([p[key] for p in parts])
+        np.testing.assert_allclose(joined, value, rtol=1e-13, atol=1e-15, err_msg=key)
+        np.testing.assert_array_equal(again[key], value, err_msg=key)
+
+
 def _every_interval_solved(objective, X):
     """The continuous-time terms with the quadratic solved on every interval (no bound
     skips any): the sole from lift-off to the landing, the knee over the cycle, the
@@ -192,6 +227,7 @@ def test_bounds_skip_no_interval_that_matters(robot, paper_modified, dt, clearan
             GRAZING_GAIT,
             paper_modified + rng.normal(0, 0.03, (20, 11)),
             rng.uniform(-0.5, 0.5, (20, 11)),
+            rng.uniform(-1.0, 1.0, (200 if dt == 0.01 else 20, 11)),
         ]
     )
     for backend in ("numpy", "numba") if dt == 0.001 else ("numpy",):
@@ -200,10 +236,12 @@ def test_bounds_skip_no_interval_that_matters(robot, paper_modified, dt, clearan
         )
         got, want = objective.evaluate(X), _every_interval_solved(objective, X)
         for key, value in want.items():
-            # to rounding: an extremum may come from a sample or from its interval's
-            # quadratic (numpy) and from contracted multiply-adds (compiled)
-            rtol = 1e-14 if backend == "numpy" else 1e-12
-            np.testing.assert_allclose(got[key], value, rtol=rtol, atol=1e-15, err_msg=key)
+            if backend == "numpy" and dt > 0.001:  # the same arithmetic where it matters
+                np.testing.assert_array_equal(got[key], value, err_msg=key)
+            else:  # to rounding: a bound within an ulp of its threshold (numpy), and the
+                # compiled path's contracted multiply-adds
+                rtol = 1e-14 if backend == "numpy" else 1e-12
+                np.testing.assert_allclose(got[key], value, rtol=rtol, atol=1e-15, err_msg=key)
         assert (want["sole_penetration"] > 0).any() and (want["knee_overextension"] > 0).any()
 
 
