@@ -550,7 +550,8 @@ class PaperObjective:
         knee = samples[:, S:].reshape(2, P, T2 + 1)
         sole[0, :, 1:] = z
         sole[1, :, 1:] = kin.swing_vz
-        np.negative(sole[:, :, n], out=sole[:, :, 0])
+        np.negative(z[:, -1], out=sole[0, :, 0])
+        np.negative(kin.swing_vz[:, -1], out=sole[1, :, 0])
         knee[:, :, :T2] = leg[:2, 1]
         knee[:, :, T2] = leg[:2, 1, :, 0]
         value, rate = samples[0], samples[1]
@@ -564,15 +565,16 @@ class PaperObjective:
         lower = control_reach(rate, dt)
         upper = value[:S] + lower[:S]
         np.subtract(value, lower, out=lower)
-        sole_low, sole_high = sole[0].min(axis=1), sole[0].max(axis=1)
+        lowest, highest = np.minimum.reduce, np.maximum.reduce  # by row, of 2-D arrays
+        sole_low, sole_high = lowest(sole[0], axis=1), highest(sole[0], axis=1)
         thresholds = np.empty(layout.segments.size)
         by_row = thresholds[: 3 * P].reshape(P, 3)
         by_row[:, 0] = by_row[:, 1] = by_row[:, 2] = floor = np.minimum(sole_low, 0.0)
-        thresholds[3 * P :] = np.minimum(knee[0].min(axis=1), 0.0)
+        thresholds[3 * P :] = np.minimum(lowest(knee[0], axis=1), 0.0)
         w0, w1 = layout.window
         if self.clearance_time is not None and w0 < w1:  # the window's samples w0..w1
-            lowest = sole[0, :, w0 : w1 + 1].min(axis=1)
-            np.maximum(floor, np.minimum(lowest, self.clearance), out=by_row[:, 1])
+            window_low = lowest(sole[0, :, w0 : w1 + 1], axis=1)
+            np.maximum(floor, np.minimum(window_low, self.clearance), out=by_row[:, 1])
         below = lower < np.repeat(thresholds, layout.segments)
         above = upper.reshape(P, n + 1) > sole_high[:, None]
         need = below[:-1] | below[1:]
@@ -593,10 +595,10 @@ class PaperObjective:
         # that ends it (no higher), its maximum by row.
         found = slice(edges, edges + soles)
         np.maximum.at(sole_high, index[:soles] // (n + 1), solved_high[found])
-        if self.clearance_time is not None:
-            window = solved_low[:edges].reshape(-1, P).min(axis=0, initial=np.inf)
-            if w0 < w1:  # its first sample, before it is lowered
-                window = np.minimum(window, sole[0, :, w0])
+        if self.clearance_time is not None:  # its first sample, before it is lowered
+            window = sole[0, :, w0].copy() if w0 < w1 else np.inf
+            for e in range(0, edges, P):
+                window = np.minimum(window, solved_low[e : e + P])
         value[ends[edges:]] = solved_low[edges:]
         # A sole below the floor at the landing is S9's landing error; so is the part of a
         # dip before it that is no deeper. (A sole landing above the floor lifts off from
@@ -604,12 +606,12 @@ class PaperObjective:
         landing_depth = np.maximum(sole[0, :, 0], 0.0)
         out = {
             "max_swing_height": sole_high,
-            "sole_penetration": np.maximum(-sole[0].min(axis=1) - landing_depth, 0.0),
-            "knee_overextension": np.maximum(-knee[0].min(axis=1), 0.0),
+            "sole_penetration": np.maximum(-lowest(sole[0], axis=1) - landing_depth, 0.0),
+            "knee_overextension": np.maximum(-lowest(knee[0], axis=1), 0.0),
         }
         if self.clearance_time is not None:
             if w0 < w1:
-                window = np.minimum(window, sole[0, :, w0 + 1 : w1 + 1].min(axis=1))
+                window = np.minimum(window, lowest(sole[0, :, w0 + 1 : w1 + 1], axis=1))
             out["clearance_deficit"] = np.maximum(self.clearance - window, 0.0)
         return out
 
