@@ -575,12 +575,9 @@ class PaperObjective:
         if self.clearance_time is not None and w0 < w1:  # the window's samples w0..w1
             window_low = lowest(sole[0, :, w0 : w1 + 1], axis=1)
             np.maximum(floor, np.minimum(window_low, self.clearance), out=by_row[:, 1])
-        below = lower < np.repeat(thresholds, layout.segments)
-        above = upper.reshape(P, n + 1) > sole_high[:, None]
-        need = below[:-1] | below[1:]
-        need_s = need[:S].reshape(P, n + 1)[:, :n]
-        need_s |= above[:, :-1]
-        need_s |= above[:, 1:]
+        past = lower < np.repeat(thresholds, layout.segments)  # a sample's bound reaches
+        past[:S] |= (upper.reshape(P, n + 1) > sole_high[:, None]).ravel()
+        need = past[:-1] | past[1:]  # an interval's, at either end
         need &= layout.intervals
         index = need.nonzero()[0]
         soles = np.count_nonzero(need[:S])  # the sole's intervals come first
