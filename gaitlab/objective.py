@@ -99,12 +99,16 @@ class IntervalLayout:
     array of a population's sole and knee samples: the lengths of each row's segments of
     samples of one threshold (the sole's before, in and after the clearance window, the
     knee's), which of the array's intervals are ones (not from a row's last sample to the
-    next row's first), the window's whole intervals w0..w1 - 1, the starts of its partial
-    ends in every row, and their fractions, followed by those of whole intervals."""
+    next row's first), where each row starts, the window's whole intervals w0..w1 - 1 and
+    where its samples w0..w1 (and w0 + 1..w1) start and end in each sole row, the starts
+    of its partial ends in every row, and their fractions, followed by those of whole
+    intervals."""
 
     segments: np.ndarray
     intervals: np.ndarray
+    rows: np.ndarray
     window: tuple[int, int]
+    window_rows: np.ndarray
     edge_starts: np.ndarray
     fractions: np.ndarray
 
@@ -565,15 +569,17 @@ class PaperObjective:
         lower = control_reach(rate, dt)
         upper = value[:S] + lower[:S]
         np.subtract(value, lower, out=lower)
-        lowest, highest = np.minimum.reduce, np.maximum.reduce  # by row, of 2-D arrays
-        sole_low, sole_high = lowest(sole[0], axis=1), highest(sole[0], axis=1)
+        # Each row's lowest sample (the sole's, then the knee's), the sole's highest.
+        lowest = np.minimum.reduceat(value, layout.rows)
+        sole_high = np.maximum.reduceat(value[:S], layout.rows[:P])
+        sole_low = lowest[:P]
         thresholds = np.empty(layout.segments.size)
         by_row = thresholds[: 3 * P].reshape(P, 3)
         by_row[:, 0] = by_row[:, 1] = by_row[:, 2] = floor = np.minimum(sole_low, 0.0)
-        thresholds[3 * P :] = np.minimum(lowest(knee[0], axis=1), 0.0)
+        thresholds[3 * P :] = np.minimum(lowest[P:], 0.0)
         w0, w1 = layout.window
         if self.clearance_time is not None and w0 < w1:  # the window's samples w0..w1
-            window_low = lowest(sole[0, :, w0 : w1 + 1], axis=1)
+            window_low = np.minimum.reduceat(value, layout.window_rows[0])[::2]
             np.maximum(floor, np.minimum(window_low, self.clearance), out=by_row[:, 1])
         past = lower < np.repeat(thresholds, layout.segments)  # a sample's bound reaches
         past[:S] |= (upper.reshape(P, n + 1) > sole_high[:, None]).ravel()
@@ -601,14 +607,15 @@ class PaperObjective:
         # dip before it that is no deeper. (A sole landing above the floor lifts off from
         # below the new support sole, by symmetry: that counts, as S8's samples count it.)
         landing_depth = np.maximum(sole[0, :, 0], 0.0)
+        lowest = np.minimum.reduceat(value, layout.rows)
         out = {
             "max_swing_height": sole_high,
-            "sole_penetration": np.maximum(-lowest(sole[0], axis=1) - landing_depth, 0.0),
-            "knee_overextension": np.maximum(-lowest(knee[0], axis=1), 0.0),
+            "sole_penetration": np.maximum(-lowest[:P] - landing_depth, 0.0),
+            "knee_overextension": np.maximum(-lowest[P:], 0.0),
         }
         if self.clearance_time is not None:
             if w0 < w1:
-                window = np.minimum(window, lowest(sole[0, :, w0 + 1 : w1 + 1], axis=1))
+                window = np.minimum(window, np.minimum.reduceat(value, layout.window_rows[1])[::2])
             out["clearance_deficit"] = np.maximum(self.clearance - window, 0.0)
         return out
 
@@ -642,7 +649,11 @@ class PaperObjective:
         layout = IntervalLayout(
             segments=np.array([*sole * P, *(T2 + 1,) * P]),
             intervals=intervals[:-1],
+            rows=np.concatenate([rows, np.arange(P * (n + 1), size, T2 + 1)]),
             window=(w0, w1),
+            window_rows=np.array([[rows + w0, rows + w1 + 1], [rows + w0 + 1, rows + w1 + 1]])
+            .transpose(0, 2, 1)
+            .reshape(2, -1),
             edge_starts=np.concatenate([np.empty(0, dtype=int), *(rows + k for k, _, _ in edges)]),
             fractions=fractions,
         )
