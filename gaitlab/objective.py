@@ -582,7 +582,7 @@ class PaperObjective:
             window_low = np.minimum.reduceat(value, layout.window_rows[0])[::2]
             np.maximum(floor, np.minimum(window_low, self.clearance), out=by_row[:, 1])
         past = lower < np.repeat(thresholds, layout.segments)  # a sample's bound reaches
-        past[:S] |= (upper.reshape(P, n + 1) > sole_high[:, None]).ravel()
+        past[:S] |= upper > np.repeat(sole_high, n + 1)
         need = past[:-1] | past[1:]  # an interval's, at either end
         need &= layout.intervals
         index = need.nonzero()[0]
