@@ -118,8 +118,8 @@ def control_points(p: np.ndarray, m: np.ndarray, h: float) -> tuple[np.ndarray, 
 
 def control_reach(m: np.ndarray, h: float) -> np.ndarray:
     """How far the inner control points next to samples of rates m lie from the samples'
-    values (``control_points``): h |m| / 3. No interval that starts or ends at a sample
-    reaches past its value -+ this."""
+    values (``control_points``): h |m| / 3. The interpolant on an interval stays within its
+    two samples' values -+ theirs."""
     reach = np.abs(m)
     reach *= h / 3
     return reach

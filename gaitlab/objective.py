@@ -100,15 +100,15 @@ class IntervalLayout:
     samples of one threshold (the sole's before, in and after the clearance window, the
     knee's), which of the array's intervals are ones (not from a row's last sample to the
     next row's first), where each row starts, the window's whole intervals w0..w1 - 1 and
-    where its samples w0..w1 (and w0 + 1..w1) start and end in each sole row, the starts
-    of its partial ends in every row, and their fractions, followed by those of whole
-    intervals."""
+    where its samples w0..w1 (and w0 + 1..w1) start and end in each sole row (``reduceat``
+    spans), the starts of its partial ends in every row, and their fractions, followed by
+    those of whole intervals."""
 
     segments: np.ndarray
     intervals: np.ndarray
-    rows: np.ndarray
+    row_starts: np.ndarray
     window: tuple[int, int]
-    window_rows: np.ndarray
+    window_spans: np.ndarray
     edge_starts: np.ndarray
     fractions: np.ndarray
 
@@ -533,11 +533,12 @@ class PaperObjective:
         wrap around (the sample after the last is the first, one period on).
 
         Every interval of the population is one column of one array (the sole's n, then
-        the knee's 2 n), bounded by its inner control points (``control_points``) in one
-        pass; the quadratic is solved, in one call, only for the intervals whose control
-        points reach past what matters (below the floor and the lowest sample, above the
-        highest sample, below straight knee, below the clearance) and for the clearance
-        window's partial ends.
+        the knee's 2 n); each sample's bound (its value -+ ``control_reach``, past which
+        neither inner control point next to it lies) is compared with its row's threshold
+        in one pass, and the quadratic is solved, in one call, only for the intervals with a
+        sample whose bound reaches past what matters (below the floor and the lowest sample,
+        above the highest sample, below straight knee, below the clearance) and for the
+        clearance window's partial ends.
         """
         dt = self.dt
         z = kin.swing_z
@@ -570,8 +571,8 @@ class PaperObjective:
         upper = value[:S] + lower[:S]
         np.subtract(value, lower, out=lower)
         # Each row's lowest sample (the sole's, then the knee's), the sole's highest.
-        lowest = np.minimum.reduceat(value, layout.rows)
-        sole_high = np.maximum.reduceat(value[:S], layout.rows[:P])
+        lowest = np.minimum.reduceat(value, layout.row_starts)
+        sole_high = np.maximum.reduceat(value[:S], layout.row_starts[:P])
         sole_low = lowest[:P]
         thresholds = np.empty(layout.segments.size)
         by_row = thresholds[: 3 * P].reshape(P, 3)
@@ -579,7 +580,7 @@ class PaperObjective:
         thresholds[3 * P :] = np.minimum(lowest[P:], 0.0)
         w0, w1 = layout.window
         if self.clearance_time is not None and w0 < w1:  # the window's samples w0..w1
-            window_low = np.minimum.reduceat(value, layout.window_rows[0])[::2]
+            window_low = np.minimum.reduceat(value, layout.window_spans[0])[::2]
             np.maximum(floor, np.minimum(window_low, self.clearance), out=by_row[:, 1])
         past = lower < np.repeat(thresholds, layout.segments)  # a sample's bound reaches
         past[:S] |= upper > np.repeat(sole_high, n + 1)
@@ -598,7 +599,7 @@ class PaperObjective:
         # that ends it (no higher), its maximum by row.
         found = slice(edges, edges + soles)
         np.maximum.at(sole_high, index[:soles] // (n + 1), solved_high[found])
-        if self.clearance_time is not None:  # its first sample, before it is lowered
+        if self.clearance_time is not None:  # the window's first sample, before it is lowered
             window = sole[0, :, w0].copy() if w0 < w1 else np.inf
             for e in range(0, edges, P):
                 window = np.minimum(window, solved_low[e : e + P])
@@ -607,7 +608,7 @@ class PaperObjective:
         # dip before it that is no deeper. (A sole landing above the floor lifts off from
         # below the new support sole, by symmetry: that counts, as S8's samples count it.)
         landing_depth = np.maximum(sole[0, :, 0], 0.0)
-        lowest = np.minimum.reduceat(value, layout.rows)
+        lowest = np.minimum.reduceat(value, layout.row_starts)
         out = {
             "max_swing_height": sole_high,
             "sole_penetration": np.maximum(-lowest[:P] - landing_depth, 0.0),
@@ -615,7 +616,7 @@ class PaperObjective:
         }
         if self.clearance_time is not None:
             if w0 < w1:
-                window = np.minimum(window, np.minimum.reduceat(value, layout.window_rows[1])[::2])
+                window = np.minimum(window, np.minimum.reduceat(value, layout.window_spans[1])[::2])
             out["clearance_deficit"] = np.maximum(self.clearance - window, 0.0)
         return out
 
@@ -642,16 +643,16 @@ class PaperObjective:
         fractions[1] = 1.0
         for e, (_, lo, hi) in enumerate(edges):
             fractions[:, e * P : (e + 1) * P] = ((lo,), (hi,))
-        sole = (w0, w1 + 1 - w0, n - w1) if w0 < w1 else (n + 1, 0, 0)  # around the window
+        sole_segments = (w0, w1 + 1 - w0, n - w1) if w0 < w1 else (n + 1, 0, 0)  # around the window
         intervals = np.ones(size, dtype=bool)  # each row's last sample starts none
         intervals[n : P * (n + 1) : n + 1] = False
         intervals[P * (n + 1) + T2 :: T2 + 1] = False
         layout = IntervalLayout(
-            segments=np.array([*sole * P, *(T2 + 1,) * P]),
+            segments=np.array([*sole_segments * P, *(T2 + 1,) * P]),
             intervals=intervals[:-1],
-            rows=np.concatenate([rows, np.arange(P * (n + 1), size, T2 + 1)]),
+            row_starts=np.concatenate([rows, np.arange(P * (n + 1), size, T2 + 1)]),
             window=(w0, w1),
-            window_rows=np.array([[rows + w0, rows + w1 + 1], [rows + w0 + 1, rows + w1 + 1]])
+            window_spans=np.array([[rows + w0, rows + w1 + 1], [rows + w0 + 1, rows + w1 + 1]])
             .transpose(0, 2, 1)
             .reshape(2, -1),
             edge_starts=np.concatenate([np.empty(0, dtype=int), *(rows + k for k, _, _ in edges)]),
