@@ -37,7 +37,7 @@ from types import ModuleType
 
 import numpy as np
 
-from gaitlab.continuous import chord_deviation, interval_extrema, window_intervals
+from gaitlab.continuous import control_reach, interval_extrema, window_intervals
 from gaitlab.errors import InvalidValue, check_number, check_numbers
 from gaitlab.generators.base import GaitTrajectories, Generator, RProfile
 from gaitlab.limits import PARAMETER_RANGE
@@ -91,6 +91,26 @@ class CycleSimulation:
     trajectories: GaitTrajectories
     kinematics: Kinematics
     support_right: np.ndarray
+
+
+@dataclass(frozen=True)
+class IntervalLayout:
+    """Where the continuous-time checks of ``PaperObjective`` find each interval in their
+    array of a population's sole and knee samples: the lengths of each row's segments of
+    samples of one threshold (the sole's before, in and after the clearance window, the
+    knee's), which of the array's intervals are ones (not from a row's last sample to the
+    next row's first), where each row starts, the window's whole intervals w0..w1 - 1 and
+    where its samples w0..w1 (and w0 + 1..w1) start and end in each sole row (``reduceat``
+    spans), the starts of its partial ends in every row, and their fractions, followed by
+    those of whole intervals."""
+
+    segments: np.ndarray
+    intervals: np.ndarray
+    row_starts: np.ndarray
+    window: tuple[int, int]
+    window_spans: np.ndarray
+    edge_starts: np.ndarray
+    fractions: np.ndarray
 
 
 def simulate(
@@ -308,6 +328,7 @@ class PaperObjective:
         self.clearance = 0.0
         self.clearance_time: float | None = None
         self._kernel_inputs: dict[str, np.ndarray] | None = None
+        self._layouts: dict[int, IntervalLayout] = {}
 
         g = generator
         if abs((g.t5 - g.t2) / dt - round((g.t5 - g.t2) / dt)) > 1e-6:
@@ -464,10 +485,10 @@ class PaperObjective:
         zmp, trunk_vy, height = kin.zmp_y, kin.trunk_vy, kin.swing_z
         land_y, land_z = kin.swing_y[:, -1], kin.swing_z[:, -1]
 
-        terms = {
-            "f1": trunk_vy.std(axis=1),  # eq. (13)
-            "f2": np.hypot(kin.swing_vy[:, -1], kin.swing_vz[:, -1]),  # eq. (14)
-        }
+        # S7's band judges the continuous maximum (the samples' still in cache)
+        terms = self._between_samples(leg, kin) if self.continuous_time else {}
+        terms["f1"] = trunk_vy.std(axis=1)  # eq. (13)
+        terms["f2"] = np.hypot(kin.swing_vy[:, -1], kin.swing_vz[:, -1])  # eq. (14)
         limit = self.support_half_length - self.safety_factor
         terms["S1"] = 2 * np.maximum(np.abs(zmp) - limit, 0).sum(axis=1)  # eq. (15)
         terms["S2"] = np.maximum(-trunk_vy.mean(axis=1), 0)  # eq. (16)
@@ -489,16 +510,14 @@ class PaperObjective:
             # A foot below the ground at landing is a landing error (S9), not an S8 violation.
             landing_penetration=penetration[:, -1],
         )
-        if self.continuous_time:  # S7's band judges the continuous maximum
-            terms.update(self._between_samples(leg, kin))
-        else:
+        if not self.continuous_time:
             terms["max_swing_height"] = height.max(axis=1)
         max_height = terms["max_swing_height"]
         in_band = (max_height >= lower) & (max_height <= self.swing_height_upper)
         terms["S7"] = np.where(  # eqs. (20)-(21)
             in_band, 0.0, 2 * np.abs(desired - height).sum(axis=1)
         )
-        if self.continuous_time:
+        if self.continuous_time and self.dt != REFERENCE_DT:
             for key in SAMPLED_SUMS:  # Riemann sums on the paper's grid
                 terms[key] = terms[key] * (self.dt / REFERENCE_DT)
         return terms
@@ -514,14 +533,15 @@ class PaperObjective:
         wrap around (the sample after the last is the first, one period on).
 
         Every interval of the population is one column of one array (the sole's n, then
-        the knee's 2 n), bounded by its chord (``chord_deviation``) in one pass; the
-        quadratic is solved, in one call, only for the intervals whose bound reaches past
-        what matters (below the floor and the lowest sample, above the highest sample,
-        below straight knee, below the clearance) and for the clearance window's partial
-        ends.
+        the knee's 2 n); each sample's bound (its value -+ ``control_reach``, past which
+        neither inner control point next to it lies) is compared with its row's threshold
+        in one pass, and the quadratic is solved, in one call, only for the intervals with a
+        sample whose bound reaches past what matters (below the floor and the lowest sample,
+        above the highest sample, below straight knee, below the clearance) and for the
+        clearance window's partial ends.
         """
         dt = self.dt
-        z, vz = kin.swing_z, kin.swing_vz
+        z = kin.swing_z
         P, n = z.shape
         # The samples' values and rates, the sole's of every candidate (n + 1 a row, from
         # lift-off), then the knee's (2 n + 1, the first again at the end). Each interval
@@ -533,78 +553,113 @@ class PaperObjective:
         samples = np.empty((2, S + P * (T2 + 1)))
         sole = samples[:, :S].reshape(2, P, n + 1)
         knee = samples[:, S:].reshape(2, P, T2 + 1)
+        sole[0, :, 1:] = z
+        sole[1, :, 1:] = kin.swing_vz
         np.negative(z[:, -1], out=sole[0, :, 0])
-        np.negative(vz[:, -1], out=sole[1, :, 0])
-        sole[0, :, 1:], sole[1, :, 1:] = z, vz
-        knee[:, :, :-1] = leg[:2, 1]
-        knee[:, :, -1] = leg[:2, 1, :, 0]
-        value, rate = samples
-        p0, p1 = value[:-1], value[1:]
-        # Each interval's lowest (and the sole's highest) end, and its bounds by the chord
-        # deviation (the last element of each, no interval, is not used).
-        low, bound = np.empty((2, value.size))
-        high, top = np.empty((2, S))
-        np.minimum(p0, p1, out=low[:-1])
-        np.maximum(p0[:S], p1[:S], out=high)
-        dev = chord_deviation(p0, rate[:-1], p1, rate[1:], dt)
-        np.subtract(low[:-1], dev, out=bound[:-1])
-        np.add(high, dev[:S], out=top)
-        low_s, high_s = low[:S].reshape(P, n + 1), high.reshape(P, n + 1)
-        low_k = low[S:].reshape(P, T2 + 1)
-        sole_low, knee_low = low_s[:, :n], low_k[:, :T2]
-        # Solve where a bound reaches below the floor and the lowest sample, above the
-        # highest sample, below straight knee and its lowest sample, below the clearance.
-        floor, ceiling = np.empty(value.size), np.empty(S)
-        floor_s, floor_k = floor[:S].reshape(P, n + 1), floor[S:].reshape(P, T2 + 1)
-        floor_s[:, :n] = np.minimum(sole_low.min(axis=1, keepdims=True), 0.0)
-        floor_k[:, :T2] = np.minimum(knee_low.min(axis=1, keepdims=True), 0.0)
-        floor_s[:, n] = floor_k[:, T2] = -np.inf
-        ceiling_s = ceiling.reshape(P, n + 1)
-        ceiling_s[:, :n] = high_s[:, :n].max(axis=1, keepdims=True)
-        ceiling_s[:, n] = np.inf
+        np.negative(kin.swing_vz[:, -1], out=sole[1, :, 0])
+        knee[:, :, :T2] = leg[:2, 1]
+        knee[:, :, T2] = leg[:2, 1, :, 0]
+        value, rate = samples[0], samples[1]
+        layout = self._interval_layout(P, n, T2)
+        # Solve where an inner control point reaches below the floor and the lowest sample,
+        # above the highest sample, below straight knee and its lowest sample, below the
+        # clearance: none of these thresholds is above an interval's lower end or below its
+        # upper end, so the interpolant passes them only where a control point does, and
+        # that only where the bound of one of its samples (``control_reach``) does. Each
+        # row's thresholds by its segments of samples (``_interval_layout``).
+        lower = control_reach(rate, dt)
+        upper = value[:S] + lower[:S]
+        np.subtract(value, lower, out=lower)
+        # Each row's lowest sample (the sole's, then the knee's), the sole's highest.
+        lowest = np.minimum.reduceat(value, layout.row_starts)
+        sole_high = np.maximum.reduceat(value[:S], layout.row_starts[:P])
+        sole_low = lowest[:P]
+        thresholds = np.empty(layout.segments.size)
+        by_row = thresholds[: 3 * P].reshape(P, 3)
+        by_row[:, 0] = by_row[:, 1] = by_row[:, 2] = floor = np.minimum(sole_low, 0.0)
+        thresholds[3 * P :] = np.minimum(lowest[P:], 0.0)
+        w0, w1 = layout.window
+        if self.clearance_time is not None and w0 < w1:  # the window's samples w0..w1
+            window_low = np.minimum.reduceat(value, layout.window_spans[0])[::2]
+            np.maximum(floor, np.minimum(window_low, self.clearance), out=by_row[:, 1])
+        past = lower < np.repeat(thresholds, layout.segments)  # a sample's bound reaches
+        past[:S] |= upper > np.repeat(sole_high, n + 1)
+        need = past[:-1] | past[1:]  # an interval's, at either end
+        need &= layout.intervals
+        index = need.nonzero()[0]
+        soles = np.count_nonzero(need[:S])  # the sole's intervals come first
+        # the window's partial ends, then the intervals found
+        start = np.concatenate([layout.edge_starts, index])
+        edges = layout.edge_starts.size
+        ends = start + 1
+        p0, m0, p1, m1 = value[start], rate[start], value[ends], rate[ends]
+        fractions = layout.fractions[:, : start.size]
+        solved_low, solved_high = interval_extrema(p0, m0, p1, m1, dt, *fractions)
+        # Each solved interval's extremes to its row: its minimum in place of the sample
+        # that ends it (no higher), its maximum by row.
+        found = slice(edges, edges + soles)
+        np.maximum.at(sole_high, index[:soles] // (n + 1), solved_high[found])
+        if self.clearance_time is not None:  # the window's first sample, before it is lowered
+            window = sole[0, :, w0].copy() if w0 < w1 else np.inf
+            for e in range(0, edges, P):
+                window = np.minimum(window, solved_low[e : e + P])
+        value[ends[edges:]] = solved_low[edges:]
+        # A sole below the floor at the landing is S9's landing error; so is the part of a
+        # dip before it that is no deeper. (A sole landing above the floor lifts off from
+        # below the new support sole, by symmetry: that counts, as S8's samples count it.)
+        landing_depth = np.maximum(sole[0, :, 0], 0.0)
+        lowest = np.minimum.reduceat(value, layout.row_starts)
+        out = {
+            "max_swing_height": sole_high,
+            "sole_penetration": np.maximum(-lowest[:P] - landing_depth, 0.0),
+            "knee_overextension": np.maximum(-lowest[P:], 0.0),
+        }
+        if self.clearance_time is not None:
+            if w0 < w1:
+                window = np.minimum(window, np.minimum.reduceat(value, layout.window_spans[1])[::2])
+            out["clearance_deficit"] = np.maximum(self.clearance - window, 0.0)
+        return out
+
+    def _interval_layout(self, P: int, n: int, T2: int) -> IntervalLayout:
+        """The interval array's layout for ``_between_samples`` (P candidates, n sole and
+        T2 knee intervals a row), made once per population size."""
+        layout = self._layouts.get(P)
+        if layout is not None:
+            return layout
+        w0 = w1 = 0
         edges: list[tuple[int, float, float]] = []
         if self.clearance_time is not None:
-            # The window's whole intervals w0..w1 - 1 by their bounds, its partial ends (the
-            # fractions lo, hi of intervals k0 and k1) always.
+            # The window's whole intervals w0..w1 - 1 are found by their control points,
+            # its partial ends (the fractions lo, hi of intervals k0 and k1) always solved.
             k0, k1, first, last = self._clearance_window()
             w0, w1 = k0 + (first > 0.0), k1 + (last == 1.0)
             if first > 0.0:
                 edges.append((k0, first, last if k0 == k1 else 1.0))
             if last < 1.0 and (k1 != k0 or first == 0.0):
                 edges.append((k1, 0.0, last))
-            lowest = sole_low[:, w0:w1].min(axis=1, keepdims=True, initial=np.inf)
-            window = floor_s[:, w0:w1]
-            np.maximum(window, np.minimum(lowest, self.clearance), out=window)
-        need = bound < floor
-        need[:S] |= top > ceiling
-        index = np.flatnonzero(need)
-        count = index.size
-        start = np.concatenate([index, *((n + 1) * np.arange(P) + k for k, _, _ in edges)])
-        fractions = np.zeros((2, start.size))
-        fractions[1, :count] = 1.0
+        rows = np.arange(0, P * (n + 1), n + 1)
+        size = P * (n + 1 + T2 + 1)
+        fractions = np.zeros((2, len(edges) * P + size))
+        fractions[1] = 1.0
         for e, (_, lo, hi) in enumerate(edges):
-            fractions[:, count + e * P : count + (e + 1) * P] = ((lo,), (hi,))
-        solved_low, solved_high = interval_extrema(
-            value[start], rate[start], value[start + 1], rate[start + 1], dt, *fractions
+            fractions[:, e * P : (e + 1) * P] = ((lo,), (hi,))
+        sole_segments = (w0, w1 + 1 - w0, n - w1) if w0 < w1 else (n + 1, 0, 0)  # around the window
+        intervals = np.ones(size, dtype=bool)  # each row's last sample starts none
+        intervals[n : P * (n + 1) : n + 1] = False
+        intervals[P * (n + 1) + T2 :: T2 + 1] = False
+        layout = IntervalLayout(
+            segments=np.array([*sole_segments * P, *(T2 + 1,) * P]),
+            intervals=intervals[:-1],
+            row_starts=np.concatenate([rows, np.arange(P * (n + 1), size, T2 + 1)]),
+            window=(w0, w1),
+            window_spans=np.array([[rows + w0, rows + w1 + 1], [rows + w0 + 1, rows + w1 + 1]])
+            .transpose(0, 2, 1)
+            .reshape(2, -1),
+            edge_starts=np.concatenate([np.empty(0, dtype=int), *(rows + k for k, _, _ in edges)]),
+            fractions=fractions,
         )
-        low[index] = solved_low[:count]
-        soles = np.searchsorted(index, S)  # the sole's intervals come first
-        high[index[:soles]] = solved_high[:soles]
-        # A sole below the floor at the landing is S9's landing error; so is the part of a
-        # dip before it that is no deeper. (A sole landing above the floor lifts off from
-        # below the new support sole, by symmetry: that counts, as S8's samples count it.)
-        landing_depth = np.maximum(-z[:, -1], 0.0)
-        out = {
-            "max_swing_height": high_s[:, :n].max(axis=1),
-            "sole_penetration": np.maximum(-sole_low.min(axis=1) - landing_depth, 0.0),
-            "knee_overextension": np.maximum(-knee_low.min(axis=1), 0.0),
-        }
-        if self.clearance_time is not None:
-            window = sole_low[:, w0:w1].min(axis=1, initial=np.inf)
-            for e in range(len(edges)):
-                window = np.minimum(window, solved_low[count + e * P : count + (e + 1) * P])
-            out["clearance_deficit"] = np.maximum(self.clearance - window, 0.0)
-        return out
+        self._layouts[P] = layout
+        return layout
 
     # -- the compiled path -----------------------------------------------------------------
 
