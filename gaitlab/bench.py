@@ -349,7 +349,7 @@ SWEEP_LAUNCHERS = {
 }
 
 
-def bench_sweeps(work: Path) -> None:
+def bench_sweeps(work: Path) -> Path:
     """What a sweep costs besides its searches, whole CLI processes (CPU: user + system of
     the process and its workers; each line with the machine's load average):
 
@@ -359,10 +359,18 @@ def bench_sweeps(work: Path) -> None:
     * joblib's wall time over the basic launcher's for 100 jobs of the paper's budget;
     * a re-run of a complete 60-job sweep of the paper's budget against its first run;
     * the first ``gaitlab dt=0.001`` with an empty numba cache against the second run.
+
+    Each row is printed as it is measured; the table goes into ``docs/generated/sweeps.md``
+    (run in the checkout), headed by the command that wrote it.
     """
     print("\n## sweeps: per-job cost, parallel dispatch, resume, first compiled run")
-    print("| measure | figure | target | conditions |")
-    print("|---|---|---|---|")
+    rows = ["| measure | figure | target | conditions |", "|---|---|---|---|"]
+    print(*rows, sep="\n")
+
+    def row(text: str) -> None:
+        rows.append(text)
+        print(text, flush=True)
+
     tiny = ("optimizer.generations=5", "progress=false")
     objective = PaperObjective(robot(), ModifiedCPG(), dt=0.01)
     searches = time.process_time()
@@ -376,13 +384,13 @@ def bench_sweeps(work: Path) -> None:
         wall, cpu = gaitlab_usage(
             "-m", "seed=0-499", *tiny, *launcher, f"hydra.sweep.dir={sweep}", cwd=work
         )
-        print(
+        row(
             f"| CPU per job, 500 jobs of 30 x 5, {name} | {cpu / 500:.3f} s "
             f"({(cpu - searches) / 500:.3f} s besides the searches' {searches / 500:.3f} s) | "
             f"<= 0.05 s | {wall:.1f} s wall, {_load()} |"
         )
     start = first_job_after(work, 1000, "start-1000")
-    print(f"| first job of a 1,000-seed sweep starts | {start:.2f} s wall | <= 2 s | {_load()} |")
+    row(f"| first job of a 1,000-seed sweep starts | {start:.2f} s wall | <= 2 s | {_load()} |")
     walls = {}
     for name, launcher in SWEEP_LAUNCHERS.items():
         walls[name], cpu = gaitlab_usage(
@@ -393,18 +401,18 @@ def bench_sweeps(work: Path) -> None:
             f"hydra.sweep.dir={work / f'paper-{name}'}",
             cwd=work,
         )
-        print(
+        row(
             f"| 100 jobs of 30 x 200, {name} | {walls[name]:.1f} s wall, {cpu:.1f} s CPU | | "
             f"{_load()} |"
         )
-    print(
+    row(
         f"| joblib / basic wall time, 100 jobs of 30 x 200, {os.cpu_count()} cores | "
         f"{walls['joblib'] / walls['basic']:.2f} | <= 0.6 | {_load()} |"
     )
     resume = ("-m", "seed=0-59", "progress=false", f"hydra.sweep.dir={work / 'resume'}")
     first = gaitlab_usage(*resume, cwd=work)
     again = gaitlab_usage(*resume, cwd=work)
-    print(
+    row(
         f"| re-run of a complete 60-job sweep (30 x 200) / its first run | "
         f"{again[1] / first[1]:.1%} CPU ({again[1]:.2f} of {first[1]:.1f} s), "
         f"{again[0] / first[0]:.1%} wall | <= 5 % | {_load()} |"
@@ -413,11 +421,19 @@ def bench_sweeps(work: Path) -> None:
     fine = ("dt=0.001", "progress=false", f"hydra.run.dir={work / 'fine'}")
     compiling = gaitlab_usage(*fine, cwd=work, env=env)
     cached = gaitlab_usage(*fine, cwd=work, env=env)
-    print(
+    row(
         f"| first `gaitlab dt=0.001` (empty numba cache) - the second | "
         f"{compiling[1] - cached[1]:.1f} s CPU ({compiling[1]:.1f} against {cached[1]:.1f} s) "
         f"| <= 5 s | {_load()} |"
     )
+    target = GENERATED / "sweeps.md"
+    target.write_text(
+        "`OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python -m gaitlab.bench --sweeps`\n\n"
+        + "\n".join(rows)
+        + "\n"
+    )
+    print(f"wrote {target}")
+    return target
 
 
 def _min_call_time(fns, rounds: int = 15, calls: int = 10) -> list[float]:
