@@ -615,7 +615,8 @@ def _between_samples(legs, kin, continuous, result) -> None:
     T2 = knee.size
     sole = np.empty((2, n + 1))  # the sole's values and rates
     sole[0, 0], sole[1, 0] = -z[n - 1], -vz[n - 1]
-    sole[0, 1:], sole[1, 1:] = z, vz
+    for i in range(n):  # element by element: a slice assignment compiles numba's shape checks
+        sole[0, i + 1], sole[1, i + 1] = z[i], vz[i]
     bounds = np.empty((3, (T2 + _BLOCK - 2) // _BLOCK))  # the sole's lower, upper; the knee's
     blocks = (n + _BLOCK - 1) // _BLOCK
     lower, upper = bounds[0, :blocks], bounds[1, :blocks]
