@@ -25,6 +25,12 @@ os.environ.pop("HYDRA_FULL_ERROR", None)
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 
+#: Tests that compile numba code from an empty cache (the kernel, the optimisers' compiled
+#: steps) share one pytest-xdist worker (``--dist loadgroup``), so that each function is
+#: compiled once, not once per worker.
+COMPILES = pytest.mark.xdist_group("numba")
+
+
 def load_robot_yaml(name: str) -> PlanarBiped:
     """A robot straight from its YAML file (no Hydra defaults list)."""
     return instantiate(OmegaConf.load(ROBOT_CONF / f"{name}.yaml"), _convert_="all")

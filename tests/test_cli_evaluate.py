@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import COMPILES
 
 from gaitlab.generators import ModifiedCPG
 from gaitlab.objective import PaperObjective
@@ -121,6 +122,7 @@ def test_evaluate_defaults(default_run):
     check_run(default_run, 0.01)
 
 
+@COMPILES
 def test_evaluate_fine_grid(fine_run, default_run):
     check_run(fine_run, 0.001)
     coarse, fine = default_run[1].iloc[0], fine_run[1].iloc[0]

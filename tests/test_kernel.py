@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import COMPILES
 
 import gaitlab
 from gaitlab import objective as objective_module
@@ -24,6 +25,8 @@ from gaitlab.objective import MEASURES, NONFINITE_SCORE, TERMS, PaperObjective, 
 from gaitlab.terms import CONTINUOUS
 from gaitlab.torque import TORQUE_TERMS, TorqueLimitedObjective
 from gaitlab.walkable import WalkableObjective
+
+pytestmark = COMPILES
 
 GENERATORS = {"modified": ModifiedCPG, "original": OriginalGAOFSF}
 KEYS = ("score", *TERMS, *MEASURES[:4])

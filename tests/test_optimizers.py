@@ -50,6 +50,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import COMPILES
 
 import gaitlab.optim as optim
 from gaitlab.optim import (
@@ -442,6 +443,7 @@ def rugged(x: np.ndarray) -> dict[str, np.ndarray]:
     return {"score": score, "feasible": x[:, 0] > -0.5}
 
 
+@COMPILES
 @pytest.mark.parametrize(
     ("name", "kwargs"), [(name, {}) for name in COMPILED] + [("shade", {"archive_rate": 0.0})]
 )
@@ -478,6 +480,7 @@ def test_compiled_steps_are_used_when_numba_is_loaded(monkeypatch: pytest.Monkey
     assert opt._compiled_steps() is None
 
 
+@COMPILES
 def test_a_run_on_the_kernel_takes_the_compiled_steps() -> None:
     """The choice waits for the first evaluation, which loads the kernel (and numba)."""
     from gaitlab.components import load_robot
