@@ -31,10 +31,12 @@ import pandas as pd
 from gaitlab.analysis import comparisons
 from gaitlab.best_known import BEST_KNOWN
 from gaitlab.objective import PaperObjective
+from gaitlab.optim import SaDE
 from gaitlab.optim.base import Incumbents
 
-#: The paper's budget: a population of 30 over 200 generations after the initial one.
-BUDGET = 30 * (200 + 1)
+#: The paper's budget: SaDE's defaults, a population of 30 over 200 generations after the
+#: initial one (6,030 evaluations).
+BUDGET = SaDE().evaluation_budget()
 
 #: The initial step of a start from the published gait, in box widths per coordinate.
 STEP = 0.05
