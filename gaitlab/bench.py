@@ -40,6 +40,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
 
@@ -1129,6 +1130,12 @@ def bench_lshade_defaults(seeds: range = range(5), dim: int = 10, budget: int = 
             print(f"| {name} | {function} | {median:.2g} | {worst:.2g} |", flush=True)
 
 
+def in_scratch(bench: Callable[[Path], object]) -> None:
+    """Run ``bench`` with a temporary working directory, removed afterwards."""
+    with tempfile.TemporaryDirectory() as tmp:
+        bench(Path(tmp))
+
+
 def main() -> None:
     """Run the benchmarks (``--quick`` skips the CLI-driven ones, ``--physics`` runs only
     the physics sections)."""
@@ -1187,8 +1194,7 @@ def main() -> None:
         write_continuous_time()
         return
     if args.peers:
-        with tempfile.TemporaryDirectory() as tmp:
-            write_peers(Path(tmp))
+        in_scratch(write_peers)
         return
     if args.mujoco_search:
         bench_mujoco_objective(search=True)
@@ -1197,8 +1203,7 @@ def main() -> None:
         clearance_predictors(args.clearance_predictors)
         return
     if args.walking_grid:
-        with tempfile.TemporaryDirectory() as tmp:
-            bench_walking_grid(Path(tmp))
+        in_scratch(bench_walking_grid)
         return
     if args.overhead or args.optimizer_grid or args.functions or args.bbob:
         if args.overhead:
@@ -1209,15 +1214,13 @@ def main() -> None:
         if args.bbob:
             bench_bbob()
         if args.optimizer_grid:
-            with tempfile.TemporaryDirectory() as tmp:
-                bench_optimizer_grid(Path(tmp))
+            in_scratch(bench_optimizer_grid)
         return
     if args.physics:
         bench_physics()
         return
     if args.sweeps:
-        with tempfile.TemporaryDirectory() as tmp:
-            bench_sweeps(Path(tmp))
+        in_scratch(bench_sweeps)
         return
     bench_objective(args.cpu_time)
     bench_sade()
