@@ -226,7 +226,7 @@ def composed_once(multirun: bool) -> Iterator[None]:
             return None
         try:
             cfg = load(self.config_loader, config_name, list(overrides), RunMode.RUN)
-        except Exception:  # Hydra's get_mode words nothing either; the run will
+        except Exception:  # reported by the run's own composition, as with Hydra's get_mode
             return get_mode(self, config_name, overrides)
         if cfg.hydra.mode is None:
             stored.update(name=config_name, overrides=[*overrides, RUN_MODE_OVERRIDE], cfg=cfg)
