@@ -356,7 +356,7 @@ def bench_sweeps(work: Path) -> Path:
 
     * CPU per job of ``-m seed=0-499 optimizer.generations=5`` on each launcher, and the part
       of it that is not the jobs' searches (the same 500 searches timed in this process);
-    * the wall time to the first job of a 1,000-seed sweep;
+    * the wall time to the first job of a 1,000-seed sweep (median of 5 sweeps);
     * joblib's wall time over the basic launcher's for 100 jobs of the paper's budget;
     * a re-run of a complete 60-job sweep of the paper's budget against its first run;
     * the first ``gaitlab dt=0.001`` with an empty numba cache against the second run.
@@ -390,8 +390,12 @@ def bench_sweeps(work: Path) -> Path:
             f"({(cpu - searches) / 500:.3f} s besides the searches' {searches / 500:.3f} s) | "
             f"<= 0.05 s | {wall:.1f} s wall, {_load()} |"
         )
-    start = first_job_after(work, 1000, "start-1000")
-    row(f"| first job of a 1,000-seed sweep starts | {start:.2f} s wall | <= 2 s | {_load()} |")
+    starts = [first_job_after(work, 1000, f"start-1000-{k}") for k in range(5)]
+    row(
+        f"| first job of a 1,000-seed sweep starts (median of 5 [range]) | "
+        f"{np.median(starts):.2f} s wall [{min(starts):.2f}-{max(starts):.2f}] | <= 2 s | "
+        f"{_load()} |"
+    )
     walls = {}
     for name, launcher in SWEEP_LAUNCHERS.items():
         walls[name], cpu = gaitlab_usage(
