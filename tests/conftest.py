@@ -78,6 +78,17 @@ def _run_cli(
     )
 
 
+def one_error_line(proc: subprocess.CompletedProcess) -> str:
+    """The single stderr line of a command refused as bad input: exit 2, no traceback in
+    its output, one ``gaitlab: error:`` line."""
+    assert proc.returncode == 2, (proc.returncode, proc.stderr[-2000:])
+    assert "Traceback" not in proc.stdout + proc.stderr
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith("gaitlab: error: "), lines[0]
+    return lines[0]
+
+
 @pytest.fixture(scope="session")
 def run_cli() -> Callable[..., subprocess.CompletedProcess]:
     """``run_cli(tmp_path, *args) -> CompletedProcess`` (stdout/stderr captured as text)."""

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import one_error_line
 
 from gaitlab.benchmarks import BBOB, FUNCTIONS, StandardFunction
 from gaitlab.optim import LSHADE
@@ -144,9 +145,7 @@ def test_a_benchmark_search_says_its_budget_in_its_own_words(
 )
 def test_bad_benchmark_input_is_one_line(tmp_path, run_cli, args, expected) -> None:
     proc = run_cli(tmp_path, *args)
-    assert proc.returncode == 2 and "Traceback" not in proc.stderr
-    (line,) = proc.stderr.strip().splitlines()
-    assert expected in line
+    assert expected in one_error_line(proc)
     assert not (tmp_path / "outputs").exists()
 
 

@@ -18,6 +18,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 import tomllib
+from conftest import one_error_line
 
 import gaitlab
 from gaitlab.layout import SweepPaths
@@ -38,15 +39,6 @@ leg:
   - {name: hip_pitch_to_roll, segment: pelvis, length: 0.0385, mass: 0.0833}
   - {name: hip_roll_to_pelvis, segment: pelvis, length: 0.028, mass: 0.0833}
 """
-
-
-def one_error_line(proc: subprocess.CompletedProcess) -> str:
-    assert proc.returncode == 2, proc.stdout + proc.stderr
-    assert "Traceback" not in proc.stdout + proc.stderr
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1, proc.stderr
-    assert lines[0].startswith("gaitlab: error:")
-    return lines[0]
 
 
 def results(sweep: Path) -> pd.DataFrame:

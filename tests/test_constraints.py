@@ -13,6 +13,7 @@ import hashlib
 
 import numpy as np
 import pytest
+from conftest import one_error_line
 
 import gaitlab.optim  # noqa: F401 - registers the built-in optimisers
 from gaitlab.optim.base import (
@@ -184,9 +185,7 @@ def test_bad_values_are_refused_in_one_line(name: str, options: dict, key: str) 
 )
 def test_cli_refuses_bad_values_in_one_line(tmp_path, run_cli, args, expected) -> None:
     proc = run_cli(tmp_path, *args)
-    assert proc.returncode == 2 and "Traceback" not in proc.stderr
-    (line,) = proc.stderr.strip().splitlines()
-    assert line == f"gaitlab: error: {expected}"
+    assert one_error_line(proc) == f"gaitlab: error: {expected}"
     assert not (tmp_path / "outputs").exists()
 
 

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import one_error_line
 
 from gaitlab import limits
 from gaitlab.errors import OutputError
@@ -48,15 +49,6 @@ def run_capped(tmp_path: Path, *args: str, fsize: int | None = None, prefix: tup
         timeout=120,
         check=False,
     )
-
-
-def one_error_line(proc: subprocess.CompletedProcess) -> str:
-    assert proc.returncode == 2, (proc.returncode, proc.stderr[-2000:])
-    assert "Traceback" not in proc.stderr + proc.stdout
-    lines = [line for line in proc.stderr.splitlines() if line.strip()]
-    assert len(lines) == 1, proc.stderr
-    assert lines[0].startswith("gaitlab: error: "), lines[0]
-    return lines[0]
 
 
 def result_files(root: Path) -> list[Path]:

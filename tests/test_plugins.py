@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import tomllib
+from conftest import one_error_line
 
 from gaitlab.generators import ModifiedCPG
 from gaitlab.objective import PaperObjective
@@ -184,9 +185,7 @@ def test_bad_hyperparameters_are_one_line(cls: type, kwargs: dict, expected: str
 )
 def test_cli_rejects_bad_plugin_settings(tmp_path, run_cli, args, expected) -> None:
     proc = run_cli(tmp_path, *args)
-    assert proc.returncode == 2 and "Traceback" not in proc.stderr
-    (line,) = proc.stderr.strip().splitlines()
-    assert line.startswith("gaitlab: error:") and expected in line
+    assert expected in one_error_line(proc)
     assert not (tmp_path / "outputs").exists()
 
 

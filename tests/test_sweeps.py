@@ -17,6 +17,7 @@ from pathlib import Path
 import pandas as pd
 import pyarrow.dataset as ds
 import pytest
+from conftest import one_error_line
 
 from gaitlab.config import expand_integer_ranges
 from gaitlab.errors import UserError
@@ -26,16 +27,6 @@ from gaitlab.tasks.optimize import write_results_table
 
 ROOT = Path(__file__).resolve().parents[1]
 QUICK = ("optimizer.generations=15", "progress=false")
-
-
-def one_error_line(proc: subprocess.CompletedProcess) -> str:
-    """The single stderr line of a rejected command (and no traceback anywhere)."""
-    assert proc.returncode != 0
-    assert "Traceback" not in proc.stdout + proc.stderr
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1, proc.stderr
-    assert lines[0].startswith("gaitlab: error:")
-    return lines[0]
 
 
 def test_integer_ranges_expand_and_other_sweeps_stay() -> None:
