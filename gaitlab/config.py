@@ -164,7 +164,20 @@ def register_configs() -> None:
             store.store(group=group, name=entry.name, node=structured_config(entry.obj))
             _STORED[(group, entry.name)] = entry.obj
     store.store(name="gaitlab_schema", node=GaitlabConfig)
+    ConfigStore.__deepcopy__ = _the_same_store
     _expose_sweeper_plugin()
+
+
+def _the_same_store(store: ConfigStore, memo: dict[int, Any]) -> ConfigStore:
+    """A deep copy of Hydra's ConfigStore: the store itself.
+
+    The store is a process-wide singleton that Hydra reads through
+    ``ConfigStore.instance()`` and copies each node out of on load. Yet every composition
+    (and every ``get_group_options``) deep-copies the config repository and, through its
+    structured-config source, every node in the store: about a fifth of a composition's
+    time, for a copy nothing writes to.
+    """
+    return store
 
 
 def expand_integer_ranges(overrides: list[str]) -> list[str]:
