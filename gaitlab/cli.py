@@ -145,6 +145,8 @@ def run_guarded(
                 remove_written(written)
                 raise
     except BaseException as exc:
+        if _RECEIVED and not isinstance(exc, KeyboardInterrupt):
+            raise Interrupted(_RECEIVED[0]) from exc  # an error of the interrupt's unwinding
         record_failure(failed_record(), exc)
         if isinstance(exc, (UserError, OSError, MemoryError)):
             if not multirun:  # one line, not Hydra's report of the job
@@ -159,12 +161,16 @@ def run_guarded(
 #: The signals that interrupt a command.
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
+#: The stop signal the running command has received, if any (cleared by ``main``).
+_RECEIVED: list[int] = []
+
 
 def _raise_interrupted(signum: int, frame: Any) -> None:
     """The first SIGINT or SIGTERM: raise Interrupted; the command then cleans up (a job's
     files, a sweep's workers) and ends with one line, which further signals do not break."""
     for other in STOP_SIGNALS:
         signal.signal(other, signal.SIG_IGN)
+    _RECEIVED.append(signum)
     raise Interrupted(signum)
 
 
@@ -173,6 +179,10 @@ def _version() -> str:
 
 
 def _fail(message: str, code: int) -> None:
+    if _RECEIVED and code != 128 + _RECEIVED[0]:
+        # An exception raised while the interrupt unwound (a library's clean-up failing
+        # half-way, as OmegaConf's node construction can) hides it: still the interrupted line.
+        message, code = interrupted_message(), 128 + _RECEIVED[0]
     print(f"gaitlab: {message}", file=sys.stderr, flush=True)
     raise SystemExit(code)
 
@@ -187,10 +197,15 @@ def main(argv: list[str] | None = None) -> None:
     user_traceback = os.environ.get("HYDRA_FULL_ERROR") == "1"
     os.environ["HYDRA_FULL_ERROR"] = "1"  # let errors reach this function, which words them
     handlers = {signum: signal.getsignal(signum) for signum in STOP_SIGNALS}
+    _RECEIVED.clear()
     for signum in STOP_SIGNALS:
         signal.signal(signum, _raise_interrupted)
     try:
         _main(user_traceback)
+    except Exception:
+        if user_traceback or not _RECEIVED:
+            raise
+        _fail(interrupted_message(), 128 + _RECEIVED[0])  # as in _fail
     finally:
         if not user_traceback:
             os.environ.pop("HYDRA_FULL_ERROR", None)

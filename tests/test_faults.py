@@ -376,6 +376,38 @@ def test_writes_never_follow_a_link_out_of_the_output_directory(tmp_path):
     assert list(outside.iterdir()) == []
 
 
+@pytest.mark.parametrize("masked_where", ["composition", "job"])
+def test_an_interrupt_hidden_by_a_clean_up_error_is_still_the_interrupted_line(
+    tmp_path, monkeypatch, capsys, masked_where
+):
+    """A SIGINT whose unwinding a library's clean-up breaks (OmegaConf's node construction
+    raises AttributeError from its ``finally``) still ends with the interrupted line and
+    exit 130, whether the error escapes or is worded as a composition error."""
+    from hydra.errors import ConfigCompositionException
+
+    from gaitlab import cli
+    from gaitlab.tasks import evaluate
+
+    def interrupted_then_broken(*args, **kwargs):
+        try:
+            os.kill(os.getpid(), signal.SIGINT)  # gaitlab's handler raises Interrupted here
+        finally:
+            if masked_where == "composition":
+                raise ConfigCompositionException("'NoneType' object has no attribute")
+            raise AttributeError("'NoneType' object has no attribute '_invalidate_flags_cache'")
+
+    target = (cli, "register_configs") if masked_where == "composition" else (evaluate, "run")
+    monkeypatch.setattr(*target, interrupted_then_broken)
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as info:
+        cli.main(["task=evaluate", "hydra.run.dir=run"])
+    assert info.value.code == 130
+    assert capsys.readouterr().err.strip().splitlines() == [
+        "gaitlab: interrupted; 0 of 1 jobs complete, rerun the same command to resume"
+    ]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # given back
+
+
 def test_sigint_during_start_up_is_the_interrupted_line(tmp_path):
     """SIGINT while the command imports and composes (after the interpreter's own start):
     the interrupted line and exit 130, no traceback, no directory."""
