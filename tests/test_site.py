@@ -1,5 +1,6 @@
 """The documentation site builds with ``mkdocs build --strict`` (broken links, anchors,
-snippets or API references fail it), and nothing the project ships points outside it."""
+snippets or API references fail it), nothing the project ships points outside it, and its
+test command is one line wherever it is written."""
 
 from __future__ import annotations
 
@@ -55,3 +56,11 @@ def test_nothing_points_outside_the_repository_or_dates_a_change():
             if outside.search(line) or dated.search(line):
                 offenders.append(f"{path.relative_to(ROOT)}:{number}: {line.strip()}")
     assert not offenders, "\n".join(offenders)
+
+
+def test_the_test_command_is_the_same_everywhere():
+    """The README's Quick start, Getting started, Contributing and CI run one test command."""
+    ci = (ROOT / ".ci" / "run").read_text().strip().splitlines()[-1]
+    assert ci.startswith("pip install uv && ") and ci.endswith(" && pytest gaitlab/tests")
+    for page in ("README.md", "docs/getting-started.md", "docs/contributing.md"):
+        assert ci in (ROOT / page).read_text().splitlines(), page

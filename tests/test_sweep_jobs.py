@@ -115,3 +115,60 @@ def test_callbacks_and_chdir_send_a_sweep_to_its_launcher(hydra) -> None:
         changed.hydra.job.chdir = False
         changed.hydra.callbacks.mine = {"_target_": "x.Y"}
     assert "mine" in in_process_refusal(changed)
+
+
+def test_a_sweep_of_values_takes_its_shape_from_the_sweeps_own_config(tmp_path) -> None:
+    """No composition for a shape whose jobs differ from the sweep's config in values only;
+    the configs, keys and files are still Hydra's own for each job."""
+    from hydra.types import RunMode
+
+    register_configs()
+    fixed = ["optimizer.generations=5", "R=[1.0,1.0,0.9,1.0]", "generator=original"]
+    sweep = ["seed=range(3,6)", "optimizer.pop_size=20,30", *fixed, "progress=false"]
+    with initialize_config_dir(str(config_dir()), version_base="1.3"):
+        loader = GlobalHydra.instance().config_loader()
+        master = loader.load_configuration(
+            "config", [*sweep, f"hydra.sweep.dir={tmp_path}"], RunMode.MULTIRUN
+        )
+        configs = SweepConfigs(loader, master, str)
+        composed = []
+        configs.loader = type("Loader", (), {})()  # what remains of Hydra's loader is used
+        configs.loader.load_sweep_config = lambda *args: composed.append(args)
+        configs.loader.get_group_options = loader.get_group_options
+        for index, (seed, size) in enumerate([(3, 20), (4, 30), (5, 20)]):
+            overrides = [f"seed={seed}", f"optimizer.pop_size={size}", *fixed, "progress=false"]
+            job = configs.job(index, overrides)
+            shape = configs.by_token[job.shape]
+            cfg, task = hydras_job(loader, master, index, overrides, job.output_dir)
+            assert job.container["seed"] == seed and job.container["optimizer"]["pop_size"] == size
+            assert job.key == config_job_key(task, dict(cfg.hydra.runtime.choices))
+            assert shape.config_yaml.dump(job.container) == OmegaConf.to_yaml(task)
+            expected = OmegaConf.to_yaml(OmegaConf.masked_copy(cfg, "hydra"))
+            assert shape.hydra_yaml.dump({"hydra": job.hydra}) == expected
+        assert composed == [] and len(configs.shapes) == 1
+        # a job with a group choice of its own is composed by Hydra
+        configs.loader = loader
+        job = configs.job(3, ["seed=3", "optimizer.pop_size=20", *fixed[:2], "progress=false"])
+        assert job.container["generator"]["_target_"].endswith("ModifiedCPG")
+
+
+def test_a_sweep_of_groups_composes_each_choice_once(tmp_path) -> None:
+    from hydra.types import RunMode
+
+    register_configs()
+    with initialize_config_dir(str(config_dir()), version_base="1.3"):
+        loader = GlobalHydra.instance().config_loader()
+        master = loader.load_configuration(
+            "config",
+            ["seed=0-2", "optimizer=sade,de", "progress=false", f"hydra.sweep.dir={tmp_path}"],
+            RunMode.MULTIRUN,
+        )
+        configs = SweepConfigs(loader, master, str)
+        jobs = [
+            configs.job(k, [f"seed={seed}", f"optimizer={name}", "progress=False"])
+            for k, (seed, name) in enumerate((s, n) for s in range(3) for n in ("sade", "de"))
+        ]
+        assert len(configs.shapes) == 2
+        assert [job.container["optimizer"]["_target_"].rsplit(".", 1)[-1] for job in jobs] == [
+            "SaDE", "DE", "SaDE", "DE", "SaDE", "DE"
+        ]  # fmt: skip

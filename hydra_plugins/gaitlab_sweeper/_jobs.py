@@ -296,9 +296,44 @@ class SweepConfigs:
             self._values[cache_key] = value
         return self._values[cache_key]
 
+    def _differs_in_values_only(self, overrides: List[str]) -> bool:  # noqa: UP006
+        """Whether a job of the command line ``overrides`` differs from the sweep's own
+        config only in values: the same other overrides (group choices, ``+``/``~`` keys),
+        none of them swept, a value for every key the sweep sets, and no mandatory default
+        left open (which a multirun composition skips)."""
+
+        def split(texts: Sequence[str]) -> Tuple[set, set]:  # noqa: UP006
+            parsed = [self._parse(text) for text in texts]
+            values = {o.key_or_group for o in parsed if self._is_value(o)}
+            others = {  # a job's overrides are never sweeps: a swept group matches none
+                (o.type, o.key_or_group, o.package)
+                + ((o.input_line,) if o.is_sweep_override() else (o.get_value_element_as_str(),))
+                for o in parsed
+                if not self._is_value(o)
+            }
+            return values, others
+
+        sweep_values, sweep_others = split(self.master.hydra.overrides.task)
+        job_values, job_others = split(overrides)
+        choices = self.master.hydra.runtime.choices
+        return (
+            sweep_others == job_others
+            and sweep_values <= job_values
+            and all(choices[group] != "???" for group in choices)
+        )
+
     def _shape(self, index: int, overrides: List[str], values: List[Override]) -> Shape:  # noqa: UP006
-        """Hydra's composition of the first job of a shape, kept as its template."""
-        cfg = self.loader.load_sweep_config(self.master, overrides)
+        """The config of the first job of a shape, kept as its template: Hydra's
+        composition of it, or, where it differs from the sweep's own config in values
+        only, that config with its values set as Hydra sets a value override (the same
+        config but for the per-job keys, which every job replaces)."""
+        if self._differs_in_values_only(overrides):
+            cfg = copy.deepcopy(self.master)
+            with read_write(cfg):
+                for override in values:
+                    OmegaConf.update(cfg, override.key_or_group, override.value(), merge=True)
+        else:
+            cfg = self.loader.load_sweep_config(self.master, overrides)
         with open_dict(cfg):
             cfg.hydra.job.id = self.job_id(index)
             cfg.hydra.job.num = index
