@@ -431,14 +431,22 @@ def bench_sweeps(work: Path) -> Path:
         f"{compiling[1] - cached[1]:.1f} s CPU ({compiling[1]:.1f} against {cached[1]:.1f} s) "
         f"| <= 5 s | {_load()} |"
     )
-    target = GENERATED / "sweeps.md"
-    target.write_text(
-        "`OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python -m gaitlab.bench --sweeps`\n\n"
-        + "\n".join(rows)
-        + "\n"
+    return write_generated(
+        "sweeps", f"{ONE_THREAD} python -m gaitlab.bench --sweeps", "\n".join(rows)
     )
+
+
+def write_generated(name: str, command: str, body: str) -> Path:
+    """``body`` into ``docs/generated/<name>.md`` (run in the checkout), headed by the
+    command that wrote it."""
+    target = GENERATED / f"{name}.md"
+    target.write_text(f"`{command}`\n\n{body.strip()}\n")
     print(f"wrote {target}")
     return target
+
+
+#: The environment every generated benchmark page is measured in (one BLAS thread).
+ONE_THREAD = "OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1"
 
 
 def _min_call_time(fns, rounds: int = 15, calls: int = 10) -> list[float]:
@@ -508,52 +516,59 @@ def write_continuous_time(repeats: int = 7) -> Path:
     """``bench_walkable_objective`` into ``docs/generated/continuous_time.md`` (run in
     the checkout), headed by the command that wrote it."""
     table = bench_walkable_objective(repeats)
-    target = GENERATED / "continuous_time.md"
-    target.write_text(
-        f"`OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python -m gaitlab.bench --continuous-time`"
-        f"\n{table}"
-    )
-    print(f"wrote {target}")
-    return target
+    command = f"{ONE_THREAD} python -m gaitlab.bench --continuous-time"
+    return write_generated("continuous_time", command, table)
 
 
-def bench_simulation() -> None:
-    """A 5-cycle MuJoCo playback of the paper's modified gait at 0.25 ms, one core."""
+def bench_simulation() -> str:
+    """A 5-cycle MuJoCo playback of the paper's modified gait at 0.25 ms, one core, alone
+    and as task=simulate's default ensemble; returns the table."""
     from gaitlab.sim.playback import SimSettings, simulate, steady_reference
 
     gen = ModifiedCPG()
     reference = steady_reference(robot(), gen, np.array(gen.paper_params), None, 5, 0.00025)
     sim_time = float(reference.t[-1])
     print(f"\n## MuJoCo playback: 5 cycles ({sim_time:g} s) at 0.25 ms, one core")
+    lines = ["| measure | figure | target |", "|---|---|---|"]
+    print(*lines, sep="\n")
     for ensemble in (1, SimSettings().ensemble):
         settings = SimSettings(ensemble=ensemble)
-        walls, cpus = [], []
+        cpus = []
         for _ in range(3):
-            start, cpu = time.perf_counter(), time.process_time()
+            cpu = time.process_time()
             simulate(robot(), reference, settings)
-            walls.append(time.perf_counter() - start)
             cpus.append(time.process_time() - cpu)
-        print(
-            f"ensemble of {ensemble}: CPU best {min(cpus):.2f} s, slowest {max(cpus):.2f} s; "
-            f"wall best {min(walls):.2f} s ({sim_time / min(walls):.1f}x real time per "
-            f"ensemble)"
+        what = "one playback" if ensemble == 1 else f"the default ensemble of {ensemble}"
+        lines.append(
+            f"| 5-cycle playback ({sim_time:g} s simulated), {what} | {min(cpus):.2f} s CPU "
+            f"(best of 3; slowest {max(cpus):.2f} s) | {'' if ensemble == 1 else '<= 3 s'} |"
         )
+        print(lines[-1], flush=True)
+    return "\n".join(lines) + f"\n\n({_load()})"
 
 
-def bench_mujoco_objective(search: bool = False) -> None:
+def bench_mujoco_objective(search: bool = False) -> str:
     """objective=mujoco: the population's playbacks batched through mujoco.rollout (the
     rollouts' cost a simulated step) and the timestep's accuracy; with ``search`` a whole
     30 x 200 CMA-ES search through the CLI at the objective's defaults, and the two-stage
-    search."""
+    search; returns the tables (and the searches' lines)."""
     from gaitlab.sim.objective import MujocoObjective
+
+    lines: list[str] = []
+
+    def show(*texts: str) -> None:
+        lines.extend(texts)
+        print(*texts, sep="\n", flush=True)
 
     gen = ModifiedCPG()
     paper = np.array(gen.paper_params)
     rng = np.random.default_rng(0)
     population = paper + 0.01 * rng.standard_normal((30, 11))
-    print("\n## objective=mujoco: 30 walking candidates, 2 cycles at 0.5 ms")
-    print("| threads | wall per population (s) | CPU (s) | us per simulated step (CPU) |")
-    print("|---|---|---|---|")
+    show(
+        "\n## objective=mujoco: 30 walking candidates, 2 cycles at 0.5 ms\n",
+        "| threads | wall per population (s) | CPU (s) | us per simulated step (CPU) |",
+        "|---|---|---|---|",
+    )
     for threads in (1, 2):
         objective = MujocoObjective(robot(), gen, threads=threads)
         objective.evaluate(population[:1])  # builds the model
@@ -565,13 +580,15 @@ def bench_mujoco_objective(search: bool = False) -> None:
             cpus.append(time.process_time() - cpu)
         steps = 30 * objective.cycles * gen.period / objective.settings.timestep
         walked = int(terms["walked"].sum())
-        print(
+        show(
             f"| {threads} | {min(walls):.2f} | {min(cpus):.2f} | "
             f"{1e6 * min(cpus) / steps:.1f} ({walked}/30 walked) |"
         )
-    print("\n## The timestep's accuracy: 10 gaits near the paper's, 5 cycles, against 0.25 ms")
-    print("| timestep (ms) | distance difference median (mm) | max (mm) | falls | walked |")
-    print("|---|---|---|---|---|")
+    show(
+        "\n## The timestep's accuracy: 10 gaits near the paper's, 5 cycles, against 0.25 ms\n",
+        "| timestep (ms) | distance difference median (mm) | max (mm) | falls | walked |",
+        "|---|---|---|---|---|",
+    )
     from gaitlab.sim.playback import SimSettings, simulate_many, steady_reference
 
     gaits = population[:10]
@@ -582,22 +599,23 @@ def bench_mujoco_objective(search: bool = False) -> None:
         rows = [r.summary for r in simulate_many(robot(), references, settings, 2)]
         distances[timestep] = np.array([r["distance"] for r in rows])
         diff = 1000 * np.abs(distances[timestep] - distances[0.00025])
-        print(
+        show(
             f"| {1000 * timestep:g} | {np.median(diff):.1f} | {diff.max():.1f} "
             f"| {sum(r['fell'] for r in rows)}/10 | {sum(r['walked'] for r in rows)}/10 |"
         )
     if not search:
-        return
+        return "\n".join(lines)
     for search in ((), ("search=two_stage",)):
         with tempfile.TemporaryDirectory() as tmp:
             args = ["objective=mujoco", *search, "optimizer=cma", "progress=false"]
             wall, cpu = gaitlab_usage(*args, "hydra.run.dir=run", cwd=Path(tmp))
             row = pd.read_parquet(Path(tmp) / "run" / "summary.parquet").iloc[0]
-        print(
-            f"gaitlab {' '.join(args[:-1])}: {wall:.0f} s wall, {cpu:.0f} s CPU, "
+        show(
+            f"\ngaitlab {' '.join(args[:-1])}: {wall:.0f} s wall, {cpu:.0f} s CPU, "
             f"{int(row['evaluations'])} simulated evaluations; reported gait walked "
             f"{bool(row['walked'])}, distance ratio {row['distance_ratio']:.3f}"
         )
+    return "\n".join(lines)
 
 
 def bench_robustness() -> None:
@@ -1086,12 +1104,17 @@ def bench_bbob(
     """BBOB (instance 1): median error over ``seeds`` of gaitlab's jSO and L-SHADE (defaults:
     N_init from the budget) and of pycma with IPOP restarts (the cma plug-in's ``cma_ipop``:
     cma's own CMA-ES, restarted with lambda doubled whenever its termination criteria end a
-    run), at the same budget; functions solved (median <= 1e-8)."""
+    run), at the same budget; functions solved (median <= 1e-8). Returns the table."""
     names = ["jso", "lshade", *(["cma_ipop"] if "cma_ipop" in optimizers else [])]
     print(f"\n## BBOB, D = {dim}, instance 1, {budget:,} evaluations, median error over seeds")
-    print(f"{seeds.start}-{seeds.stop - 1} (solved: median <= {SOLVED:g}; cma_ipop is pycma IPOP)")
-    print("| function | " + " | ".join(names) + " |")
-    print("|---" * (len(names) + 1) + "|")
+    lines = [
+        f"BBOB f{functions.start}-f{functions.stop - 1}, D = {dim}, instance 1, {budget:,} "
+        f"evaluations, median error over seeds {seeds.start}-{seeds.stop - 1} (solved: "
+        f"median <= {SOLVED:g}; cma_ipop is pycma with IPOP restarts)\n",
+        "| function | " + " | ".join(names) + " |",
+        "|---" * (len(names) + 1) + "|",
+    ]
+    print(*lines, sep="\n")
     solved = dict.fromkeys(names, 0)
     for function in functions:
         problem = BBOB(function, dim, 1)
@@ -1109,18 +1132,29 @@ def bench_bbob(
         for name, value in medians.items():
             solved[name] += value <= SOLVED
         cells = " | ".join(f"{v:.2g}" for v in medians.values())
-        print(f"| f{function} | {cells} |", flush=True)
+        lines.append(f"| f{function} | {cells} |")
+        print(lines[-1], flush=True)
     count = len(functions)
-    print("| solved | " + " | ".join(f"{n}/{count}" for n in solved.values()) + " |")
+    lines.append(
+        f"| solved (median <= {SOLVED:g}) | "
+        + " | ".join(f"{n}/{count}" for n in solved.values())
+        + " |"
+    )
+    print(lines[-1])
+    return "\n".join(lines)
 
 
-def bench_lshade_defaults(seeds: range = range(5), dim: int = 10, budget: int = 100_000) -> None:
+def bench_lshade_defaults(seeds: range = range(5), dim: int = 10, budget: int = 100_000) -> str:
     """``optimizer=lshade`` and ``optimizer=jso`` with their defaults at 10,000 D evaluations:
     the budget-aware N_init gives the published ones (18 D; 25 ln(D) sqrt(D)), so the
-    published algorithms' errors (median and worst over the seeds)."""
+    published algorithms' errors (median and worst over the seeds). Returns the table."""
     print(f"\n## lshade and jso defaults, D = {dim}, {budget:,} evaluations, error over seeds")
-    print("| optimizer | function | median | worst |")
-    print("|---|---|---|---|")
+    lines = [
+        f"D = {dim}, {budget:,} evaluations, error over seeds {seeds.start}-{seeds.stop - 1}\n",
+        "| optimizer | function | median | worst |",
+        "|---|---|---|---|",
+    ]
+    print(*lines, sep="\n")
     for name in ("lshade", "jso"):
         for function in ("sphere", "rosenbrock", "rastrigin", "ackley", "griewank"):
             problem = StandardFunction(function, dim)
@@ -1131,7 +1165,9 @@ def bench_lshade_defaults(seeds: range = range(5), dim: int = 10, budget: int = 
                 for seed in seeds
             ]
             median, worst = np.median(errors), max(errors)
-            print(f"| {name} | {function} | {median:.2g} | {worst:.2g} |", flush=True)
+            lines.append(f"| {name} | {function} | {median:.2g} | {worst:.2g} |")
+            print(lines[-1], flush=True)
+    return "\n".join(lines)
 
 
 def in_scratch(bench: Callable[[Path], object]) -> None:
@@ -1171,7 +1207,21 @@ def main() -> None:
     parser.add_argument(
         "--functions", action="store_true", help="L-SHADE against pygmo's de1220 (needs pygmo)"
     )
-    parser.add_argument("--bbob", action="store_true", help="BBOB f1-f24: jSO, L-SHADE, pycma IPOP")
+    parser.add_argument(
+        "--published-budget",
+        action="store_true",
+        help="lshade and jso defaults at 100,000 evaluations into docs/generated",
+    )
+    parser.add_argument(
+        "--bbob",
+        action="store_true",
+        help="BBOB f1-f24: jSO, L-SHADE, pycma IPOP into docs/generated",
+    )
+    parser.add_argument(
+        "--simulation",
+        action="store_true",
+        help="MuJoCo playbacks and objective=mujoco's rollouts into docs/generated",
+    )
     parser.add_argument(
         "--peers",
         action="store_true",
@@ -1209,14 +1259,21 @@ def main() -> None:
     if args.walking_grid:
         in_scratch(bench_walking_grid)
         return
-    if args.overhead or args.optimizer_grid or args.functions or args.bbob:
+    if args.simulation:
+        body = bench_simulation() + "\n" + bench_mujoco_objective()
+        write_generated("simulation", f"{ONE_THREAD} python -m gaitlab.bench --simulation", body)
+        return
+    if args.overhead or args.optimizer_grid or args.functions or args.bbob or args.published_budget:
         if args.overhead:
             bench_overhead()
+        if args.published_budget:
+            body = bench_lshade_defaults()
+            command = f"{ONE_THREAD} python -m gaitlab.bench --published-budget"
+            write_generated("published_budget", command, body)
         if args.functions:
-            bench_lshade_defaults()
             bench_functions()
         if args.bbob:
-            bench_bbob()
+            write_generated("bbob", f"{ONE_THREAD} python -m gaitlab.bench --bbob", bench_bbob())
         if args.optimizer_grid:
             in_scratch(bench_optimizer_grid)
         return

@@ -374,6 +374,68 @@ CONSTRAINT_OPTIONS = (
     ),
 )
 
+#: The restart variants, jSO, SHADE and the start from the published gait at the paper's
+#: budget, against that start (``docs/guide/optimum.md``).
+OPTIMUM = (
+    (
+        "-m",
+        "optimizer=cma,cma_ipop,cma_bipop,cma_published_start,jso,shade",
+        "seed=0-9",
+        "hydra.sweep.dir=outputs/optimum",
+    ),
+    (
+        "task=analyze",
+        "analyze.sweeps=[outputs/optimum]",
+        "analyze.by=[optimizer]",
+        "analyze.baseline=[cma_published_start]",
+        "analyze.figures=false",
+    ),
+)
+#: cma and the published start at dt = 0.001 s and the paper's budget.
+OPTIMUM_FINE = (
+    (
+        "-m",
+        "optimizer=cma,cma_published_start",
+        "dt=0.001",
+        "seed=0-9",
+        "hydra.sweep.dir=outputs/optimum_fine",
+    ),
+    (
+        "task=analyze",
+        "analyze.sweeps=[outputs/optimum_fine]",
+        "analyze.by=[optimizer]",
+        "analyze.baseline=[cma_published_start]",
+        "analyze.figures=false",
+    ),
+)
+#: The published start at four times the paper's budget: where the search converges.
+OPTIMUM_LONG = (
+    (
+        "-m",
+        "optimizer=cma_published_start",
+        "optimizer.generations=799",
+        "seed=0-9",
+        "hydra.sweep.dir=outputs/optimum_long",
+    ),
+)
+
+
+def render_optimum_long(runs: list[Run]) -> str:
+    """Each run's reported (best feasible) gait beside the best-scoring gait it evaluated."""
+    runs_table = load_sweep(runs[0].dir).runs
+    results = runs_table[runs_table["status"] == "complete"].sort_values("seed")
+    lines = [
+        "| seed | best feasible score (reported) | best score evaluated | that gait feasible |",
+        "|---|---|---|---|",
+    ]
+    for row in results.itertuples():
+        lines.append(
+            f"| {row.seed} | {row.score:.4f} | {row.best_score:.4f} | "
+            f"{'yes' if row.best_score_feasible else 'no'} |"
+        )
+    return "\n".join(lines)
+
+
 #: task=simulate without its figures and animation.
 NO_FIGURES = ("simulate.figures=false", "simulate.animation=false")
 #: objective=mujoco: a CMA-ES search from a random start, one from the paper's published
@@ -511,6 +573,9 @@ TABLES = {
         Table("optimizers", OPTIMIZER_GRID, ablation_table, deterministic=False),
         Table("grid", GENERATOR_GRID, ablation_table, deterministic=False),
         Table("constraints", CONSTRAINT_OPTIONS, ablation_table, deterministic=False),
+        Table("optimum", OPTIMUM, ablation_table, deterministic=False),
+        Table("optimum_fine", OPTIMUM_FINE, ablation_table, deterministic=False),
+        Table("optimum_long", OPTIMUM_LONG, render_optimum_long, deterministic=False),
         Table("mujoco", MUJOCO_SEARCHES, render_mujoco, deterministic=False),
         Table("in_the_loop", IN_THE_LOOP, render_in_the_loop, deterministic=False),
     )

@@ -186,3 +186,30 @@ def test_bbob_sweep_through_multirun_and_analyze(tmp_path, run_cli) -> None:
     by_function = results.set_index("objective.function").score
     medians = table.set_index("objective.function").score_median
     np.testing.assert_allclose(medians.sort_index(), by_function.sort_index())
+
+
+def test_bench_pages_are_their_tables_under_their_command(tmp_path, monkeypatch) -> None:
+    """``--bbob`` and ``--published-budget`` write the tables they print into
+    docs/generated, headed by the command (here at a tiny budget)."""
+    from gaitlab import bench
+
+    monkeypatch.setattr(bench, "GENERATED", tmp_path)
+    table = bench.bench_bbob(seeds=range(2), dim=2, budget=400, functions=range(1, 3))
+    lines = table.splitlines()
+    assert lines[0].startswith("BBOB f1-f2, D = 2, instance 1, 400 evaluations")
+    assert lines[2].startswith("| function | jso | lshade |")
+    assert [line.split(" | ")[0] for line in lines[4:]] == [
+        "| f1",
+        "| f2",
+        "| solved (median <= 1e-08)",
+    ]
+    solved = lines[-1].split(" | ")[1:]
+    assert all(cell.rstrip(" |").endswith("/2") for cell in solved)
+    path = bench.write_generated("bbob", "python -m gaitlab.bench --bbob", table)
+    assert path.read_text() == f"`python -m gaitlab.bench --bbob`\n\n{table}\n"
+    defaults = bench.bench_lshade_defaults(seeds=range(1), dim=2, budget=300).splitlines()
+    assert defaults[2] == "| optimizer | function | median | worst |"
+    assert [row.split(" | ")[:2] for row in defaults[4:6]] == [
+        ["| lshade", "sphere"], ["| lshade", "rosenbrock"]
+    ]  # fmt: skip
+    assert len(defaults) == 4 + 10

@@ -46,3 +46,19 @@ def test_the_readmes_figures_are_the_generated_tables():
     modified, original = score_row.split(" | ")[2], score_row.split(" | ")[5]
     assert f"modified gait scores {modified}" in readme
     assert f"the original {original}" in readme
+
+
+def test_every_file_in_generated_is_included_by_a_page():
+    """The benchmarks' pages too (``python -m gaitlab.bench --sweeps`` and the like)."""
+    pages = "\n".join(p.read_text() for p in (ROOT / "docs").rglob("*.md"))
+    for path in (ROOT / doctables.GENERATED).glob("*.md"):
+        assert f'--8<-- "generated/{path.name}"' in pages, path.name
+
+
+def test_the_long_runs_table_has_a_row_per_seed(tmp_path):
+    sweep = ("-m", "optimizer.generations=2", "seed=0-1", "hydra.sweep.dir=long")
+    (run,) = doctables.run_commands([sweep], tmp_path)
+    lines = doctables.render_optimum_long([run]).splitlines()
+    assert lines[0].startswith("| seed | best feasible score (reported) | best score evaluated")
+    assert [line.split(" | ")[0] for line in lines[2:]] == ["| 0", "| 1"]
+    assert all(line.endswith(("| yes |", "| no |")) for line in lines[2:])
