@@ -21,13 +21,15 @@ Optimiser sections, each behind its own flag: ``--overhead`` (every registered o
 own time per generation of a 30 x 200 run at dt = 0.001 s on the kernel, with its compiled
 and with its numpy steps), ``--optimizer-grid`` (every optimiser at the paper's budget,
 seeds 0-9, through the CLI and task=analyze, scipy's differential_evolution beside them, and
-the winner again at dt = 0.001 s), ``--functions`` (L-SHADE's defaults at 100,000
-evaluations on five standard functions at D = 10, then L-SHADE against pygmo's de1220 on the
-six at D = 10 and 30 with 10,000 D evaluations), ``--peers`` (gaitlab's
+the winner again at dt = 0.001 s), ``--published-budget`` (L-SHADE's and jSO's defaults at
+100,000 evaluations on five standard functions at D = 10, into docs/generated),
+``--functions`` (L-SHADE against pygmo's de1220 on the six at D = 10 and 30 with 10,000 D
+evaluations), ``--peers`` (gaitlab's
 ``PEER_CONFIGURATIONS`` against the peer libraries of ``gaitlab.peers`` at the paper's
 budget, into docs/generated/peers.md) and ``--bbob`` (BBOB f1-f24 at D = 10, 100,000
 evaluations, seeds 0-4: jSO and L-SHADE against pycma with IPOP restarts, the cma plug-in's
-``cma_ipop``). pygmo, pymoo and the other peer libraries come from the ``peers`` extra and
+``cma_ipop``, into docs/generated). ``--simulation``: the MuJoCo playback and objective=mujoco's
+batched rollouts, into docs/generated. pygmo, pymoo and the other peer libraries come from the ``peers`` extra and
 are imported only by the sections that use them.
 """
 
