@@ -28,9 +28,9 @@ evaluations), ``--peers`` (gaitlab's
 ``PEER_CONFIGURATIONS`` against the peer libraries of ``gaitlab.peers`` at the paper's
 budget, into docs/generated/peers.md) and ``--bbob`` (BBOB f1-f24 at D = 10, 100,000
 evaluations, seeds 0-4: jSO and L-SHADE against pycma with IPOP restarts, the cma plug-in's
-``cma_ipop``, into docs/generated). ``--simulation``: the MuJoCo playback and objective=mujoco's
-batched rollouts, into docs/generated. pygmo, pymoo and the other peer libraries come from the ``peers`` extra and
-are imported only by the sections that use them.
+``cma_ipop``, into docs/generated). ``--simulation``: the MuJoCo playback and
+objective=mujoco's batched rollouts, into docs/generated. pygmo, pymoo and the other peer
+libraries come from the ``peers`` extra and are imported only by the sections that use them.
 """
 
 from __future__ import annotations
@@ -1262,7 +1262,8 @@ def main() -> None:
         in_scratch(bench_walking_grid)
         return
     if args.simulation:
-        body = bench_simulation() + "\n" + bench_mujoco_objective()
+        # the sections' headings one level down, under the Benchmarks page's own
+        body = (bench_simulation() + "\n" + bench_mujoco_objective()).replace("\n## ", "\n### ")
         write_generated("simulation", f"{ONE_THREAD} python -m gaitlab.bench --simulation", body)
         return
     if args.overhead or args.optimizer_grid or args.functions or args.bbob or args.published_budget:
