@@ -35,7 +35,7 @@ import socket
 import stat as stat_mode
 import tempfile
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager, suppress
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -456,12 +456,49 @@ def _umask() -> int:
     return mask
 
 
-def write_parquet(frame: pd.DataFrame, path: Path) -> Path:
-    """Write ``frame`` (without its index) to ``path`` atomically."""
-    # What ``frame.to_parquet(path, index=False)`` writes, without pandas' path handling.
-    if frame.attrs or not all(isinstance(name, str) for name in frame.columns):
+#: The schemas ``columns_table`` has made, by column names and kinds (``_column_kind``).
+_SCHEMAS: dict[tuple[tuple[str, str], ...], pa.Schema] = {}
+
+
+def _column_kind(values: Any) -> str:
+    """What decides a column's type in a DataFrame: its dtype, or its values' Python types."""
+    dtype = getattr(values, "dtype", None)
+    if dtype is not None:
+        return str(dtype)
+    return ",".join(sorted({type(value).__name__ for value in values}))
+
+
+def columns_table(columns: Mapping[str, Any]) -> pa.Table:
+    """``pa.Table.from_pandas(pd.DataFrame(columns), preserve_index=False)``, the same table
+    with the same schema and pandas metadata, without building the DataFrame once the
+    schema is known: pandas makes it once per column names and kinds (dtypes, or the
+    values' Python types), then each column is converted by itself (NaN as null, as
+    pandas'), several times faster than through a DataFrame for a job's few rows."""
+    key = tuple((name, _column_kind(values)) for name, values in columns.items())
+    schema = _SCHEMAS.get(key)
+    if schema is None:
+        import pandas as pd  # here, not at the top: see the module docstring
+
+        table = pa.Table.from_pandas(pd.DataFrame(columns), preserve_index=False)
+        _SCHEMAS[key] = table.schema
+        return table
+    arrays = [
+        pa.array(values, type=column.type, from_pandas=True)
+        for values, column in zip(columns.values(), schema, strict=True)
+    ]
+    return pa.Table.from_arrays(arrays, schema=schema)
+
+
+def write_parquet(data: pd.DataFrame | Mapping[str, Any], path: Path) -> Path:
+    """Write ``data`` to ``path`` atomically: a DataFrame (without its index), or columns
+    (``columns_table``) as the DataFrame of them would be written."""
+    if isinstance(data, Mapping):
+        table = columns_table(data)
+    elif data.attrs or not all(isinstance(name, str) for name in data.columns):
+        frame = data
         return write_atomic(path, lambda tmp: frame.to_parquet(tmp, index=False))
-    table = pa.Table.from_pandas(frame, preserve_index=False)
+    else:  # what ``frame.to_parquet(path, index=False)`` writes, without pandas' path handling
+        table = pa.Table.from_pandas(data, preserve_index=False)
     return write_atomic(path, lambda tmp: pq.write_table(table, tmp, compression="snappy"))
 
 

@@ -196,6 +196,11 @@ def trajectory_frame(sim: CycleSimulation, index: int = 0) -> pd.DataFrame:
     """The time series of one candidate of a simulation (see the module docstring)."""
     import pandas as pd  # here, not at the top: see gaitlab.io's module docstring
 
+    return pd.DataFrame(trajectory_columns(sim, index))
+
+
+def trajectory_columns(sim: CycleSimulation, index: int = 0) -> dict[str, np.ndarray]:
+    """``trajectory_frame``'s columns."""
     traj, kin = sim.trajectories, sim.kinematics
     columns: dict[str, np.ndarray] = {"t": traj.t}
     for j, joint in enumerate(JOINTS):
@@ -207,7 +212,7 @@ def trajectory_frame(sim: CycleSimulation, index: int = 0) -> pd.DataFrame:
     columns["swing_foot_z"] = kin.swing_z[index]
     columns["trunk_vy"] = kin.trunk_vy[index]
     columns["support"] = np.where(sim.support_right, "right", "left")
-    return pd.DataFrame(columns)
+    return columns
 
 
 def torque_columns(torques: JointTorques, index: int = 0) -> dict[str, np.ndarray]:

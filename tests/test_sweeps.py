@@ -14,14 +14,16 @@ import threading
 import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
+import pyarrow as pa
 import pyarrow.dataset as ds
 import pytest
 from conftest import one_error_line
 
 from gaitlab.config import expand_integer_ranges
 from gaitlab.errors import UserError
-from gaitlab.io import exclusive
+from gaitlab.io import columns_table, exclusive
 from gaitlab.layout import results_table, results_table_lock
 from gaitlab.tasks.optimize import write_results_table
 
@@ -343,3 +345,34 @@ def test_rerun_of_a_complete_sweep_reads_no_result_table(tmp_path, monkeypatch) 
     assert score == row.score[0] and len(tables) == 1
     assert optimize.completed_score(results, "another") is None
     assert io.with_temporaries(tmp_path / "none") == set()
+
+
+def _record_columns(score: float, name: str | None, first: int | None) -> dict[str, object]:
+    """Columns of each kind a job's records hold: numbers (NaN among them), text (or None),
+    a nullable integer and arrays."""
+    return {
+        "optimizer": [name],
+        "seed": [3],
+        "score": [score],
+        "feasible": [bool(np.isfinite(score))],
+        "evaluations_to_feasible": pd.array([first], "Int64"),
+        "config_hash": np.full(1, "abc", dtype=object),
+        "best": np.array([score]),
+    }
+
+
+@pytest.mark.parametrize(
+    ("first", "second"),
+    [((-1.5, "sade", 30), (np.nan, "de", None)), ((np.nan, None, None), (2.0, None, 60))],
+)
+def test_columns_table_is_the_dataframes_table(first, second) -> None:
+    """A job's records go to Parquet without a DataFrame (``columns_table``): the same
+    values, schema and pandas metadata as through one, when it makes the schema and when it
+    reuses it; pandas reads the nullable integer back as one."""
+    for values in (first, second, first):
+        columns = _record_columns(*values)
+        through_pandas = pa.Table.from_pandas(pd.DataFrame(columns), preserve_index=False)
+        table = columns_table(columns)
+        assert table.equals(through_pandas)
+        assert table.schema.equals(through_pandas.schema, check_metadata=True)
+        assert str(table.to_pandas()["evaluations_to_feasible"].dtype) == "Int64"

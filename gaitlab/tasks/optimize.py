@@ -62,7 +62,7 @@ from gaitlab.records import (
     history_frame,
     param_columns,
     terms_row,
-    trajectory_frame,
+    trajectory_columns,
     vector_columns,
 )
 from gaitlab.registry import optimizers
@@ -518,26 +518,29 @@ def run(
     columns = {k: [v] for k, v in row.items()}
     # A nullable integer, so that files with and without a feasible gait share one schema.
     columns["evaluations_to_feasible"] = pd.array(columns["evaluations_to_feasible"], "Int64")
-    summary = pd.DataFrame(columns)
     written = [write_parquet(outcome.history, out_dir / "history.parquet")]
     if gait:  # the reported gait's cycle (the best feasible one when found)
-        trajectory = trajectory_frame(comp.objective.simulate(outcome.x[None, :]))
+        trajectory = trajectory_columns(comp.objective.simulate(outcome.x[None, :]))
         written.append(write_parquet(trajectory, out_dir / "best_trajectory.parquet"))
     if plan.plots:
         from gaitlab.plots import gait_figures, optimization_figures
 
         written += optimization_figures(outcome.history, out_dir)
         if gait:
-            written += gait_figures(trajectory, comp.robot, out_dir, prefix="best_", animation=True)
-    summary_file = write_parquet(summary, out_dir / "summary.parquet")
+            frame = pd.DataFrame(trajectory)
+            written += gait_figures(frame, comp.robot, out_dir, prefix="best_", animation=True)
+    summary_file = write_parquet(columns, out_dir / "summary.parquet")
     written.append(summary_file)
     if paths is not None:
-        history = outcome.history.assign(
-            optimizer=plan.optimizer_name,
-            generator=comp.generator_name,
-            seed=plan.seed,
-            config_hash=plan.config_hash,
-        )
+        rows = len(outcome.history)
+        history = {name: outcome.history[name].to_numpy() for name in outcome.history.columns}
+        for name, value in (
+            ("optimizer", plan.optimizer_name),
+            ("generator", comp.generator_name),
+            ("seed", plan.seed),
+            ("config_hash", plan.config_hash),
+        ):
+            history[name] = np.full(rows, value, dtype=object if isinstance(value, str) else None)
         written.append(write_parquet(history, paths.history))
         # Last: marks the job complete. The same row, so the same file.
         written.append(write_atomic(paths.results, lambda tmp: shutil.copyfile(summary_file, tmp)))
