@@ -146,10 +146,10 @@ def bench_sade() -> None:
         for backend in ("numba", "numpy"):
             objective = PaperObjective(robot(), ModifiedCPG(), dt=dt, backend=backend)
             # a short run first: the kernel and the optimiser's compiled steps are loaded
-            # (or compiled, on a first run) before the clock starts
-            SaDE(generations=10).minimize(
-                objective.evaluate, objective.lower, objective.upper, seed=1
-            )
+            # (or compiled, on a first run) before the clock starts, so they are ready
+            warm_up = SaDE(generations=10)
+            warm_up.compiled = backend == "numba" or None
+            warm_up.minimize(objective.evaluate, objective.lower, objective.upper, seed=1)
             start = time.perf_counter()
             SaDE().minimize(objective.evaluate, objective.lower, objective.upper, seed=0)
             wall = time.perf_counter() - start
@@ -720,7 +720,7 @@ def bench_overhead(repeats: int = 5) -> None:
     print("|---|---|---|---|---|---|")
     for name in optimizers.names():
         cells = []
-        for compiled in (None, False):
+        for compiled in (True, False):
             own, evaluation = min(own_time(name, objective, compiled) for _ in range(repeats))
             cells.append(f"{own:.3f} | {evaluation:.3f} | {own / (own + evaluation):.1%}")
         compiled_cell, numpy_cell = cells

@@ -15,9 +15,11 @@ It imports nothing of gaitlab's, so any layer may use it.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import tempfile
 from pathlib import Path
+from typing import Any
 
 import numba
 
@@ -51,3 +53,45 @@ def use_cache_dir() -> Path:
         directory = Path(tempfile.gettempdir()) / "gaitlab-numba-cache"
     numba.config.CACHE_DIR = str(directory)
     return directory
+
+
+def cached(dispatcher: Any) -> bool:
+    """Whether numba's cache holds compiled code of ``dispatcher`` (an ``@njit(cache=True)``
+    function), found without loading or compiling anything: its index file
+    (``<module>.<function>-<line>.py<version>.nbi`` under ``dispatcher.stats.cache_path``) is
+    there. The index's path is numba's own (its cache object's), read where numba keeps it;
+    where it cannot be read, False."""
+    try:
+        index = dispatcher._cache._cache_file._index_path
+    except AttributeError:
+        return False
+    return Path(index).is_file()
+
+
+#: The file under the cache directory that counts the generations run on numpy steps that
+#: compiled ones could have run (``numpy_generations``).
+NUMPY_GENERATIONS_FILE = "gaitlab-numpy-generations"
+
+
+def numpy_generations() -> int:
+    """The generations this installation's runs have made on the DE family's numpy steps
+    with numba loaded, as ``add_numpy_generations`` counted them (0 where unreadable)."""
+    try:
+        return int((use_cache_dir() / NUMPY_GENERATIONS_FILE).read_text(encoding="ascii"))
+    except (OSError, ValueError):
+        return 0
+
+
+def add_numpy_generations(count: int) -> None:
+    """Add ``count`` to ``numpy_generations`` (replacing its file; where it cannot be written,
+    nothing: the count only decides when to compile)."""
+    directory = use_cache_dir()
+    total = numpy_generations() + count
+    try:
+        fd, name = tempfile.mkstemp(dir=directory, prefix=f".{NUMPY_GENERATIONS_FILE}.")
+        with os.fdopen(fd, "w", encoding="ascii") as handle:
+            handle.write(str(total))
+        os.replace(name, directory / NUMPY_GENERATIONS_FILE)
+    except OSError:
+        with contextlib.suppress(OSError, UnboundLocalError):
+            os.unlink(name)

@@ -18,10 +18,11 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "gaitlab"
 #: What a function may import locally: libraries that are slow to import or optional
 #: (gaitlab.kernel is the numba kernel and gaitlab.optim.compiled the optimisers' numba steps,
-#: gaitlab.sim MuJoCo, gaitlab.plots matplotlib; cocoex is optional, for objective=bbob, and
-#: the peer libraries of gaitlab.peers are in the peers extra, cma and nevergrad taking
-#: over 2 s to import; pandas, about 0.8 s, by what reads or writes tables, so that a sweep
-#: that only skips complete jobs never imports it: see gaitlab.io).
+#: gaitlab.numba_cache imports numba, gaitlab.sim MuJoCo, gaitlab.plots matplotlib; cocoex
+#: is optional, for objective=bbob, and the peer libraries of gaitlab.peers are in the peers
+#: extra, cma and nevergrad taking over 2 s to import; pandas, about 0.8 s, by what reads or
+#: writes tables, so that a sweep that only skips complete jobs never imports it: see
+#: gaitlab.io).
 HEAVY = (
     "pandas",
     "cocoex",
@@ -35,6 +36,7 @@ HEAVY = (
     "numba",
     "gaitlab.kernel",
     "gaitlab.optim.compiled",
+    "gaitlab.numba_cache",
     "gaitlab.sim",
     "gaitlab.plots",
     "gaitlab.cli",  # the console script imports it where a SIGINT can be caught

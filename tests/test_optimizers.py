@@ -455,6 +455,12 @@ def test_compiled_steps_give_bit_identical_runs(name: str, kwargs: dict) -> None
         runs.append(opt.minimize(rugged, *box(1.0, 6), seed=4))
         assert (opt.steps is not None) == compiled
     numpy_run, compiled_run = runs
+    # what steps_ready checks is what the run compiled
+    from gaitlab.optim import compiled
+    from gaitlab.optim.base import SHARED_FUNCTIONS
+
+    for function in (*SHARED_FUNCTIONS, *opt.compiled_functions):
+        assert getattr(compiled, function).signatures, function
     np.testing.assert_array_equal(numpy_run.x, compiled_run.x)
     assert numpy_run.score == compiled_run.score
     assert numpy_run.evaluations == compiled_run.evaluations
@@ -462,15 +468,34 @@ def test_compiled_steps_give_bit_identical_runs(name: str, kwargs: dict) -> None
     assert repr(numpy_run.history) == repr(compiled_run.history)
 
 
-def test_compiled_steps_are_used_when_numba_is_loaded(monkeypatch: pytest.MonkeyPatch) -> None:
-    import numba  # noqa: F401 (loaded: the default takes the compiled steps)
+def test_compiled_steps_are_used_when_numba_is_loaded_and_they_are_ready(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import numba  # loaded: the default takes the compiled steps that are ready
 
-    from gaitlab.optim import compiled
+    from gaitlab.numba_cache import add_numpy_generations, numpy_generations
+    from gaitlab.optim import base, compiled
 
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))  # counts from 0 here
+    monkeypatch.setattr(SaDE, "steps_ready", lambda self, module: True)
     assert SaDE()._compiled_steps() is compiled
     opt = SaDE()
     opt.compiled = False
     assert opt._compiled_steps() is None
+    # not ready (neither compiled here nor cached): the numpy steps, until the runs on them
+    # have made the generations that pay for compiling them, or when asked for
+    monkeypatch.setattr(SaDE, "steps_ready", lambda self, module: False)
+    assert SaDE()._compiled_steps() is None
+    opt = SaDE()
+    opt.compiled = True
+    assert opt._compiled_steps() is compiled
+    SaDE(generations=3).minimize(sphere, *box(1.0, 4), seed=0)
+    SaDE(generations=4).minimize(sphere, *box(1.0, 4), seed=1)
+    assert numpy_generations() == 7
+    add_numpy_generations(base.COMPILE_AFTER_GENERATIONS - 8)
+    assert SaDE()._compiled_steps() is None
+    add_numpy_generations(1)
+    assert SaDE()._compiled_steps() is compiled
     monkeypatch.setitem(sys.modules, "numba", None)  # not loaded (nor importable)
     assert SaDE()._compiled_steps() is None
     opt = SaDE()
@@ -480,14 +505,36 @@ def test_compiled_steps_are_used_when_numba_is_loaded(monkeypatch: pytest.Monkey
     assert opt._compiled_steps() is None
 
 
+def test_a_function_is_ready_once_compiled_here_or_in_the_cache(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import numba
+    from numba import njit
+
+    from gaitlab.numba_cache import cached
+
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))
+
+    def twice(x: float) -> float:
+        return 2.0 * x
+
+    first = njit(cache=True)(twice)
+    assert not first.signatures and not cached(first)
+    assert first(1.5) == 3.0
+    assert first.signatures and cached(first)
+    later = njit(cache=True)(twice)  # as a later process sees it: cached, not compiled here
+    assert not later.signatures and cached(later)
+
+
 @COMPILES
-def test_a_run_on_the_kernel_takes_the_compiled_steps() -> None:
+def test_a_run_on_the_kernel_takes_the_compiled_steps(monkeypatch: pytest.MonkeyPatch) -> None:
     """The choice waits for the first evaluation, which loads the kernel (and numba)."""
     from gaitlab.components import load_robot
     from gaitlab.generators import ModifiedCPG
     from gaitlab.objective import PaperObjective
 
     objective = PaperObjective(load_robot(), ModifiedCPG(), dt=0.01, backend="numba")
+    monkeypatch.setattr(SaDE, "steps_ready", lambda self, module: True)
     opt = SaDE(generations=2)
     opt.minimize(objective.evaluate, objective.lower, objective.upper, seed=0)
     assert opt.steps is not None

@@ -34,6 +34,14 @@ CONSTRAINT_RULES = ("penalty", "feasibility", "epsilon")
 #: violation, and epsilon(t) = epsilon(0) (1 - t / T_c)^EPSILON_POWER until T_c, this
 #: fraction of the budget, then 0.
 EPSILON_QUANTILE, EPSILON_POWER, EPSILON_UNTIL = 0.2, 5.0, 0.5
+#: Generations an installation's runs make on the numpy steps, numba loaded, before
+#: ``Optimizer.compiled`` None compiles the compiled ones that are not ready: compiling them
+#: costs some 7 s of CPU once (numba caches them), and they save about 0.25 ms a generation
+#: at a population of 30, so after this many generations the numpy steps have cost as much
+#: as compiling (``gaitlab.numba_cache.numpy_generations`` counts them).
+COMPILE_AFTER_GENERATIONS = 30_000
+#: The compiled functions every optimiser's run calls (``Optimizer.compiled_functions``).
+SHARED_FUNCTIONS = ("incumbent_indices", "finite_mean_std")
 #: The feasible-side polish (``Optimizer.feasible_polish``): the least step (box widths) and
 #: the factors of the steps after a batch that moves the centre and after one that does not.
 POLISH_FLOOR, POLISH_GROW, POLISH_SHRINK = 1e-9, 1.5, 0.5
@@ -268,8 +276,11 @@ class Optimizer(ABC):
     ``compiled`` chooses the generation steps of the optimisers that have compiled ones
     (``gaitlab.optim.compiled``; ``steps`` is that module or None, set when the initial
     population's scores arrive): None (default) uses them when numba is loaded in the process
-    by then (the objective's kernel loads it on its first evaluation), True whenever numba
-    imports, False never. Both give bit-identical runs.
+    by then (the objective's kernel loads it on its first evaluation) and they cost no
+    compilation (``steps_ready``: compiled in this process or in numba's cache), or once the
+    installation's runs have made ``COMPILE_AFTER_GENERATIONS`` generations on the numpy
+    steps instead, which have then cost as much as compiling; True whenever numba imports,
+    False never. Both give bit-identical runs, so the choice changes only the time.
 
     Parameters
     ----------
@@ -345,8 +356,12 @@ class Optimizer(ABC):
         self.polish = float(polish)
         self.restart_spread = None if restart_spread is None else float(restart_spread)
 
-    #: None: compiled steps when numba is loaded already; True: whenever it imports; False: never.
+    #: None: compiled steps when numba is loaded and they are ready (see the class docstring);
+    #: True: whenever numba imports; False: never.
     compiled: bool | None = None
+    #: The functions of gaitlab.optim.compiled this optimiser's generations call, besides
+    #: ``SHARED_FUNCTIONS``.
+    compiled_functions: tuple[str, ...] = ()
     #: Candidates the next run starts from (``warm_start``); None: a uniform initial population.
     initial: np.ndarray | None = None
 
@@ -377,7 +392,25 @@ class Optimizer(ABC):
             from gaitlab.optim import compiled
         except ImportError:  # numba missing or broken: the numpy steps
             return None
+        if self.compiled is None and not self.steps_ready(compiled):
+            from gaitlab.numba_cache import numpy_generations
+
+            if numpy_generations() < COMPILE_AFTER_GENERATIONS:
+                self.renting = True  # minimize counts this run's generations
+                return None
         return compiled
+
+    def steps_ready(self, compiled: ModuleType) -> bool:
+        """Whether this optimiser's compiled steps (``SHARED_FUNCTIONS`` and
+        ``compiled_functions`` of module ``compiled``) run without compiling: each compiled
+        in this process already, or in numba's cache."""
+        from gaitlab.numba_cache import cached
+
+        for name in (*SHARED_FUNCTIONS, *self.compiled_functions):
+            function = getattr(compiled, name)
+            if not (function.signatures or cached(function)):
+                return False
+        return True
 
     # -- the ask/tell protocol -------------------------------------------------------------
 
@@ -404,6 +437,7 @@ class Optimizer(ABC):
         self.generation = 0
         self.evaluations = 0
         self.steps: ModuleType | None = None  # chosen once the first population is scored
+        self.renting = False  # numpy steps where compiled ones are not ready (``compiled``)
         self.restarting, self.restarts = False, 0  # see ``restart_spread``
         self._start()
 
@@ -573,6 +607,10 @@ class Optimizer(ABC):
                 break
         if search < budget:
             self.feasible_polish(fun, seen, budget, history, callback)
+        if self.renting:  # towards COMPILE_AFTER_GENERATIONS
+            from gaitlab.numba_cache import add_numpy_generations
+
+            add_numpy_generations(self.generation)
         x, score = seen.reported()
         return OptimizeResult(
             x=x.copy(),

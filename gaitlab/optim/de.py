@@ -27,6 +27,8 @@ class DE(Optimizer):
         Crossover rate, in [0, 1].
     """
 
+    compiled_functions = ("rand_1_trials", "reset", "greedy_selection")
+
     def __init__(
         self,
         F: float = 0.5,

@@ -34,6 +34,8 @@ class JDE(Optimizer):
         Every individual's initial F and CR.
     """
 
+    compiled_functions = ("jde_trials", "reset", "greedy_selection")
+
     def __init__(
         self,
         tau1: float = 0.1,

@@ -74,6 +74,8 @@ class SaDE(Optimizer):
         Added to every success rate of eq. (33), as in Qin et al. (2009).
     """
 
+    compiled_functions = ("sade_trials", "sade_tally", "reset")
+
     def __init__(
         self,
         pop_size: int = 30,

@@ -140,6 +140,8 @@ class SaDEQin2009(Optimizer):
         Added to every success rate so that no strategy's probability vanishes (0.01).
     """
 
+    compiled_functions = ("qin_ask", "qin_tally", "qin_adapt", "reset", "greedy_selection")
+
     def __init__(
         self,
         learning_period: int = 50,

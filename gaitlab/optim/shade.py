@@ -166,6 +166,8 @@ class SHADE(Optimizer):
         Archive size as a multiple of the population (>= 0; 1 in SHADE, 2.6 in L-SHADE).
     """
 
+    compiled_functions = ("shade_trials", "shade_tell")
+
     #: p is drawn per trial in [2/N, p_best] (SHADE); L-SHADE fixes it to p_best.
     random_p = True
     #: M_CR takes the weighted arithmetic mean (SHADE) or the weighted Lehmer mean with a
