@@ -438,6 +438,75 @@ def bench_sweeps(work: Path) -> Path:
     )
 
 
+#: The launchers of ``--launchers`` beyond the basic one: Hydra's submitit plugin (local
+#: processes, handed 2 jobs a core at a time: submitit's local executor starts every job it
+#: is given at once) and its Ray plugin (a local cluster), each where installed.
+SCALE_LAUNCHERS = {
+    "submitit_local": (
+        "hydra_plugins.hydra_submitit_launcher",
+        ("hydra/launcher=submitit_local", "hydra.launcher.timeout_min=60"),
+    ),
+    "ray": ("hydra_plugins.hydra_ray_launcher", ("hydra/launcher=ray",)),
+}
+
+
+def _machine_cpu() -> float:
+    """CPU seconds the whole machine has spent (user, nice, system, interrupts), from
+    /proc/stat: what a launcher's processes spend, daemons and orphans included, while the
+    machine does nothing else."""
+    with open("/proc/stat", encoding="ascii") as stat:
+        fields = stat.readline().split()[1:8]
+    user, nice, system, _idle, _iowait, irq, softirq = map(int, fields)
+    return (user + nice + system + irq + softirq) / os.sysconf("SC_CLK_TCK")
+
+
+def bench_launchers(work: Path, jobs: int = 1000) -> Path:
+    """``gaitlab -m seed=0-<jobs - 1>`` at the paper's budget through the basic launcher,
+    submitit_local and Ray (``SCALE_LAUNCHERS``, where installed): wall time and the
+    machine's CPU per job, and whether every job's score and gait equal the basic
+    launcher's to the last bit. Into ``docs/generated/launchers.md`` (run in the checkout)."""
+    from importlib.util import find_spec
+
+    seeds = f"seed=0-{jobs - 1}"
+    rows = [
+        f"{jobs} jobs (seeds 0-{jobs - 1}, SaDE 30 x 200 on the modified generator) on "
+        f"{os.cpu_count()} cores; CPU is the whole machine's (from /proc/stat), which ran "
+        "nothing else.",
+        "",
+        "| launcher | wall (s) | CPU per job (s) | results | conditions |",
+        "|---|---|---|---|---|",
+    ]
+    print(*rows, sep="\n")
+    launchers = {"basic": ()}
+    for name, (module, overrides) in SCALE_LAUNCHERS.items():
+        if find_spec(module.rsplit(".", 1)[0]) and find_spec(module):
+            launchers[name] = overrides
+        else:
+            print(f"({name}: {module} is not installed)")
+    cores = os.cpu_count() or 1
+    reference = None
+    for name, overrides in launchers.items():
+        sweep = work / name
+        batch = (f"hydra.sweeper.max_batch_size={2 * cores}",) if name == "submitit_local" else ()
+        cpu = _machine_cpu()
+        wall, _ = gaitlab_usage(
+            "-m", seeds, "progress=false", *overrides, *batch, f"hydra.sweep.dir={sweep}",
+            cwd=work,
+        )  # fmt: skip
+        cpu = _machine_cpu() - cpu
+        table = pd.read_parquet(sweep / "results.parquet")
+        table = table.sort_values("seed").reset_index(drop=True)
+        found = table[["seed", "score", "feasible", *PARAM_COLUMNS]]
+        if reference is None:
+            reference, same = found, f"{len(found)} jobs"
+        else:
+            same = "bit-identical to basic" if found.equals(reference) else "DIFFER from basic"
+        rows.append(f"| {name} | {wall:.0f} | {cpu / jobs:.3f} | {same} | {_load()} |")
+        print(rows[-1], flush=True)
+    command = f"{ONE_THREAD} python -m gaitlab.bench --launchers {jobs}"
+    return write_generated("launchers", command, "\n".join(rows) + "\n")
+
+
 def write_generated(name: str, command: str, body: str) -> Path:
     """``body`` into ``docs/generated/<name>.md`` (run in the checkout), headed by the
     command that wrote it."""
@@ -1204,6 +1273,12 @@ def main() -> None:
     )
     parser.add_argument("--overhead", action="store_true", help="every optimiser's own time")
     parser.add_argument(
+        "--launchers",
+        type=int,
+        metavar="N",
+        help="N paper-budget jobs on basic, submitit_local and Ray into docs/generated",
+    )
+    parser.add_argument(
         "--optimizer-grid", action="store_true", help="every optimiser, seeds 0-9, and analyze"
     )
     parser.add_argument(
@@ -1285,6 +1360,9 @@ def main() -> None:
         return
     if args.sweeps:
         in_scratch(bench_sweeps)
+        return
+    if args.launchers:
+        in_scratch(lambda work: bench_launchers(work, args.launchers))
         return
     bench_objective(args.cpu_time)
     bench_sade()

@@ -89,9 +89,12 @@ def add_numpy_generations(count: int) -> None:
     total = numpy_generations() + count
     try:
         fd, name = tempfile.mkstemp(dir=directory, prefix=f".{NUMPY_GENERATIONS_FILE}.")
+    except OSError:
+        return
+    try:
         with os.fdopen(fd, "w", encoding="ascii") as handle:
             handle.write(str(total))
         os.replace(name, directory / NUMPY_GENERATIONS_FILE)
     except OSError:
-        with contextlib.suppress(OSError, UnboundLocalError):
+        with contextlib.suppress(OSError):
             os.unlink(name)
