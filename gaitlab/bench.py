@@ -44,6 +44,7 @@ import tempfile
 import time
 from collections.abc import Callable
 from importlib import metadata
+from importlib.util import find_spec
 from pathlib import Path
 
 import numpy as np
@@ -465,8 +466,6 @@ def bench_launchers(work: Path, jobs: int = 1000) -> Path:
     submitit_local and Ray (``SCALE_LAUNCHERS``, where installed): wall time and the
     machine's CPU per job, and whether every job's score and gait equal the basic
     launcher's to the last bit. Into ``docs/generated/launchers.md`` (run in the checkout)."""
-    from importlib.util import find_spec
-
     seeds = f"seed=0-{jobs - 1}"
     rows = [
         f"{jobs} jobs (seeds 0-{jobs - 1}, SaDE 30 x 200 on the modified generator) on "
