@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
 from collections.abc import Callable
@@ -23,6 +24,11 @@ ROBOT_CONF = ROOT / "conf" / "robot"
 # The environment of a user's shell: no full Hydra tracebacks, figures without a display.
 os.environ.pop("HYDRA_FULL_ERROR", None)
 os.environ.setdefault("MPLBACKEND", "Agg")
+# SIGINT handled as a terminal's Ctrl-C is (Python's KeyboardInterrupt, and the default in
+# the commands the tests start), also when the suite itself was started with SIGINT ignored,
+# as a non-interactive shell starts a command with `&`: the interruption tests send it.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 #: Tests that compile numba code from an empty cache (the kernel, the optimisers' compiled

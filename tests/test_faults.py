@@ -420,10 +420,6 @@ def test_sigint_during_start_up_is_the_interrupted_line(tmp_path):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
-        # SIGINT at its default, as a terminal starts a command: one started with SIGINT
-        # ignored (a non-interactive shell's `&`) ignores it until gaitlab.cli installs its
-        # handler, and the test would then depend on how the suite itself was started
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     time.sleep(0.6)
     proc.send_signal(signal.SIGINT)
