@@ -678,7 +678,7 @@ def _window_ends(p, m, h, k0, k1, first, last) -> tuple[float, int, int]:
     return low, w0, w1
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _candidate(
     c,
     hip_coef,
@@ -703,7 +703,11 @@ def _candidate(
     """Every raw term of candidate c into ``out[c]``; where ``torque`` (the chain coefficients
     and dt) is not None, also its ``TORQUE_OUTPUTS`` into ``torque_out[c]``; where
     ``continuous`` (``CONTINUOUS_INPUTS``) is not None, its ``CONTINUOUS_OUTPUTS`` into
-    ``continuous_out[c]``."""
+    ``continuous_out[c]``.
+
+    Inlined into its callers (numba's IR inlining; the same flags, so the same code): as a
+    function of its own, its code was optimised and compiled once for itself and again inside
+    each caller, about 1.5 s of a first compile."""
     T2 = hip_side.size
     legs = np.empty((3, 3, T2))
     hb, hr, hn = hip_segments
@@ -835,11 +839,10 @@ def evaluate_parallel(
     continuous_out,
     out,
 ) -> None:
-    """As ``evaluate_serial``, candidates spread over numba's threads (the candidate's
-    index as int64, prange's being unsigned, so both share one compiled ``_candidate``)."""
+    """As ``evaluate_serial``, candidates spread over numba's threads."""
     for c in prange(X.shape[0]):
         _candidate(
-            np.int64(c),
+            c,
             hip_coef,
             X,
             R,
