@@ -19,7 +19,7 @@ import typing
 from pathlib import Path
 from typing import Any, Optional
 
-from hydra.core.config_store import ConfigStore
+from hydra.core.config_store import ConfigNode, ConfigStore
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
@@ -161,11 +161,37 @@ def register_configs() -> None:
                 continue
             if _STORED.get((group, entry.name)) is entry.obj:  # stored by an earlier call
                 continue
-            store.store(group=group, name=entry.name, node=structured_config(entry.obj))
+            store.repo.setdefault(group, {})[f"{entry.name}.yaml"] = _ComponentNode(
+                entry.name, group, entry.obj
+            )
             _STORED[(group, entry.name)] = entry.obj
     store.store(name="gaitlab_schema", node=GaitlabConfig)
     ConfigStore.__deepcopy__ = _the_same_store
     _expose_sweeper_plugin()
+
+
+class _ComponentNode(ConfigNode):
+    """A ConfigStore entry (``<group>/<name>.yaml``) for a registered component, its
+    structured config made the first time Hydra loads it.
+
+    Hydra reads an entry's ``node`` only when a composition chooses it; a command chooses a
+    handful of the registered components, and making each one's DictConfig at registration
+    took about 2.5 ms (some 35 ms a command). A ``TypeError`` of ``structured_config`` (an
+    ``__init__`` parameter without a default) is then Hydra's composition error for that
+    choice.
+    """
+
+    def __init__(self, name: str, group: str, component: type) -> None:
+        self.name, self.group, self.package, self.provider = f"{name}.yaml", group, None, None
+        self.component = component
+        self.made: dict[str, DictConfig] = {}  # shared by the shallow copies Hydra loads
+
+    def __getattr__(self, key: str) -> Any:
+        if key != "node":
+            raise AttributeError(key)
+        if "node" not in self.made:
+            self.made["node"] = OmegaConf.structured(structured_config(self.component))
+        return self.made["node"]
 
 
 def _the_same_store(store: ConfigStore, memo: dict[int, Any]) -> ConfigStore:

@@ -493,3 +493,25 @@ def test_a_config_that_sets_multirun_mode_still_sweeps(tmp_path, run_cli) -> Non
     single = run_cli(tmp_path, *base, "hydra.sweep.dir=single")
     assert single.returncode == 0, single.stderr
     assert len(list((tmp_path / "single").glob("results/*.parquet"))) == 1
+
+
+def test_a_components_structured_config_is_made_when_hydra_first_loads_it() -> None:
+    """The ConfigStore entry of a registered component holds its structured config, made on
+    the first load (and then the same one), not at registration."""
+    from hydra.core.config_store import ConfigStore
+    from omegaconf import OmegaConf
+
+    from gaitlab.config import _ComponentNode, register_configs, structured_config
+    from gaitlab.optim import JDE
+
+    register_configs()
+    store = ConfigStore.instance()
+    entry = store.repo["optimizer"]["jde.yaml"]
+    assert isinstance(entry, _ComponentNode) and entry.component is JDE
+    expected = OmegaConf.to_container(OmegaConf.structured(structured_config(JDE)))
+    assert OmegaConf.to_container(store.load("optimizer/jde.yaml").node) == expected
+    assert store.load("optimizer/jde.yaml").node is not entry.node  # a copy of the one made
+
+    fresh = _ComponentNode("jde", "optimizer", JDE)
+    assert fresh.made == {}
+    assert fresh.node is fresh.node and list(fresh.made) == ["node"]
