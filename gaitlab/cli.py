@@ -11,7 +11,8 @@ reaches it into one line on stderr and an exit code:
 * bad input: ``gaitlab: error: ...``, exit 2;
 * a sweep with failed jobs: the count, exit 2 (bad input) or 1;
 * SIGINT/SIGTERM: ``gaitlab: interrupted; k of n jobs complete, ...``, exit 130/143 (the
-  signals that follow the first are ignored while the command cleans up and ends);
+  signals that follow the first are ignored while the command cleans up and ends; one the
+  command was started with ignored stays ignored);
 * an OSError (unwritable or full disk): one line naming the path, exit 1.
 
 ``HYDRA_FULL_ERROR=1`` set by the user shows Hydra's full traceback instead. The command
@@ -199,7 +200,11 @@ def main(argv: list[str] | None = None) -> None:
     handlers = {signum: signal.getsignal(signum) for signum in STOP_SIGNALS}
     _RECEIVED.clear()
     for signum in STOP_SIGNALS:
-        signal.signal(signum, _raise_interrupted)
+        # A signal the command was started with ignored stays ignored, as Python leaves an
+        # ignored SIGINT: a non-interactive shell starts `gaitlab ... &` so, to keep the
+        # terminal's Ctrl-C, meant for the command in the foreground, from stopping it.
+        if handlers[signum] is not signal.SIG_IGN:
+            signal.signal(signum, _raise_interrupted)
     try:
         _main(user_traceback)
     except Exception:

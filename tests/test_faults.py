@@ -408,6 +408,37 @@ def test_an_interrupt_hidden_by_a_clean_up_error_is_still_the_interrupted_line(
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # given back
 
 
+def test_a_command_started_with_sigint_ignored_keeps_ignoring_it(tmp_path):
+    """As a non-interactive shell's `gaitlab ... &`: SIGINT does not stop the command,
+    SIGTERM still does, with the interrupted line."""
+    env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
+    code = "from gaitlab.console import main; main()"
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code, "optimizer.generations=100000", "hydra.run.dir=run"],
+        cwd=tmp_path,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN),
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while not (tmp_path / "run" / ".hydra").exists() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGINT)
+        time.sleep(0.5)
+        assert proc.poll() is None
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 143, err[-2000:]
+    assert err.strip().splitlines()[-1:] == [
+        "gaitlab: interrupted; 0 of 1 jobs complete, rerun the same command to resume"
+    ]
+
+
 def test_sigint_during_start_up_is_the_interrupted_line(tmp_path):
     """SIGINT while the command imports and composes (after the interpreter's own start):
     the interrupted line and exit 130, no traceback, no directory."""

@@ -76,7 +76,7 @@ def loky_workers(parent: int) -> list[int]:
 class Sweep:
     """``gaitlab -m ...`` on joblib in a session of its own, its output in files."""
 
-    def __init__(self, tmp_path: Path, *overrides: str) -> None:
+    def __init__(self, tmp_path: Path, *overrides: str, sigint_ignored: bool = False) -> None:
         self.dir = tmp_path / "s"
         self.out, self.err = tmp_path / "out.txt", tmp_path / "err.txt"
         env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
@@ -98,6 +98,11 @@ class Sweep:
                 stdout=out,
                 stderr=err,
                 start_new_session=True,
+                preexec_fn=(
+                    (lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+                    if sigint_ignored
+                    else None
+                ),
             )
 
     def started(self) -> list[str]:
@@ -119,9 +124,9 @@ class Sweep:
 
 
 @contextlib.contextmanager
-def sweep(tmp_path: Path, *overrides: str) -> Iterator[Sweep]:
+def sweep(tmp_path: Path, *overrides: str, sigint_ignored: bool = False) -> Iterator[Sweep]:
     """A :class:`Sweep`; whatever is left of its process group is killed afterwards."""
-    run = Sweep(tmp_path, *overrides)
+    run = Sweep(tmp_path, *overrides, sigint_ignored=sigint_ignored)
     try:
         yield run
     finally:
@@ -187,3 +192,16 @@ def test_interrupted_count_includes_results_not_yet_returned(tmp_path) -> None:
         assert_one_line(code, out, err, 143, INTERRUPTED.format(1, 2))
         assert_records_for_jobs_in_progress(run)
         assert wait_until(lambda: group_members(run.proc.pid) == [], timeout=30)
+
+
+def test_a_sweep_started_with_sigint_ignored_runs_through_ctrl_c(tmp_path) -> None:
+    """As a script's `gaitlab -m ... &`: a Ctrl-C of the process group stops neither the
+    sweep nor its workers; every job completes."""
+    overrides = ("seed=0-3", "optimizer.generations=400", "progress=false")
+    with sweep(tmp_path, *overrides, sigint_ignored=True) as run:
+        assert wait_until(lambda: len(run.started()) >= 1), run.err.read_text()
+        os.killpg(run.proc.pid, signal.SIGINT)
+        code, out, err = run.finish()
+        assert code == 0, err
+        assert "Traceback" not in out + err and "interrupted" not in err, err
+        assert len(run.results()) == 4 and run.failed() == {}

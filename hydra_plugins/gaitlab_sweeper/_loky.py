@@ -58,7 +58,10 @@ def init_worker(parent: int) -> None:
     global _parent
     _parent = parent
     for signum in STOP_SIGNALS:
-        signal.signal(signum, _on_signal)
+        # SIGTERM is the sweep's own way to stop its workers (stop_jobs); a SIGINT that the
+        # sweep ignores (see gaitlab.cli.main), and its workers with it, stays ignored.
+        if signum == signal.SIGTERM or signal.getsignal(signum) is not signal.SIG_IGN:
+            signal.signal(signum, _on_signal)
     # Started while the signals are still blocked: the thread keeps them blocked, so they
     # go to the main thread, the one running the jobs.
     threading.Thread(
