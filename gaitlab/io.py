@@ -182,6 +182,8 @@ def union_tables(tables: Sequence[pa.Table]) -> pa.Table:
     bare = [table.replace_schema_metadata(None) for table in tables]
     for index, table in enumerate(bare):
         same_schema.setdefault(table.schema, []).append(index)
+    if len(same_schema) == 1:  # one schema (a sweep of one config): no cast, no reordering
+        return pa.concat_tables(bare)  # (Arrow's first compute call costs about 0.2 s)
     parts = [pa.concat_tables([bare[k] for k in group]) for group in same_schema.values()]
     columns = [dict(zip(part.column_names, part.columns, strict=True)) for part in parts]
     names = list(dict.fromkeys(name for part in parts for name in part.column_names))

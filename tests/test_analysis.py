@@ -475,6 +475,19 @@ def test_union_tables_keeps_every_column_and_value():
     }
 
 
+def test_union_tables_of_one_schema_is_their_concatenation_in_order():
+    """Tables that differ only in their metadata (a sweep of one config) are concatenated
+    as they are: the same rows and types as the general path gives, without metadata."""
+    a = pa.table({"seed": [0, 1], "F": [0.5, None]}).replace_schema_metadata({"k": "v"})
+    b = pa.table({"seed": [2], "F": [0.7]})
+    union = union_tables([a, b])
+    assert union.schema == pa.schema([("seed", pa.int64()), ("F", pa.float64())])
+    assert union.schema.metadata is None
+    assert union.to_pydict() == {"seed": [0, 1, 2], "F": [0.5, None, 0.7]}
+    general = union_tables([a, b, pa.table({"seed": [3]})]).slice(0, 3)
+    assert general.equals(union)
+
+
 # -- bad input: one line, non-zero exit, nothing written -----------------------------------
 
 
