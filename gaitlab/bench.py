@@ -351,6 +351,11 @@ SWEEP_LAUNCHERS = {
     "basic": (),
     "joblib": ("hydra/launcher=joblib", f"hydra.launcher.n_jobs={os.cpu_count()}"),
 }
+#: Measurements of the short rows of ``--sweeps`` (the first job's start, a re-run), whose
+#: single figures move by a fifth between runs on a shared machine; and of the first
+#: compiled run (about 10 s each).
+REPEATS = 5
+COMPILE_REPEATS = 3
 
 
 def bench_sweeps(work: Path) -> Path:
@@ -359,10 +364,12 @@ def bench_sweeps(work: Path) -> Path:
 
     * CPU per job of ``-m seed=0-499 optimizer.generations=5`` on each launcher, and the part
       of it that is not the jobs' searches (the same 500 searches timed in this process);
-    * the wall time to the first job of a 1,000-seed sweep (median of 5 sweeps);
+    * the wall time to the first job of a 1,000-seed sweep (median of ``REPEATS`` sweeps);
     * joblib's wall time over the basic launcher's for 100 jobs of the paper's budget;
-    * a re-run of a complete 60-job sweep of the paper's budget against its first run;
-    * the first ``gaitlab dt=0.001`` with an empty numba cache against the second run.
+    * a re-run of a complete 60-job sweep of the paper's budget against its first run
+      (median of ``REPEATS`` re-runs);
+    * the first ``gaitlab dt=0.001`` with an empty numba cache against the second run
+      (median of ``COMPILE_REPEATS`` caches).
 
     Each row is printed as it is measured; the table goes into ``docs/generated/sweeps.md``
     (run in the checkout), headed by the command that wrote it.
@@ -393,9 +400,9 @@ def bench_sweeps(work: Path) -> Path:
             f"({(cpu - searches) / 500:.3f} s besides the searches' {searches / 500:.3f} s) | "
             f"<= 0.05 s | {wall:.1f} s wall, {_load()} |"
         )
-    starts = [first_job_after(work, 1000, f"start-1000-{k}") for k in range(5)]
+    starts = [first_job_after(work, 1000, f"start-1000-{k}") for k in range(REPEATS)]
     row(
-        f"| first job of a 1,000-seed sweep starts (median of 5 [range]) | "
+        f"| first job of a 1,000-seed sweep starts (median of {REPEATS} [range]) | "
         f"{np.median(starts):.2f} s wall [{min(starts):.2f}-{max(starts):.2f}] | <= 2 s | "
         f"{_load()} |"
     )
@@ -419,20 +426,26 @@ def bench_sweeps(work: Path) -> Path:
     )
     resume = ("-m", "seed=0-59", "progress=false", f"hydra.sweep.dir={work / 'resume'}")
     first = gaitlab_usage(*resume, cwd=work)
-    again = gaitlab_usage(*resume, cwd=work)
+    again = np.array([gaitlab_usage(*resume, cwd=work) for _ in range(REPEATS)])  # (wall, CPU)
+    cpu_share = again[:, 1] / first[1]
     row(
-        f"| re-run of a complete 60-job sweep (30 x 200) / its first run | "
-        f"{again[1] / first[1]:.1%} CPU ({again[1]:.2f} of {first[1]:.1f} s), "
-        f"{again[0] / first[0]:.1%} wall | <= 5 % | {_load()} |"
+        f"| re-run of a complete 60-job sweep (30 x 200) / its first run (median of "
+        f"{REPEATS} re-runs [range]) | {np.median(cpu_share):.1%} CPU [{cpu_share.min():.1%}-"
+        f"{cpu_share.max():.1%}] ({np.median(again[:, 1]):.2f} of {first[1]:.1f} s), "
+        f"{np.median(again[:, 0]) / first[0]:.1%} wall | <= 5 % | {_load()} |"
     )
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(work / "numba-cache")}  # empty: compiles
-    fine = ("dt=0.001", "progress=false", f"hydra.run.dir={work / 'fine'}")
-    compiling = gaitlab_usage(*fine, cwd=work, env=env)
-    cached = gaitlab_usage(*fine, cwd=work, env=env)
+    extra, pairs = [], []
+    for k in range(COMPILE_REPEATS):
+        env = {**os.environ, "NUMBA_CACHE_DIR": str(work / f"numba-cache-{k}")}  # empty
+        fine = ("dt=0.001", "progress=false", f"hydra.run.dir={work / f'fine-{k}'}")
+        compiling = gaitlab_usage(*fine, cwd=work, env=env)[1]
+        cached = gaitlab_usage(*fine, cwd=work, env=env)[1]
+        extra.append(compiling - cached)
+        pairs.append(f"{compiling:.1f} against {cached:.1f} s")
     row(
-        f"| first `gaitlab dt=0.001` (empty numba cache) - the second | "
-        f"{compiling[1] - cached[1]:.1f} s CPU ({compiling[1]:.1f} against {cached[1]:.1f} s) "
-        f"| <= 5 s | {_load()} |"
+        f"| first `gaitlab dt=0.001` (empty numba cache) - the second (median of "
+        f"{COMPILE_REPEATS} [range]) | {np.median(extra):.1f} s CPU [{min(extra):.1f}-"
+        f"{max(extra):.1f}] ({'; '.join(pairs)}) | <= 5 s | {_load()} |"
     )
     return write_generated(
         "sweeps", f"{ONE_THREAD} python -m gaitlab.bench --sweeps", "\n".join(rows)
