@@ -42,6 +42,16 @@ from gaitlab.numba_cache import use_cache_dir
 
 use_cache_dir()  # before the first @njit(cache=True)
 
+
+def _inner(**options: Any) -> Any:
+    """numba's ``njit`` for a function that only the kernel's compiled code calls: cached,
+    numpy's error model, and neither the CPython nor the C wrapper that a call from Python
+    needs (making them took about 0.3 s of a first compile)."""
+    return njit(
+        cache=True, error_model="numpy", no_cpython_wrapper=True, no_cfunc_wrapper=True, **options
+    )
+
+
 #: Rows of the kernel's output, in order (``landing_penetration`` is the penetration at the
 #: landing sample, which feasibility leaves to S9; ``fallback`` flags candidates for numpy).
 OUTPUTS = (
@@ -102,7 +112,7 @@ def robot_constants(
     return np.concatenate([np.ravel(W), b, e, [gravity, mass, shank, thigh]]).astype(float)
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract"})
+@_inner(fastmath={"contract"})
 def sincos(x, s, c) -> int:
     """s, c = sin x, cos x elementwise; returns how many |x| exceed ``TRIG_LIMIT``.
 
@@ -178,7 +188,7 @@ def basis_segments(basis: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarra
     return bounds, rows, counts
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract"})
+@_inner(fastmath={"contract"})
 def _series(coef, basis, bounds, rows, counts, f0, f1, f2, factor, offset) -> None:
     """f_d = factor coef @ basis[d], plus ``offset`` for the angle f0 (d = 0, 1, 2).
 
@@ -224,7 +234,7 @@ def _series(coef, basis, bounds, rows, counts, f0, f1, f2, factor, offset) -> No
                 o[j] = o[j] * factor + shift
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract"})
+@_inner(fastmath={"contract"})
 def _scale_profile(f0, f1, f2, support, swing, profile, offset) -> None:
     """R(t) = support p_support(t) + swing p_swing(t) (eqs. 34-35), by the product rule.
 
@@ -276,7 +286,7 @@ _maxnum = _llvm_float_pair("maxnum")
 _minnum = _llvm_float_pair("minnum")
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract"}, inline="always")
+@_inner(fastmath={"contract"}, inline="always")
 def _unit_acceleration(acc, rate, sin, cos):
     """(a_y, -a_z) of a direction's unit vector u = (sin psi, cos psi): u'' = psi'' (cos psi,
     -sin psi) - psi'^2 u (``gaitlab.robot.unit_accelerations``), for one sample."""
@@ -284,7 +294,7 @@ def _unit_acceleration(acc, rate, sin, cos):
     return acc * cos - square * sin, acc * sin + square * cos
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract"})
+@_inner(fastmath={"contract"})
 def _kinematics(legs, trig, robot, torque, continuous, kin) -> tuple[float, float, float]:
     """ZMP_y (eq. 1), trunk velocity, swing sole height and velocity at the step's samples,
     and with ``torque`` (else None: numba compiles none of it) the joint torques.
@@ -379,7 +389,7 @@ def _kinematics(legs, trig, robot, torque, continuous, kin) -> tuple[float, floa
     return peak_hip, peak_knee, peak_ankle
 
 
-@njit(cache=True, error_model="numpy", fastmath={"reassoc"})
+@_inner(fastmath={"reassoc"})
 def _total(values) -> float:
     """The sum of ``values`` (in any order: vectorised)."""
     total = 0.0
@@ -388,7 +398,7 @@ def _total(values) -> float:
     return total
 
 
-@njit(cache=True, error_model="numpy", fastmath={"nnan", "ninf", "nsz", "reassoc"})
+@_inner(fastmath={"nnan", "ninf", "nsz", "reassoc"})
 def _extrema(zmp, swing_z) -> tuple[float, float, float]:
     """min and max of ZMP_y and max of the swing sole height.
 
@@ -403,7 +413,7 @@ def _extrema(zmp, swing_z) -> tuple[float, float, float]:
     return z_lo, z_hi, hmax
 
 
-@njit(cache=True, error_model="numpy", fastmath={"reassoc", "contract"})
+@_inner(fastmath={"reassoc", "contract"})
 def _reduce(
     legs, trig, kin, ch, hip_side, robot, limit, upper, step, lower, desired, band_max, out
 ) -> None:
@@ -488,10 +498,10 @@ CONTINUOUS_INPUTS = ("dt", "clearance", "first", "last", "first_fraction", "last
 
 
 #: The cubic Hermite interpolant at a fraction of an interval (``gaitlab.continuous``).
-_hermite = njit(cache=True, error_model="numpy", fastmath={"contract"})(hermite_value)
+_hermite = _inner(fastmath={"contract"})(hermite_value)
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract"})
+@_inner(fastmath={"contract"})
 def _interval_extrema(p0, m0, p1, m1, h, lo, hi) -> tuple[float, float]:
     """Minimum and maximum of the interpolant on the fractions [lo, hi] of an interval, as
     ``gaitlab.continuous.interval_extrema``."""
@@ -521,7 +531,7 @@ def _interval_extrema(p0, m0, p1, m1, h, lo, hi) -> tuple[float, float]:
 _BLOCK = 64
 
 
-@njit(cache=True, error_model="numpy", fastmath={"nnan", "ninf", "nsz"})
+@_inner(fastmath={"nnan", "ninf", "nsz"})
 def _lowest(values) -> float:
     """The minimum of ``values`` (vectorised; finite values, like ``_extrema``)."""
     low = np.inf
@@ -531,12 +541,12 @@ def _lowest(values) -> float:
 
 
 #: The inner Bezier control points next to a sample (``gaitlab.continuous``).
-_control_points = njit(
-    cache=True, error_model="numpy", fastmath={"contract", "nnan", "ninf", "nsz"}, inline="always"
-)(control_points)
+_control_points = _inner(fastmath={"contract", "nnan", "ninf", "nsz"}, inline="always")(
+    control_points
+)
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "nnan", "ninf", "nsz"})
+@_inner(fastmath={"contract", "nnan", "ninf", "nsz"})
 def _block_bounds(p, m, h, lower, upper) -> tuple[float, float]:
     """For each ``_BLOCK`` block of the intervals from sample j to j + 1 of (values p, rates
     m), the lowest inner control point (``_control_points``) into ``lower`` and, unless
@@ -565,7 +575,7 @@ def _block_bounds(p, m, h, lower, upper) -> tuple[float, float]:
     return ends_low, ends_high
 
 
-@njit(cache=True, error_model="numpy")
+@_inner()
 def _solve_past(
     p, m, h, lower, upper, floor, top, w0, w1, window_floor, low, high, window
 ) -> tuple[float, float, float]:
@@ -594,7 +604,7 @@ def _solve_past(
     return low, high, window
 
 
-@njit(cache=True, error_model="numpy")
+@_inner()
 def _between_samples(legs, kin, continuous, result) -> None:
     """The continuous-time terms of one candidate into ``result`` (``CONTINUOUS_OUTPUTS``),
     as ``PaperObjective._between_samples``: the swing sole from lift-off (its state mirrored
@@ -659,7 +669,7 @@ def _between_samples(legs, kin, continuous, result) -> None:
     result[3] = max(clearance - window, 0.0)
 
 
-@njit(cache=True, error_model="numpy")
+@_inner()
 def _window_ends(p, m, h, k0, k1, first, last) -> tuple[float, int, int]:
     """The clearance window over the intervals k0..k1 (sample j to j + 1 of values p, rates
     m), the first from the fraction ``first``, the last to ``last``: the minimum of its
@@ -678,7 +688,7 @@ def _window_ends(p, m, h, k0, k1, first, last) -> tuple[float, int, int]:
     return low, w0, w1
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@_inner(inline="always")
 def _candidate(
     c,
     hip_coef,
