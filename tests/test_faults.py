@@ -12,6 +12,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -25,6 +26,9 @@ from gaitlab.io import STALE_AFTER_S, _host, write_atomic, write_parquet
 #: Address-space cap of the capped runs: about 0.4 GB of it is taken by the interpreter,
 #: numpy, pandas, pyarrow and Hydra, so the tasks must plan within the rest.
 MEMORY_CAP = 3 * 2**30
+
+#: The interrupted line of a command of one job.
+ONE_JOB_INTERRUPTED = "gaitlab: interrupted; 0 of 1 jobs complete, rerun the same command to resume"
 
 
 def run_capped(tmp_path: Path, *args: str, fsize: int | None = None, prefix: tuple = ()):
@@ -402,24 +406,33 @@ def test_an_interrupt_hidden_by_a_clean_up_error_is_still_the_interrupted_line(
     with pytest.raises(SystemExit) as info:
         cli.main(["task=evaluate", "hydra.run.dir=run"])
     assert info.value.code == 130
-    assert capsys.readouterr().err.strip().splitlines() == [
-        "gaitlab: interrupted; 0 of 1 jobs complete, rerun the same command to resume"
-    ]
+    assert capsys.readouterr().err.strip().splitlines() == [ONE_JOB_INTERRUPTED]
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # given back
+
+
+def _gaitlab_process(cwd: Path, *overrides: str, **popen: Any) -> subprocess.Popen:
+    """``gaitlab *overrides`` in a process of its own (a user's shell: no HYDRA_FULL_ERROR),
+    its output piped."""
+    env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
+    code = "from gaitlab.console import main; main()"
+    return subprocess.Popen(
+        [sys.executable, "-c", code, *overrides],
+        cwd=cwd,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        **popen,
+    )
 
 
 def test_a_command_started_with_sigint_ignored_keeps_ignoring_it(tmp_path):
     """As a non-interactive shell's `gaitlab ... &`: SIGINT does not stop the command,
     SIGTERM still does, with the interrupted line."""
-    env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
-    code = "from gaitlab.console import main; main()"
-    proc = subprocess.Popen(
-        [sys.executable, "-c", code, "optimizer.generations=100000", "hydra.run.dir=run"],
-        cwd=tmp_path,
-        env=env,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
+    proc = _gaitlab_process(
+        tmp_path,
+        "optimizer.generations=100000",
+        "hydra.run.dir=run",
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN),
     )
     try:
@@ -434,29 +447,16 @@ def test_a_command_started_with_sigint_ignored_keeps_ignoring_it(tmp_path):
     finally:
         proc.kill()
     assert proc.returncode == 143, err[-2000:]
-    assert err.strip().splitlines()[-1:] == [
-        "gaitlab: interrupted; 0 of 1 jobs complete, rerun the same command to resume"
-    ]
+    assert err.strip().splitlines()[-1:] == [ONE_JOB_INTERRUPTED]
 
 
 def test_sigint_during_start_up_is_the_interrupted_line(tmp_path):
     """SIGINT while the command imports and composes (after the interpreter's own start):
     the interrupted line and exit 130, no traceback, no directory."""
-    env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
-    code = "from gaitlab.console import main; main()"
-    proc = subprocess.Popen(
-        [sys.executable, "-c", code, "task=evaluate", "hydra.run.dir=run"],
-        cwd=tmp_path,
-        env=env,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    proc = _gaitlab_process(tmp_path, "task=evaluate", "hydra.run.dir=run")
     time.sleep(0.6)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err[-2000:]
-    assert err.strip().splitlines() == [
-        "gaitlab: interrupted; 0 of 1 jobs complete, rerun the same command to resume"
-    ]
+    assert err.strip().splitlines() == [ONE_JOB_INTERRUPTED]
     assert not (tmp_path / "run").exists()
