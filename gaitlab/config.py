@@ -19,6 +19,7 @@ import typing
 from pathlib import Path
 from typing import Any, Optional
 
+import yaml
 from hydra.core.config_store import ConfigNode, ConfigStore
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from omegaconf import DictConfig, OmegaConf
@@ -33,7 +34,7 @@ import gaitlab.walkable  # noqa: F401 - registers objective=walkable's class
 import hydra_plugins
 import hydra_plugins.gaitlab_sweeper as gaitlab_sweeper
 from gaitlab.errors import UserError, one_line
-from gaitlab.io import MAX_TEXT_BYTES
+from gaitlab.io import MAX_TEXT_BYTES, read_text
 from gaitlab.registry import Registry, generators, mappers, optimizers, robots
 from gaitlab.schema import GaitlabConfig
 
@@ -58,21 +59,55 @@ def config_dir() -> Path:
     raise FileNotFoundError("gaitlab's conf/ directory is missing from the installation")
 
 
+#: The deepest nesting of mappings and lists a config file may have: Hydra's YAML loader
+#: recurses once a level, and Python's stack ends at about a thousand.
+MAX_CONFIG_DEPTH = 100
+#: The nesting at which libyaml's scanner stops ("exceeded maximum nesting depth").
+LIBYAML_MAX_DEPTH = 1000
+
+
 def check_config_files(directory: Path) -> None:
     """UserError when a YAML file under a ``--config-dir`` is not a regular file (a FIFO or
-    device, which Hydra would wait on or read for ever) or exceeds ``MAX_TEXT_BYTES``."""
+    device, which Hydra would wait on or read for ever), exceeds ``MAX_TEXT_BYTES``, is not
+    UTF-8 text or nests deeper than ``MAX_CONFIG_DEPTH``."""
     for path in sorted(Path(directory).rglob("*.yaml")):
         try:
             info = path.stat()
         except OSError:
             continue  # a dangling link: Hydra reports the choice that needs it
-        if not stat.S_ISREG(info.st_mode) and not stat.S_ISDIR(info.st_mode):
+        if stat.S_ISDIR(info.st_mode):
+            continue
+        if not stat.S_ISREG(info.st_mode):
             raise UserError(f"{path}: not a regular file; allowed: YAML files in --config-dir")
-        if stat.S_ISREG(info.st_mode) and info.st_size > MAX_TEXT_BYTES:
+        if info.st_size > MAX_TEXT_BYTES:
             raise UserError(
                 f"{path}: {info.st_size} bytes; allowed: config files of at most "
                 f"{MAX_TEXT_BYTES} bytes"
             )
+        depth = yaml_depth(read_text(path))
+        if depth > MAX_CONFIG_DEPTH:
+            raise UserError(
+                f"{path}: mappings and lists nested more than {MAX_CONFIG_DEPTH} levels deep; "
+                f"allowed: at most {MAX_CONFIG_DEPTH}"
+            )
+
+
+def yaml_depth(text: str) -> int:
+    """How deep the mappings and lists of the YAML ``text`` nest, from its parse events (no
+    recursion, nothing constructed), as far as it parses (its loader says what is wrong)."""
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+    depth = deepest = 0
+    try:
+        for event in yaml.parse(text, Loader=loader):
+            if isinstance(event, yaml.CollectionStartEvent):
+                depth += 1
+                deepest = max(deepest, depth)
+            elif isinstance(event, yaml.CollectionEndEvent):
+                depth -= 1
+    except yaml.YAMLError as exc:
+        if "nesting depth" in str(getattr(exc, "problem", "")):  # libyaml's own limit
+            return max(deepest, LIBYAML_MAX_DEPTH)
+    return deepest
 
 
 def _field_type(annotation: Any) -> Any:

@@ -363,11 +363,19 @@ def test_hostile_input_is_one_line(tmp_path, monkeypatch, capsys, case):
         ("", "robot is a mapping without _target_"),
         ("- 1\n", "robot is a list"),
         ("false\n", "a config file holds a bool"),
+        (b"\xff\xfe_target_: x\n", "odd.yaml: not UTF-8 text"),
+        # block and flow nesting, within libyaml's limit and past it (Hydra's loader recurses)
+        ("".join("  " * k + f"k{k}:\n" for k in range(300)), "nested more than 100 levels"),
+        ("a: " + "[" * 150 + "]" * 150 + "\n", "nested more than 100 levels"),
+        ("a: " + "[" * 5000 + "]" * 5000 + "\n", "nested more than 100 levels"),
     ],
 )
-def test_an_empty_or_list_robot_yaml_is_one_line(tmp_path, monkeypatch, capsys, text, words):
+def test_an_empty_list_binary_or_deep_robot_yaml_is_one_line(
+    tmp_path, monkeypatch, capsys, text, words
+):
     (tmp_path / "extra" / "robot").mkdir(parents=True)
-    (tmp_path / "extra" / "robot" / "odd.yaml").write_text(text)
+    odd = tmp_path / "extra" / "robot" / "odd.yaml"
+    odd.write_bytes(text if isinstance(text, bytes) else text.encode())
     args = ["--config-dir", str(tmp_path / "extra"), "task=evaluate", "robot=odd"]
     line = cli_error(tmp_path, monkeypatch, capsys, *args)
     assert words in line, line
