@@ -20,6 +20,7 @@ from hydra.core.global_hydra import GlobalHydra
 from hydra.errors import InstantiationException
 from hydra.utils import instantiate
 from omegaconf import DictConfig, ListConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 
 from gaitlab import limits
 from gaitlab.benchmarks import Benchmark
@@ -67,10 +68,20 @@ def registered_target(target: str) -> Any | None:
     return None
 
 
+#: Hydra's instantiation keys other than ``_target_``, which gaitlab's components never use.
+INSTANTIATION_KEYS = ("_args_", "_partial_", "_recursive_", "_convert_")
+
+
 def check_targets(node: Any, config_key: str) -> None:
     """UserError naming the key unless ``node`` is a mapping with a ``_target_`` and every
     ``_target_`` in it (at any depth) names a registered component (``registered_target``);
-    nothing is imported before."""
+    nothing is imported before.
+
+    Both as written and with its interpolations resolved, as ``instantiate`` would resolve
+    them: a resolver such as ``oc.create`` makes a node with a ``_target_`` from a string,
+    and a resolved string that is an interpolation again (``\\${...}`` as written) would
+    be resolved once more. Neither Hydra's other instantiation keys (``INSTANTIATION_KEYS``)
+    nor such a string may appear."""
     if not isinstance(node, DictConfig | dict) or "_target_" not in node:
         what = "a list" if isinstance(node, ListConfig | list) else "a mapping without _target_"
         raise UserError(
@@ -78,7 +89,12 @@ def check_targets(node: Any, config_key: str) -> None:
             "a mapping with _target_ and the component's keys"
         )
 
-    def walk(value: Any, key: str) -> None:
+    def walk(value: Any, key: str, resolved: bool) -> None:
+        if resolved and isinstance(value, str) and "${" in value:
+            raise UserError(
+                f"{key} = {value[:80]!r} is an interpolation once resolved; allowed: values "
+                "and interpolations that resolve to values"
+            )
         if isinstance(value, DictConfig):
             items = [(str(k), value._get_node(k)) for k in value]
         elif isinstance(value, ListConfig):
@@ -91,6 +107,11 @@ def check_targets(node: Any, config_key: str) -> None:
             return
         for name, child in items:
             where = f"{key}.{name}" if key else name
+            if name in INSTANTIATION_KEYS:
+                raise UserError(
+                    f"{where} is an instantiation key of Hydra's; allowed: _target_ and the "
+                    "component's keys"
+                )
             if name == "_target_":
                 # As written: an interpolation is not resolved, and not a component's name.
                 target = child._value() if OmegaConf.is_config(value) else child
@@ -102,9 +123,15 @@ def check_targets(node: Any, config_key: str) -> None:
                         "points (gaitlab task=list shows them)"
                     )
             else:
-                walk(child, where)
+                walk(child, where, resolved)
 
-    walk(node, config_key)
+    walk(node, config_key, False)
+    if OmegaConf.is_config(node):
+        try:
+            plain = OmegaConf.to_container(node, resolve=True)
+        except OmegaConfBaseException as exc:
+            raise UserError(f"{config_key or 'a component'}: {one_line(exc)}") from None
+        walk(plain, config_key, True)
 
 
 def build(node: Any, config_key: str = "", **kwargs: Any) -> Any:

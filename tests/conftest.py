@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import os
 import signal
 import subprocess
@@ -29,6 +30,19 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 # as a non-interactive shell starts a command with `&`: the interruption tests send it.
 if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
     signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
+@pytest.fixture(autouse=True)
+def _no_log_handler_left_on_a_closed_stream():
+    """After each test, the logging handlers on streams it closed are gone: a command run in
+    the test's process (Hydra configures logging) leaves handlers on the test's captured
+    stderr, and a later command's log line would print a logging error there."""
+    yield
+    loggers = [logging.getLogger(), *logging.Logger.manager.loggerDict.values()]
+    for logger in (lg for lg in loggers if isinstance(lg, logging.Logger)):
+        for handler in list(logger.handlers):
+            if getattr(getattr(handler, "stream", None), "closed", False):
+                logger.removeHandler(handler)
 
 
 #: Tests that compile numba code from an empty cache (the kernel, the optimisers' compiled

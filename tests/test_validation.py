@@ -240,6 +240,47 @@ def test_a_config_file_builds_only_registered_components(tmp_path, monkeypatch, 
     assert PROBE_MODULE not in sys.modules
 
 
+@pytest.mark.parametrize(
+    ("value", "words"),
+    [
+        # a resolver that makes a node with a _target_ from a string
+        (
+            "'${oc.create:{_target_: os.mkdir, _args_: [MARKER]}}'",
+            "robot.name._target_ = 'os.mkdir' is not a registered component",
+        ),
+        # an escaped interpolation: a string that instantiate would resolve once more
+        (
+            "'\\${oc.create:{_target_: os.mkdir, _args_: [MARKER]}}'",
+            "robot.name = '${oc.create:",
+        ),
+    ],
+)
+def test_a_resolver_cannot_make_a_component_config_build_anything_else(
+    tmp_path, monkeypatch, capsys, value, words
+):
+    marker = tmp_path / "marker"
+    (tmp_path / "extra" / "robot").mkdir(parents=True)
+    (tmp_path / "extra" / "robot" / "hostile.yaml").write_text(
+        f"defaults:\n  - kondo_khr3hv\n  - _self_\nname: {value.replace('MARKER', str(marker))}\n"
+    )
+    args = ["--config-dir", str(tmp_path / "extra"), "task=evaluate", "robot=hostile"]
+    line = cli_error(tmp_path, monkeypatch, capsys, *args)
+    assert words in line, line
+    assert not marker.exists()
+
+
+@pytest.mark.parametrize("key", ["_partial_", "_args_", "_recursive_", "_convert_"])
+def test_hydras_other_instantiation_keys_are_one_line(tmp_path, monkeypatch, capsys, key):
+    (tmp_path / "extra" / "robot").mkdir(parents=True)
+    value = "[1]" if key == "_args_" else ("all" if key == "_convert_" else "true")
+    (tmp_path / "extra" / "robot" / "odd.yaml").write_text(
+        f"defaults:\n  - kondo_khr3hv\n  - _self_\n{key}: {value}\n"
+    )
+    args = ["--config-dir", str(tmp_path / "extra"), "task=evaluate", "robot=odd"]
+    line = cli_error(tmp_path, monkeypatch, capsys, *args)
+    assert f"robot.{key} is an instantiation key of Hydra's" in line, line
+
+
 def test_a_registered_component_may_be_named_by_another_path_of_it():
     from gaitlab.components import registered_target
     from gaitlab.generators import ModifiedCPG
