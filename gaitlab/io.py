@@ -373,15 +373,21 @@ def ensure_directory(directory: Path) -> Path:
     return directory
 
 
-def check_output_dir(directory: Path) -> None:
+def check_output_dir(directory: Path, itself_too: bool = False) -> None:
     """OutputError unless ``directory`` can be created and written (nothing is created).
 
     Checks every component's length against the file system's limit (255 bytes on most),
     that an existing ``directory`` holds no symbolic link to a directory (or in place of a
-    file Hydra writes there), then makes and removes a probe directory in the deepest
-    existing ancestor.
+    file Hydra writes there) and, with ``itself_too``, is not one itself (a sweep's job
+    directory; a run directory may be a link, as the user named it), then makes and removes
+    a probe directory in the deepest existing ancestor.
     """
     directory = Path(directory).absolute()
+    if itself_too and directory.is_symlink():
+        raise OutputError(
+            f"cannot write into {directory}: it is a symbolic link; allowed: a real directory "
+            "(gaitlab never follows a link out of the directory it writes)"
+        )
     for part in directory.parts:
         if len(os.fsencode(part)) > NAME_MAX:
             code = errno.ENAMETOOLONG

@@ -380,6 +380,36 @@ def test_writes_never_follow_a_link_out_of_the_output_directory(tmp_path):
     assert list(outside.iterdir()) == []
 
 
+@pytest.mark.parametrize("name", [".hydra", "gaitlab.log"])
+def test_a_sweep_job_never_writes_through_a_link_in_its_directory(tmp_path, run_cli, name):
+    """A job directory of a handed sweep whose .hydra or gaitlab.log is a link out of it:
+    the job fails in one line with its failed/ record, nothing is written outside."""
+    outside = tmp_path / "outside"
+    outside.mkdir()
+    sweep = tmp_path / "sweep"
+    args = ("-m", "seed=0", "optimizer.generations=2", "progress=false", f"hydra.sweep.dir={sweep}")
+    assert run_cli(tmp_path, *args).returncode == 0
+    (job,) = [p for p in sweep.iterdir() if p.name.startswith("sade-")]
+    shutil.rmtree(sweep / "results")  # the job incomplete, so that it runs again
+    target = outside / "log.txt" if name == "gaitlab.log" else outside
+    if name == "gaitlab.log":
+        target.touch()
+    path = job / name
+    if path.is_dir():
+        shutil.rmtree(path)
+    else:
+        path.unlink()
+    path.symlink_to(target)
+    proc = run_cli(tmp_path, *args)
+    assert proc.returncode != 0 and "Traceback" not in proc.stderr, proc.stderr
+    errors = [line for line in proc.stderr.splitlines() if line.startswith("gaitlab: error:")]
+    assert f"{path} is a symbolic link" in errors[0], errors
+    assert (sweep / "failed" / f"{job.name}.json").is_file()
+    assert [p.name for p in outside.iterdir()] == (["log.txt"] if name == "gaitlab.log" else [])
+    if name == "gaitlab.log":
+        assert target.stat().st_size == 0  # no log line through the link
+
+
 @pytest.mark.parametrize("masked_where", ["composition", "job"])
 def test_an_interrupt_hidden_by_a_clean_up_error_is_still_the_interrupted_line(
     tmp_path, monkeypatch, capsys, masked_where

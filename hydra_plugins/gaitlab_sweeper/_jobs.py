@@ -49,6 +49,7 @@ from omegaconf.errors import OmegaConfBaseException
 
 from gaitlab.cli import optimize_job_label, record_failure, run_guarded
 from gaitlab.errors import Interrupted
+from gaitlab.io import check_output_dir
 from gaitlab.layout import SweepPaths, config_hash, job_key
 from gaitlab.tasks import optimize
 from gaitlab.tasks.optimize import completed_score
@@ -441,6 +442,23 @@ def _job_logging(shape: Shape, output_dir: str) -> None:
 def run_job(job: SweepJob, shape: Shape, sweep_dir: Path) -> JobReturn:
     """Run one job as Hydra's ``run_job`` runs ``gaitlab.cli.job`` (see the module)."""
     output_dir = Path(job.output_dir)
+    failed = sweep_dir / "failed" / f"{job.key}.json"
+    ret = JobReturn(
+        overrides=list(job.hydra["overrides"]["task"]),
+        working_dir=os.getcwd(),
+        task_name=job.hydra["job"]["name"],
+    )
+    try:  # as the run directory's check: no link in place of the job's directory or files
+        run_guarded(
+            lambda: check_output_dir(output_dir, itself_too=True),
+            [sweep_dir],
+            True,
+            lambda: optimize_job_label(shape.choices, job.container),
+            lambda: failed,
+        )
+    except Exception as exc:
+        ret.return_value, ret.status = exc, JobStatus.FAILED
+        return ret
     output_dir.mkdir(parents=True, exist_ok=True)
     _job_logging(shape, job.output_dir)
     subdir = job.hydra.get("output_subdir")
@@ -449,12 +467,6 @@ def run_job(job: SweepJob, shape: Shape, sweep_dir: Path) -> JobReturn:
         _save(shape.config_yaml.dump(job.container), hydra_dir / "config.yaml")
         _save(shape.hydra_yaml.dump({"hydra": job.hydra}), hydra_dir / "hydra.yaml")
         _save(to_yaml(job.hydra["overrides"]["task"]), hydra_dir / "overrides.yaml")
-    ret = JobReturn(
-        overrides=list(job.hydra["overrides"]["task"]),
-        working_dir=os.getcwd(),
-        task_name=job.hydra["job"]["name"],
-    )
-    failed = sweep_dir / "failed" / f"{job.key}.json"
     try:
         ret.return_value = run_guarded(
             # The sweeper has removed the job's stale temporaries when it checked the job.
