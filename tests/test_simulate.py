@@ -8,6 +8,7 @@ import sys
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import one_error_line
 
 from gaitlab.generators import ModifiedCPG
 from gaitlab.objective import PaperObjective
@@ -250,6 +251,40 @@ def test_sweep_simulations_are_redone_only_for_other_settings(run_cli, tmp_path)
     assert "(0 already done)" in other.stdout
     saved = pd.read_parquet(sweep / "simulation" / f"{key}.parquet").iloc[0]
     assert saved["feedforward"] == "none" and saved["ensemble"] == 1
+
+
+@pytest.mark.parametrize(
+    ("damage", "words"),
+    [
+        ("garbage", "not a readable Parquet file"),
+        ("no rows", "no rows"),
+        ("rows", "3 rows; allowed: the one row of a job's simulation"),
+        ("inf", "distance = inf"),
+    ],
+)
+def test_a_handed_simulation_file_is_read_back_checked(run_cli, tmp_path, damage, words):
+    from gaitlab.records import PARAM_COLUMNS
+
+    sweep = tmp_path / "sweep"
+    (sweep / "results").mkdir(parents=True)
+    key = "sade-modified-seed0-abc"
+    row = {"generator": "modified", **dict(zip(PARAM_COLUMNS, PAPER, strict=True))}
+    pd.DataFrame([row]).to_parquet(sweep / "results" / f"{key}.parquet")
+    args = ["task=simulate", "simulate.sweeps=[sweep]", "simulate.cycles=1", "simulate.ensemble=1"]
+    assert run_cli(tmp_path, *args, "hydra.run.dir=a").returncode == 0
+    path = sweep / "simulation" / f"{key}.parquet"
+    saved = pd.read_parquet(path)
+    if damage == "garbage":
+        path.write_bytes(b"mine\n")
+    elif damage == "no rows":
+        saved.iloc[:0].to_parquet(path)
+    elif damage == "rows":
+        pd.concat([saved] * 3).to_parquet(path)
+    else:
+        saved.assign(distance=np.inf).to_parquet(path)
+    line = one_error_line(run_cli(tmp_path, *args, "hydra.run.dir=b"))
+    assert words in line, line
+    assert not (tmp_path / "b").exists()
 
 
 def test_torque_objective_binds_only_above_the_limit():

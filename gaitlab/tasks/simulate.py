@@ -38,7 +38,7 @@ from omegaconf.errors import OmegaConfBaseException
 
 from gaitlab.errors import UserError
 from gaitlab.generators.base import JOINTS
-from gaitlab.io import write_parquet
+from gaitlab.io import read_table, write_parquet
 from gaitlab.records import PARAM_COLUMNS, R_COLUMNS, SIMULATION_SETTINGS
 from gaitlab.registry import generators
 from gaitlab.tasks.common import (
@@ -72,12 +72,13 @@ class Gait:
 
 @dataclass
 class SweepJob:
-    """A sweep job's best gait and where its simulation goes."""
+    """A sweep job's best gait, where its simulation goes and the row already there."""
 
     key: str
     generator: str
     X: np.ndarray
     path: Path
+    simulated: dict[str, Any] | None = None
 
 
 @dataclass
@@ -343,8 +344,28 @@ def _sweep_jobs(cfg: DictConfig, components: Components) -> list[SweepJob]:
             )
             generator = str(frame["generator"].iloc[0])
             X = frame[list(PARAM_COLUMNS)].to_numpy(dtype=float)[0]
-            jobs.append(SweepJob(file.stem, generator, X, simulation_path(sweep, file.stem)))
+            path = simulation_path(sweep, file.stem)
+            jobs.append(SweepJob(file.stem, generator, X, path, _simulation_row(path)))
     return jobs
+
+
+def _simulation_row(path: Path) -> dict[str, Any] | None:
+    """The row of a job's simulation file (None: none yet), read back as task=simulate
+    writes it (``gaitlab.io.read_table``: a readable Parquet file, then one row without an
+    infinite number), else a one-line UserError: the sweep may be handed, and its rows go
+    into ``simulation_sweeps.parquet``."""
+    if not path.is_file():
+        return None
+    table = read_table(path)
+    if table.num_rows != 1:
+        raise UserError(
+            f"{path}: {table.num_rows} rows; allowed: the one row of a job's simulation"
+        )
+    row = table.to_pylist()[0]
+    for key, value in row.items():
+        if isinstance(value, float) and math.isinf(value):
+            raise UserError(f"{path}: {key} = {value}; allowed: finite numbers (or null)")
+    return row
 
 
 def prepare(cfg: DictConfig) -> SimulatePlan:
@@ -589,7 +610,7 @@ def _run_sweeps(plan: SimulatePlan, out_dir: Path) -> list[Path]:
 
     comp = plan.components
     columns = settings_columns(plan.settings)
-    jobs = [j for j in plan.sweep_jobs if not _simulated_alike(j.path, columns)]
+    jobs = [j for j in plan.sweep_jobs if not _simulated_alike(j, columns)]
     print(
         f"simulating the best gaits of {len(plan.sweep_jobs)} sweep job(s) "
         f"({len(plan.sweep_jobs) - len(jobs)} already done): {_describe(plan)}"
@@ -624,12 +645,10 @@ def _run_sweeps(plan: SimulatePlan, out_dir: Path) -> list[Path]:
     return written
 
 
-def _simulated_alike(path: Path, columns: dict[str, Any]) -> bool:
-    """Whether ``path`` holds a simulation with these settings (else it is simulated again)."""
-    if not path.is_file():
-        return False
-    row = pd.read_parquet(path).iloc[0]
-    return all(key in row and row[key] == value for key, value in columns.items())
+def _simulated_alike(job: SweepJob, columns: dict[str, Any]) -> bool:
+    """Whether the job's simulation has these settings (else it is simulated again)."""
+    row = job.simulated
+    return row is not None and all(key in row and row[key] == v for key, v in columns.items())
 
 
 def run(plan: SimulatePlan, out_dir: Path) -> list[Path]:
