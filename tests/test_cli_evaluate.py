@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import COMPILES
+from conftest import COMPILES, one_error_line
 
 from gaitlab.generators import ModifiedCPG
 from gaitlab.objective import PaperObjective
@@ -318,6 +318,29 @@ def test_conflicting_mapper_is_an_error(run_cli, tmp_path):
     proc = run_cli(tmp_path, "task=walk", f"walk.mapper_file={saved}", "mapper=lookup")
     assert proc.returncode == 2
     assert "holds a fis mapper but mapper=lookup" in proc.stderr, proc.stderr
+    assert not (tmp_path / "outputs").exists()
+
+
+@pytest.mark.parametrize(
+    ("field", "value"), [("consequents_", 1e308), ("sigma", 1e-320)], ids=["huge", "tiny"]
+)
+def test_a_mapper_file_whose_predictions_are_no_r_factors_is_an_error(
+    run_cli, tmp_path, field, value
+):
+    """A handed mapper.json of valid shape whose numbers make its predictions infinite or
+    NaN: one line before anything runs (a traceback of the walk before)."""
+    import json
+
+    from gaitlab.mappers import PAPER_TABLE4, FuzzyMapper
+
+    saved = FuzzyMapper().fit(PAPER_TABLE4.step_lengths, PAPER_TABLE4.R).save(tmp_path / "m.json")
+    state = json.loads(saved.read_text())
+    section = "fitted" if field.endswith("_") else "params"
+    state[section][field] = np.full(np.shape(state[section][field]), value).tolist()
+    saved.write_text(json.dumps(state))
+    proc = run_cli(tmp_path, "task=walk", f"walk.mapper_file={saved}", "mapper=fis")
+    line = one_error_line(proc)
+    assert "predicts R factors" in line and "allowed: R factors in [0, 2]" in line, line
     assert not (tmp_path / "outputs").exists()
 
 

@@ -122,9 +122,18 @@ def prepare(cfg: DictConfig) -> WalkPlan:
     X = base_vector(cfg, section.base, components, "walk.base")
     mapper, source = load_walk_mapper(cfg, section.mapper_file)
     try:
-        R_rows = np.asarray(mapper.predict(steps), dtype=float)
+        with np.errstate(all="ignore"):  # a handed file's overflow is checked just below
+            R_rows = np.asarray(mapper.predict(steps), dtype=float)
     except ValueError as exc:
         raise UserError(f"walk.steps: {exc}") from None
+    low, high = limits.R_RANGE
+    if R_rows.shape != (steps.size, 4) or not np.all((R_rows >= low) & (R_rows <= high)):
+        shown = [[float(f"{v:.4g}") for v in row] for row in R_rows[:3].tolist()]
+        raise UserError(
+            f"the {source} predicts R factors {shown} for "
+            f"walk.steps; allowed: R factors in [{low:g}, {high:g}] (a mapper fitted by "
+            "task=step_lengths)"
+        )
     return WalkPlan(
         components,
         X,
