@@ -340,7 +340,7 @@ def test_a_mapper_file_whose_predictions_are_no_r_factors_is_an_error(
     saved.write_text(json.dumps(state))
     proc = run_cli(tmp_path, "task=walk", f"walk.mapper_file={saved}", "mapper=fis")
     line = one_error_line(proc)
-    assert "predicts R factors" in line and "allowed: R factors in [0, 2]" in line, line
+    assert "predicts R factors" in line and "allowed: finite R factors" in line, line
     assert not (tmp_path / "outputs").exists()
 
 

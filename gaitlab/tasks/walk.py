@@ -126,13 +126,11 @@ def prepare(cfg: DictConfig) -> WalkPlan:
             R_rows = np.asarray(mapper.predict(steps), dtype=float)
     except ValueError as exc:
         raise UserError(f"walk.steps: {exc}") from None
-    low, high = limits.R_RANGE
-    if R_rows.shape != (steps.size, 4) or not np.all((R_rows >= low) & (R_rows <= high)):
+    if R_rows.shape != (steps.size, 4) or not np.all(np.isfinite(R_rows)):
         shown = [[float(f"{v:.4g}") for v in row] for row in R_rows[:3].tolist()]
         raise UserError(
-            f"the {source} predicts R factors {shown} for "
-            f"walk.steps; allowed: R factors in [{low:g}, {high:g}] (a mapper fitted by "
-            "task=step_lengths)"
+            f"the {source} predicts R factors {shown} for walk.steps; allowed: finite R "
+            "factors (a mapper fitted by task=step_lengths)"
         )
     return WalkPlan(
         components,
