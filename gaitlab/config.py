@@ -19,7 +19,6 @@ import typing
 from pathlib import Path
 from typing import Any, Optional
 
-import yaml
 from hydra.core.config_store import ConfigNode, ConfigStore
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from omegaconf import DictConfig, OmegaConf
@@ -34,7 +33,7 @@ import gaitlab.walkable  # noqa: F401 - registers objective=walkable's class
 import hydra_plugins
 import hydra_plugins.gaitlab_sweeper as gaitlab_sweeper
 from gaitlab.errors import UserError, one_line
-from gaitlab.io import MAX_TEXT_BYTES, read_text
+from gaitlab.io import MAX_TEXT_BYTES, read_text, yaml_problem
 from gaitlab.registry import Registry, generators, mappers, optimizers, robots
 from gaitlab.schema import GaitlabConfig
 
@@ -59,17 +58,10 @@ def config_dir() -> Path:
     raise FileNotFoundError("gaitlab's conf/ directory is missing from the installation")
 
 
-#: The deepest nesting of mappings and lists a config file may have: Hydra's YAML loader
-#: recurses once a level, and Python's stack ends at about a thousand.
-MAX_CONFIG_DEPTH = 100
-#: The nesting at which libyaml's scanner stops ("exceeded maximum nesting depth").
-LIBYAML_MAX_DEPTH = 1000
-
-
 def check_config_files(directory: Path) -> None:
     """UserError when a YAML file under a ``--config-dir`` is not a regular file (a FIFO or
     device, which Hydra would wait on or read for ever), exceeds ``MAX_TEXT_BYTES``, is not
-    UTF-8 text or nests deeper than ``MAX_CONFIG_DEPTH``."""
+    UTF-8 text, or nests too deep or expands too far for a loader (``yaml_problem``)."""
     for path in sorted(Path(directory).rglob("*.yaml")):
         try:
             info = path.stat()
@@ -84,30 +76,9 @@ def check_config_files(directory: Path) -> None:
                 f"{path}: {info.st_size} bytes; allowed: config files of at most "
                 f"{MAX_TEXT_BYTES} bytes"
             )
-        depth = yaml_depth(read_text(path))
-        if depth > MAX_CONFIG_DEPTH:
-            raise UserError(
-                f"{path}: mappings and lists nested more than {MAX_CONFIG_DEPTH} levels deep; "
-                f"allowed: at most {MAX_CONFIG_DEPTH}"
-            )
-
-
-def yaml_depth(text: str) -> int:
-    """How deep the mappings and lists of the YAML ``text`` nest, from its parse events (no
-    recursion, nothing constructed), as far as it parses (its loader says what is wrong)."""
-    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
-    depth = deepest = 0
-    try:
-        for event in yaml.parse(text, Loader=loader):
-            if isinstance(event, yaml.CollectionStartEvent):
-                depth += 1
-                deepest = max(deepest, depth)
-            elif isinstance(event, yaml.CollectionEndEvent):
-                depth -= 1
-    except yaml.YAMLError as exc:
-        if "nesting depth" in str(getattr(exc, "problem", "")):  # libyaml's own limit
-            return max(deepest, LIBYAML_MAX_DEPTH)
-    return deepest
+        problem = yaml_problem(read_text(path))
+        if problem is not None:
+            raise UserError(f"{path}: {problem}")
 
 
 def _field_type(annotation: Any) -> Any:

@@ -63,6 +63,57 @@ NAME_MAX = 255
 MAX_TABLE_BYTES = 2**30
 #: Largest config or JSON file (bytes) gaitlab reads back.
 MAX_TEXT_BYTES = 16 * 2**20
+#: The deepest nesting of mappings and lists a YAML file may have: Hydra's YAML loader
+#: recurses once a level, and Python's stack ends at about a thousand.
+MAX_YAML_DEPTH = 100
+#: The most values (scalars, mappings, lists) a YAML file may stand for once its aliases
+#: are expanded: nine levels of nine aliases of the level below stand for 9^9.
+MAX_YAML_NODES = 100_000
+#: The nesting at which libyaml's scanner stops ("exceeded maximum nesting depth").
+LIBYAML_MAX_DEPTH = 1000
+
+
+def yaml_problem(text: str) -> str | None:
+    """What makes the YAML ``text`` unfit to load (nested deeper than ``MAX_YAML_DEPTH``,
+    or standing for more than ``MAX_YAML_NODES`` values once its aliases are expanded), as
+    '<problem>; allowed: ...', or None. From the parse events alone: no recursion, nothing
+    constructed; a text that does not parse is its loader's to report."""
+    import yaml  # here, not at the top: only configs read back need it
+
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+    too_deep = (
+        f"mappings and lists nested more than {MAX_YAML_DEPTH} levels deep; allowed: at "
+        f"most {MAX_YAML_DEPTH}"
+    )
+    sizes: dict[str, int] = {}  # an anchor's node: how many values it stands for
+    open_nodes: list[list[Any]] = [[None, 0]]  # [anchor, values] of each open collection
+    try:
+        for event in yaml.parse(text, Loader=loader):
+            if isinstance(event, yaml.CollectionStartEvent):
+                open_nodes.append([event.anchor, 1])
+                if len(open_nodes) - 1 > MAX_YAML_DEPTH:
+                    return too_deep
+                continue
+            if isinstance(event, yaml.CollectionEndEvent):
+                anchor, values = open_nodes.pop()
+            elif isinstance(event, yaml.ScalarEvent):
+                anchor, values = event.anchor, 1
+            elif isinstance(event, yaml.AliasEvent):
+                anchor, values = None, sizes.get(event.anchor, 1)
+            else:
+                continue
+            if anchor is not None:
+                sizes[anchor] = values
+            open_nodes[-1][1] += values
+            if open_nodes[-1][1] > MAX_YAML_NODES:
+                return (
+                    f"more than {MAX_YAML_NODES:,} values once its aliases are expanded; "
+                    f"allowed: at most {MAX_YAML_NODES:,}"
+                )
+    except yaml.YAMLError as exc:
+        if "nesting depth" in str(getattr(exc, "problem", "")):  # libyaml's own limit
+            return too_deep
+    return None
 
 
 def _open_regular(path: Path, limit: int) -> int:

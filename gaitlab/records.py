@@ -142,6 +142,9 @@ TERM_UNITS = {
     **{key: "N m" for key in TORQUE_TERMS if key.startswith("peak_tau")},
     "energy_per_step": "J",
 }
+#: A run's evaluations and generations; its wall time (s).
+COUNT_RANGE = (0.0, 1e15)
+WALL_RANGE = (0.0, 1e9)
 #: What a number gaitlab reads back from a table (``gaitlab.io.read_table``) may be: in
 #: ``(low, high)``, or any finite number for None. The gait's columns (x1..x11, R, step
 #: lengths) also may not be null; the others may (a benchmark has no gait terms). x1..x11
@@ -154,6 +157,8 @@ READ_BACK: dict[str, tuple[float, float] | None] = {
     **{name: None for name in (*TERM_COLUMNS, *ADDED_TERM_COLUMNS)},
     **{f"best_{name}": None for name in PARAM_COLUMNS},
     **{name: None for name in ("best_score", "best", "mean", "std", "best_feasible")},
+    **{name: COUNT_RANGE for name in ("evaluations", "generations", "evaluations_to_feasible")},
+    "wall_s": WALL_RANGE,
 }
 #: The read-back columns that may not be null.
 READ_BACK_REQUIRED = frozenset((*PARAM_COLUMNS, *R_COLUMNS, "desired_step_length"))

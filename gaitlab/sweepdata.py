@@ -37,7 +37,7 @@ from omegaconf import OmegaConf
 from gaitlab.components import benchmark_name
 from gaitlab.errors import UserError
 from gaitlab.io import read_table as checked_table
-from gaitlab.io import read_text, union_tables
+from gaitlab.io import read_text, union_tables, yaml_problem
 from gaitlab.layout import (
     IDENTITY,
     PRESENTATION_KEYS,
@@ -170,10 +170,15 @@ def _keys(frame: pd.DataFrame) -> list[str]:
 
 
 def _yaml(path: Path) -> Any:
-    """A YAML file of a handed sweep as plain data (safe loader: no tags, no code)."""
+    """A YAML file of a handed sweep as plain data (safe loader: no tags, no code; not
+    too deep and no alias bomb: ``gaitlab.io.yaml_problem``)."""
     loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+    text = read_text(path)
+    problem = yaml_problem(text)
+    if problem is not None:
+        raise AnalysisInputError(f"cannot read {path}: {problem}")
     try:
-        return yaml.load(read_text(path), Loader=loader)
+        return yaml.load(text, Loader=loader)
     except Exception as exc:
         raise AnalysisInputError(f"cannot read {path}: {_first_line(exc)}") from None
 
@@ -190,7 +195,11 @@ def _job_config(job_dir: Path) -> dict[str, Any]:
         stat = path.stat()
         signature = (str(path.resolve()), stat.st_mtime_ns, stat.st_size)
         if signature not in _CONFIGS:
-            config = OmegaConf.to_container(OmegaConf.create(read_text(path)), resolve=False)
+            text = read_text(path)
+            problem = yaml_problem(text)  # too deep, or an alias bomb
+            if problem is not None:
+                raise AnalysisInputError(f"cannot read {path}: {problem}")
+            config = OmegaConf.to_container(OmegaConf.create(text), resolve=False)
             if not isinstance(config, dict):
                 raise AnalysisInputError(f"cannot read {path}: not a mapping of config keys")
             _CONFIGS[signature] = config

@@ -695,7 +695,16 @@ def test_stored_configs_are_read_without_resolving(synthetic, tmp_path, monkeypa
 
 
 @pytest.mark.parametrize(
-    "column, value", [("score", np.inf), ("f2", -np.inf), ("x3", np.nan), ("best_score", np.inf)]
+    "column, value",
+    [
+        ("score", np.inf),
+        ("f2", -np.inf),
+        ("x3", np.nan),
+        ("best_score", np.inf),
+        ("wall_s", np.inf),
+        ("evaluations", -5),
+        ("evaluations_to_feasible", np.inf),
+    ],
 )
 def test_results_values_are_checked_when_read_back(synthetic, tmp_path, column, value):
     sweep = tmp_path / "sweep"
@@ -706,6 +715,18 @@ def test_results_values_are_checked_when_read_back(synthetic, tmp_path, column, 
     pa_table = pa.Table.from_pandas(frame, preserve_index=False)
     pq.write_table(pa_table, victim)
     with pytest.raises(AnalysisInputError, match=f"{victim}: {column} = "):
+        load_sweeps([sweep])
+
+
+def test_a_stored_config_that_is_an_alias_bomb_is_refused(synthetic, tmp_path):
+    """About 1 KB of YAML aliases standing for 9^9 values: one line, before any load."""
+    from test_validation import ALIAS_BOMB
+
+    sweep = tmp_path / "sweep"
+    shutil.copytree(synthetic, sweep)
+    config = sweep / "30" / ".hydra" / "config.yaml"
+    config.write_text(config.read_text() + ALIAS_BOMB + "\n")
+    with pytest.raises(AnalysisInputError, match="values once its aliases are expanded"):
         load_sweeps([sweep])
 
 

@@ -398,6 +398,16 @@ def test_hostile_input_is_one_line(tmp_path, monkeypatch, capsys, case):
     assert words in line, line
 
 
+#: About 1 KB of YAML standing for 9^9 values: nine levels of nine aliases of the one below.
+ALIAS_BOMB = "\n".join(
+    ['a: &a ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]']
+    + [
+        f"{b}: &{b} [{', '.join([f'*{a}'] * 9)}]"
+        for a, b in zip("abcdefgh", "bcdefghi", strict=True)
+    ]
+)
+
+
 @pytest.mark.parametrize(
     "text, words",
     [
@@ -409,6 +419,7 @@ def test_hostile_input_is_one_line(tmp_path, monkeypatch, capsys, case):
         ("".join("  " * k + f"k{k}:\n" for k in range(300)), "nested more than 100 levels"),
         ("a: " + "[" * 150 + "]" * 150 + "\n", "nested more than 100 levels"),
         ("a: " + "[" * 5000 + "]" * 5000 + "\n", "nested more than 100 levels"),
+        (ALIAS_BOMB, "more than 100,000 values once its aliases are expanded"),
     ],
 )
 def test_an_empty_list_binary_or_deep_robot_yaml_is_one_line(

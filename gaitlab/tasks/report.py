@@ -38,7 +38,7 @@ from omegaconf import DictConfig, OmegaConf
 from gaitlab import progress
 from gaitlab.config import config_dir, register_configs
 from gaitlab.generators import ModifiedCPG
-from gaitlab.io import read_text, write_atomic
+from gaitlab.io import read_text, write_atomic, yaml_problem
 from gaitlab.layout import job_key
 from gaitlab.mappers import PAPER_TABLE4, PAPER_TABLE5, FuzzyMapper
 from gaitlab.objective import PaperObjective
@@ -149,7 +149,10 @@ def same_config(out: Path, overrides: list[str]) -> bool:
     if not saved.is_file():
         return False
     try:
-        before = OmegaConf.to_container(OmegaConf.create(read_text(saved)), resolve=False)
+        text = read_text(saved)
+        if yaml_problem(text) is not None:  # too deep, or an alias bomb: no match
+            return False
+        before = OmegaConf.to_container(OmegaConf.create(text), resolve=False)
     except Exception:  # an unreadable config is no match
         return False
     return before == _composed(overrides)
