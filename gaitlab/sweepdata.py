@@ -343,6 +343,14 @@ def load_sweep(sweep: str | Path) -> SweepData:
     tables = [read_table(p, RESULT_COLUMNS) for p in result_files]
     sources = [str(p) for p, t in zip(result_files, tables, strict=True) for _ in range(t.num_rows)]
     keys = [k for p, t in zip(result_files, tables, strict=True) for k in _table_keys(p, t)]
+    for path, key in zip((Path(s) for s in sources), keys, strict=True):
+        named = KEY.match(path.stem)
+        # (a benchmark's row has generator none where its file has the config's choice)
+        if named and not key.endswith(f"-seed{named['seed']}-{named['hash']}"):
+            raise AnalysisInputError(  # an edited seed or hash would count a job twice
+                f"{path}: its row is job {key}, not {path.stem}; allowed: the results of "
+                "the job the file is named after"
+            )
     histories = [read_table(p, HISTORY_COLUMNS) for p in history_files]
     for path, table in zip(history_files, histories, strict=True):
         _table_keys(path, table)

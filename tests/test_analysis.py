@@ -718,6 +718,20 @@ def test_results_values_are_checked_when_read_back(synthetic, tmp_path, column, 
         load_sweeps([sweep])
 
 
+@pytest.mark.parametrize("column, value", [("seed", -1), ("config_hash", "deadbeef")])
+def test_a_results_row_of_another_job_than_its_file_is_refused(synthetic, tmp_path, column, value):
+    """An edited seed or config hash would count the job twice (its row and its directory's
+    summary): one line naming the file."""
+    sweep = tmp_path / "sweep"
+    shutil.copytree(synthetic, sweep)
+    victim = sorted((sweep / "results").glob("*.parquet"))[0]
+    frame = pd.read_parquet(victim)
+    frame[column] = value
+    frame.to_parquet(victim, index=False)
+    with pytest.raises(AnalysisInputError, match=f"{victim}: its row is job .*, not {victim.stem}"):
+        load_sweeps([sweep])
+
+
 def test_a_stored_config_that_is_an_alias_bomb_is_refused(synthetic, tmp_path):
     """About 1 KB of YAML aliases standing for 9^9 values: one line, before any load."""
     from test_validation import ALIAS_BOMB
