@@ -21,6 +21,7 @@ from hydra.errors import InstantiationException
 from hydra.utils import instantiate
 from omegaconf import DictConfig, ListConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
+from omegaconf.nodes import Node
 
 from gaitlab import limits
 from gaitlab.benchmarks import Benchmark
@@ -68,6 +69,8 @@ def registered_target(target: str) -> Any | None:
     return None
 
 
+#: An interpolation that reads an environment variable (OmegaConf's ``oc.env``).
+READS_ENVIRONMENT = re.compile(r"\$\{\s*oc\.env\s*:")
 #: Hydra's instantiation keys other than ``_target_``, which gaitlab's components never use.
 INSTANTIATION_KEYS = ("_args_", "_partial_", "_recursive_", "_convert_")
 
@@ -77,8 +80,9 @@ def check_targets(node: Any, config_key: str) -> None:
     ``_target_`` in it (at any depth) names a registered component (``registered_target``);
     nothing is imported before.
 
-    Both as written and with its interpolations resolved, as ``instantiate`` would resolve
-    them: a resolver such as ``oc.create`` makes a node with a ``_target_`` from a string,
+    No value may read the environment (``oc.env``): its value would go into the run's
+    files. Both as written and with its interpolations resolved, as ``instantiate`` would
+    resolve them: a resolver such as ``oc.create`` makes a node with a ``_target_`` from a string,
     and a resolved string that is an interpolation again (``\\${...}`` as written) would
     be resolved once more. Neither Hydra's other instantiation keys (``INSTANTIATION_KEYS``)
     nor such a string may appear."""
@@ -90,6 +94,13 @@ def check_targets(node: Any, config_key: str) -> None:
         )
 
     def walk(value: Any, key: str, resolved: bool) -> None:
+        written = value._value() if isinstance(value, Node) else value
+        if not resolved and isinstance(written, str) and READS_ENVIRONMENT.search(written):
+            raise UserError(
+                f"{key} = {written[:80]!r} reads the environment; allowed: values and "
+                "interpolations of the config (what builds a component is written into the "
+                "run's files, which are shared)"
+            )
         if resolved and isinstance(value, str) and "${" in value:
             raise UserError(
                 f"{key} = {value[:80]!r} is an interpolation once resolved; allowed: values "

@@ -269,6 +269,25 @@ def test_a_resolver_cannot_make_a_component_config_build_anything_else(
     assert not marker.exists()
 
 
+@pytest.mark.parametrize("where", ["config dir", "command line"])
+def test_a_component_value_never_reads_the_environment(tmp_path, monkeypatch, capsys, where):
+    """``${oc.env:NAME}`` in a component's config would put the variable's value into the
+    run's files (the robot's name into evaluation.parquet): one line, nothing written."""
+    monkeypatch.setenv("GAITLAB_PROBE_SECRET", "s3cret")
+    args = ["task=evaluate"]
+    if where == "config dir":
+        (tmp_path / "extra" / "robot").mkdir(parents=True)
+        (tmp_path / "extra" / "robot" / "env.yaml").write_text(
+            "defaults:\n  - kondo_khr3hv\n  - _self_\nname: ${oc.env:GAITLAB_PROBE_SECRET}\n"
+        )
+        args += ["--config-dir", str(tmp_path / "extra"), "robot=env"]
+    else:
+        args += ["robot.name=${oc.env:GAITLAB_PROBE_SECRET}"]
+    line = cli_error(tmp_path, monkeypatch, capsys, *args)
+    assert "robot.name = '${oc.env:GAITLAB_PROBE_SECRET}' reads the environment" in line, line
+    assert "s3cret" not in line
+
+
 @pytest.mark.parametrize("key", ["_partial_", "_args_", "_recursive_", "_convert_"])
 def test_hydras_other_instantiation_keys_are_one_line(tmp_path, monkeypatch, capsys, key):
     (tmp_path / "extra" / "robot").mkdir(parents=True)
