@@ -44,6 +44,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
+import yaml
 
 from gaitlab.errors import OutputError, UserError, os_problem
 
@@ -78,8 +79,6 @@ def yaml_problem(text: str) -> str | None:
     or standing for more than ``MAX_YAML_NODES`` values once its aliases are expanded), as
     '<problem>; allowed: ...', or None. From the parse events alone: no recursion, nothing
     constructed; a text that does not parse is its loader's to report."""
-    import yaml  # here, not at the top: only configs read back need it
-
     loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
     too_deep = (
         f"mappings and lists nested more than {MAX_YAML_DEPTH} levels deep; allowed: at "
