@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import shutil
 import sys
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -234,15 +235,28 @@ def test_analyze_reports_the_fall_rate_of_a_simulated_sweep(run_cli, tmp_path):
     assert "falls (simulated)" in report and "walked 95 % CI" in report
 
 
-def test_sweep_simulations_are_redone_only_for_other_settings(run_cli, tmp_path):
+#: The command simulating the one-job sweep of ``_published_gait_sweep``, quickly.
+SIMULATE_SWEEP = (
+    "task=simulate", "simulate.sweeps=[sweep]", "simulate.cycles=1", "simulate.ensemble=1"
+)  # fmt: skip
+
+
+def _published_gait_sweep(tmp_path) -> tuple[Path, str]:
+    """A sweep directory ``tmp_path/sweep`` of one job whose best gait is the published
+    one, and the job's key."""
+    from gaitlab.records import PARAM_COLUMNS
+
     sweep = tmp_path / "sweep"
     (sweep / "results").mkdir(parents=True)
     key = "sade-modified-seed0-abc"
-    from gaitlab.records import PARAM_COLUMNS
-
     row = {"generator": "modified", **dict(zip(PARAM_COLUMNS, PAPER, strict=True))}
     pd.DataFrame([row]).to_parquet(sweep / "results" / f"{key}.parquet")
-    args = ["task=simulate", "simulate.sweeps=[sweep]", "simulate.cycles=1", "simulate.ensemble=1"]
+    return sweep, key
+
+
+def test_sweep_simulations_are_redone_only_for_other_settings(run_cli, tmp_path):
+    sweep, key = _published_gait_sweep(tmp_path)
+    args = SIMULATE_SWEEP
     first = run_cli(tmp_path, *args, "hydra.run.dir=a")
     assert first.returncode == 0, first.stderr
     again = run_cli(tmp_path, *args, "hydra.run.dir=b")
@@ -263,14 +277,8 @@ def test_sweep_simulations_are_redone_only_for_other_settings(run_cli, tmp_path)
     ],
 )
 def test_a_handed_simulation_file_is_read_back_checked(run_cli, tmp_path, damage, words):
-    from gaitlab.records import PARAM_COLUMNS
-
-    sweep = tmp_path / "sweep"
-    (sweep / "results").mkdir(parents=True)
-    key = "sade-modified-seed0-abc"
-    row = {"generator": "modified", **dict(zip(PARAM_COLUMNS, PAPER, strict=True))}
-    pd.DataFrame([row]).to_parquet(sweep / "results" / f"{key}.parquet")
-    args = ["task=simulate", "simulate.sweeps=[sweep]", "simulate.cycles=1", "simulate.ensemble=1"]
+    sweep, key = _published_gait_sweep(tmp_path)
+    args = SIMULATE_SWEEP
     assert run_cli(tmp_path, *args, "hydra.run.dir=a").returncode == 0
     path = sweep / "simulation" / f"{key}.parquet"
     saved = pd.read_parquet(path)
