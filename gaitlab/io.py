@@ -423,21 +423,15 @@ def ensure_directory(directory: Path) -> Path:
     return directory
 
 
-def check_output_dir(directory: Path, itself_too: bool = False) -> None:
+def check_output_dir(directory: Path) -> None:
     """OutputError unless ``directory`` can be created and written (nothing is created).
 
     Checks every component's length against the file system's limit (255 bytes on most),
-    that an existing ``directory`` holds no symbolic link to a directory (or in place of a
-    file Hydra writes there) and, with ``itself_too``, is not one itself (a sweep's job
-    directory; a run directory may be a link, as the user named it), then makes and removes
-    a probe directory in the deepest existing ancestor.
+    that an existing ``directory`` holds no symbolic link to a directory or in place of a
+    file Hydra writes there (``check_no_linked_entries``), then makes and removes a probe
+    directory in the deepest existing ancestor.
     """
     directory = Path(directory).absolute()
-    if itself_too and directory.is_symlink():
-        raise OutputError(
-            f"cannot write into {directory}: it is a symbolic link; allowed: a real directory "
-            "(gaitlab never follows a link out of the directory it writes)"
-        )
     for part in directory.parts:
         if len(os.fsencode(part)) > NAME_MAX:
             code = errno.ENAMETOOLONG
@@ -450,13 +444,7 @@ def check_output_dir(directory: Path, itself_too: bool = False) -> None:
     if not existing.is_dir():
         raise OutputError(f"cannot create {directory}: {existing} is not a directory")
     if existing == directory:
-        for entry in directory.iterdir():
-            if entry.is_symlink() and (entry.is_dir() or entry.name in LINKED_WRITES):
-                raise OutputError(
-                    f"cannot write into {directory}: {entry} is a symbolic link; allowed: a "
-                    "real directory or file (gaitlab never follows a link out of the "
-                    "directory it writes)"
-                )
+        check_no_linked_entries(directory)
     try:
         tempfile.TemporaryDirectory(dir=existing, prefix=".gaitlab-probe-").cleanup()
     except OSError as exc:
@@ -466,6 +454,28 @@ def check_output_dir(directory: Path, itself_too: bool = False) -> None:
             raise OutputError(f"cannot write into {directory}: {problem}") from None
         problem = os_problem(OSError(code, os.strerror(code)), existing)
         raise OutputError(f"cannot create {directory}: {problem}") from None
+
+
+def check_no_linked_entries(directory: Path, itself_too: bool = False) -> None:
+    """OutputError when the existing ``directory`` holds a symbolic link to a directory or
+    in place of a file Hydra writes there (``LINKED_WRITES``) or, with ``itself_too``, is
+    one itself (a sweep's job directory; a run directory may be a link, as the user named
+    it). A directory that does not exist holds none."""
+    directory = Path(directory).absolute()
+    if itself_too and directory.is_symlink():
+        raise OutputError(
+            f"cannot write into {directory}: it is a symbolic link; allowed: a real directory "
+            "(gaitlab never follows a link out of the directory it writes)"
+        )
+    if not directory.is_dir():
+        return
+    for entry in directory.iterdir():
+        if entry.is_symlink() and (entry.is_dir() or entry.name in LINKED_WRITES):
+            raise OutputError(
+                f"cannot write into {directory}: {entry} is a symbolic link; allowed: a "
+                "real directory or file (gaitlab never follows a link out of the "
+                "directory it writes)"
+            )
 
 
 def _read_only_fs(path: Path) -> bool:

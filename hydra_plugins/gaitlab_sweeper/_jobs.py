@@ -49,7 +49,7 @@ from omegaconf.errors import OmegaConfBaseException
 
 from gaitlab.cli import optimize_job_label, record_failure, run_guarded
 from gaitlab.errors import Interrupted
-from gaitlab.io import check_output_dir
+from gaitlab.io import check_no_linked_entries
 from gaitlab.layout import SweepPaths, config_hash, job_key
 from gaitlab.tasks import optimize
 from gaitlab.tasks.optimize import completed_score
@@ -448,9 +448,9 @@ def run_job(job: SweepJob, shape: Shape, sweep_dir: Path) -> JobReturn:
         working_dir=os.getcwd(),
         task_name=job.hydra["job"]["name"],
     )
-    try:  # as the run directory's check: no link in place of the job's directory or files
+    try:  # no link in place of the job's directory or its files
         run_guarded(
-            lambda: check_output_dir(output_dir, itself_too=True),
+            lambda: check_no_linked_entries(output_dir, itself_too=True),
             [sweep_dir],
             True,
             lambda: optimize_job_label(shape.choices, job.container),
