@@ -169,14 +169,21 @@ def _keys(frame: pd.DataFrame) -> list[str]:
     ]
 
 
-def _yaml(path: Path) -> Any:
-    """A YAML file of a handed sweep as plain data (safe loader: no tags, no code; not
-    too deep and no alias bomb: ``gaitlab.io.yaml_problem``)."""
-    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+def _yaml_text(path: Path) -> str:
+    """The text of a handed sweep's YAML file, checked: a regular UTF-8 file of bounded size
+    (``read_text``), not nested too deep nor an alias bomb (``yaml_problem``)."""
     text = read_text(path)
     problem = yaml_problem(text)
     if problem is not None:
         raise AnalysisInputError(f"cannot read {path}: {problem}")
+    return text
+
+
+def _yaml(path: Path) -> Any:
+    """A YAML file of a handed sweep as plain data (safe loader: no tags, no code; not
+    too deep and no alias bomb: ``gaitlab.io.yaml_problem``)."""
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+    text = _yaml_text(path)
     try:
         return yaml.load(text, Loader=loader)
     except Exception as exc:
@@ -195,11 +202,7 @@ def _job_config(job_dir: Path) -> dict[str, Any]:
         stat = path.stat()
         signature = (str(path.resolve()), stat.st_mtime_ns, stat.st_size)
         if signature not in _CONFIGS:
-            text = read_text(path)
-            problem = yaml_problem(text)  # too deep, or an alias bomb
-            if problem is not None:
-                raise AnalysisInputError(f"cannot read {path}: {problem}")
-            config = OmegaConf.to_container(OmegaConf.create(text), resolve=False)
+            config = OmegaConf.to_container(OmegaConf.create(_yaml_text(path)), resolve=False)
             if not isinstance(config, dict):
                 raise AnalysisInputError(f"cannot read {path}: not a mapping of config keys")
             _CONFIGS[signature] = config
