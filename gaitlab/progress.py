@@ -3,16 +3,17 @@
 ``bar`` is the one switch: it returns a ``tqdm`` bar when progress is wanted
 (``progress=true``, the default) and standard output is a terminal, and None otherwise, in
 which case callers print their plain progress lines as before (so logs and pipes get text,
-not carriage returns). ``Steps`` names the parts of a task as they start (task=report,
+not carriage returns); tqdm is imported only then. ``Steps`` names the parts of a task as they start (task=report,
 task=walk, task=mappers) the same way.
 """
 
 from __future__ import annotations
 
 import sys
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from tqdm import tqdm
+if TYPE_CHECKING:
+    from tqdm import tqdm
 
 
 def on_terminal(stream: Any = None) -> bool:
@@ -27,6 +28,8 @@ def bar(total: int, desc: str, enabled: bool, unit: str = "it") -> tqdm | None:
     else None (the caller prints plain lines instead)."""
     if not (enabled and on_terminal()):
         return None
+    from tqdm import tqdm  # (about 9 ms to import): only where a bar is drawn
+
     return tqdm(total=total, desc=desc, unit=unit, file=sys.stdout)
 
 

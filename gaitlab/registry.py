@@ -13,10 +13,19 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from importlib.metadata import entry_points
+from functools import cache
+from importlib.metadata import EntryPoints, entry_points
 from typing import Generic, TypeVar
 
 T = TypeVar("T")
+
+
+@cache
+def installed_entry_points() -> EntryPoints:
+    """Every installed distribution's entry points, read once per process: each
+    ``entry_points(group=...)`` reads every distribution's metadata again (about 7 ms a
+    group here), and the registries read five groups."""
+    return entry_points()
 
 
 class UnknownComponentError(LookupError):
@@ -60,7 +69,7 @@ class Registry(Generic[T]):
         if self._discovered:
             return
         self._discovered = True
-        for ep in entry_points(group=self.group):
+        for ep in installed_entry_points().select(group=self.group):
             dist = f"{ep.dist.name} {ep.dist.version}" if ep.dist is not None else "unknown"
             obj = ep.load()
             if ep.name not in self._entries:

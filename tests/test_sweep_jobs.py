@@ -11,6 +11,8 @@ import copy
 
 import pytest
 from hydra import compose, initialize_config_dir
+from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.core.global_hydra import GlobalHydra
 from omegaconf import OmegaConf, open_dict, read_write
 
@@ -89,6 +91,21 @@ def test_added_keys_make_their_own_shape(hydra) -> None:
     assert job.container["optimizer"]["extra"] == 1
     (shape_key,) = configs.shapes
     assert "+optimizer.extra=1" in shape_key and "seed=*" in shape_key
+
+
+def test_expected_integer_overrides_are_what_hydras_parser_makes(hydra) -> None:
+    loader, master = hydra
+    configs = SweepConfigs(loader, master, str)
+    parser = OverridesParser.create(config_loader=loader)
+    swept = parser.parse_overrides(
+        ["seed=range(0,4)", "optimizer.pop_size=8,-3", "R=[1.0,1.0,0.9,1.0]", "+x=1,2"]
+    )
+    configs.expect(swept)
+    (jobs,) = BasicSweeper.split_arguments(swept, None)
+    texts = {text for job in jobs for text in job if text.startswith(("seed", "optimizer"))}
+    assert len(texts) == 6 and set(configs._parsed) == texts  # not the list nor the + key
+    for text in texts:
+        assert configs._parsed[text] == parser.parse_overrides([text])[0]
 
 
 def test_cached_yaml_is_omegaconfs() -> None:

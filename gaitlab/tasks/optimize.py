@@ -166,11 +166,8 @@ def overridden_columns(overrides: Iterable[str], value_of: Callable[[str], Any])
     return columns
 
 
-def _plain_value(cfg: DictConfig | Mapping[str, Any], key: str) -> Any:
-    """The value at the dotted ``key`` of a config or of its plain container."""
-    if OmegaConf.is_config(cfg):
-        value = OmegaConf.select(cfg, key)
-        return OmegaConf.to_container(value) if OmegaConf.is_config(value) else value
+def _plain_value(cfg: Mapping[str, Any], key: str) -> Any:
+    """The value at the dotted ``key`` of a config's plain container."""
     value: Any = cfg
     for part in key.split("."):
         value = value.get(part) if isinstance(value, dict) else None
@@ -232,6 +229,9 @@ def with_identity(
     files. The components and the optimiser are ``plan``'s: they do not depend on the seed
     (``Optimizer.minimize`` starts afresh from it), so the jobs of a sweep that differ only
     in seed or presentation keys can share them (``hydra_plugins.gaitlab_sweeper``)."""
+    if OmegaConf.is_config(cfg):  # resolved once for the hashes and the columns
+        keys = [key for key in cfg if key != "hydra"]
+        cfg = OmegaConf.to_container(OmegaConf.masked_copy(cfg, keys), resolve=True)
     seed = int(cfg["seed"])
     digest = config_hash(cfg)
     paths = None
@@ -430,13 +430,13 @@ def footer_row(file: Path, columns: Iterable[str]) -> dict[str, Any] | None:
     footer = pq.read_metadata(file)
     if footer.num_rows != 1 or footer.num_row_groups != 1:
         return None
-    group = footer.row_group(0)
-    stats = {
-        group.column(k).path_in_schema: group.column(k).statistics for k in range(group.num_columns)
-    }
+    group, names = footer.row_group(0), footer.schema.names
     row = {}
-    for name in columns:
-        column = stats.get(name)
+    for name in columns:  # only these columns' statistics are decoded
+        if names.count(name) != 1:
+            return None
+        chunk = group.column(names.index(name))
+        column = chunk.statistics if chunk.path_in_schema == name else None
         if column is None or not column.has_min_max or column.min != column.max:
             return None
         row[name] = column.min

@@ -40,7 +40,7 @@ from typing import Any, Dict, List, Optional, Tuple  # noqa: UP035
 import yaml
 from hydra._internal.config_loader_impl import get_overrides_dirname
 from hydra.core.override_parser.overrides_parser import OverridesParser
-from hydra.core.override_parser.types import Override
+from hydra.core.override_parser.types import Override, OverrideType, ValueType
 from hydra.core.utils import JobReturn, JobStatus, _flush_loggers, configure_log
 from hydra.errors import HydraException
 from omegaconf import DictConfig, OmegaConf, open_dict, read_write
@@ -200,6 +200,34 @@ class SweepConfigs:
         self._values: Dict[Tuple[str, str], Any] = {}  # noqa: UP006
         self._scratch: Dict[str, DictConfig] = {}  # noqa: UP006 - a copy per shape
         self._parser = OverridesParser.create(config_loader=config_loader)
+
+    def expect(self, overrides: Sequence[Override]) -> None:
+        """Know the job overrides of the sweep's parsed ``overrides`` that need no parse:
+        ``key=<int>`` of a swept range or list of integers (a seed range), made as Hydra's
+        parser makes them (``BasicSweeper.split_arguments`` writes their texts). A parse
+        costs about 0.2 ms, as much as the rest of a skipped job."""
+        for override in overrides:
+            if not (override.is_sweep_override() and override.is_discrete_sweep()):
+                continue
+            if override.type != OverrideType.CHANGE or override.package is not None:
+                continue
+            values = list(override.sweep_iterator())
+            if not all(type(value) is int for value in values):
+                continue
+            key = override.get_key_element()
+            for value in values:
+                text = f"{key}={value}"
+                self._parsed.setdefault(
+                    text,
+                    Override(
+                        type=OverrideType.CHANGE,
+                        key_or_group=override.key_or_group,
+                        value_type=ValueType.ELEMENT,
+                        _value=value,
+                        input_line=text,
+                        config_loader=override.config_loader,
+                    ),
+                )
 
     def _parse(self, text: str) -> Override:
         if text not in self._parsed:

@@ -48,6 +48,7 @@ from hydra._internal.core_plugins.basic_launcher import BasicLauncher
 from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 from hydra.core.config_store import ConfigStore
 from hydra.core.override_parser.overrides_parser import OverridesParser
+from hydra.core.override_parser.types import Override
 from hydra.core.utils import JobReturn, JobStatus, configure_log
 from omegaconf import OmegaConf
 
@@ -120,7 +121,11 @@ class GaitlabSweeper(BasicSweeper):
         log.info("job %d of %d done (skipped): %s", self.done, self.total, _label(job.overrides))
         return True
 
-    def _dispatch(self, jobs: List[List[str]]) -> Iterator[Tuple[List[str], JobReturn]]:  # noqa: UP006
+    def _dispatch(
+        self,
+        jobs: List[List[str]],  # noqa: UP006
+        overrides: List[Override],  # noqa: UP006
+    ) -> Iterator[Tuple[List[str], JobReturn]]:  # noqa: UP006
         """The results of the jobs that are not complete yet, as they come back.
 
         gaitlab runs task=optimize jobs itself on the basic launcher (each job's config
@@ -130,6 +135,7 @@ class GaitlabSweeper(BasicSweeper):
         and every job where ``_jobs.in_process_refusal`` refuses or the launcher is another.
         """
         self.configs = SweepConfigs(self.hydra_context.config_loader, self.config, self._job_id)
+        self.configs.expect(overrides)
         refusal = in_process_refusal(self.config)
         if refusal is not None:
             log.debug("the launcher runs the jobs: %s", refusal)
@@ -266,7 +272,7 @@ class GaitlabSweeper(BasicSweeper):
         self.handed_to_joblib: Optional[List[SweepJob]] = None  # noqa: UP006, UP045
         results = None
         try:
-            results = self._dispatch(jobs)
+            results = self._dispatch(jobs, overrides)
             for job_overrides, result in results:
                 status = self._status(result)
                 counts[status] += 1
