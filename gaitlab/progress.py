@@ -3,8 +3,8 @@
 ``bar`` is the one switch: it returns a ``tqdm`` bar when progress is wanted
 (``progress=true``, the default) and standard output is a terminal, and None otherwise, in
 which case callers print their plain progress lines as before (so logs and pipes get text,
-not carriage returns); tqdm is imported only then. ``Steps`` names the parts of a task as they start (task=report,
-task=walk, task=mappers) the same way.
+not carriage returns); tqdm is imported only for a bar. ``Steps`` names the parts of a task
+as they start (task=report, task=walk, task=mappers) the same way.
 """
 
 from __future__ import annotations
