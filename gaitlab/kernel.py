@@ -389,9 +389,12 @@ def _kinematics(legs, trig, robot, torque, continuous, kin) -> tuple[float, floa
     return peak_hip, peak_knee, peak_ankle
 
 
-@_inner(fastmath={"reassoc"})
+@_inner(fastmath={"reassoc"}, inline="always")
 def _total(values) -> float:
-    """The sum of ``values`` (in any order: vectorised)."""
+    """The sum of ``values`` (in any order: vectorised), inlined into its callers (numba's
+    IR inlining) so that the order is fixed with theirs. As a function of its own, a caller
+    compiled in the process and the same caller loaded from numba's cache summed in
+    different orders, one rounding apart (tests/test_kernel.py)."""
     total = 0.0
     for v in values:
         total += v

@@ -10,6 +10,7 @@ get 1e-10 x max(1, |ZMP_y| / 10 m).
 from __future__ import annotations
 
 import logging
+import subprocess
 import sys
 from pathlib import Path
 
@@ -121,6 +122,43 @@ def test_threads_give_the_serial_results(robot):
     one, two = serial.evaluate(X, R), threaded.evaluate(X, R)
     for key in (*KEYS, "feasible"):
         np.testing.assert_array_equal(one[key], two[key], err_msg=key)
+
+
+#: The torque objective's kernel terms, serial and threaded, as one digest (a script, so
+#: that another process computes them from numba's cache).
+CACHED_TERMS_SCRIPT = """
+import hashlib
+import numpy as np
+from gaitlab.components import load_robot
+from gaitlab.generators import ModifiedCPG
+from gaitlab.torque import TorqueLimitedObjective
+X = np.random.default_rng(7).uniform(-0.3, 0.3, (40, 11))
+digest = hashlib.sha256()
+for threads in (1, 2):
+    terms = TorqueLimitedObjective(
+        load_robot("kondo_khr3hv"), ModifiedCPG(), backend="numba", threads=threads,
+        torque_limit=0.5, energy_weight=3.0,
+    ).evaluate(X)
+    for key in sorted(terms):
+        digest.update(np.ascontiguousarray(terms[key]).tobytes())
+print(digest.hexdigest())
+"""
+
+
+def test_a_kernel_from_numbas_cache_computes_what_a_fresh_compile_did() -> None:
+    """A kernel that another process loads from numba's cache gives the same bits as the
+    one compiled here: a reduction in any order that LLVM inlined into the freshly compiled
+    code, and a cached caller linked as a function of its own, had put energy_per_step one
+    rounding apart."""
+    here: dict[str, object] = {}
+    exec(
+        CACHED_TERMS_SCRIPT.replace("print(digest.hexdigest())", "result = digest.hexdigest()"),
+        here,
+    )
+    other = subprocess.run(
+        [sys.executable, "-c", CACHED_TERMS_SCRIPT], capture_output=True, text=True, check=True
+    )
+    assert other.stdout.strip() == here["result"]
 
 
 @pytest.mark.parametrize("kind", ["modified", "original"])
