@@ -43,40 +43,6 @@ def hermite_value(
     )
 
 
-def stationary_fractions(
-    p0: np.ndarray,
-    m0: np.ndarray,
-    p1: np.ndarray,
-    m1: np.ndarray,
-    h: float,
-    out: np.ndarray | None = None,
-) -> np.ndarray:
-    """The two fractions s where the interpolant's rate is zero (NaN where there is none),
-    stacked (into ``out`` where given).
-
-    The rate is h^-1 (a s^2 + b s + c) with a = 6 (p0 - p1) + 3 h (m0 + m1),
-    b = -6 (p0 - p1) - h (4 m0 + 2 m1), c = h m0.
-    """
-    d = p0 - p1
-    a = 6 * d + 3 * h * (m0 + m1)
-    b = -6 * d - h * (4 * m0 + 2 * m1)
-    c = h * m0
-    if out is None:
-        out = np.empty((2, *np.shape(a)))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        # The numerically stable pair: q = -(b + sign(b) sqrt(disc)) / 2, roots q/a and c/q
-        # (the square root of a negative discriminant, and so both roots, NaN; q = 0 only
-        # where c = 0 too, so c/q is NaN there).
-        q = -0.5 * (b + np.copysign(np.sqrt(b * b - 4 * a * c), b))
-        np.divide(q, a, out=out[0])
-        np.divide(c, q, out=out[1])
-        if np.count_nonzero(a) < a.size:  # where a = 0 the rate is linear: its root -c/b
-            linear = a == 0
-            out[0] = np.where(linear, np.where(b != 0, -c / b, np.nan), out[0])
-            out[1] = np.where(linear, np.nan, out[1])
-    return out
-
-
 def interval_extrema(
     p0: np.ndarray,
     m0: np.ndarray,
@@ -89,18 +55,40 @@ def interval_extrema(
     """Minimum and maximum of the interpolant on the fractions [lo, hi] of each interval.
 
     Arrays broadcast together; ``lo`` and ``hi`` (default None: the whole interval)
-    restrict an interval to its part inside a window. The interpolant is evaluated once, at
-    the window's ends and the stationary points inside it, of every interval together.
+    restrict an interval to its part inside a window.
+
+    On an interval the interpolant is p0 + s (c1 + s (c2 + s c3)) with c1 = h m0,
+    c2 = -3 (p0 - p1) - h (2 m0 + m1) and c3 = 2 (p0 - p1) + h (m0 + m1) (``hermite_value``
+    in Horner's form; at s = 1 it is p1 to rounding). Its rate h^-1 (c1 + 2 c2 s + 3 c3 s^2)
+    is zero at the fractions q / (-3 c3) and -c1 / q, q = c2 + sign(c2) sqrt(c2^2 - 3 c1 c3)
+    (the numerically stable pair: NaN where the discriminant is negative; where c3 = 0 the
+    first is infinite and the second the linear rate's root). The polynomial is evaluated
+    once, at the window's ends and those stationary points inside it, for every interval
+    together.
     """
-    lo = 0.0 if lo is None else lo
-    hi = 1.0 if hi is None else hi
-    s = np.empty((4, *np.broadcast(p0, lo, hi).shape))
-    roots = stationary_fractions(p0, m0, p1, m1, h, out=s[:2])
-    s[2], s[3] = lo, hi
+    c1 = h * m0
+    d = p0 - p1
+    t = d + c1
+    c3 = t + d + h * m1
+    c2 = -(c3 + t)
+    shape = np.shape(p0) if lo is None and hi is None else np.broadcast(p0, lo, hi).shape
+    s = np.zeros((4, *shape))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        q = c2 + np.copysign(np.sqrt(c2 * c2 - 3 * c1 * c3), c2)
+        np.divide(q, -3 * c3, out=s[0])
+        np.divide(-c1, q, out=s[1])
+    if lo is not None:
+        s[2] = lo
+    s[3] = 1.0 if hi is None else hi
     # A root outside the window evaluates at its nearer end, whose value is there already
     # (fmin and fmax leave out the NaN of no root).
-    np.minimum(np.maximum(roots, lo, out=roots), hi, out=roots)
-    value = hermite_value(p0, m0, p1, m1, h, s)
+    np.minimum(np.maximum(s[:2], s[2], out=s[:2]), s[3], out=s[:2])
+    value = c3 * s
+    value += c2
+    value *= s
+    value += c1
+    value *= s
+    value += p0
     return np.fmin.reduce(value, axis=0), np.fmax.reduce(value, axis=0)
 
 

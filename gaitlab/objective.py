@@ -420,11 +420,13 @@ class PaperObjective:
         out.update({key: terms[key] for key in TERMS})
         out.update({key: terms[key] for key in MEASURES[:4]})
         if self.continuous_time:
+            beyond = 0.0  # how far the continuous-time constraints exceed the tolerance
             for key in self._continuous_terms():
                 out[key] = terms[key]
                 out["score"] = out["score"] + self.continuous_weights[key] * terms[key]
-                feasible = feasible & (terms[key] <= tol)
-                excess = excess + np.maximum(terms[key] - tol, 0.0)
+                beyond = beyond + np.maximum(terms[key] - tol, 0.0)
+            feasible = feasible & (beyond == 0.0)  # and NaN is not
+            excess = excess + beyond
         out["feasible"] = feasible
         out["violation"] = excess
         return out
@@ -573,27 +575,27 @@ class PaperObjective:
         # Each row's lowest sample (the sole's, then the knee's), the sole's highest.
         lowest = np.minimum.reduceat(value, layout.row_starts)
         sole_high = np.maximum.reduceat(value[:S], layout.row_starts[:P])
-        sole_low = lowest[:P]
+        floors = np.minimum(lowest, 0.0)
         thresholds = np.empty(layout.segments.size)
         by_row = thresholds[: 3 * P].reshape(P, 3)
-        by_row[:, 0] = by_row[:, 1] = by_row[:, 2] = floor = np.minimum(sole_low, 0.0)
-        thresholds[3 * P :] = np.minimum(lowest[P:], 0.0)
+        by_row[:] = floors[:P, None]
+        thresholds[3 * P :] = floors[P:]
         w0, w1 = layout.window
         if self.clearance_time is not None and w0 < w1:  # the window's samples w0..w1
             window_low = np.minimum.reduceat(value, layout.window_spans[0])[::2]
-            np.maximum(floor, np.minimum(window_low, self.clearance), out=by_row[:, 1])
+            np.maximum(floors[:P], np.minimum(window_low, self.clearance), out=by_row[:, 1])
         past = lower < np.repeat(thresholds, layout.segments)  # a sample's bound reaches
         past[:S] |= upper > np.repeat(sole_high, n + 1)
         need = past[:-1] | past[1:]  # an interval's, at either end
         need &= layout.intervals
         index = need.nonzero()[0]
         soles = np.count_nonzero(need[:S])  # the sole's intervals come first
-        # the window's partial ends, then the intervals found
-        start = np.concatenate([layout.edge_starts, index])
+        # the window's partial ends (with their fractions), then the intervals found
         edges = layout.edge_starts.size
+        start = np.concatenate([layout.edge_starts, index]) if edges else index
         ends = start + 1
         p0, m0, p1, m1 = value[start], rate[start], value[ends], rate[ends]
-        fractions = layout.fractions[:, : start.size]
+        fractions = layout.fractions[:, : start.size] if edges else (None, None)
         solved_low, solved_high = interval_extrema(p0, m0, p1, m1, dt, *fractions)
         # Each solved interval's extremes to its row: its minimum in place of the sample
         # that ends it (no higher), its maximum by row.
@@ -607,12 +609,13 @@ class PaperObjective:
         # A sole below the floor at the landing is S9's landing error; so is the part of a
         # dip before it that is no deeper. (A sole landing above the floor lifts off from
         # below the new support sole, by symmetry: that counts, as S8's samples count it.)
-        landing_depth = np.maximum(sole[0, :, 0], 0.0)
-        lowest = np.minimum.reduceat(value, layout.row_starts)
+        depth = np.negative(np.minimum.reduceat(value, layout.row_starts))  # the sole's, the knee's
+        depth[:P] -= np.maximum(sole[0, :, 0], 0.0)  # the landing's
+        np.maximum(depth, 0.0, out=depth)
         out = {
             "max_swing_height": sole_high,
-            "sole_penetration": np.maximum(-lowest[:P] - landing_depth, 0.0),
-            "knee_overextension": np.maximum(-lowest[P:], 0.0),
+            "sole_penetration": depth[:P],
+            "knee_overextension": depth[P:],
         }
         if self.clearance_time is not None:
             if w0 < w1:
