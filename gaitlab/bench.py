@@ -43,6 +43,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable
+from contextlib import suppress
 from importlib import metadata
 from importlib.util import find_spec
 from pathlib import Path
@@ -52,6 +53,7 @@ import pandas as pd
 from scipy import stats
 from scipy.optimize import differential_evolution
 
+import gaitlab
 from gaitlab.benchmarks import BBOB, FUNCTIONS, StandardFunction
 from gaitlab.best_known import BEST_KNOWN
 from gaitlab.components import load_robot
@@ -216,6 +218,20 @@ def gaitlab_cli(*args: str, cwd: Path) -> float:
     return gaitlab_usage(*args, cwd=cwd)[0]
 
 
+def compile_bytecode() -> None:
+    """Write the bytecode of gaitlab and its sweeper where it is missing or stale, as an
+    install does (pip compiles a wheel's modules). An editable checkout with
+    PYTHONDONTWRITEBYTECODE set would otherwise compile every changed module again in each
+    command that the bench times."""
+    import compileall
+
+    import hydra_plugins.gaitlab_sweeper
+
+    for package in (gaitlab, hydra_plugins.gaitlab_sweeper):
+        with suppress(OSError):  # a read-only installation has its bytecode already
+            compileall.compile_dir(Path(package.__file__).parent, quiet=1)
+
+
 def gaitlab_usage(*args: str, cwd: Path, env: dict[str, str] | None = None) -> tuple[float, float]:
     """Run the gaitlab CLI; return its wall time and its CPU time (user + system, with
     its worker processes')."""
@@ -375,6 +391,7 @@ def bench_sweeps(work: Path) -> Path:
     (run in the checkout), headed by the command that wrote it.
     """
     print("\n## sweeps: per-job cost, parallel dispatch, resume, first compiled run")
+    compile_bytecode()
     rows = ["| measure | figure | target | conditions |", "|---|---|---|---|"]
     print(*rows, sep="\n")
 
