@@ -50,7 +50,7 @@ from gaitlab.errors import OutputError, UserError, os_problem
 
 if TYPE_CHECKING:
     import pandas as pd
-from gaitlab.records import READ_BACK, READ_BACK_REQUIRED
+from gaitlab.records import READ_BACK, READ_BACK_REQUIRED, READ_BACK_TEXT
 
 #: Temporary files of another host older than this (s) are stale.
 STALE_AFTER_S = 3600.0
@@ -184,11 +184,17 @@ def read_table(
 
 
 def table_problem(table: pa.Table) -> str | None:
-    """The first value of ``table`` that ``gaitlab.records.READ_BACK`` does not allow, as
+    """The first value of ``table`` that ``gaitlab.records.READ_BACK`` (or, for text,
+    ``READ_BACK_TEXT``) does not allow, as
     '<column> = <value> in row <k>; allowed: ...', or None."""
     import pandas as pd  # here, not at the top: see the module docstring
 
     names = table.column_names
+    for name in (n for n in names if n in READ_BACK_TEXT):
+        allowed_text = READ_BACK_TEXT[name]
+        for row, value in enumerate(table.column(name).to_pylist()):
+            if value not in allowed_text:
+                return f"{name} = {value!r} in row {row}; allowed: {', '.join(allowed_text)}"
     gait_rows = np.ones(table.num_rows, dtype=bool)
     if "generator" in names:
         generator = table.column("generator").to_pylist()

@@ -159,7 +159,15 @@ READ_BACK: dict[str, tuple[float, float] | None] = {
     **{name: None for name in ("best_score", "best", "mean", "std", "best_feasible")},
     **{name: COUNT_RANGE for name in ("evaluations", "generations", "evaluations_to_feasible")},
     "wall_s": WALL_RANGE,
+    # a history's generations and the optimisers' own columns (OPTIMIZER_HISTORY)
+    **{name: COUNT_RANGE for name in ("generation", "population")},
+    **{f"p{k}": (0.0, 1.0) for k in range(1, 5)},
+    **{name: None for k in range(1, 5) for name in (f"CR{k}", f"F{k}")},
+    **{name: None for name in ("F_mean", "CR_mean")},
 }
+#: What a text column gaitlab reads back may hold: a result row is always a complete run
+#: (a failed job leaves a ``failed/`` record instead).
+READ_BACK_TEXT: dict[str, tuple[str, ...]] = {"status": ("complete",)}
 #: The read-back columns that may not be null.
 READ_BACK_REQUIRED = frozenset((*PARAM_COLUMNS, *R_COLUMNS, "desired_step_length"))
 #: Optimiser-specific history columns, present (null where unused) in every history file so

@@ -704,6 +704,7 @@ def test_stored_configs_are_read_without_resolving(synthetic, tmp_path, monkeypa
         ("wall_s", np.inf),
         ("evaluations", -5),
         ("evaluations_to_feasible", np.inf),
+        ("status", "weird"),
     ],
 )
 def test_results_values_are_checked_when_read_back(synthetic, tmp_path, column, value):
@@ -714,6 +715,21 @@ def test_results_values_are_checked_when_read_back(synthetic, tmp_path, column, 
     frame[column] = value
     pa_table = pa.Table.from_pandas(frame, preserve_index=False)
     pq.write_table(pa_table, victim)
+    with pytest.raises(AnalysisInputError, match=f"{victim}: {column} = "):
+        load_sweeps([sweep])
+
+
+@pytest.mark.parametrize(
+    "column, value",
+    [("F_mean", np.inf), ("CR1", -np.inf), ("p2", 1.5), ("population", -3), ("generation", -1)],
+)
+def test_history_values_are_checked_when_read_back(synthetic, tmp_path, column, value):
+    sweep = tmp_path / "sweep"
+    shutil.copytree(synthetic, sweep)
+    victim = sorted((sweep / "history").glob("*.parquet"))[0]
+    frame = pd.read_parquet(victim)
+    frame[column] = value
+    frame.to_parquet(victim, index=False)
     with pytest.raises(AnalysisInputError, match=f"{victim}: {column} = "):
         load_sweeps([sweep])
 
