@@ -12,7 +12,8 @@ from __future__ import annotations
 import inspect
 import re
 import sys
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
@@ -20,6 +21,7 @@ from hydra.core.global_hydra import GlobalHydra
 from hydra.errors import InstantiationException
 from hydra.utils import instantiate
 from omegaconf import DictConfig, ListConfig, OmegaConf
+from omegaconf.basecontainer import BaseContainer
 from omegaconf.errors import OmegaConfBaseException
 from omegaconf.nodes import Node
 
@@ -73,6 +75,54 @@ def registered_target(target: str) -> Any | None:
 READS_ENVIRONMENT = re.compile(r"\$\{\s*oc\.env\s*:")
 #: Hydra's instantiation keys other than ``_target_``, which gaitlab's components never use.
 INSTANTIATION_KEYS = ("_args_", "_partial_", "_recursive_", "_convert_")
+
+
+class _ReadsEnvironment(Exception):
+    """Raised by ``oc.env`` inside ``environment_refused``."""
+
+
+@contextmanager
+def environment_refused() -> Iterator[list[str]]:
+    """While active, OmegaConf's ``oc.env`` resolver raises instead of reading the
+    environment and notes each variable asked for in the list it yields: a config resolved
+    inside tells whether any of its values reads the environment, directly or through other
+    interpolations (``${key}`` where ``key: ${oc.env:NAME}``)."""
+    asked: list[str] = []
+    resolvers = BaseContainer._resolvers
+    reader = resolvers["oc.env"]
+
+    def refuse(config: Any, parent: Any, node: Any, args: Any, args_str: Any) -> Any:
+        asked.append(str(args_str[0]) if args_str else "")
+        raise _ReadsEnvironment()
+
+    resolvers["oc.env"] = refuse
+    try:
+        yield asked
+    finally:
+        resolvers["oc.env"] = reader
+
+
+def check_no_environment(cfg: DictConfig, keys: Iterable[str]) -> None:
+    """UserError where a value under the top-level ``keys`` of ``cfg`` reads the environment
+    when resolved, directly or through other interpolations: its value would go into the
+    run's files, which are shared. Other failures to resolve are left to the checks that
+    name them."""
+    for key in keys:
+        with environment_refused() as asked:
+            try:
+                value = cfg[key]  # a leaf resolved, or a node whose values resolve in cfg
+                if OmegaConf.is_config(value):
+                    OmegaConf.to_container(value, resolve=True)
+            except OmegaConfBaseException as exc:
+                if not asked:
+                    continue
+                where = getattr(exc, "full_key", None) or key
+                raise UserError(
+                    f"{where} reads the environment variable {asked[0]} (${{oc.env:...}}, "
+                    "directly or through an interpolation); allowed: values and interpolations "
+                    "of the config (a run's values go into its files, which are shared; let "
+                    "the shell expand a variable: key=$NAME)"
+                ) from None
 
 
 def check_targets(node: Any, config_key: str) -> None:

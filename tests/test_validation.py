@@ -284,8 +284,31 @@ def test_a_component_value_never_reads_the_environment(tmp_path, monkeypatch, ca
     else:
         args += ["robot.name=${oc.env:GAITLAB_PROBE_SECRET}"]
     line = cli_error(tmp_path, monkeypatch, capsys, *args)
-    assert "robot.name = '${oc.env:GAITLAB_PROBE_SECRET}' reads the environment" in line, line
+    assert "robot.name reads the environment variable GAITLAB_PROBE_SECRET" in line, line
     assert "s3cret" not in line
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["seed=${oc.env:GAITLAB_PROBE_SEED}"],  # a top-level value
+        ["seed=${oc.env:GAITLAB_PROBE_SEED}", "robot.name=robot${seed}"],  # and through it
+        ["+experiment=from_environment"],  # a config dir's value that interpolates one
+    ],
+)
+def test_no_value_reads_the_environment_however_indirectly(tmp_path, monkeypatch, capsys, args):
+    monkeypatch.setenv("GAITLAB_PROBE_SEED", "731")
+    (tmp_path / "extra" / "experiment").mkdir(parents=True)
+    (tmp_path / "extra" / "experiment" / "from_environment.yaml").write_text(
+        "# @package _global_\nseed: ${oc.env:GAITLAB_PROBE_SEED}\nrobot:\n  name: r${seed}\n"
+    )
+    line = cli_error(
+        tmp_path, monkeypatch, capsys, "--config-dir", str(tmp_path / "extra"), "task=evaluate",
+        *args,
+    )  # fmt: skip
+    assert "reads the environment variable GAITLAB_PROBE_SEED" in line, line
+    assert "731" not in line
+    assert not (tmp_path / "outputs").exists()
 
 
 @pytest.mark.parametrize("key", ["_partial_", "_args_", "_recursive_", "_convert_"])

@@ -19,6 +19,7 @@ from gaitlab.components import (
     build,
     build_components,
     check_benchmark_memory,
+    check_no_environment,
     check_search_memory,
     load_robot,
 )
@@ -67,8 +68,9 @@ def progress_line(label: str, message: str) -> None:
 def check_config(cfg: DictConfig) -> None:
     """The composed config against the schema (``gaitlab.schema``), or a one-line UserError.
 
-    Refuses unknown top-level keys (``+foo=1``), deleted ones (``~dt``) and any value the
-    schema's ``__post_init__`` checks refuse (type, finiteness, range; ``check_schema``).
+    Refuses unknown top-level keys (``+foo=1``), deleted ones (``~dt``), any value the
+    schema's ``__post_init__`` checks refuse (type, finiteness, range; ``check_schema``) and
+    any value that reads the environment (``check_no_environment``).
     """
     fields = {f.name: f for f in dataclasses.fields(GaitlabConfig)}
     if OmegaConf.get_type(cfg) is GaitlabConfig:
@@ -82,6 +84,7 @@ def check_config(cfg: DictConfig) -> None:
                 raise UserError(
                     f"{name} was deleted (~{name}); set a value instead (default {spec.default!r})"
                 )
+    check_no_environment(cfg, [key for key in cfg if key != "hydra"])
     check_schema(cfg)
 
 
