@@ -134,9 +134,10 @@ def run_guarded(
     A failure removes the files the job itself wrote (by record, never anything else:
     ``gaitlab.io.recording_writes``; no write of the job follows a symbolic link inside its
     directories) and, in a sweep (``multirun``), leaves the ``failed/`` record at
-    ``failed_record()`` and one line on stderr naming the job (``label()``) before the
-    error goes back to the sweeper; a single run's bad input, OSError or MemoryError ends
-    the command with one line.
+    ``failed_record()`` and a ``gaitlab: job failed:`` line on stderr naming the job
+    (``label()``) before the error goes back to the sweeper, whose count of the failed jobs
+    is the command's one ``gaitlab: error:`` line; a single run's bad input, OSError or
+    MemoryError ends the command with that line.
     """
     try:
         with recording_writes(*roots) as written:
@@ -153,7 +154,7 @@ def run_guarded(
             if not multirun:  # one line, not Hydra's report of the job
                 log.debug("gaitlab: error: %s", one_line(exc))
                 _fail(f"error: {one_line(exc)}", 2 if isinstance(exc, UserError) else 1)
-            line = f"gaitlab: error: {label()}: {one_line(exc)}"
+            line = f"gaitlab: job failed: {label()}: {one_line(exc)}"  # the sweep's error follows
             log.debug(line)  # into the job's gaitlab.log
             print(line, file=sys.stderr, flush=True)
         raise

@@ -101,9 +101,10 @@ def test_value_wrong_for_some_jobs_fails_only_those(tmp_path, run_cli) -> None:
         f"hydra.sweep.dir={sweep}",
     )
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
-    errors = [line for line in proc.stderr.splitlines() if line.startswith("gaitlab: error:")]
-    assert errors[0].startswith("gaitlab: error: sade/modified/seed0: optimizer.pop_size = 4;")
-    assert "1 of 2 jobs failed" in errors[-1]
+    lines = [line for line in proc.stderr.splitlines() if line.startswith("gaitlab: ")]
+    assert lines[0].startswith("gaitlab: job failed: sade/modified/seed0: optimizer.pop_size = 4;")
+    (error,) = [line for line in lines if line.startswith("gaitlab: error:")]  # the sweep's
+    assert "1 of 2 jobs failed" in error and error == lines[-1]
     assert results(sweep).optimizer.tolist() == ["de"]
     assert pd.read_parquet(sweep / "results.parquet").optimizer.tolist() == ["de"]
     (failed,) = (sweep / "failed").glob("*.json")
@@ -127,11 +128,15 @@ def test_failed_benchmark_job_is_named_by_its_problem(tmp_path, run_cli, launch)
         *launch,
         "hydra.sweep.dir=s",
     )
-    errors = [line for line in proc.stderr.splitlines() if line.startswith("gaitlab: error:")]
+    failed = [line for line in proc.stderr.splitlines() if line.startswith("gaitlab: job failed:")]
     assert proc.returncode == 2
-    assert sorted(errors[:2]) == [
-        "gaitlab: error: sade/bbob_f1_i1/seed0: optimizer.pop_size = 4; allowed: an integer >= 6",
-        "gaitlab: error: sade/sphere/seed0: optimizer.pop_size = 4; allowed: an integer >= 6",
+    assert sorted(failed) == [
+        "gaitlab: job failed: sade/bbob_f1_i1/seed0: optimizer.pop_size = 4; allowed: an integer "
+        ">= 6",
+        "gaitlab: job failed: sade/sphere/seed0: optimizer.pop_size = 4; allowed: an integer >= 6",
+    ]
+    assert [line for line in proc.stderr.splitlines() if "gaitlab: error:" in line] == [
+        proc.stderr.strip().splitlines()[-1]
     ]
 
 
@@ -332,6 +337,7 @@ def test_sweep_stops_launching_after_a_write_failure(tmp_path, run_cli) -> None:
     assert proc.returncode == 1 and "Traceback" not in proc.stdout + proc.stderr
     last = proc.stderr.strip().splitlines()[-1]
     assert last.startswith("gaitlab: error: stopped after a job could not write its files")
+    assert proc.stderr.count("gaitlab: error:") == 1  # the job's own line is "job failed"
     assert last.endswith("3 of 4 jobs not run")
     assert "job 1 of 4 done (failed)" in proc.stdout
     assert "job 2 of 4" not in proc.stdout

@@ -201,7 +201,8 @@ def test_unwritable_results_dir_stops_the_sweep(tmp_path):
     assert proc.returncode != 0
     assert "Traceback" not in proc.stderr
     errors = [line for line in proc.stderr.splitlines() if line.startswith("gaitlab: error:")]
-    assert errors and f"cannot write {sweep / 'results'}" in errors[0], proc.stderr[-2000:]
+    assert len(errors) == 1, proc.stderr[-2000:]  # the sweep's; the job's is "job failed"
+    assert f"cannot write {sweep / 'results'}" in errors[0], proc.stderr[-2000:]
     assert list((sweep / "results").iterdir()) == []
     assert list((sweep / "history").glob("*.parquet")) == []  # no history without its result
 
@@ -402,8 +403,10 @@ def test_a_sweep_job_never_writes_through_a_link_in_its_directory(tmp_path, run_
     path.symlink_to(target)
     proc = run_cli(tmp_path, *args)
     assert proc.returncode != 0 and "Traceback" not in proc.stderr, proc.stderr
-    errors = [line for line in proc.stderr.splitlines() if line.startswith("gaitlab: error:")]
-    assert f"{path} is a symbolic link" in errors[0], errors
+    lines = proc.stderr.splitlines()
+    failed = [line for line in lines if line.startswith("gaitlab: job failed:")]
+    assert f"{path} is a symbolic link" in failed[0], lines
+    assert len([line for line in lines if line.startswith("gaitlab: error:")]) == 1, lines
     assert (sweep / "failed" / f"{job.name}.json").is_file()
     assert [p.name for p in outside.iterdir()] == (["log.txt"] if name == "gaitlab.log" else [])
     if name == "gaitlab.log":
