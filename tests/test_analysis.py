@@ -694,6 +694,18 @@ def test_stored_configs_are_read_without_resolving(synthetic, tmp_path, monkeypa
     assert "${oc.env:GAITLAB_PROBE_SECRET}" in (out / "ablation.csv").read_text()
 
 
+def _edited_copy(synthetic: Path, tmp_path: Path, files: str, column: str, value) -> tuple:
+    """A copy of the synthetic sweep whose first ``files`` (results or history) Parquet file
+    has ``column`` set to ``value`` in every row: (the sweep, the edited file)."""
+    sweep = tmp_path / "sweep"
+    shutil.copytree(synthetic, sweep)
+    victim = sorted((sweep / files).glob("*.parquet"))[0]
+    frame = pd.read_parquet(victim)
+    frame[column] = value
+    pq.write_table(pa.Table.from_pandas(frame, preserve_index=False), victim)
+    return sweep, victim
+
+
 @pytest.mark.parametrize(
     "column, value",
     [
@@ -708,13 +720,7 @@ def test_stored_configs_are_read_without_resolving(synthetic, tmp_path, monkeypa
     ],
 )
 def test_results_values_are_checked_when_read_back(synthetic, tmp_path, column, value):
-    sweep = tmp_path / "sweep"
-    shutil.copytree(synthetic, sweep)
-    victim = sorted((sweep / "results").glob("*.parquet"))[0]
-    frame = pd.read_parquet(victim)
-    frame[column] = value
-    pa_table = pa.Table.from_pandas(frame, preserve_index=False)
-    pq.write_table(pa_table, victim)
+    sweep, victim = _edited_copy(synthetic, tmp_path, "results", column, value)
     with pytest.raises(AnalysisInputError, match=f"{victim}: {column} = "):
         load_sweeps([sweep])
 
@@ -724,12 +730,7 @@ def test_results_values_are_checked_when_read_back(synthetic, tmp_path, column, 
     [("F_mean", np.inf), ("CR1", -np.inf), ("p2", 1.5), ("population", -3), ("generation", -1)],
 )
 def test_history_values_are_checked_when_read_back(synthetic, tmp_path, column, value):
-    sweep = tmp_path / "sweep"
-    shutil.copytree(synthetic, sweep)
-    victim = sorted((sweep / "history").glob("*.parquet"))[0]
-    frame = pd.read_parquet(victim)
-    frame[column] = value
-    frame.to_parquet(victim, index=False)
+    sweep, victim = _edited_copy(synthetic, tmp_path, "history", column, value)
     with pytest.raises(AnalysisInputError, match=f"{victim}: {column} = "):
         load_sweeps([sweep])
 
@@ -738,12 +739,7 @@ def test_history_values_are_checked_when_read_back(synthetic, tmp_path, column, 
 def test_a_results_row_of_another_job_than_its_file_is_refused(synthetic, tmp_path, column, value):
     """An edited seed or config hash would count the job twice (its row and its directory's
     summary): one line naming the file."""
-    sweep = tmp_path / "sweep"
-    shutil.copytree(synthetic, sweep)
-    victim = sorted((sweep / "results").glob("*.parquet"))[0]
-    frame = pd.read_parquet(victim)
-    frame[column] = value
-    frame.to_parquet(victim, index=False)
+    sweep, victim = _edited_copy(synthetic, tmp_path, "results", column, value)
     with pytest.raises(AnalysisInputError, match=f"{victim}: its row is job .*, not {victim.stem}"):
         load_sweeps([sweep])
 
