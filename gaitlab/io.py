@@ -40,6 +40,7 @@ from contextlib import contextmanager, suppress
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
+from uuid import uuid4
 
 import numpy as np
 import pyarrow as pa
@@ -344,11 +345,22 @@ def remove_stale_temporaries(path: Path) -> list[Path]:
 @dataclass
 class WriteRecord:
     """What one block wrote: files (path, device, inode) and the directories it created,
-    and the output directories (``roots``) it writes into."""
+    the output directories (``roots``) it writes into, and for each file it replaced that
+    it had not written itself, a link to the file replaced (path, kept) until the block
+    ends."""
 
     roots: tuple[Path, ...] = ()
     files: list[tuple[Path, int, int]] = field(default_factory=list)
     directories: list[Path] = field(default_factory=list)
+    replaced: list[tuple[Path, Path]] = field(default_factory=list)
+
+    def wrote(self, path: Path) -> bool:
+        """Whether the file now at ``path`` is one this block wrote."""
+        try:
+            stat = path.lstat()
+        except OSError:
+            return False
+        return any((p, d, i) == (path, stat.st_dev, stat.st_ino) for p, d, i in self.files)
 
 
 _RECORDS: list[WriteRecord] = []
@@ -360,6 +372,10 @@ def recording_writes(*roots: Path) -> Iterator[WriteRecord]:
 
     ``roots`` are the output directories of the block (a run's directory, a sweep's): a
     write below one may not pass through a symbolic link inside it (``check_no_link``).
+
+    A file the block replaces that it had not written itself (a user's, an earlier run's)
+    is kept, linked under a hidden name beside it, until the block ends: ``remove_written``
+    puts it back, and the end of the block removes the link.
     """
     record = WriteRecord(tuple(Path(os.path.abspath(r)) for r in roots))
     _RECORDS.append(record)
@@ -367,11 +383,14 @@ def recording_writes(*roots: Path) -> Iterator[WriteRecord]:
         yield record
     finally:
         _RECORDS.remove(record)
+        for _, kept in record.replaced:
+            kept.unlink(missing_ok=True)
 
 
 def remove_written(record: WriteRecord) -> None:
     """Remove the files of ``record`` that are still the very files written (same inode),
-    then the directories it created, if empty; never anything else."""
+    putting back each file one of them replaced, then the directories it created, if
+    empty; never anything else."""
     for path, device, inode in reversed(record.files):
         try:
             stat = path.lstat()
@@ -379,9 +398,30 @@ def remove_written(record: WriteRecord) -> None:
                 path.unlink()
         except OSError:
             pass
+    for path, kept in reversed(record.replaced):
+        if not path.exists() and not path.is_symlink():  # (our file, removed above)
+            with suppress(OSError):
+                os.link(kept, path)
     for directory in reversed(record.directories):
         with suppress(OSError):  # only when empty: another process's files keep it
             directory.rmdir()
+
+
+def _keep_replaced(path: Path) -> None:
+    """Before ``path`` is replaced: a hidden link to the file there (``recording_writes``),
+    unless no block records writes, there is none, or the block wrote it itself."""
+    if not _RECORDS or not path.is_file() or path.is_symlink():
+        return
+    if all(record.wrote(path) for record in _RECORDS):
+        return
+    kept = path.with_name(f".{path.name}.{_host()}.{os.getpid()}.{uuid4().hex[:8]}.kept")
+    try:
+        os.link(path, kept)
+    except OSError:
+        return  # (a file system without hard links: the file is replaced, as before)
+    for record in _RECORDS:
+        if not record.wrote(path):
+            record.replaced.append((path, kept))
 
 
 def check_no_link(directory: Path) -> None:
@@ -513,6 +553,7 @@ def write_atomic(path: Path, write: Callable[[Path], None]) -> Path:
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes files private; results are not
         with open(tmp, "rb") as handle:
             os.fsync(handle.fileno())
+        _keep_replaced(path)
         os.replace(tmp, path)
         stat = path.lstat()
         for record in _RECORDS:

@@ -21,7 +21,14 @@ from conftest import one_error_line
 
 from gaitlab import limits
 from gaitlab.errors import OutputError
-from gaitlab.io import STALE_AFTER_S, _host, write_atomic, write_parquet
+from gaitlab.io import (
+    STALE_AFTER_S,
+    _host,
+    recording_writes,
+    remove_written,
+    write_atomic,
+    write_parquet,
+)
 
 #: Address-space cap of the capped runs: about 0.4 GB of it is taken by the interpreter,
 #: numpy, pandas, pyarrow and Hydra, so the tasks must plan within the rest.
@@ -223,6 +230,51 @@ def test_write_atomic_errors_name_the_path(tmp_path):
     with pytest.raises(OutputError, match="out.txt: No space left on device .the disk is full"):
         write_atomic(tmp_path / "out.txt", fail)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
+
+
+def test_a_failed_block_puts_back_the_files_it_replaced(tmp_path):
+    """A file a failed block replaced that it had not written (a user's, an earlier run's)
+    is put back as it was; one it wrote itself and then replaced is removed; after a block
+    that succeeds the new file stays and no kept link is left."""
+    theirs, ours = tmp_path / "ablation.csv", tmp_path / "new.csv"
+    theirs.write_text("the user's table")
+    with pytest.raises(RuntimeError), recording_writes(tmp_path) as written:
+        try:
+            write_atomic(theirs, lambda tmp: tmp.write_text("the run's"))
+            write_atomic(ours, lambda tmp: tmp.write_text("first"))
+            write_atomic(ours, lambda tmp: tmp.write_text("second"))
+            assert theirs.read_text() == "the run's"
+            raise RuntimeError("the run fails")
+        except BaseException:
+            remove_written(written)
+            raise
+    assert theirs.read_text() == "the user's table"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["ablation.csv"]
+    with recording_writes(tmp_path):
+        write_atomic(theirs, lambda tmp: tmp.write_text("the run's"))
+    assert theirs.read_text() == "the run's"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["ablation.csv"]
+
+
+def test_analyze_that_fails_leaves_the_users_files_in_its_run_dir(tmp_path, run_cli):
+    """A run directory holding the user's own ablation.csv and convergence.png, where the
+    run cannot write ablation.md (a directory there): one line, and the user's files are as
+    they were."""
+    sweep = tmp_path / "s"
+    done = run_cli(
+        tmp_path, "-m", "seed=0,1", "optimizer.generations=2", "optimizer.pop_size=6",
+        "progress=false", f"hydra.sweep.dir={sweep}",
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    out = tmp_path / "a"
+    (out / "ablation.md").mkdir(parents=True)
+    (out / "ablation.csv").write_text("mine")
+    (out / "convergence.png").write_bytes(b"my figure")
+    proc = run_cli(tmp_path, "task=analyze", f"analyze.sweeps=[{sweep}]", f"hydra.run.dir={out}")
+    assert proc.returncode != 0 and "Traceback" not in proc.stderr
+    assert (out / "ablation.csv").read_text() == "mine"
+    assert (out / "convergence.png").read_bytes() == b"my figure"
+    assert not [p for p in out.iterdir() if p.name.endswith(".kept")]
 
 
 def _dead_pid() -> int:
