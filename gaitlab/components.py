@@ -27,7 +27,7 @@ from omegaconf.nodes import Node
 
 from gaitlab import limits
 from gaitlab.benchmarks import Benchmark
-from gaitlab.config import config_dir
+from gaitlab.config import COMPONENT_GROUPS, config_dir
 from gaitlab.errors import InvalidValue, UserError, one_line
 from gaitlab.generators.base import PARAMETERS, Generator
 from gaitlab.objective import PaperObjective
@@ -193,6 +193,41 @@ def check_targets(node: Any, config_key: str) -> None:
         except OmegaConfBaseException as exc:
             raise UserError(f"{config_key or 'a component'}: {one_line(exc)}") from None
         walk(plain, config_key, True)
+
+
+def check_config_targets(cfg: DictConfig) -> None:
+    """``check_targets`` for every component of the job config (not ``hydra``), built by
+    the task or not: the component groups' nodes (``COMPONENT_GROUPS``, unless null) and
+    any other mapping with a ``_target_`` (``search.model_objective``; ``++analyze._target_``
+    is refused there). A config is written into the run's files as it was given, so it may
+    not name code the task happens not to build."""
+
+    def visit(node: Any, where: str) -> None:
+        if isinstance(node, DictConfig):
+            if "_target_" in node:
+                check_targets(node, where)
+                return
+            children = [(str(k), node._get_node(k)) for k in node]
+        elif isinstance(node, ListConfig):
+            children = [(str(k), node._get_node(k)) for k in range(len(node))]
+        else:
+            return
+        for name, child in children:
+            if name in INSTANTIATION_KEYS:
+                raise UserError(
+                    f"{where}.{name} is an instantiation key of Hydra's; allowed: _target_ "
+                    "and a component's keys, in a component"
+                )
+            visit(child, f"{where}.{name}")
+
+    for key in cfg:
+        if key == "hydra":
+            continue
+        node = cfg._get_node(key)
+        if key in COMPONENT_GROUPS and not (isinstance(node, Node) and node._is_none()):
+            check_targets(cfg[key], str(key))
+        else:
+            visit(node, str(key))
 
 
 def build(node: Any, config_key: str = "", **kwargs: Any) -> Any:

@@ -311,6 +311,25 @@ def test_no_value_reads_the_environment_however_indirectly(tmp_path, monkeypatch
     assert not (tmp_path / "outputs").exists()
 
 
+@pytest.mark.parametrize(
+    "override, words",
+    [
+        ("optimizer._target_=os.getpid", "optimizer._target_ = 'os.getpid' is not a registered"),
+        ("++optimizer._args_=[1]", "optimizer._args_ is an instantiation key"),
+        ("++mapper._recursive_=false", "mapper._recursive_ is an instantiation key"),
+        ("++analyze._target_=os.getpid", "analyze._target_ = 'os.getpid' is not a registered"),
+        ("++search._target_=os.getpid", "search._target_ = 'os.getpid' is not a registered"),
+    ],
+)
+def test_a_component_the_task_does_not_build_is_checked_too(
+    tmp_path, monkeypatch, capsys, override, words
+):
+    """task=evaluate builds no optimiser or mapper, yet its config (written into the run's
+    files) may not name code: one line, nothing written."""
+    line = cli_error(tmp_path, monkeypatch, capsys, "task=evaluate", override)
+    assert words in line, line
+
+
 @pytest.mark.parametrize("key", ["_partial_", "_args_", "_recursive_", "_convert_"])
 def test_hydras_other_instantiation_keys_are_one_line(tmp_path, monkeypatch, capsys, key):
     (tmp_path / "extra" / "robot").mkdir(parents=True)

@@ -19,6 +19,7 @@ from gaitlab.components import (
     build,
     build_components,
     check_benchmark_memory,
+    check_config_targets,
     check_no_environment,
     check_search_memory,
     load_robot,
@@ -70,7 +71,8 @@ def check_config(cfg: DictConfig) -> None:
 
     Refuses unknown top-level keys (``+foo=1``), deleted ones (``~dt``), any value the
     schema's ``__post_init__`` checks refuse (type, finiteness, range; ``check_schema``) and
-    any value that reads the environment (``check_no_environment``).
+    any value that reads the environment (``check_no_environment``) and any ``_target_``
+    that is not a registered component, built by the task or not (``check_config_targets``).
     """
     fields = {f.name: f for f in dataclasses.fields(GaitlabConfig)}
     if OmegaConf.get_type(cfg) is GaitlabConfig:
@@ -85,6 +87,7 @@ def check_config(cfg: DictConfig) -> None:
                     f"{name} was deleted (~{name}); set a value instead (default {spec.default!r})"
                 )
     check_no_environment(cfg, [key for key in cfg if key != "hydra"])
+    check_config_targets(cfg)
     check_schema(cfg)
 
 
