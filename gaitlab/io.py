@@ -51,7 +51,14 @@ from gaitlab.errors import OutputError, UserError, os_problem
 
 if TYPE_CHECKING:
     import pandas as pd
-from gaitlab.records import READ_BACK, READ_BACK_REQUIRED, READ_BACK_TEXT
+from gaitlab.records import (
+    READ_BACK,
+    READ_BACK_BOOLEAN,
+    READ_BACK_MAGNITUDE,
+    READ_BACK_REQUIRED,
+    READ_BACK_ROWS,
+    READ_BACK_TEXT,
+)
 
 #: Temporary files of another host older than this (s) are stale.
 STALE_AFTER_S = 3600.0
@@ -154,7 +161,8 @@ def read_table(
     check_values: bool = True,
 ) -> pa.Table:
     """A table gaitlab reads back, checked: a regular Parquet file of at most
-    ``MAX_TABLE_BYTES``, with the ``required`` columns and at least one row, whose known
+    ``MAX_TABLE_BYTES`` and at most ``READ_BACK_ROWS`` rows, with the ``required`` columns
+    and at least one row, whose known
     columns hold what ``gaitlab.records.READ_BACK`` allows (unless not ``check_values``: a
     table only copied, not used); else a one-line UserError naming the file, the column,
     the row and the value. ``columns``: read only these."""
@@ -164,6 +172,11 @@ def read_table(
         with os.fdopen(fd, "rb") as handle:
             parquet = pq.ParquetFile(handle)
             names = parquet.schema_arrow.names
+            if parquet.metadata.num_rows > READ_BACK_ROWS:  # (its columns may compress well)
+                raise UserError(
+                    f"{path} has {parquet.metadata.num_rows} rows; allowed: at most "
+                    f"{READ_BACK_ROWS}"
+                )
             missing = [c for c in required if c not in names]
             if missing:
                 raise UserError(
@@ -185,8 +198,8 @@ def read_table(
 
 
 def table_problem(table: pa.Table) -> str | None:
-    """The first value of ``table`` that ``gaitlab.records.READ_BACK`` (or, for text,
-    ``READ_BACK_TEXT``) does not allow, as
+    """The first value of ``table`` that ``gaitlab.records.READ_BACK`` (for text
+    ``READ_BACK_TEXT``, for true or false ``READ_BACK_BOOLEAN``) does not allow, as
     '<column> = <value> in row <k>; allowed: ...', or None."""
     import pandas as pd  # here, not at the top: see the module docstring
 
@@ -196,6 +209,14 @@ def table_problem(table: pa.Table) -> str | None:
         for row, value in enumerate(table.column(name).to_pylist()):
             if value not in allowed_text:
                 return f"{name} = {value!r} in row {row}; allowed: {', '.join(allowed_text)}"
+    for name in (n for n in names if n in READ_BACK_BOOLEAN):
+        kind = table.schema.field(name).type
+        if pa.types.is_boolean(kind) or pa.types.is_null(kind):
+            continue
+        values = table.column(name).to_pylist()  # (NaN where the objective has no such term)
+        row = next((k for k, v in enumerate(values) if not _is_missing(v)), None)
+        if row is not None:
+            return f"{name} = {values[row]!r} in row {row}; allowed: true or false (or null)"
     gait_rows = np.ones(table.num_rows, dtype=bool)
     if "generator" in names:
         generator = table.column("generator").to_pylist()
@@ -210,24 +231,24 @@ def table_problem(table: pa.Table) -> str | None:
         except (TypeError, ValueError):
             values = np.full(table.num_rows, np.nan)
         null = np.array([v is None for v in column.to_pylist()], dtype=bool)
-        bounds = READ_BACK[name]
+        low, high = READ_BACK[name] or (-READ_BACK_MAGNITUDE, READ_BACK_MAGNITUDE)
         bad = ~np.isfinite(values) & ~(null & (name not in READ_BACK_REQUIRED))
-        if bounds is not None:
-            low, high = bounds
-            rows = gait_rows if name.startswith("x") else np.ones_like(gait_rows)
-            with np.errstate(invalid="ignore"):
-                bad |= rows & ~null & ~((values >= low) & (values <= high))
+        rows = gait_rows if name.startswith("x") else np.ones_like(gait_rows)
+        with np.errstate(invalid="ignore"):
+            bad |= rows & ~null & ~((values >= low) & (values <= high))
         if bad.any():
             row = int(np.argmax(bad))
             value = column[row].as_py()
             shown = "null" if value is None else repr(value)
-            allowed = (
-                f"finite numbers in [{bounds[0]:g}, {bounds[1]:g}]"
-                if bounds is not None
-                else "finite numbers" + ("" if name in READ_BACK_REQUIRED else " or null")
-            )
+            nullable = "" if name in READ_BACK_REQUIRED else " or null"
+            allowed = f"finite numbers in [{low:g}, {high:g}]{nullable}"
             return f"{name} = {shown} in row {row}; allowed: {allowed}"
     return None
+
+
+def _is_missing(value: Any) -> bool:
+    """None, or a float NaN."""
+    return value is None or (isinstance(value, float) and value != value)
 
 
 def union_tables(tables: Sequence[pa.Table]) -> pa.Table:

@@ -117,7 +117,7 @@ import numpy as np
 from gaitlab.dynamics import JointTorques
 from gaitlab.generators.base import JOINTS, R_FACTORS
 from gaitlab.limits import PARAMETER_RANGE, R_RANGE
-from gaitlab.objective import CycleSimulation
+from gaitlab.objective import NONFINITE_SCORE, CycleSimulation
 from gaitlab.terms import BOOLEAN_TERMS, CONTINUOUS, MEASURES, SIMULATED_COLUMNS, TERMS, UNITS
 
 if TYPE_CHECKING:
@@ -146,9 +146,10 @@ TERM_UNITS = {
 COUNT_RANGE = (0.0, 1e15)
 WALL_RANGE = (0.0, 1e9)
 #: What a number gaitlab reads back from a table (``gaitlab.io.read_table``) may be: in
-#: ``(low, high)``, or any finite number for None. The gait's columns (x1..x11, R, step
-#: lengths) also may not be null; the others may (a benchmark has no gait terms). x1..x11
-#: are in PARAMETER_RANGE on a gait's rows only (a benchmark's generator is ``none``).
+#: ``(low, high)``, or for None any finite number of magnitude at most READ_BACK_MAGNITUDE.
+#: The gait's columns (x1..x11, R, step lengths) also may not be null; the others may (a
+#: benchmark has no gait terms). x1..x11 are in PARAMETER_RANGE on a gait's rows only (a
+#: benchmark's generator is ``none``).
 READ_BACK: dict[str, tuple[float, float] | None] = {
     **{name: PARAMETER_RANGE for name in PARAM_COLUMNS},
     **{name: R_RANGE for name in R_COLUMNS},
@@ -165,9 +166,17 @@ READ_BACK: dict[str, tuple[float, float] | None] = {
     **{name: None for k in range(1, 5) for name in (f"CR{k}", f"F{k}")},
     **{name: None for name in ("F_mean", "CR_mean")},
 }
+#: The largest magnitude of a number read back where READ_BACK allows any: the score of a
+#: gait whose terms are not finite is the largest gaitlab writes.
+READ_BACK_MAGNITUDE = NONFINITE_SCORE
 #: What a text column gaitlab reads back may hold: a result row is always a complete run
 #: (a failed job leaves a ``failed/`` record instead).
 READ_BACK_TEXT: dict[str, tuple[str, ...]] = {"status": ("complete",)}
+#: The columns gaitlab reads back that hold true or false (or null).
+READ_BACK_BOOLEAN = frozenset((*BOOLEAN_TERMS, "best_score_feasible", "searched"))
+#: The most rows of a table gaitlab reads back (a sweep's results hold at most 100,000
+#: jobs' rows; a trajectory some thousands).
+READ_BACK_ROWS = 1_000_000
 #: The read-back columns that may not be null.
 READ_BACK_REQUIRED = frozenset((*PARAM_COLUMNS, *R_COLUMNS, "desired_step_length"))
 #: Optimiser-specific history columns, present (null where unused) in every history file so

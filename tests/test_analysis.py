@@ -717,6 +717,8 @@ def _edited_copy(synthetic: Path, tmp_path: Path, files: str, column: str, value
         ("evaluations", -5),
         ("evaluations_to_feasible", np.inf),
         ("status", "weird"),
+        ("feasible", 7.0),
+        ("score", 1e308),
     ],
 )
 def test_results_values_are_checked_when_read_back(synthetic, tmp_path, column, value):
@@ -732,6 +734,17 @@ def test_results_values_are_checked_when_read_back(synthetic, tmp_path, column, 
 def test_history_values_are_checked_when_read_back(synthetic, tmp_path, column, value):
     sweep, victim = _edited_copy(synthetic, tmp_path, "history", column, value)
     with pytest.raises(AnalysisInputError, match=f"{victim}: {column} = "):
+        load_sweeps([sweep])
+
+
+def test_a_table_of_more_rows_than_gaitlab_reads_is_refused(synthetic, tmp_path, monkeypatch):
+    """A well-compressed table of millions of rows held the figures for minutes: its row
+    count is read from the footer and refused before the table is."""
+    import gaitlab.io
+
+    monkeypatch.setattr(gaitlab.io, "READ_BACK_ROWS", 3)  # the synthetic histories have 4
+    sweep, victim = _edited_copy(synthetic, tmp_path, "history", "best", 1.0)
+    with pytest.raises(AnalysisInputError, match=f"{victim} has 4 rows; allowed: at most 3"):
         load_sweeps([sweep])
 
 
