@@ -322,13 +322,16 @@ def test_conflicting_mapper_is_an_error(run_cli, tmp_path):
 
 
 @pytest.mark.parametrize(
-    ("field", "value"), [("consequents_", 1e308), ("sigma", 1e-320)], ids=["huge", "tiny"]
+    ("field", "value"),
+    [("consequents_", 1e308), ("sigma", 1e-320), ("consequents_", 1e300)],
+    ids=["huge", "tiny", "beyond R's range"],
 )
 def test_a_mapper_file_whose_predictions_are_no_r_factors_is_an_error(
     run_cli, tmp_path, field, value
 ):
     """A handed mapper.json of valid shape whose numbers make its predictions infinite or
-    NaN: one line before anything runs (a traceback of the walk before)."""
+    NaN or outside R's range [0, 2]: one line before anything runs (a traceback of the
+    walk, or R factors of 1e300 in walk_steps.parquet, before)."""
     import json
 
     from gaitlab.mappers import PAPER_TABLE4, FuzzyMapper
@@ -340,7 +343,7 @@ def test_a_mapper_file_whose_predictions_are_no_r_factors_is_an_error(
     saved.write_text(json.dumps(state))
     proc = run_cli(tmp_path, "task=walk", f"walk.mapper_file={saved}", "mapper=fis")
     line = one_error_line(proc)
-    assert "predicts R factors" in line and "allowed: finite R factors" in line, line
+    assert "predicts R factors" in line and "allowed: R factors in [0, 2]" in line, line
     assert not (tmp_path / "outputs").exists()
 
 

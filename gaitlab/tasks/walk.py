@@ -126,11 +126,14 @@ def prepare(cfg: DictConfig) -> WalkPlan:
             R_rows = np.asarray(mapper.predict(steps), dtype=float)
     except ValueError as exc:
         raise UserError(f"walk.steps: {exc}") from None
-    if R_rows.shape != (steps.size, 4) or not np.all(np.isfinite(R_rows)):
+    low, high = limits.R_RANGE
+    with np.errstate(invalid="ignore"):  # (to rounding: the paper's FIS gives -3e-15 at 0 m)
+        inside = (R_rows >= low - 1e-9) & (R_rows <= high + 1e-9)  # (and so finite)
+    if R_rows.shape != (steps.size, 4) or not np.all(inside):
         shown = [[float(f"{v:.4g}") for v in row] for row in R_rows[:3].tolist()]
         raise UserError(
-            f"the {source} predicts R factors {shown} for walk.steps; allowed: finite R "
-            "factors (a mapper fitted by task=step_lengths)"
+            f"the {source} predicts R factors {shown} for walk.steps; allowed: R factors in "
+            f"[{low:g}, {high:g}] (a mapper fitted by task=step_lengths)"
         )
     return WalkPlan(
         components,
