@@ -189,6 +189,8 @@ def test_a_recorded_setting_out_of_range_is_refused_in_one_line(tmp_path, run_cl
         ({"cycles": 10**9}, "simulate.cycles must be a whole number >= 1 (at most 200)"),
         ({"timestep": "fast"}, "not a valid simulate.timestep"),
         ({"kp": -1.0}, "simulate.kp must be a number > 0"),
+        ({"kp": "${oc.env:HOME}"}, "kp = '${oc.env:HOME}', an interpolation; allowed: values"),
+        ({"kp": "${simulate.kv}"}, "an interpolation; allowed: values"),
     ):
         summary["simulation_settings"] = json.dumps(recorded)
         summary.to_parquet(tmp_path / "edited.parquet")

@@ -320,6 +320,11 @@ def with_recorded_settings(cfg: DictConfig) -> DictConfig:
     for key, value in recorded.items():
         if f"simulate.{key}" in given:
             continue
+        if "${" in json.dumps(value):  # a handed file's text is data, never resolved
+            raise UserError(
+                f"simulate.source {source}: {SIMULATION_SETTINGS} has {key} = {value!r}, an "
+                "interpolation; allowed: values"
+            )
         try:
             cfg.simulate[key] = value
         except OmegaConfBaseException:
