@@ -294,6 +294,8 @@ def test_a_component_value_never_reads_the_environment(tmp_path, monkeypatch, ca
         ["seed=${oc.env:GAITLAB_PROBE_SEED}"],  # a top-level value
         ["seed=${oc.env:GAITLAB_PROBE_SEED}", "robot.name=robot${seed}"],  # and through it
         ["+experiment=from_environment"],  # a config dir's value that interpolates one
+        ["-m", "seed=${oc.env:GAITLAB_PROBE_SEED},1"],  # a sweep's value
+        ["-m", "seed=0,1", "++optimizer.pop_size=${oc.env:GAITLAB_PROBE_SEED}"],  # a sweep's key
     ],
 )
 def test_no_value_reads_the_environment_however_indirectly(tmp_path, monkeypatch, capsys, args):
@@ -306,9 +308,9 @@ def test_no_value_reads_the_environment_however_indirectly(tmp_path, monkeypatch
         tmp_path, monkeypatch, capsys, "--config-dir", str(tmp_path / "extra"), "task=evaluate",
         *args,
     )  # fmt: skip
-    assert "reads the environment variable GAITLAB_PROBE_SEED" in line, line
+    assert "reads the environment" in line and "GAITLAB_PROBE_SEED" in line, line
     assert "731" not in line
-    assert not (tmp_path / "outputs").exists()
+    assert not (tmp_path / "outputs").exists() and not (tmp_path / "multirun").exists()
 
 
 @pytest.mark.parametrize(

@@ -37,7 +37,13 @@ from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 from omegaconf.errors import OmegaConfBaseException
 from yaml import YAMLError
 
-from gaitlab.components import build, build_components, component_keys, constructor_keys
+from gaitlab.components import (
+    READS_ENVIRONMENT,
+    build,
+    build_components,
+    component_keys,
+    constructor_keys,
+)
 from gaitlab.config import COMPONENT_GROUPS, SchemaCheck, config_dir, expand_integer_ranges
 from gaitlab.errors import UserError, one_line
 from gaitlab.io import check_output_dir
@@ -165,7 +171,16 @@ def check_sweep_size(parsed: list[Override]) -> None:
 def check_sweep(config: DictConfig, config_name: str | None) -> None:
     """The multirun check (see the module docstring); a UserError stops the sweep."""
     parser = OverridesParser.create()
-    overrides = expand_integer_ranges(list(config.hydra.overrides.task))
+    # As typed: a ListConfig's strings would resolve, ${oc.env:NAME} and all.
+    typed = OmegaConf.to_container(config.hydra.overrides.task, resolve=False)
+    for text in typed:
+        if not text.lstrip("+~").startswith("hydra") and READS_ENVIRONMENT.search(text):
+            raise UserError(
+                f"{text!r} reads the environment; allowed: values and interpolations of the "
+                "config (a run's values go into its files, which are shared; let the shell "
+                "expand a variable: key=$NAME)"
+            )
+    overrides = expand_integer_ranges(typed)
     parsed = parser.parse_overrides(overrides)
     check_sweep_size(parsed)
     loader = GlobalHydra.instance().config_loader()
