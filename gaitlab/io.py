@@ -62,8 +62,9 @@ from gaitlab.records import (
 
 #: Temporary files of another host older than this (s) are stale.
 STALE_AFTER_S = 3600.0
-#: Files Hydra and gaitlab write directly into a run or sweep directory.
-LINKED_WRITES = (".hydra", "gaitlab.log", "multirun.yaml")
+#: Files Hydra writes directly into a run or sweep directory (besides the job's log,
+#: ``<hydra.job.name>.log``).
+LINKED_WRITES = (".hydra", "multirun.yaml")
 #: Longest file or directory name (bytes) accepted: the limit of ext4, XFS, btrfs, tmpfs.
 NAME_MAX = 255
 
@@ -490,7 +491,7 @@ def ensure_directory(directory: Path) -> Path:
     return directory
 
 
-def check_output_dir(directory: Path) -> None:
+def check_output_dir(directory: Path, job_name: str = "gaitlab") -> None:
     """OutputError unless ``directory`` can be created and written (nothing is created).
 
     Checks every component's length against the file system's limit (255 bytes on most),
@@ -511,7 +512,7 @@ def check_output_dir(directory: Path) -> None:
     if not existing.is_dir():
         raise OutputError(f"cannot create {directory}: {existing} is not a directory")
     if existing == directory:
-        check_no_linked_entries(directory)
+        check_no_linked_entries(directory, job_name=job_name)
     try:
         tempfile.TemporaryDirectory(dir=existing, prefix=".gaitlab-probe-").cleanup()
     except OSError as exc:
@@ -523,9 +524,12 @@ def check_output_dir(directory: Path) -> None:
         raise OutputError(f"cannot create {directory}: {problem}") from None
 
 
-def check_no_linked_entries(directory: Path, itself_too: bool = False) -> None:
+def check_no_linked_entries(
+    directory: Path, itself_too: bool = False, job_name: str = "gaitlab"
+) -> None:
     """OutputError when the existing ``directory`` holds a symbolic link to a directory or
-    in place of a file Hydra writes there (``LINKED_WRITES``) or, with ``itself_too``, is
+    in place of a file Hydra writes there (``LINKED_WRITES``, the log ``<job_name>.log``) or,
+    with ``itself_too``, is
     one itself (a sweep's job directory; a run directory may be a link, as the user named
     it). A directory that does not exist holds none."""
     directory = Path(directory).absolute()
@@ -537,7 +541,8 @@ def check_no_linked_entries(directory: Path, itself_too: bool = False) -> None:
     if not directory.is_dir():
         return
     for entry in directory.iterdir():
-        if entry.is_symlink() and (entry.is_dir() or entry.name in LINKED_WRITES):
+        written = entry.name in LINKED_WRITES or entry.name == f"{job_name}.log"
+        if entry.is_symlink() and (entry.is_dir() or written):
             raise OutputError(
                 f"cannot write into {directory}: {entry} is a symbolic link; allowed: a "
                 "real directory or file (gaitlab never follows a link out of the "

@@ -277,6 +277,22 @@ def test_analyze_that_fails_leaves_the_users_files_in_its_run_dir(tmp_path, run_
     assert not [p for p in out.iterdir() if p.name.endswith(".kept")]
 
 
+@pytest.mark.parametrize("name", ["foo", "gaitlab"])
+def test_a_run_never_logs_through_a_link_named_as_its_log(tmp_path, run_cli, name):
+    """The job's log is <hydra.job.name>.log: a link of that name in the run directory is
+    refused in one line, and nothing is written through it; a name with a path is refused."""
+    run, victim = tmp_path / "run", tmp_path / "victim"
+    run.mkdir()
+    victim.touch()
+    (run / f"{name}.log").symlink_to(victim)
+    args = ("task=evaluate", f"hydra.job.name={name}", f"hydra.run.dir={run}")
+    line = one_error_line(run_cli(tmp_path, *args))
+    assert f"{run / name}.log is a symbolic link" in line, line
+    assert victim.stat().st_size == 0
+    line = one_error_line(run_cli(tmp_path, "task=evaluate", "hydra.job.name=../evil"))
+    assert "hydra.job.name = '../evil'; allowed: a plain file name" in line, line
+
+
 def _dead_pid() -> int:
     proc = subprocess.Popen([sys.executable, "-c", "pass"])
     proc.wait()

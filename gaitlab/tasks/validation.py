@@ -389,12 +389,29 @@ class Validation(Callback):
             except BrokenPipeError:  # ``gaitlab task=list | head``: the reader has enough
                 os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
             raise SystemExit(0)
-        _rejecting(lambda: (check_output_dir(Path(config.hydra.run.dir)), prepare(config)))
+        _rejecting(
+            lambda: (
+                check_output_dir(Path(config.hydra.run.dir), job_name(config)),
+                prepare(config),
+            )
+        )
 
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
         _rejecting(
             lambda: (
-                check_output_dir(Path(config.hydra.sweep.dir)),
+                check_output_dir(Path(config.hydra.sweep.dir), job_name(config)),
                 check_sweep(config, kwargs.get("config_name")),
             )
         )
+
+
+def job_name(config: DictConfig) -> str:
+    """``hydra.job.name``, the name of the job's log file in its directory: a plain file
+    name, or a UserError (``../x`` would put the log outside the directory)."""
+    name = str(config.hydra.job.name)
+    if not name or "/" in name or name in (".", "..") or "\0" in name:
+        raise UserError(
+            f"hydra.job.name = {name!r}; allowed: a plain file name (the job's log is "
+            "<name>.log in its directory)"
+        )
+    return name

@@ -478,7 +478,9 @@ def run_job(job: SweepJob, shape: Shape, sweep_dir: Path) -> JobReturn:
     )
     try:  # no link in place of the job's directory or its files
         run_guarded(
-            lambda: check_no_linked_entries(output_dir, itself_too=True),
+            lambda: check_no_linked_entries(
+                output_dir, itself_too=True, job_name=job.hydra["job"]["name"]
+            ),
             [sweep_dir],
             True,
             lambda: optimize_job_label(shape.choices, job.container),
