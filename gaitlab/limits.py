@@ -30,6 +30,8 @@ PARAMETER_RANGE = (-2 * math.pi, 2 * math.pi)
 R_RANGE = (0.0, 2.0)
 #: Seeds are stored as 64-bit integers.
 SEED_RANGE = (0, 2**63 - 1)
+#: The largest count of evaluations or generations a run may have or a table hold.
+MAX_COUNT = 10**15
 #: Fraction of the available memory a task may plan to use when ``memory_limit_gb`` is null.
 DEFAULT_FRACTION = 0.5
 

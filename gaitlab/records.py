@@ -116,7 +116,7 @@ import numpy as np
 
 from gaitlab.dynamics import JointTorques
 from gaitlab.generators.base import JOINTS, R_FACTORS
-from gaitlab.limits import PARAMETER_RANGE, R_RANGE
+from gaitlab.limits import MAX_COUNT, PARAMETER_RANGE, R_RANGE
 from gaitlab.objective import NONFINITE_SCORE, CycleSimulation
 from gaitlab.terms import BOOLEAN_TERMS, CONTINUOUS, MEASURES, SIMULATED_COLUMNS, TERMS, UNITS
 
@@ -143,7 +143,7 @@ TERM_UNITS = {
     "energy_per_step": "J",
 }
 #: A run's evaluations and generations; its wall time (s).
-COUNT_RANGE = (0.0, 1e15)
+COUNT_RANGE = (0.0, float(MAX_COUNT))
 WALL_RANGE = (0.0, 1e9)
 #: What a number gaitlab reads back from a table (``gaitlab.io.read_table``) may be: in
 #: ``(low, high)``, or for None any finite number of magnitude at most READ_BACK_MAGNITUDE.

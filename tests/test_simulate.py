@@ -116,6 +116,7 @@ def test_robustness_grid_of_two(run_cli, tmp_path):
         (["simulate.pick=top"], "simulate.pick = 'top'; allowed: null or best"),
         (["simulate.source=."], "simulate.source .: a directory, but neither a run directory"),
         (["simulate.timestep=-0.001"], "simulate.timestep must be a number > 0"),
+        (["simulate.timestep=1e-300"], "timestep out of range, got 1e-300; allowed: >= 1e-06 s"),
         (["simulate.kp=-5"], "simulate.kp must be a number > 0"),
         (["simulate.kv=-1"], "simulate.kv must be a number >= 0"),
         (["simulate.cycles=0"], "simulate.cycles must be a whole number >= 1"),

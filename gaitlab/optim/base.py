@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from gaitlab.errors import InvalidValue, check_number
+from gaitlab.limits import MAX_COUNT
 from gaitlab.optim import operators as op
 
 BatchObjective = Callable[[np.ndarray], "np.ndarray | Mapping[str, np.ndarray]"]
@@ -325,8 +326,10 @@ class Optimizer(ABC):
         check_number("polish", polish, 0, 0.5, high_open=True, unit="of the budget")
         check_number("restart_spread", restart_spread, 0, 1, low_open=True, optional=True)
         check_number("pop_size", pop_size, self.min_pop_size(), integer=True)
-        check_number("generations", generations, 1, integer=True)
-        check_number("max_evaluations", max_evaluations, pop_size, integer=True, optional=True)
+        check_number("generations", generations, 1, MAX_COUNT, integer=True)
+        check_number(
+            "max_evaluations", max_evaluations, pop_size, MAX_COUNT, integer=True, optional=True
+        )
         check_number("init_low", init_low, optional=True)
         check_number("init_high", init_high, optional=True)
         if int(pop_size) != pop_size or pop_size < self.min_pop_size():

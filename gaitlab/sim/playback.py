@@ -153,6 +153,11 @@ def walk_reference(walk, period: float) -> GaitReference:
     )
 
 
+#: The shortest MuJoCo timestep (s) a playback takes: a thousand steps per millisecond (a
+#: shorter one makes arrays of billions of samples a cycle).
+MIN_TIMESTEP = 1e-6
+
+
 @dataclass(frozen=True)
 class SimSettings:
     """Everything a MuJoCo playback needs besides the gait (see the module docstring).
@@ -181,26 +186,29 @@ class SimSettings:
 
     def __post_init__(self) -> None:
         limit = self.servo.torque_limit
-        checks = {
-            "timestep": self.timestep > 0,
-            "servo.kp": self.servo.kp > 0,
-            "servo.kv": self.servo.kv >= 0,
-            "servo.torque_limit": limit is None or limit > 0,
-            "contact.timeconst": self.contact.timeconst > 0,
-            "contact.dampratio": self.contact.dampratio > 0,
-            "contact.friction": self.contact.friction > 0,
-            "save_every": self.save_every >= self.timestep,
-            "pitch_limit": self.pitch_limit > 0,
-            "height_fraction": 0 < self.height_fraction < 1,
-            "walked_fraction": 0 < self.walked_fraction <= 1,
-            "max_stance_slip": self.max_stance_slip >= 0,
-            "max_unplanned_contact": self.max_unplanned_contact >= 0,
-            "ensemble": isinstance(self.ensemble, int) and self.ensemble >= 1,
-            "ensemble_spread": 0 <= self.ensemble_spread < 1,
+        checks = {  # each setting: whether it is allowed, and what is
+            "timestep": (self.timestep >= MIN_TIMESTEP, f">= {MIN_TIMESTEP:g} s"),
+            "servo.kp": (self.servo.kp > 0, "> 0"),
+            "servo.kv": (self.servo.kv >= 0, ">= 0"),
+            "servo.torque_limit": (limit is None or limit > 0, "null or > 0"),
+            "contact.timeconst": (self.contact.timeconst > 0, "> 0"),
+            "contact.dampratio": (self.contact.dampratio > 0, "> 0"),
+            "contact.friction": (self.contact.friction > 0, "> 0"),
+            "save_every": (self.save_every >= self.timestep, ">= timestep"),
+            "pitch_limit": (self.pitch_limit > 0, "> 0"),
+            "height_fraction": (0 < self.height_fraction < 1, "in (0, 1)"),
+            "walked_fraction": (0 < self.walked_fraction <= 1, "in (0, 1]"),
+            "max_stance_slip": (self.max_stance_slip >= 0, ">= 0"),
+            "max_unplanned_contact": (self.max_unplanned_contact >= 0, ">= 0"),
+            "ensemble": (isinstance(self.ensemble, int) and self.ensemble >= 1, "an integer >= 1"),
+            "ensemble_spread": (0 <= self.ensemble_spread < 1, "in [0, 1)"),
         }
-        for key, ok in checks.items():
+        for key, (ok, allowed) in checks.items():
             if not ok:
-                raise ValueError(f"simulation setting {key} out of range, got {self._get(key)}")
+                raise ValueError(
+                    f"simulation setting {key} out of range, got {self._get(key)}; allowed: "
+                    f"{allowed}"
+                )
 
     def _get(self, key: str) -> float:
         obj = self
