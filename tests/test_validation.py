@@ -42,7 +42,7 @@ def cli_error(tmp_path: Path, monkeypatch, capsys, *args: str) -> str:
 # Each case: the command line and words the message must hold (key, value, what is allowed).
 CASES = {
     "max_evaluations_huge": (
-        ["optimizer.max_evaluations=100000000000000000000"],
+        ["task=optimize", "optimizer.max_evaluations=100000000000000000000"],
         ["optimizer.max_evaluations = 100000000000000000000", "[6, 1000000000000000]"],
     ),
     "link_length_nan": (["robot.leg.2.length=nan"], ["robot.leg.2.length = nan", "[0, 10] m"]),
