@@ -43,7 +43,7 @@ def cli_error(tmp_path: Path, monkeypatch, capsys, *args: str) -> str:
 CASES = {
     "max_evaluations_huge": (
         ["task=optimize", "optimizer.max_evaluations=100000000000000000000"],
-        ["optimizer.max_evaluations = 100000000000000000000", "[6, 1000000000000000]"],
+        ["optimizer.max_evaluations = 100000000000000000000", "[30, 1000000000000000]"],
     ),
     "link_length_nan": (["robot.leg.2.length=nan"], ["robot.leg.2.length = nan", "[0, 10] m"]),
     "link_length_inf": (["robot.leg.2.length=inf"], ["robot.leg.2.length = inf"]),
