@@ -268,6 +268,23 @@ def test_sweep_simulations_are_redone_only_for_other_settings(run_cli, tmp_path)
     assert saved["feedforward"] == "none" and saved["ensemble"] == 1
 
 
+def test_a_sweep_of_benchmark_runs_is_no_gait_to_play(run_cli, tmp_path):
+    """A benchmark's results (generator none) hold no gait: one line, nothing written (a
+    traceback of the generator's lookup before)."""
+    sweep = tmp_path / "b"
+    done = run_cli(
+        tmp_path, "-m", "seed=0", "objective=sphere", "objective.dim=11",
+        "optimizer.generations=2", "optimizer.pop_size=6", "progress=false",
+        f"hydra.sweep.dir={sweep}",
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    line = one_error_line(
+        run_cli(tmp_path, "task=simulate", f"simulate.sweeps=[{sweep}]", "hydra.run.dir=r")
+    )
+    assert "generator 'none' is no gait generator" in line, line
+    assert not (tmp_path / "r").exists() and not (sweep / "simulation").exists()
+
+
 @pytest.mark.parametrize(
     ("damage", "words"),
     [

@@ -348,6 +348,11 @@ def _sweep_jobs(cfg: DictConfig, components: Components) -> list[SweepJob]:
                 file, "simulate.sweeps", ["generator", *PARAM_COLUMNS], "a sweep's results file"
             )
             generator = str(frame["generator"].iloc[0])
+            if generator not in generators:  # a benchmark's ("none"), or an unknown one
+                raise UserError(
+                    f"simulate.sweeps {file}: generator {generator!r} is no gait generator; "
+                    f"allowed: sweeps of gait searches ({', '.join(generators.names())})"
+                )
             X = frame[list(PARAM_COLUMNS)].to_numpy(dtype=float)[0]
             path = simulation_path(sweep, file.stem)
             jobs.append(SweepJob(file.stem, generator, X, path, _simulation_row(path)))
