@@ -320,6 +320,14 @@ def _main(user_traceback: bool) -> None:
         if user_traceback:
             raise
         _fail(f"error: {composition_message(exc, swept)}", 2)
+    except RecursionError:  # Hydra's defaults tree of a config that includes itself
+        if user_traceback:
+            raise
+        _fail(
+            "error: the config is nested too deeply to compose (a defaults list that includes "
+            "itself, directly or through other configs?); allowed: defaults lists without cycles",
+            2,
+        )
     except BrokenPipeError:  # the reader of our output went away (``gaitlab ... | head``)
         os._exit(0)
     except OSError as exc:

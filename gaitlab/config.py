@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
+import os
 import re
 import stat
 import types
@@ -61,8 +62,9 @@ def config_dir() -> Path:
 def check_config_files(directory: Path) -> None:
     """UserError when a YAML file under a ``--config-dir`` is not a regular file (a FIFO or
     device, which Hydra would wait on or read for ever), exceeds ``MAX_TEXT_BYTES``, is not
-    UTF-8 text, or nests too deep or expands too far for a loader (``yaml_problem``)."""
-    for path in sorted(Path(directory).rglob("*.yaml")):
+    UTF-8 text, or nests too deep or expands too far for a loader (``yaml_problem``);
+    directories reached through symbolic links are read too, as Hydra reads them."""
+    for path in _yaml_files(Path(directory)):
         try:
             info = path.stat()
         except OSError:
@@ -79,6 +81,20 @@ def check_config_files(directory: Path) -> None:
         problem = yaml_problem(read_text(path))
         if problem is not None:
             raise UserError(f"{path}: {problem}")
+
+
+def _yaml_files(directory: Path) -> list[Path]:
+    """The ``*.yaml`` files under ``directory``, through linked directories (each directory
+    once, so that a link to an ancestor ends), sorted."""
+    found, seen = [], set()
+    for root, dirs, files in os.walk(directory, followlinks=True):
+        info = os.stat(root)
+        if (info.st_dev, info.st_ino) in seen:
+            dirs[:] = []
+            continue
+        seen.add((info.st_dev, info.st_ino))
+        found += [Path(root) / name for name in files if name.endswith(".yaml")]
+    return sorted(found)
 
 
 def _field_type(annotation: Any) -> Any:

@@ -336,6 +336,31 @@ def test_a_component_the_task_does_not_build_is_checked_too(
     assert words in line, line
 
 
+def test_a_config_dir_reached_through_a_link_is_checked_too(tmp_path, monkeypatch, capsys):
+    """A config group that is a symbolic link to a directory is read by Hydra as any other:
+    its YAML files are checked alike (a file nested 5000 deep gave a RecursionError)."""
+    real = tmp_path / "real"
+    real.mkdir()
+    (real / "deep.yaml").write_text("_target_: gaitlab.optim.de.DE\na: " + "[" * 500 + "]" * 500)
+    (tmp_path / "extra").mkdir()
+    (tmp_path / "extra" / "optimizer").symlink_to(real)
+    (tmp_path / "extra" / "loop").symlink_to(tmp_path / "extra")  # a cycle ends
+    args = ["--config-dir", str(tmp_path / "extra"), "task=evaluate", "optimizer=deep"]
+    line = cli_error(tmp_path, monkeypatch, capsys, *args)
+    assert "deep.yaml: mappings and lists nested more than 100 levels deep" in line, line
+
+
+def test_a_defaults_list_that_includes_itself_is_one_line(tmp_path, monkeypatch, capsys):
+    (tmp_path / "extra" / "optimizer").mkdir(parents=True)
+    (tmp_path / "extra" / "optimizer" / "a.yaml").write_text(
+        "defaults:\n  - b\n_target_: gaitlab.optim.de.DE\n"
+    )
+    (tmp_path / "extra" / "optimizer" / "b.yaml").write_text("defaults:\n  - a\n")
+    args = ["--config-dir", str(tmp_path / "extra"), "task=evaluate", "optimizer=a"]
+    line = cli_error(tmp_path, monkeypatch, capsys, *args)
+    assert "a defaults list that includes itself" in line, line
+
+
 @pytest.mark.parametrize("key", ["_partial_", "_args_", "_recursive_", "_convert_"])
 def test_hydras_other_instantiation_keys_are_one_line(tmp_path, monkeypatch, capsys, key):
     (tmp_path / "extra" / "robot").mkdir(parents=True)
