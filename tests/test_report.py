@@ -51,6 +51,14 @@ def test_report_builds_then_reuses(tmp_path, run_cli) -> None:
     second = run_cli(tmp_path, *args, timeout=120)
     assert second.returncode == 0, second.stderr
     assert second.stdout.count("reusing") == 8
+    # A reused part is read back checked: an edited score is one line, not "score nan".
+    edited = target / "evaluate_modified" / "evaluation.parquet"
+    frame = pd.read_parquet(edited)
+    frame["score"] = float("nan")
+    frame.to_parquet(edited, index=False)
+    third = run_cli(tmp_path, *args, timeout=120)
+    assert third.returncode == 2 and "Traceback" not in third.stderr, third.stderr
+    assert f"gaitlab: error: {edited}: score = " in third.stderr, third.stderr
 
 
 def test_a_part_is_reused_only_with_its_config(tmp_path, monkeypatch, caplog, request) -> None:

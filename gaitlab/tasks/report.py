@@ -38,7 +38,7 @@ from omegaconf import DictConfig, OmegaConf
 from gaitlab import progress
 from gaitlab.config import config_dir, register_configs
 from gaitlab.generators import ModifiedCPG
-from gaitlab.io import read_text, write_atomic, yaml_problem
+from gaitlab.io import read_table, read_text, union_tables, write_atomic, yaml_problem
 from gaitlab.layout import job_key
 from gaitlab.mappers import PAPER_TABLE4, PAPER_TABLE5, FuzzyMapper
 from gaitlab.objective import PaperObjective
@@ -103,6 +103,19 @@ class Commands:
         if self._stderr is not None:
             self._stderr.close()
             self._stderr = None
+
+
+def _part_table(path: Path) -> pd.DataFrame:
+    """A table of one of the report's parts (a directory: its Parquet files as one),
+    read back checked (``gaitlab.io.read_table``): a part left by an earlier report in
+    ``report.dir`` is reused, and it may have been handed on or edited."""
+    path = Path(path)
+    if not path.is_dir():
+        return read_table(path).to_pandas()
+    files = sorted(path.glob("*.parquet"))
+    if not files:
+        raise UserError(f"{path}: no Parquet files; allowed: a part the report wrote")
+    return union_tables([read_table(file) for file in files]).to_pandas()
 
 
 @dataclass
@@ -238,8 +251,8 @@ def walk_figure(path: Path, root: Path, caption: str, walk_dir: Path) -> str:
     if path.is_file():
         numbers = walk_figure_numbers(
             path,
-            pd.read_parquet(walk_dir / "walk.parquet"),
-            pd.read_parquet(walk_dir / "walk_steps.parquet"),
+            _part_table(walk_dir / "walk.parquet"),
+            _part_table(walk_dir / "walk_steps.parquet"),
         )
     return figure(path, root, caption, numbers)
 
@@ -275,8 +288,8 @@ def gait_section(plan: ReportPlan, generator: str, evaluation: Path, sweep: Path
     from gaitlab.plots.gait import GAIT_FIGURES
 
     root = plan.root
-    ev = pd.read_parquet(evaluation / "evaluation.parquet").iloc[0]
-    results = pd.read_parquet(sweep / "results")
+    ev = _part_table(evaluation / "evaluation.parquet").iloc[0]
+    results = _part_table(sweep / "results")
     sade = results[(results.optimizer == "sade") & (results.generator == generator)]
     paper = PRINTED_RESULTS[generator]
     terms = ["score", "f1", "f2", *(f"S{k}" for k in range(1, 10))]
@@ -297,12 +310,12 @@ def gait_section(plan: ReportPlan, generator: str, evaluation: Path, sweep: Path
         )
     job = best_run(results, sweep, "sade", generator)
     figures = root / "figures"
-    history = pd.read_parquet(job / "history.parquet")
+    history = _part_table(job / "history.parquet")
     optimization_figures(history, figures, prefix=f"{generator}_best_")
     robot = load_robot()
-    best_trajectory = pd.read_parquet(job / "best_trajectory.parquet")
+    best_trajectory = _part_table(job / "best_trajectory.parquet")
     gait_figures(best_trajectory, robot, figures, prefix=f"{generator}_best_")
-    trajectory = pd.read_parquet(evaluation / "trajectory.parquet")
+    trajectory = _part_table(evaluation / "trajectory.parquet")
     column = GENERATORS.index(generator)  # the paper's figure numbers differ per generator
     best_figures = figures / f"{generator}_best_"
     paper_figs = [
@@ -407,7 +420,7 @@ def table4_section(plan: ReportPlan, lengths: Path, walk_lengths: Path) -> str:
     """Section 6.6: Table 4 as gaitlab found it beside the paper's, and Figs 24-26."""
 
     root = plan.root
-    found = pd.read_parquet(lengths / "step_lengths.parquet").sort_values(
+    found = _part_table(lengths / "step_lengths.parquet").sort_values(
         "desired_step_length", ascending=False
     )
     columns = ["R_hs_support", "R_ks_support", "R_hs_swing", "R_ks_swing"]
@@ -491,7 +504,7 @@ def table5_section(plan: ReportPlan, walk_fis: Path, mappers: Path) -> str:
                     f"{ours[0] - theirs[0]:+.4f}, {ours[1] - theirs[1]:+.4f}",
                 ]
             )
-    steps = pd.read_parquet(walk_fis / "walk_steps.parquet")
+    steps = _part_table(walk_fis / "walk_steps.parquet")
     walk_rows = [
         [
             int(r.step),
@@ -567,8 +580,8 @@ def differences_section(
 ) -> str:
     """Where gaitlab and the paper differ, with the numbers and the reasons."""
 
-    ev = {g: pd.read_parquet(p / "evaluation.parquet").iloc[0] for g, p in evaluations.items()}
-    results = pd.read_parquet(sweep / "results")
+    ev = {g: _part_table(p / "evaluation.parquet").iloc[0] for g, p in evaluations.items()}
+    results = _part_table(sweep / "results")
     medians = results.groupby(["optimizer", "generator"]).score.median()
     mod, orig = ev["modified"], ev["original"]
     printed_mod, printed_orig = PRINTED_RESULTS["modified"], PRINTED_RESULTS["original"]
@@ -581,17 +594,17 @@ def differences_section(
     soonest = results.groupby("optimizer").evaluations_to_feasible.median().idxmin()
     by_generator = medians.unstack("generator")
     modified_better = [o for o in by_generator.index if by_generator.loc[o].idxmin() == "modified"]
-    found = pd.read_parquet(lengths / "step_lengths.parquet")
+    found = _part_table(lengths / "step_lengths.parquet")
     ours_error = 1000 * (found.step_length - found.desired_step_length).abs().max()
     paper_error = 1000 * np.abs(paper_table4_steps() - PAPER_TABLE4.step_lengths).max()
-    history = pd.read_parquet(sweep / "history")
+    history = _part_table(sweep / "history")
     late = history[
         (history.optimizer == "sade")
         & (history.generator == "modified")
         & (history.generation >= 100)
     ]
     p_late = late[["p1", "p2", "p3", "p4"]].median()
-    steps = pd.read_parquet(walk_fis / "walk_steps.parquet")
+    steps = _part_table(walk_fis / "walk_steps.parquet")
     inner = steps[(steps.commanded_step > 0) & (steps.step > 1)]
     walk_error = 1000 * inner.step_error.abs().max()
     return "\n".join(

@@ -135,6 +135,7 @@ def prepare(cfg: DictConfig) -> WalkPlan:
             f"the {source} predicts R factors {shown} for walk.steps; allowed: R factors in "
             f"[{low:g}, {high:g}] (a mapper fitted by task=step_lengths)"
         )
+    R_rows = np.clip(R_rows, low, high)  # (the rounding) as every R factor gaitlab reads back
     return WalkPlan(
         components,
         X,
