@@ -36,6 +36,7 @@ libraries come from the ``peers`` extra and are imported only by the sections th
 from __future__ import annotations
 
 import argparse
+import compileall
 import os
 import resource
 import subprocess
@@ -223,13 +224,13 @@ def compile_bytecode() -> None:
     install does (pip compiles a wheel's modules). An editable checkout with
     PYTHONDONTWRITEBYTECODE set would otherwise compile every changed module again in each
     command that the bench times."""
-    import compileall
-
-    import hydra_plugins.gaitlab_sweeper
-
-    for package in (gaitlab, hydra_plugins.gaitlab_sweeper):
+    sweeper = find_spec("hydra_plugins.gaitlab_sweeper")
+    packages = [Path(gaitlab.__file__).parent]
+    if sweeper is not None and sweeper.submodule_search_locations:
+        packages += [Path(p) for p in sweeper.submodule_search_locations]
+    for package in packages:
         with suppress(OSError):  # a read-only installation has its bytecode already
-            compileall.compile_dir(Path(package.__file__).parent, quiet=1)
+            compileall.compile_dir(package, quiet=1)
 
 
 def gaitlab_usage(*args: str, cwd: Path, env: dict[str, str] | None = None) -> tuple[float, float]:

@@ -500,6 +500,13 @@ def check_output_dir(directory: Path, job_name: str = "gaitlab") -> None:
     directory in the deepest existing ancestor.
     """
     directory = Path(directory).absolute()
+    try:
+        str(directory).encode("utf-8")
+    except UnicodeEncodeError:  # bytes that are no UTF-8 text (the tables cannot hold them)
+        raise OutputError(
+            f"cannot create {ascii(str(directory))}: the path is not UTF-8 text; allowed: a "
+            "path of UTF-8 text"
+        ) from None
     for part in directory.parts:
         if len(os.fsencode(part)) > NAME_MAX:
             code = errno.ENAMETOOLONG

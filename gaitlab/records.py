@@ -147,9 +147,9 @@ COUNT_RANGE = (0.0, float(MAX_COUNT))
 WALL_RANGE = (0.0, 1e9)
 #: What a number gaitlab reads back from a table (``gaitlab.io.read_table``) may be: in
 #: ``(low, high)``, or for None any finite number of magnitude at most READ_BACK_MAGNITUDE.
-#: The gait's columns (x1..x11, R, step lengths) and the score also may not be null; the
-#: others may (a benchmark has no gait terms). x1..x11 are in PARAMETER_RANGE on a gait's
-#: rows only (a benchmark's generator is ``none``).
+#: The gait's columns (x1..x11, R, step lengths), the score, evaluations and generation
+#: also may not be null; the others may (a benchmark has no gait terms). x1..x11 are in
+#: PARAMETER_RANGE on a gait's rows only (a benchmark's generator is ``none``).
 READ_BACK: dict[str, tuple[float, float] | None] = {
     **{name: PARAMETER_RANGE for name in PARAM_COLUMNS},
     **{name: R_RANGE for name in R_COLUMNS},
@@ -178,7 +178,9 @@ READ_BACK_BOOLEAN = frozenset((*BOOLEAN_TERMS, "best_score_feasible", "searched"
 #: jobs' rows; a trajectory some thousands).
 READ_BACK_ROWS = 1_000_000
 #: The read-back columns that may not be null.
-READ_BACK_REQUIRED = frozenset((*PARAM_COLUMNS, *R_COLUMNS, "desired_step_length", "score"))
+READ_BACK_REQUIRED = frozenset(
+    (*PARAM_COLUMNS, *R_COLUMNS, "desired_step_length", "score", "evaluations", "generation")
+)
 #: Optimiser-specific history columns, present (null where unused) in every history file so
 #: that a sweep's history/ directory reads as one dataset.
 OPTIMIZER_HISTORY = (

@@ -729,7 +729,14 @@ def test_results_values_are_checked_when_read_back(synthetic, tmp_path, column, 
 
 @pytest.mark.parametrize(
     "column, value",
-    [("F_mean", np.inf), ("CR1", -np.inf), ("p2", 1.5), ("population", -3), ("generation", -1)],
+    [
+        ("F_mean", np.inf),
+        ("CR1", -np.inf),
+        ("p2", 1.5),
+        ("population", -3),
+        ("generation", -1),
+        ("evaluations", None),  # (a figure's axis of null evaluations gave a traceback)
+    ],
 )
 def test_history_values_are_checked_when_read_back(synthetic, tmp_path, column, value):
     sweep, victim = _edited_copy(synthetic, tmp_path, "history", column, value)

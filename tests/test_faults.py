@@ -293,6 +293,14 @@ def test_a_run_never_logs_through_a_link_named_as_its_log(tmp_path, run_cli, nam
     assert "hydra.job.name = '../evil'; allowed: a plain file name" in line, line
 
 
+def test_an_output_path_that_is_no_utf8_text_is_one_line(tmp_path, run_cli):
+    """A run directory with a byte that is no UTF-8 (its tables could not hold the path)."""
+    name = os.fsdecode(b"o_\xff")
+    line = one_error_line(run_cli(tmp_path, "task=evaluate", f"hydra.run.dir='{name}'"))
+    assert "the path is not UTF-8 text" in line, line
+    assert list(tmp_path.iterdir()) == []
+
+
 def _dead_pid() -> int:
     proc = subprocess.Popen([sys.executable, "-c", "pass"])
     proc.wait()
