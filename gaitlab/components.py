@@ -77,6 +77,13 @@ READS_ENVIRONMENT = re.compile(r"\$\{\s*oc\.env\s*:")
 INSTANTIATION_KEYS = ("_args_", "_partial_", "_recursive_", "_convert_")
 
 
+#: What a value may be instead of one that reads the environment.
+ENVIRONMENT_ALLOWED = (
+    "values and interpolations of the config (a run's values go into its files, which are "
+    "shared; let the shell expand a variable: key=$NAME)"
+)
+
+
 class _ReadsEnvironment(Exception):
     """Raised by ``oc.env`` inside ``environment_refused``."""
 
@@ -119,9 +126,7 @@ def check_no_environment(cfg: DictConfig, keys: Iterable[str]) -> None:
                 where = getattr(exc, "full_key", None) or key
                 raise UserError(
                     f"{where} reads the environment variable {asked[0]} (${{oc.env:...}}, "
-                    "directly or through an interpolation); allowed: values and interpolations "
-                    "of the config (a run's values go into its files, which are shared; let "
-                    "the shell expand a variable: key=$NAME)"
+                    f"directly or through an interpolation); allowed: {ENVIRONMENT_ALLOWED}"
                 ) from None
 
 

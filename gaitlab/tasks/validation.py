@@ -38,6 +38,7 @@ from omegaconf.errors import OmegaConfBaseException
 from yaml import YAMLError
 
 from gaitlab.components import (
+    ENVIRONMENT_ALLOWED,
     READS_ENVIRONMENT,
     build,
     build_components,
@@ -175,11 +176,7 @@ def check_sweep(config: DictConfig, config_name: str | None) -> None:
     typed = OmegaConf.to_container(config.hydra.overrides.task, resolve=False)
     for text in typed:
         if not text.lstrip("+~").startswith("hydra") and READS_ENVIRONMENT.search(text):
-            raise UserError(
-                f"{text!r} reads the environment; allowed: values and interpolations of the "
-                "config (a run's values go into its files, which are shared; let the shell "
-                "expand a variable: key=$NAME)"
-            )
+            raise UserError(f"{text!r} reads the environment; allowed: {ENVIRONMENT_ALLOWED}")
     overrides = expand_integer_ranges(typed)
     parsed = parser.parse_overrides(overrides)
     check_sweep_size(parsed)
