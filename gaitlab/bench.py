@@ -373,6 +373,8 @@ SWEEP_LAUNCHERS = {
 #: compiled run (about 10 s each).
 REPEATS = 5
 COMPILE_REPEATS = 3
+#: Interleaved basic and joblib runs of the 100 paper-budget jobs (about 45 s a pair).
+PAIRS = 3
 
 
 def bench_sweeps(work: Path) -> Path:
@@ -382,7 +384,8 @@ def bench_sweeps(work: Path) -> Path:
     * CPU per job of ``-m seed=0-499 optimizer.generations=5`` on each launcher, and the part
       of it that is not the jobs' searches (the same 500 searches timed in this process);
     * the wall time to the first job of a 1,000-seed sweep (median of ``REPEATS`` sweeps);
-    * joblib's wall time over the basic launcher's for 100 jobs of the paper's budget;
+    * joblib's wall time over the basic launcher's for 100 jobs of the paper's budget
+      (median of ``PAIRS`` interleaved pairs);
     * a re-run of a complete 60-job sweep of the paper's budget against its first run
       (median of ``REPEATS`` re-runs);
     * the first ``gaitlab dt=0.001`` with an empty numba cache against the second run
@@ -424,23 +427,27 @@ def bench_sweeps(work: Path) -> Path:
         f"{np.median(starts):.2f} s wall [{min(starts):.2f}-{max(starts):.2f}] | <= 2 s | "
         f"{_load()} |"
     )
-    walls = {}
-    for name, launcher in SWEEP_LAUNCHERS.items():
-        walls[name], cpu = gaitlab_usage(
-            "-m",
-            "seed=0-99",
-            "progress=false",
-            *launcher,
-            f"hydra.sweep.dir={work / f'paper-{name}'}",
-            cwd=work,
-        )
-        row(
-            f"| 100 jobs of 30 x 200, {name} | {walls[name]:.1f} s wall, {cpu:.1f} s CPU | | "
-            f"{_load()} |"
-        )
+    walls: dict[str, list[float]] = {name: [] for name in SWEEP_LAUNCHERS}
+    for k in range(PAIRS):  # interleaved, so that a change of the machine's load hits both
+        for name, launcher in SWEEP_LAUNCHERS.items():
+            wall, cpu = gaitlab_usage(
+                "-m",
+                "seed=0-99",
+                "progress=false",
+                *launcher,
+                f"hydra.sweep.dir={work / f'paper-{name}-{k}'}",
+                cwd=work,
+            )
+            walls[name].append(wall)
+            row(
+                f"| 100 jobs of 30 x 200, {name} (pair {k + 1} of {PAIRS}) | {wall:.1f} s wall, "
+                f"{cpu:.1f} s CPU | | {_load()} |"
+            )
+    ratios = np.array(walls["joblib"]) / np.array(walls["basic"])
     row(
-        f"| joblib / basic wall time, 100 jobs of 30 x 200, {os.cpu_count()} cores | "
-        f"{walls['joblib'] / walls['basic']:.2f} | <= 0.6 | {_load()} |"
+        f"| joblib / basic wall time, 100 jobs of 30 x 200, {os.cpu_count()} cores (median of "
+        f"{PAIRS} pairs [range]) | {np.median(ratios):.2f} [{ratios.min():.2f}-"
+        f"{ratios.max():.2f}] | <= 0.6 | {_load()} |"
     )
     resume = ("-m", "seed=0-59", "progress=false", f"hydra.sweep.dir={work / 'resume'}")
     first = gaitlab_usage(*resume, cwd=work)

@@ -46,6 +46,8 @@ GROUPS: dict[str, Registry] = {
 }
 #: Config groups holding components (instantiated through their ``_target_``).
 COMPONENT_GROUPS = ("robot", "generator", "objective", "optimizer", "mapper")
+#: The ``_target_`` of gaitlab's sweeper (``hydra/sweeper: gaitlab``).
+GAITLAB_SWEEPER = "hydra_plugins.gaitlab_sweeper.gaitlab_sweeper.GaitlabSweeper"
 #: An integer range ``a-b`` (inclusive), as in ``-m seed=0-9``.
 INTEGER_RANGE = re.compile(r"^(-?\d+)-(-?\d+)$")
 

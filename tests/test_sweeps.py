@@ -347,6 +347,35 @@ def test_rerun_of_a_complete_sweep_reads_no_result_table(tmp_path, monkeypatch) 
     assert io.with_temporaries(tmp_path / "none") == set()
 
 
+def test_rerun_of_a_complete_sweep_builds_no_component_and_a_job_to_run_is_checked(
+    tmp_path, monkeypatch, capsys
+) -> None:
+    """gaitlab's sweeper checks the jobs' configs (``check_sweep_jobs``, which prepares each
+    setup's components) only once it has found a job that is not complete, and before it
+    writes anything."""
+    from gaitlab import cli
+    from gaitlab.tasks import optimize
+
+    monkeypatch.chdir(tmp_path)
+    command = ["-m", "seed=0-2", "optimizer.generations=2", "progress=false", "hydra.sweep.dir=s"]
+    prepared = []
+    prepare = optimize.prepare
+    monkeypatch.setattr(optimize, "prepare", lambda *a, **k: prepared.append(1) or prepare(*a, **k))
+    cli.main(command)
+    assert prepared  # the first run checks its jobs
+    prepared.clear()
+    cli.main(command)
+    assert prepared == []  # every job complete: nothing to check, nothing built
+    multirun = (tmp_path / "s" / "multirun.yaml").stat().st_mtime_ns
+    with pytest.raises(SystemExit) as stop:
+        cli.main([*command[:1], "seed=0,1,2,-1", *command[2:]])
+    assert stop.value.code == 2 and prepared
+    assert capsys.readouterr().err.splitlines()[-1:] == [
+        "gaitlab: error: seed = -1; allowed: an integer in [0, 9223372036854775807]"
+    ]
+    assert (tmp_path / "s" / "multirun.yaml").stat().st_mtime_ns == multirun
+
+
 def _record_columns(score: float, name: str | None, first: int | None) -> dict[str, object]:
     """Columns of each kind a job's records hold: numbers (NaN among them), text (or None),
     a nullable integer and arrays."""

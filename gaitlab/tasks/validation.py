@@ -5,13 +5,16 @@
 * ``on_run_start`` (a single run): the task's ``prepare`` on the composed config, so bad
   input stops with one line before Hydra creates the run directory; ``task=list`` prints
   the components and config groups here and ends the run without a directory.
-* ``on_multirun_start`` (any sweeper): the job configs that differ in their config-group
-  choices (``optimizer=sade,de``) are composed and prepared once each, and every distinct
-  value of every other swept key is checked cheaply against them (the schema's
-  ``__post_init__`` checks and the constructor of the component the key belongs to). A
-  value (or choice) that is wrong for every job stops the sweep before any job runs; one
-  that is wrong only with some choices fails just those jobs, each with one line and a
-  ``failed/`` record (``gaitlab.cli.job``). Sweeps that are not enumerable (Optuna's
+* ``on_multirun_start`` (any sweeper): the command line's own checks (no override reads
+  the environment, at most ``MAX_JOBS`` jobs), then the jobs' checks, here or, with
+  gaitlab's sweeper, by the sweeper once it has found a job to run
+  (``sweeper_checks_jobs``): the job configs that differ in their config-group choices
+  (``optimizer=sade,de``) are composed and prepared once each, and every distinct value of
+  every other swept key is checked cheaply against them (the schema's ``__post_init__``
+  checks and the constructor of the component the key belongs to). A value (or choice)
+  that is wrong for every job stops the sweep before any job runs; one that is wrong only
+  with some choices fails just those jobs, each with one line and a ``failed/`` record
+  (``gaitlab.cli.job``). Sweeps that are not enumerable (Optuna's
   ``interval(...)``) are left to the jobs.
 """
 
@@ -45,7 +48,13 @@ from gaitlab.components import (
     component_keys,
     constructor_keys,
 )
-from gaitlab.config import COMPONENT_GROUPS, SchemaCheck, config_dir, expand_integer_ranges
+from gaitlab.config import (
+    COMPONENT_GROUPS,
+    GAITLAB_SWEEPER,
+    SchemaCheck,
+    config_dir,
+    expand_integer_ranges,
+)
 from gaitlab.errors import UserError, one_line
 from gaitlab.io import check_output_dir
 from gaitlab.registry import ALL
@@ -171,15 +180,38 @@ def check_sweep_size(parsed: list[Override]) -> None:
 
 def check_sweep(config: DictConfig, config_name: str | None) -> None:
     """The multirun check (see the module docstring); a UserError stops the sweep."""
-    parser = OverridesParser.create()
-    # As typed: a ListConfig's strings would resolve, ${oc.env:NAME} and all.
+    check_sweep_line(config)
+    check_sweep_jobs(config, config_name)
+
+
+def _sweep_overrides(config: DictConfig) -> tuple[list[str], list[Override]]:
+    """The sweep's command line as typed (a ListConfig's strings would resolve, and
+    ${oc.env:NAME} with them), its integer ranges expanded, and parsed."""
     typed = OmegaConf.to_container(config.hydra.overrides.task, resolve=False)
-    for text in typed:
+    overrides = expand_integer_ranges(typed)
+    return overrides, OverridesParser.create().parse_overrides(overrides)
+
+
+def check_sweep_line(config: DictConfig) -> None:
+    """The checks of the sweep's command line alone: no override reads the environment,
+    at most MAX_JOBS jobs."""
+    for text in OmegaConf.to_container(config.hydra.overrides.task, resolve=False):
         if not text.lstrip("+~").startswith("hydra") and READS_ENVIRONMENT.search(text):
             raise UserError(f"{text!r} reads the environment; allowed: {ENVIRONMENT_ALLOWED}")
-    overrides = expand_integer_ranges(typed)
-    parsed = parser.parse_overrides(overrides)
-    check_sweep_size(parsed)
+    check_sweep_size(_sweep_overrides(config)[1])
+
+
+def sweeper_checks_jobs(config: DictConfig) -> bool:
+    """Whether the sweep's sweeper is gaitlab's, which runs ``check_sweep_jobs`` itself once
+    it has found a job that is not complete, before it writes anything: a re-run of a
+    complete sweep then builds no component (each job's config was checked when it ran)."""
+    return OmegaConf.select(config, "hydra.sweeper._target_") == GAITLAB_SWEEPER
+
+
+def check_sweep_jobs(config: DictConfig, config_name: str | None) -> None:
+    """The checks of the sweep's jobs: each combination of swept group choices composed and
+    prepared, each distinct swept value checked against them (see the module docstring)."""
+    overrides, parsed = _sweep_overrides(config)
     loader = GlobalHydra.instance().config_loader()
     fixed: list[str] = []
     group_sweeps: list[tuple[str, list[str]]] = []
@@ -349,7 +381,7 @@ def composition_message(exc: BaseException, overrides: list[str] | None = None) 
     return message
 
 
-def _rejecting(check: Callable[[], Any]) -> None:
+def exit_on_rejection(check: Callable[[], Any]) -> None:
     """Run ``check``; any exception it raises ends the command with one line and exit code
     2, before Hydra creates a directory or runs a job.
 
@@ -386,7 +418,7 @@ class Validation(Callback):
             except BrokenPipeError:  # ``gaitlab task=list | head``: the reader has enough
                 os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
             raise SystemExit(0)
-        _rejecting(
+        exit_on_rejection(
             lambda: (
                 check_output_dir(Path(config.hydra.run.dir), job_name(config)),
                 prepare(config),
@@ -394,10 +426,12 @@ class Validation(Callback):
         )
 
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
-        _rejecting(
+        name = kwargs.get("config_name")
+        exit_on_rejection(
             lambda: (
                 check_output_dir(Path(config.hydra.sweep.dir), job_name(config)),
-                check_sweep(config, kwargs.get("config_name")),
+                check_sweep_line(config),
+                None if sweeper_checks_jobs(config) else check_sweep_jobs(config, name),
             )
         )
 

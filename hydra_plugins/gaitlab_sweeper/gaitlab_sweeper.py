@@ -5,9 +5,11 @@ uses it unless another sweeper is chosen). Against Hydra's basic sweeper it
 
 * expands integer ranges ``key=a-b`` (inclusive): ``-m seed=0-9`` is ten jobs;
 * does not compose every job's config from the config files: the jobs that differ only
-  in swept values share one composition (``_jobs.SweepConfigs``; the ``gaitlab`` callback
-  has checked every distinct value already, see ``gaitlab.tasks.validation``), so a
-  1,000-job sweep starts at once;
+  in swept values share one composition (``_jobs.SweepConfigs``), so a 1,000-job sweep
+  starts at once;
+* runs the jobs' part of gaitlab's validation (``gaitlab.tasks.validation.check_sweep_jobs``:
+  every distinct swept value checked) itself, before it writes anything, once it has found
+  a job that is not complete: a re-run of a complete sweep builds no component;
 * skips the jobs whose complete result is in the sweep directory before launching any;
 * runs task=optimize jobs itself on the basic launcher (one after another in this process)
   and on joblib (the whole sweep handed to joblib at once, so no worker waits for another),
@@ -48,15 +50,15 @@ from hydra._internal.core_plugins.basic_launcher import BasicLauncher
 from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 from hydra.core.config_store import ConfigStore
 from hydra.core.override_parser.overrides_parser import OverridesParser
-from hydra.core.override_parser.types import Override
 from hydra.core.utils import JobReturn, JobStatus, configure_log
 from omegaconf import OmegaConf
 
-from gaitlab.config import expand_integer_ranges
+from gaitlab.config import GAITLAB_SWEEPER, expand_integer_ranges
 from gaitlab.errors import Interrupted, OutputError, SweepIncomplete, UserError
 from gaitlab.io import with_temporaries
 from gaitlab.layout import JobScore, SweepPaths, results_table
 from gaitlab.tasks.optimize import completed_score, skip_complete, write_results_table
+from gaitlab.tasks.validation import check_sweep_jobs, exit_on_rejection, sweeper_checks_jobs
 from hydra_plugins.gaitlab_sweeper._jobs import (
     NotTemplated,
     SweepConfigs,
@@ -71,7 +73,7 @@ log = logging.getLogger(__name__)
 
 @dataclass
 class GaitlabSweeperConf:
-    _target_: str = "hydra_plugins.gaitlab_sweeper.gaitlab_sweeper.GaitlabSweeper"
+    _target_: str = GAITLAB_SWEEPER
     max_batch_size: Optional[int] = None  # noqa: UP045 - null: chosen from the launcher
     params: Optional[Dict[str, str]] = None  # noqa: UP006, UP045
 
@@ -111,20 +113,44 @@ class GaitlabSweeper(BasicSweeper):
             return f"{self.config.hydra.job.name}_{index}"
         return str(index)
 
+    def _job(self, index: int, overrides: Sequence[str]) -> SweepJob:
+        """Job ``index``'s config and key (``SweepConfigs.job``), made once."""
+        if index not in self.templated:
+            self.templated[index] = self.configs.job(index, overrides)
+        return self.templated[index]
+
+    def _complete(self, job: SweepJob) -> bool:
+        """Whether the job's complete result is in the sweep directory (looked up once)."""
+        if job.index not in self.complete:
+            paths = SweepPaths.of(self.sweep_dir, job.key)
+            score = skip_complete(paths, job.config_hash, self.with_temporaries)
+            self.complete[job.index] = score is not None
+        return self.complete[job.index]
+
     def _skipped(self, job: SweepJob) -> bool:
         """Whether the job's complete result is there already (then counted and logged)."""
-        paths = SweepPaths.of(self.sweep_dir, job.key)
-        if skip_complete(paths, job.config_hash, self.with_temporaries) is None:
+        if not self._complete(job):
             return False
         self.counts["skipped"] += 1
         self.done += 1
         log.info("job %d of %d done (skipped): %s", self.done, self.total, _label(job.overrides))
         return True
 
+    def _a_job_to_run(self, jobs: List[List[str]]) -> bool:  # noqa: UP006
+        """Whether some job of the sweep is not complete (or its config is not one the
+        sweeper makes, so that it cannot tell): looked for in order, up to the first."""
+        for k, overrides in enumerate(jobs):
+            try:
+                job = self._job(k, overrides)
+            except Exception:  # told again, as before, when the job is run
+                return True
+            if not self._complete(job):
+                return True
+        return False
+
     def _dispatch(
         self,
         jobs: List[List[str]],  # noqa: UP006
-        overrides: List[Override],  # noqa: UP006
     ) -> Iterator[Tuple[List[str], JobReturn]]:  # noqa: UP006
         """The results of the jobs that are not complete yet, as they come back.
 
@@ -134,15 +160,13 @@ class GaitlabSweeper(BasicSweeper):
         The launcher runs the jobs whose configs Hydra must compose (``NotTemplated``)
         and every job where ``_jobs.in_process_refusal`` refuses or the launcher is another.
         """
-        self.configs = SweepConfigs(self.hydra_context.config_loader, self.config, self._job_id)
-        self.configs.expect(overrides)
         refusal = in_process_refusal(self.config)
         if refusal is not None:
             log.debug("the launcher runs the jobs: %s", refusal)
         if refusal is None and self._launcher_kind() == "basic":
             return self._run_basic(jobs)
         try:
-            templated = [self.configs.job(k, job) for k, job in enumerate(jobs)]
+            templated = [self._job(k, job) for k, job in enumerate(jobs)]
         except NotTemplated as reason:
             log.debug("each job's config is composed by Hydra: %s", reason)
             return self._launch(jobs)
@@ -177,7 +201,7 @@ class GaitlabSweeper(BasicSweeper):
         log.info("Running %d jobs in this process", len(jobs))
         for k, overrides in enumerate(jobs):
             try:
-                job = self.configs.job(k, overrides)
+                job = self._job(k, overrides)
             except NotTemplated as reason:
                 log.debug("job %d on: each config is composed by Hydra: %s", k, reason)
                 yield from self._launch(jobs[k:], first=k)
@@ -238,8 +262,9 @@ class GaitlabSweeper(BasicSweeper):
         assert self.config is not None and self.launcher is not None
         assert self.hydra_context is not None
         sweep_dir = Path(self.config.hydra.sweep.dir)
+        jobs = self._plan(arguments, sweep_dir)
         try:
-            returns = self._sweep(arguments, sweep_dir)
+            returns = self._sweep(jobs, sweep_dir)
         except BaseException:
             with suppress(UserError, OSError):  # what stopped the sweep is what to report
                 write_results_table(sweep_dir)
@@ -250,20 +275,35 @@ class GaitlabSweeper(BasicSweeper):
             write_results_table(sweep_dir)
         return returns
 
-    def _sweep(self, arguments: List[str], sweep_dir: Path) -> List[JobReturn]:  # noqa: UP006
-        """Run the jobs; the results table is ``sweep``'s."""
+    def _plan(self, arguments: List[str], sweep_dir: Path) -> List[List[str]]:  # noqa: UP006
+        """The sweep's jobs (each a command line), checked before anything is written: the
+        jobs' part of gaitlab's validation (``check_sweep_jobs``) runs here, and only when
+        a job is to run."""
         params = [f"{k}={v}" for k, v in (self.params or {}).items()]
         parser = OverridesParser.create(config_loader=self.hydra_context.config_loader)
         overrides = parser.parse_overrides(expand_integer_ranges(params + list(arguments)))
         (jobs,) = self.split_arguments(overrides, None)
-        sweep_dir.mkdir(parents=True, exist_ok=True)
-        OmegaConf.save(self.config, sweep_dir / "multirun.yaml")
-        total = self.total = len(jobs)
+        self.total = len(jobs)
         self.sweep_dir = sweep_dir
         files = SweepPaths.of(sweep_dir, "any")
         self.with_temporaries = set().union(
             *(with_temporaries(f.parent) for f in (files.results, files.history, files.failed))
         )
+        self.configs = SweepConfigs(self.hydra_context.config_loader, self.config, self._job_id)
+        self.configs.expect(overrides)
+        self.templated: Dict[int, SweepJob] = {}  # noqa: UP006
+        self.complete: Dict[int, bool] = {}  # noqa: UP006
+        callbacks = self.config.hydra.callbacks or {}
+        if "gaitlab" in callbacks and sweeper_checks_jobs(self.config) and self._a_job_to_run(jobs):
+            name = self.config.hydra.job.config_name
+            exit_on_rejection(lambda: check_sweep_jobs(self.config, name))
+        return jobs
+
+    def _sweep(self, jobs: List[List[str]], sweep_dir: Path) -> List[JobReturn]:  # noqa: UP006
+        """Run the jobs; the results table is ``sweep``'s."""
+        sweep_dir.mkdir(parents=True, exist_ok=True)
+        OmegaConf.save(self.config, sweep_dir / "multirun.yaml")
+        total = self.total
         counts = self.counts = {"complete": 0, "skipped": 0, "failed": 0}
         self.done = 0
         bad_input = True
@@ -272,7 +312,7 @@ class GaitlabSweeper(BasicSweeper):
         self.handed_to_joblib: Optional[List[SweepJob]] = None  # noqa: UP006, UP045
         results = None
         try:
-            results = self._dispatch(jobs, overrides)
+            results = self._dispatch(jobs)
             for job_overrides, result in results:
                 status = self._status(result)
                 counts[status] += 1
