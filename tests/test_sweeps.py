@@ -376,6 +376,36 @@ def test_rerun_of_a_complete_sweep_builds_no_component_and_a_job_to_run_is_check
     assert (tmp_path / "s" / "multirun.yaml").stat().st_mtime_ns == multirun
 
 
+def test_an_interrupt_between_a_jobs_end_and_its_count_still_counts_it(
+    tmp_path, monkeypatch, capsys
+) -> None:
+    """The interrupted line's count is of the result files there: here the interrupt comes
+    as the basic launcher's sweep sets its logging back after job 0, before it counts it."""
+    from hydra._internal import logging_config
+
+    from gaitlab import cli
+
+    monkeypatch.chdir(tmp_path)
+    results = tmp_path / "s" / "results"
+    configure = logging_config.configure_logging
+
+    def interrupted_once_a_result_exists(config: dict) -> None:
+        if results.is_dir() and any(results.glob("*.parquet")):
+            monkeypatch.setattr(logging_config, "configure_logging", configure)
+            raise KeyboardInterrupt
+        configure(config)
+
+    monkeypatch.setattr(logging_config, "configure_logging", interrupted_once_a_result_exists)
+    command = ["-m", "seed=0-2", "optimizer.generations=2", "progress=false", "hydra.sweep.dir=s"]
+    with pytest.raises(SystemExit) as stop:
+        cli.main(command)
+    assert stop.value.code == 130
+    assert len(list(results.glob("*.parquet"))) == 1
+    assert capsys.readouterr().err.splitlines()[-1] == (
+        "gaitlab: interrupted; 1 of 3 jobs complete, rerun the same command to resume"
+    )
+
+
 def _record_columns(score: float, name: str | None, first: int | None) -> dict[str, object]:
     """Columns of each kind a job's records hold: numbers (NaN among them), text (or None),
     a nullable integer and arrays."""

@@ -207,6 +207,7 @@ class GaitlabSweeper(BasicSweeper):
                 yield from self._launch(jobs[k:], first=k)
                 return
             if not self._skipped(job):
+                self.own_jobs[job.overrides] = job
                 result = run_job(job, self.configs.by_token[job.shape], self.sweep_dir)
                 configure_log(hydra_logging, verbose)
                 yield list(job.overrides), result
@@ -228,7 +229,7 @@ class GaitlabSweeper(BasicSweeper):
         process_joblib_cfg(settings)
         log.info("Running %d jobs with joblib (n_jobs=%s)", len(jobs), settings.get("n_jobs"))
         shapes = {t: cloudpickle.dumps(shape) for t, shape in self.configs.by_token.items()}
-        self.handed_to_joblib = list(jobs)
+        self.own_jobs.update((job.overrides, job) for job in jobs)
         results = Parallel(**settings, return_as="generator")(
             delayed(run_in_worker)(
                 job, shapes[job.shape], job.shape, str(self.sweep_dir), os.getcwd()
@@ -245,14 +246,12 @@ class GaitlabSweeper(BasicSweeper):
 
     def _complete_count(self) -> int:
         """The jobs of this sweep whose complete result is in the sweep directory: the
-        skipped ones and, of the jobs handed to joblib, those whose result file is there
-        (joblib returns results in order, so a job may have completed unreported); for the
-        other launchers the jobs counted complete."""
-        done = self.counts["complete"] + self.counts["skipped"]
-        if self.handed_to_joblib is None:
-            return done
-        done = self.counts["skipped"]
-        for job in self.handed_to_joblib:
+        skipped ones, of the jobs the sweeper ran itself (``_jobs.run_job``, here or on
+        joblib's workers) those whose result file is there (an interrupt may come between
+        a job's end and its count, and joblib returns results in order, so a job may have
+        completed unreported), and the other launchers' jobs counted complete."""
+        done = self.counts["skipped"] + self.launched_complete
+        for job in self.own_jobs.values():
             paths = SweepPaths.of(self.sweep_dir, job.key)
             if completed_score(paths.results, job.config_hash) is not None:
                 done += 1
@@ -309,7 +308,8 @@ class GaitlabSweeper(BasicSweeper):
         bad_input = True
         write_failure: Optional[str] = None  # noqa: UP045
         returns: List[JobReturn] = []  # noqa: UP006
-        self.handed_to_joblib: Optional[List[SweepJob]] = None  # noqa: UP006, UP045
+        self.own_jobs: Dict[Tuple[str, ...], SweepJob] = {}  # noqa: UP006 - by overrides
+        self.launched_complete = 0  # the complete jobs of the launcher's own runs
         results = None
         try:
             results = self._dispatch(jobs)
@@ -317,6 +317,8 @@ class GaitlabSweeper(BasicSweeper):
                 status = self._status(result)
                 counts[status] += 1
                 self.done += 1
+                if status == "complete" and tuple(job_overrides) not in self.own_jobs:
+                    self.launched_complete += 1
                 if status == "failed":
                     error = result._return_value
                     written = isinstance(error, (OSError, OutputError))
