@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pandas as pd
 import pytest
+from conftest import one_error_line
 
 from gaitlab.errors import UserError
 from gaitlab.plots.notes import gait_figure_numbers, walk_figure_numbers
@@ -80,6 +81,22 @@ def test_a_part_is_reused_only_with_its_config(tmp_path, monkeypatch, caplog, re
     assert not report.same_config(out, ["task=evaluate", "seed=0", "progress=false"])
     three = report.ReportPlan(root=tmp_path / "r", seeds=3, launcher="basic", seed=0)
     assert report.grid_dir(plan) != report.grid_dir(three)
+    # A part that fails puts the directory it moved aside back in its place ...
+    with pytest.raises(UserError, match="dt"):
+        report.part(plan, "ev", "evaluation.parquet", "task=evaluate", "dt=-1")
+    assert pd.read_parquet(out / "evaluation.parquet").generator.item() == "original"
+    assert not out.with_name("ev.previous-2").exists()
+
+    # ... also when interrupted after its run made its directory, which goes aside.
+    def interrupted(*args: str) -> None:
+        (out / ".hydra").mkdir(parents=True)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(plan.commands, "run", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        report.part(plan, "ev", "evaluation.parquet", "task=evaluate", "generator=modified")
+    assert pd.read_parquet(out / "evaluation.parquet").generator.item() == "original"
+    assert (out.with_name("ev.failed-1") / ".hydra").is_dir()
 
 
 def test_report_rejects_bad_settings(tmp_path, run_cli) -> None:
@@ -87,6 +104,19 @@ def test_report_rejects_bad_settings(tmp_path, run_cli) -> None:
     assert proc.returncode != 0
     assert proc.stderr.strip().startswith("gaitlab: error: report.seeds")
     assert not (tmp_path / "outputs").exists()
+
+
+@pytest.mark.parametrize("name", ["${oc.env:HOME}", "a,b", "x[1]", 'q"x', "b\\\\s", "(p)"])
+def test_report_dir_that_hydra_would_read_as_syntax_is_refused(tmp_path, run_cli, name) -> None:
+    """The report hands its directory to its commands on their command lines, where Hydra
+    reads ``${...}`` (the environment's values, into paths and files) and commas, brackets
+    and quotes as its syntax."""
+    escaped = name.replace("${", "\\${")
+    proc = run_cli(tmp_path, "task=report", f"report.dir='{tmp_path / escaped}'", "report.seeds=1")
+    assert one_error_line(proc).startswith("gaitlab: error: report.dir = "), proc.stderr
+    assert report.PLAIN_PATH in proc.stderr
+    assert list(tmp_path.iterdir()) == []
+    report.check_command_line_path(tmp_path / "a b" / "c-d_e.f")  # spaces are plain text
 
 
 def test_commands_run_in_one_process_and_a_failure_names_its_command(tmp_path, monkeypatch):

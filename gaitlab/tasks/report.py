@@ -5,7 +5,9 @@ after the other: ``gaitlab.commands``), each into its own directory
 under ``report.dir`` (default ``outputs/paper-report``). A part is reused only when the
 config it ran with (its ``.hydra/config.yaml``) equals the config it would run with now and
 its result file is there; otherwise its directory is moved aside (``<part>.previous-<k>``:
-nothing is deleted) and it runs again. The
+nothing is deleted) and it runs again; a part that fails or is interrupted puts the moved
+directory back, and what the failed run left (its ``.hydra`` and log) goes to
+``<part>.failed-<k>``. The
 optimisation grid of ``report.seeds`` seeds has its own sweep directory per seed count
 (``grid-<n>seeds``), resumed job by job, so parts built on 2 seeds are never mixed with
 parts built on 3. Then it writes ``report.md`` with the regenerated figures 5-29 and Tables
@@ -33,6 +35,8 @@ import numpy as np
 import pandas as pd
 from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
+from hydra.core.override_parser.overrides_parser import OverridesParser
+from hydra.errors import HydraException
 from omegaconf import DictConfig, OmegaConf
 
 from gaitlab import progress
@@ -140,9 +144,31 @@ def prepare(cfg: DictConfig) -> ReportPlan:
     root = Path(section.dir)
     if root.exists() and not root.is_dir():
         raise UserError(f"report.dir {root} exists and is not a directory")
+    check_command_line_path(root.resolve())
     return ReportPlan(
         root.resolve(), int(section.seeds), section.launcher, int(cfg.seed), bool(cfg.progress)
     )
+
+
+#: What ``check_command_line_path`` allows, for its message.
+PLAIN_PATH = "a path without $, quotes, backslashes, commas, brackets, braces or parentheses"
+
+
+def check_command_line_path(root: Path) -> None:
+    """UserError unless the report's commands (``hydra.run.dir=<root>/<part>``,
+    ``analyze.sweeps=[<root>/...]``) hand their children ``root`` as written: Hydra reads
+    a command line's values as its syntax (``${...}`` resolves, also ``${oc.env:NAME}``;
+    a comma makes a sweep)."""
+    text = str(root / "part")
+    parser = OverridesParser.create()
+    for override, value in ((f"hydra.run.dir={text}", text), (f"analyze.sweeps=[{text}]", [text])):
+        try:
+            (parsed,) = parser.parse_overrides([override])
+            same = not parsed.is_sweep_override() and parsed.value() == value
+        except HydraException:
+            same = False
+        if not same or "$" in text:
+            raise UserError(f"report.dir = {str(root)!r}; allowed: {PLAIN_PATH}")
 
 
 def _composed(overrides: list[str]) -> dict:
@@ -180,18 +206,31 @@ def part(plan: ReportPlan, name: str, result: str, *args: str) -> Path:
     if (out / result).is_file() and same_config(out, overrides):
         log.info("  %s: reusing %s (same config)", name, out)
         return out
+    kept = None
     if out.exists():  # another config's files: never mixed with this one's, never deleted
-        kept = next(
-            out.with_name(f"{out.name}.previous-{k}")
-            for k in itertools.count(1)
-            if not out.with_name(f"{out.name}.previous-{k}").exists()
-        )
+        kept = _free_name(out, "previous")
         out.rename(kept)
         log.info("  %s: the run of another config moved to %s", name, kept)
     start = time.perf_counter()
-    plan.commands.run(*overrides, f"hydra.run.dir={out}")
+    try:
+        plan.commands.run(*overrides, f"hydra.run.dir={out}")
+    except BaseException:
+        if kept is not None:  # the moved directory back in its place
+            if out.exists():  # what the failed run left (its .hydra and log)
+                out.rename(_free_name(out, "failed"))
+            kept.rename(out)
+        raise
     log.info("  %s: %.1f s", name, time.perf_counter() - start)
     return out
+
+
+def _free_name(path: Path, word: str) -> Path:
+    """``<path>.<word>-<k>`` with the first k that names nothing yet."""
+    return next(
+        path.with_name(f"{path.name}.{word}-{k}")
+        for k in itertools.count(1)
+        if not path.with_name(f"{path.name}.{word}-{k}").exists()
+    )
 
 
 def grid_dir(plan: ReportPlan) -> Path:
