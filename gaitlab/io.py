@@ -535,9 +535,9 @@ def check_no_linked_entries(
     directory: Path, itself_too: bool = False, job_name: str = "gaitlab"
 ) -> None:
     """OutputError when the existing ``directory`` holds a symbolic link to a directory or
-    in place of a file Hydra writes there (``LINKED_WRITES``, the log ``<job_name>.log``) or,
-    with ``itself_too``, is
-    one itself (a sweep's job directory; a run directory may be a link, as the user named
+    in place of a file Hydra writes there (``LINKED_WRITES``, the log ``<job_name>.log``), a
+    log that is not a regular file (a directory, a FIFO that would hold the run) or, with
+    ``itself_too``, is one itself (a sweep's job directory; a run directory may be a link, as the user named
     it). A directory that does not exist holds none."""
     directory = Path(directory).absolute()
     if itself_too and directory.is_symlink():
@@ -547,13 +547,19 @@ def check_no_linked_entries(
         )
     if not directory.is_dir():
         return
+    log_name = f"{job_name}.log"
     for entry in directory.iterdir():
-        written = entry.name in LINKED_WRITES or entry.name == f"{job_name}.log"
+        written = entry.name in LINKED_WRITES or entry.name == log_name
         if entry.is_symlink() and (entry.is_dir() or written):
             raise OutputError(
                 f"cannot write into {directory}: {entry} is a symbolic link; allowed: a "
                 "real directory or file (gaitlab never follows a link out of the "
                 "directory it writes)"
+            )
+        if entry.name == log_name and not stat_mode.S_ISREG(entry.lstat().st_mode):
+            raise OutputError(
+                f"cannot write into {directory}: {entry} is not a regular file; allowed: "
+                f"a regular file or nothing at {log_name} (the log is appended to it)"
             )
 
 

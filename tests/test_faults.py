@@ -293,6 +293,28 @@ def test_a_run_never_logs_through_a_link_named_as_its_log(tmp_path, run_cli, nam
     assert "hydra.job.name = '../evil'; allowed: a plain file name" in line, line
 
 
+@pytest.mark.parametrize("kind", ["directory", "fifo"])
+def test_a_log_that_is_no_regular_file_is_one_line(tmp_path, run_cli, kind):
+    """A directory or FIFO where the job's log goes (Hydra's file handler would raise, or
+    wait for a reader) is refused in one line, in a run directory and a sweep's job's."""
+    run = tmp_path / "run"
+    run.mkdir()
+    make = os.mkfifo if kind == "fifo" else os.mkdir
+    make(run / "gaitlab.log")
+    line = one_error_line(run_cli(tmp_path, "task=evaluate", f"hydra.run.dir={run}"))
+    assert f"{run / 'gaitlab.log'} is not a regular file" in line, line
+    sweep = tmp_path / "sweep"
+    args = ("-m", "seed=0", "optimizer.generations=2", "progress=false")
+    assert run_cli(tmp_path, *args, f"hydra.sweep.dir={sweep}").returncode == 0
+    (job,) = [path for path in sweep.iterdir() if path.name.startswith("sade-")]
+    (job / "gaitlab.log").unlink()
+    make(job / "gaitlab.log")
+    (sweep / "results" / f"{job.name}.parquet").unlink()
+    proc = run_cli(tmp_path, *args, f"hydra.sweep.dir={sweep}")
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr
+    assert f"{job / 'gaitlab.log'} is not a regular file" in proc.stderr.splitlines()[-1]
+
+
 def test_an_output_path_that_is_no_utf8_text_is_one_line(tmp_path, run_cli):
     """A run directory with a byte that is no UTF-8 (its tables could not hold the path)."""
     name = os.fsdecode(b"o_\xff")
