@@ -537,8 +537,8 @@ def check_no_linked_entries(
     """OutputError when the existing ``directory`` holds a symbolic link to a directory or
     in place of a file Hydra writes there (``LINKED_WRITES``, the log ``<job_name>.log``), a
     log that is not a regular file (a directory, a FIFO that would hold the run) or, with
-    ``itself_too``, is one itself (a sweep's job directory; a run directory may be a link, as the user named
-    it). A directory that does not exist holds none."""
+    ``itself_too``, is one itself (a sweep's job directory; a run directory may be a link,
+    as the user named it). A directory that does not exist holds none."""
     directory = Path(directory).absolute()
     if itself_too and directory.is_symlink():
         raise OutputError(
