@@ -205,3 +205,40 @@ def test_a_sweep_started_with_sigint_ignored_runs_through_ctrl_c(tmp_path) -> No
         assert code == 0, err
         assert "Traceback" not in out + err and "interrupted" not in err, err
         assert len(run.results()) == 4 and run.failed() == {}
+
+
+#: A ``joblib`` package in the working directory: leaves a mark naming the process that
+#: imported it, then hands over to the installed joblib.
+PLANTED_JOBLIB = """
+import os, sys
+open(os.path.join(os.path.dirname(__file__), "..", f"imported-by-{os.getpid()}"), "w").close()
+here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+del sys.modules["joblib"]
+sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != here]
+import joblib
+"""
+
+
+@pytest.mark.skipif(sys.version_info < (3, 11), reason="safe-path mode is Python 3.11's")
+def test_workers_never_import_from_the_working_directory(tmp_path) -> None:
+    """loky starts its workers and its resource tracker with ``-m`` and ``-c``, which put
+    the working directory first on sys.path; gaitlab starts them in safe-path mode. (The
+    ``gaitlab`` script, as a user runs it: ``python -m`` would itself import from there.)"""
+    (tmp_path / "joblib").mkdir()
+    (tmp_path / "joblib" / "__init__.py").write_text(PLANTED_JOBLIB)
+    script = Path(sys.executable).with_name("gaitlab")
+    command = [
+        str(script),
+        "-m",
+        "seed=0-1",
+        "optimizer.generations=2",
+        "progress=false",
+        "hydra/launcher=joblib",
+        "hydra.launcher.n_jobs=2",
+        f"hydra.sweep.dir={tmp_path / 's'}",
+    ]
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONSAFEPATH"}
+    proc = subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert len(list((tmp_path / "s" / "results").glob("*.parquet"))) == 2
+    assert list(tmp_path.glob("imported-by-*")) == []

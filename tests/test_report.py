@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import pandas as pd
 import pytest
 from conftest import one_error_line
@@ -136,3 +139,18 @@ def test_commands_run_in_one_process_and_a_failure_names_its_command(tmp_path, m
     assert commands._process is None
     assert (tmp_path / "a" / "evaluation.parquet").is_file()
     assert (tmp_path / "b" / "evaluation.parquet").is_file()
+
+
+@pytest.mark.skipif(sys.version_info < (3, 11), reason="safe-path mode is Python 3.11's")
+def test_the_reports_child_never_imports_from_the_working_directory(tmp_path) -> None:
+    """The report's commands run in ``python -m gaitlab.commands``, which would put the
+    working directory first on sys.path; its environment starts it in safe-path mode."""
+    (tmp_path / "planted.py").write_text("print('imported')")
+    env = report.child_environment()
+    command = [sys.executable, "-c", "import planted"]
+    proc = subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert proc.returncode == 1 and "No module named 'planted'" in proc.stderr
+    assert "imported" not in proc.stdout
+    unsafe = {k: v for k, v in env.items() if k != "PYTHONSAFEPATH"}
+    proc = subprocess.run(command, cwd=tmp_path, env=unsafe, capture_output=True, text=True)
+    assert proc.stdout == "imported\n"  # without it, the file would run

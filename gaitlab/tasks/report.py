@@ -20,7 +20,6 @@ from __future__ import annotations
 import itertools
 import json
 import logging
-import os
 import re
 import subprocess
 import sys
@@ -40,6 +39,7 @@ from hydra.errors import HydraException
 from omegaconf import DictConfig, OmegaConf
 
 from gaitlab import progress
+from gaitlab.children import child_environment
 from gaitlab.config import config_dir, register_configs
 from gaitlab.generators import ModifiedCPG
 from gaitlab.io import read_table, read_text, union_tables, write_atomic, yaml_problem
@@ -68,7 +68,7 @@ class Commands:
     def run(self, *args: str) -> None:
         """``gaitlab ARGS``; a UserError naming the command if it fails."""
         if self._process is None:
-            env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
+            env = {k: v for k, v in child_environment().items() if k != "HYDRA_FULL_ERROR"}
             self._stderr = tempfile.TemporaryFile()  # noqa: SIM115 (closed by close())
             self._process = subprocess.Popen(
                 [sys.executable, "-m", "gaitlab.commands"],

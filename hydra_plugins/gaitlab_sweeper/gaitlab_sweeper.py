@@ -53,6 +53,7 @@ from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.core.utils import JobReturn, JobStatus, configure_log
 from omegaconf import OmegaConf
 
+from gaitlab.children import safe_path_children
 from gaitlab.config import GAITLAB_SWEEPER, expand_integer_ranges
 from gaitlab.errors import Interrupted, OutputError, SweepIncomplete, UserError
 from gaitlab.io import with_temporaries
@@ -230,19 +231,20 @@ class GaitlabSweeper(BasicSweeper):
         log.info("Running %d jobs with joblib (n_jobs=%s)", len(jobs), settings.get("n_jobs"))
         shapes = {t: cloudpickle.dumps(shape) for t, shape in self.configs.by_token.items()}
         self.own_jobs.update((job.overrides, job) for job in jobs)
-        results = Parallel(**settings, return_as="generator")(
-            delayed(run_in_worker)(
-                job, shapes[job.shape], job.shape, str(self.sweep_dir), os.getcwd()
+        with safe_path_children():  # the workers never import from the working directory
+            results = Parallel(**settings, return_as="generator")(
+                delayed(run_in_worker)(
+                    job, shapes[job.shape], job.shape, str(self.sweep_dir), os.getcwd()
+                )
+                for job in jobs
             )
-            for job in jobs
-        )
-        try:
-            for job, result in zip(jobs, results, strict=False):
-                yield list(job.overrides), result
-        finally:
-            with warnings.catch_warnings():  # joblib's about the jobs it did not return
-                warnings.simplefilter("ignore")
-                results.close()
+            try:
+                for job, result in zip(jobs, results, strict=False):
+                    yield list(job.overrides), result
+            finally:
+                with warnings.catch_warnings():  # joblib's about the jobs it did not return
+                    warnings.simplefilter("ignore")
+                    results.close()
 
     def _complete_count(self) -> int:
         """The jobs of this sweep whose complete result is in the sweep directory: the
