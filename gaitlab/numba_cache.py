@@ -6,17 +6,22 @@ pip does not remove on uninstall: the leftover ``site-packages/gaitlab`` directo
 namespace package that shadows a later editable install. So gaitlab's compiled modules call
 ``use_cache_dir()`` before they define any function: unless the user chose a directory with
 ``NUMBA_CACHE_DIR``, numba caches under ``$XDG_CACHE_HOME/gaitlab/numba`` (default
-``~/.cache/gaitlab/numba``), or, where that cannot be written, under the system's temporary
-directory. numba names each source directory's cache by its full path, so two installations
-never share cached code.
+``~/.cache/gaitlab/numba``), or, where that cannot be written, in a directory of this
+user's alone under the system's temporary directory (``gaitlab-numba-cache-<uid>``, which
+must be the user's own and written by nobody else, else a new one for the process: numba
+loads its cache with pickle). numba names each source directory's cache by its full path,
+so two installations never share cached code.
 
 It imports nothing of gaitlab's, so any layer may use it.
 """
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import os
+import shutil
+import stat
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -50,9 +55,25 @@ def use_cache_dir() -> Path:
     except RuntimeError:  # no home directory
         directory = None
     if directory is None or not _writable(directory):
-        directory = Path(tempfile.gettempdir()) / "gaitlab-numba-cache"
+        directory = Path(tempfile.gettempdir()) / f"gaitlab-numba-cache-{os.getuid()}"
+        if not _private(directory):
+            directory = Path(tempfile.mkdtemp(prefix="gaitlab-numba-cache-"))
+            atexit.register(shutil.rmtree, directory, ignore_errors=True)
     numba.config.CACHE_DIR = str(directory)
     return directory
+
+
+def _private(directory: Path) -> bool:
+    """Whether ``directory`` is (made, if missing) this user's alone: a real directory, not
+    a link, owned by this user, that nobody else may write. numba loads its cache with
+    pickle, so a cache another user could write into would run their code."""
+    try:
+        directory.mkdir(mode=0o700, exist_ok=True)
+        info = directory.lstat()
+    except OSError:
+        return False
+    owned = info.st_uid == os.getuid()
+    return stat.S_ISDIR(info.st_mode) and owned and not info.st_mode & (stat.S_IWGRP | stat.S_IWOTH)
 
 
 def cached(dispatcher: Any) -> bool:

@@ -10,8 +10,10 @@ get 1e-10 x max(1, |ZMP_y| / 10 m).
 from __future__ import annotations
 
 import logging
+import os
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -347,6 +349,34 @@ def test_cache_dir_is_the_users_unless_numba_cache_dir_is_set(tmp_path, monkeypa
     assert (tmp_path / "xdg" / "gaitlab" / "numba").is_dir()
     monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path / "mine"))
     assert use_cache_dir() == tmp_path / "mine"
+
+
+def test_cache_dir_in_the_temporary_directory_is_the_users_alone(tmp_path, monkeypatch):
+    """Where the user's cache directory cannot be made, the cache goes under the temporary
+    directory, into a directory nobody else may write (numba unpickles what it finds there):
+    ``gaitlab-numba-cache-<uid>``, or where that is not the user's alone, a new one."""
+    import stat
+
+    import numba
+
+    from gaitlab.numba_cache import use_cache_dir
+
+    monkeypatch.setattr(numba.config, "CACHE_DIR", "")
+    (tmp_path / "a-file").touch()
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "a-file"))  # cannot hold a directory
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    shared = tmp_path / f"gaitlab-numba-cache-{os.getuid()}"
+    assert use_cache_dir() == shared
+    assert stat.S_IMODE(shared.stat().st_mode) == 0o700
+    monkeypatch.setattr(numba.config, "CACHE_DIR", "")
+    shared.chmod(0o777)  # as a directory another user made first would be
+    own = use_cache_dir()
+    assert own != shared and own.parent == tmp_path and own.is_dir()
+    assert stat.S_IMODE(own.stat().st_mode) == 0o700
+    monkeypatch.setattr(numba.config, "CACHE_DIR", "")
+    shared.rmdir()
+    shared.symlink_to(own)
+    assert use_cache_dir() not in (shared, own)
 
 
 @pytest.mark.parametrize("kind", ["modified", "original"])
