@@ -50,7 +50,13 @@ from yaml import YAMLError
 
 import gaitlab
 from gaitlab.components import benchmark_name
-from gaitlab.config import check_config_files, config_dir, register_configs
+from gaitlab.config import (
+    check_config_files,
+    check_search_path_entry,
+    config_dir,
+    register_configs,
+    search_path_overrides,
+)
 from gaitlab.errors import (
     Interrupted,
     SweepIncomplete,
@@ -295,8 +301,12 @@ def _main(user_traceback: bool) -> None:
         # ``gaitlab optimizer=sade generator=modified -m seed=0-9``.
         args = parser.parse_intermixed_args(sys.argv[1:])
         swept = list(args.overrides) if args.multirun else None
-        if args.config_dir:
-            check_config_files(Path(args.config_dir))
+        checked: set[Path] = set()
+        for directory in (args.config_dir, args.config_path):
+            if directory and Path(directory).is_dir():
+                check_config_files(Path(directory), checked)
+        for entry in search_path_overrides(list(args.overrides)):
+            check_search_path_entry(entry, checked)
         with composed_once(args.multirun):
             _run_hydra(
                 args=args,

@@ -20,6 +20,7 @@ import typing
 from pathlib import Path
 from typing import Any, Optional
 
+import yaml
 from hydra.core.config_store import ConfigNode, ConfigStore
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from omegaconf import DictConfig, OmegaConf
@@ -61,12 +62,20 @@ def config_dir() -> Path:
     raise FileNotFoundError("gaitlab's conf/ directory is missing from the installation")
 
 
-def check_config_files(directory: Path) -> None:
-    """UserError when a YAML file under a ``--config-dir`` is not a regular file (a FIFO or
+def check_config_files(directory: Path, checked: set[Path] | None = None) -> None:
+    """UserError when a YAML file under a config directory (``--config-dir``,
+    ``--config-path``, an entry of ``hydra.searchpath``) is not a regular file (a FIFO or
     device, which Hydra would wait on or read for ever), exceeds ``MAX_TEXT_BYTES``, is not
     UTF-8 text, or nests too deep or expands too far for a loader (``yaml_problem``);
-    directories reached through symbolic links are read too, as Hydra reads them."""
-    for path in _yaml_files(Path(directory)):
+    directories reached through symbolic links are read too, as Hydra reads them, and so
+    are the directories its files name in their own ``hydra.searchpath``."""
+    checked = set() if checked is None else checked
+    directory = Path(directory).absolute()
+    if directory in checked:
+        return
+    checked.add(directory)
+    named: list[str] = []
+    for path in _yaml_files(directory):
         try:
             info = path.stat()
         except OSError:
@@ -80,9 +89,52 @@ def check_config_files(directory: Path) -> None:
                 f"{path}: {info.st_size} bytes; allowed: config files of at most "
                 f"{MAX_TEXT_BYTES} bytes"
             )
-        problem = yaml_problem(read_text(path))
+        text = read_text(path)
+        problem = yaml_problem(text)
         if problem is not None:
             raise UserError(f"{path}: {problem}")
+        if "searchpath" in text:
+            named += _searchpath_of(text)
+    for entry in named:
+        check_search_path_entry(entry, checked)
+
+
+def _searchpath_of(text: str) -> list[str]:
+    """The ``hydra.searchpath`` entries a config file's text sets (none where it sets none
+    or is no mapping: Hydra reports that)."""
+    try:
+        content = yaml.safe_load(text)
+    except yaml.YAMLError:
+        return []
+    hydra = content.get("hydra") if isinstance(content, dict) else None
+    entries = hydra.get("searchpath") if isinstance(hydra, dict) else None
+    return [e for e in entries if isinstance(e, str)] if isinstance(entries, list) else []
+
+
+def check_search_path_entry(entry: str, checked: set[Path] | None = None) -> None:
+    """``check_config_files`` of a ``hydra.searchpath`` entry that is a directory
+    (``file://<dir>``; a ``pkg://`` entry is an installed package's)."""
+    scheme, _, location = entry.rpartition("://")
+    if scheme in ("", "file") and location and Path(location).is_dir():
+        check_config_files(Path(location), checked)
+
+
+def search_path_overrides(overrides: list[str]) -> list[str]:
+    """The ``hydra.searchpath`` entries the command line's ``overrides`` set (parsed as
+    Hydra parses them; one it cannot parse is left to Hydra)."""
+    entries: list[str] = []
+    parser = OverridesParser.create()
+    for text in overrides:
+        if not text.lstrip("+~").startswith("hydra.searchpath"):
+            continue
+        try:
+            (override,) = parser.parse_overrides([text])
+            value = override.value()
+        except Exception:  # Hydra's to report
+            continue
+        values = value if isinstance(value, list) else [value]
+        entries += [v for v in values if isinstance(v, str)]
+    return entries
 
 
 def _yaml_files(directory: Path) -> list[Path]:

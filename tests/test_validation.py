@@ -525,6 +525,28 @@ def test_an_empty_list_binary_or_deep_robot_yaml_is_one_line(
     assert words in line, line
 
 
+@pytest.mark.parametrize("how", ["override", "added", "primary config"])
+def test_a_search_path_directory_is_held_to_the_config_dirs_limits(
+    tmp_path, monkeypatch, capsys, how
+):
+    """A directory on ``hydra.searchpath`` (from the command line, or from a config file's
+    own ``hydra.searchpath``) is a config directory: an alias bomb there is refused in one
+    line, not loaded (which hung, ignoring SIGINT)."""
+    (tmp_path / "sp" / "optimizer").mkdir(parents=True)
+    bomb = ALIAS_BOMB + "\n_target_: gaitlab.optim.de.DE\n"
+    (tmp_path / "sp" / "optimizer" / "bomb.yaml").write_text(bomb)
+    entry = f"file://{tmp_path / 'sp'}"
+    if how == "primary config":
+        (tmp_path / "mine").mkdir()
+        primary = f"defaults:\n  - config\n  - _self_\nhydra:\n  searchpath:\n    - {entry}\n"
+        (tmp_path / "mine" / "mine.yaml").write_text(primary)
+        args = ["--config-dir", str(tmp_path / "mine"), "--config-name", "mine"]
+    else:
+        args = [f"{'+' if how == 'added' else ''}hydra.searchpath=[{entry}]"]
+    line = cli_error(tmp_path, monkeypatch, capsys, *args, "optimizer=bomb", "task=evaluate")
+    assert "bomb.yaml: more than 100,000 values once its aliases are expanded" in line, line
+
+
 def test_every_shipped_component_config_names_a_registered_component():
     from gaitlab.components import check_targets
 
