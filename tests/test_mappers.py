@@ -275,6 +275,19 @@ def test_load_bad_format_version(tmp_path):
     _assert_file_error(_write(tmp_path, state), "unsupported format_version 99")
 
 
+@pytest.mark.parametrize(
+    "outputs", [["hs_support"] * 4, ["ks_support", "hs_support", "hs_swing", "ks_swing"], "x"]
+)
+def test_load_outputs_in_another_order_than_table4s(tmp_path, outputs):
+    """A file's R factors are applied in Table 4's order; one declaring another is refused
+    (it was read and then ignored)."""
+    state = _state()
+    state["outputs"] = outputs
+    _assert_file_error(_write(tmp_path, state), f"outputs {outputs!r}; allowed: [")
+    del state["outputs"]  # a file that declares none is read in Table 4's order
+    assert load_mapper(_write(tmp_path, state)).name == "fis"
+
+
 @pytest.mark.parametrize("kind", ["fis", "lookup"])
 def test_load_missing_fitted_field(tmp_path, kind):
     state = _state(kind)

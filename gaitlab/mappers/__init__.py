@@ -70,8 +70,10 @@ def load_mapper(path: str | os.PathLike[str]) -> StepLengthMapper:
 
     The class is looked up in ``gaitlab.registry.mappers`` by the file's ``"mapper"`` name.
     Raises MapperFileError (a ValueError), with a one-line message naming the file, if the
-    file is missing or unreadable, not JSON, of another format version, names an unknown
-    mapper, or has missing or ill-shaped hyperparameters or fitted fields.
+    file is missing or unreadable, not JSON, of another format version, declares its outputs
+    in another order than Table 4's (``OUTPUT_NAMES``; a file without ``"outputs"`` is read
+    in that order), names an unknown mapper, or has missing or ill-shaped hyperparameters
+    or fitted fields.
     """
     path = Path(path)
     if not path.exists():
@@ -101,6 +103,12 @@ def load_mapper(path: str | os.PathLike[str]) -> StepLengthMapper:
         raise MapperFileError(
             f"mapper file {path}: unsupported format_version {version!r} "
             f"(this gaitlab reads {FORMAT_VERSION})"
+        )
+    outputs = state.get("outputs", list(OUTPUT_NAMES))
+    if outputs != list(OUTPUT_NAMES):
+        raise MapperFileError(
+            f"mapper file {path}: outputs {outputs!r}; allowed: {list(OUTPUT_NAMES)} (Table "
+            "4's order, the one gaitlab applies R in)"
         )
     name = state["mapper"]
     if not isinstance(name, str):
