@@ -65,6 +65,9 @@ STALE_AFTER_S = 3600.0
 #: Files Hydra writes directly into a run or sweep directory (besides the job's log,
 #: ``<hydra.job.name>.log``).
 LINKED_WRITES = (".hydra", "multirun.yaml")
+#: The files Hydra writes into a run's, job's or sweep's directory (besides the log,
+#: ``<hydra.job.name>.log``): each must be a regular file where it exists.
+HYDRA_FILES = ("multirun.yaml", ".hydra/config.yaml", ".hydra/hydra.yaml", ".hydra/overrides.yaml")
 #: Longest file or directory name (bytes) accepted: the limit of ext4, XFS, btrfs, tmpfs.
 NAME_MAX = 255
 
@@ -535,8 +538,9 @@ def check_no_linked_entries(
     directory: Path, itself_too: bool = False, job_name: str = "gaitlab"
 ) -> None:
     """OutputError when the existing ``directory`` holds a symbolic link to a directory or
-    in place of a file Hydra writes there (``LINKED_WRITES``, the log ``<job_name>.log``), a
-    log that is not a regular file (a directory, a FIFO that would hold the run) or, with
+    in place of a file Hydra writes there (``LINKED_WRITES``, ``HYDRA_FILES``, the log
+    ``<job_name>.log``), one of those files that is not a regular file (a directory, a FIFO
+    that would hold the run) or, with
     ``itself_too``, is one itself (a sweep's job directory; a run directory may be a link,
     as the user named it). A directory that does not exist holds none."""
     directory = Path(directory).absolute()
@@ -551,16 +555,28 @@ def check_no_linked_entries(
     for entry in directory.iterdir():
         written = entry.name in LINKED_WRITES or entry.name == log_name
         if entry.is_symlink() and (entry.is_dir() or written):
+            raise _linked(directory, entry)
+    for name in (*HYDRA_FILES, log_name):
+        path = directory / name
+        try:
+            mode = path.lstat().st_mode
+        except (FileNotFoundError, NotADirectoryError):
+            continue
+        if stat_mode.S_ISLNK(mode):
+            raise _linked(directory, path)
+        if not stat_mode.S_ISREG(mode):
             raise OutputError(
-                f"cannot write into {directory}: {entry} is a symbolic link; allowed: a "
-                "real directory or file (gaitlab never follows a link out of the "
-                "directory it writes)"
+                f"cannot write into {directory}: {path} is not a regular file; allowed: a "
+                f"regular file or nothing at {name} (Hydra writes it; a FIFO would hold the "
+                "run)"
             )
-        if entry.name == log_name and not stat_mode.S_ISREG(entry.lstat().st_mode):
-            raise OutputError(
-                f"cannot write into {directory}: {entry} is not a regular file; allowed: "
-                f"a regular file or nothing at {log_name} (the log is appended to it)"
-            )
+
+
+def _linked(directory: Path, entry: Path) -> OutputError:
+    return OutputError(
+        f"cannot write into {directory}: {entry} is a symbolic link; allowed: a real "
+        "directory or file (gaitlab never follows a link out of the directory it writes)"
+    )
 
 
 def _read_only_fs(path: Path) -> bool:

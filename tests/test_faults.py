@@ -293,26 +293,32 @@ def test_a_run_never_logs_through_a_link_named_as_its_log(tmp_path, run_cli, nam
     assert "hydra.job.name = '../evil'; allowed: a plain file name" in line, line
 
 
+@pytest.mark.parametrize("name", ["gaitlab.log", ".hydra/config.yaml"])
 @pytest.mark.parametrize("kind", ["directory", "fifo"])
-def test_a_log_that_is_no_regular_file_is_one_line(tmp_path, run_cli, kind):
-    """A directory or FIFO where the job's log goes (Hydra's file handler would raise, or
-    wait for a reader) is refused in one line, in a run directory and a sweep's job's."""
-    run = tmp_path / "run"
-    run.mkdir()
+def test_a_file_hydra_writes_that_is_no_regular_file_is_one_line(tmp_path, run_cli, kind, name):
+    """A directory or FIFO where the job's log or Hydra's ``.hydra`` files go (Hydra would
+    raise, or wait for a reader for ever) is refused in one line, in a run directory, a
+    sweep's job's and, for ``multirun.yaml``, the sweep's."""
     make = os.mkfifo if kind == "fifo" else os.mkdir
-    make(run / "gaitlab.log")
+    run = tmp_path / "run"
+    (run / ".hydra").mkdir(parents=True)
+    make(run / name)
     line = one_error_line(run_cli(tmp_path, "task=evaluate", f"hydra.run.dir={run}"))
-    assert f"{run / 'gaitlab.log'} is not a regular file" in line, line
+    assert f"{run / name} is not a regular file" in line, line
     sweep = tmp_path / "sweep"
     args = ("-m", "seed=0", "optimizer.generations=2", "progress=false")
     assert run_cli(tmp_path, *args, f"hydra.sweep.dir={sweep}").returncode == 0
     (job,) = [path for path in sweep.iterdir() if path.name.startswith("sade-")]
-    (job / "gaitlab.log").unlink()
-    make(job / "gaitlab.log")
+    (job / name).unlink()
+    make(job / name)
     (sweep / "results" / f"{job.name}.parquet").unlink()
     proc = run_cli(tmp_path, *args, f"hydra.sweep.dir={sweep}")
     assert proc.returncode == 1 and "Traceback" not in proc.stderr
-    assert f"{job / 'gaitlab.log'} is not a regular file" in proc.stderr.splitlines()[-1]
+    assert f"{job / name} is not a regular file" in proc.stderr.splitlines()[-1]
+    (sweep / "multirun.yaml").unlink()
+    make(sweep / "multirun.yaml")
+    line = one_error_line(run_cli(tmp_path, *args, f"hydra.sweep.dir={sweep}"))
+    assert f"{sweep / 'multirun.yaml'} is not a regular file" in line, line
 
 
 def test_an_output_path_that_is_no_utf8_text_is_one_line(tmp_path, run_cli):
