@@ -72,7 +72,7 @@ def registered_target(target: str) -> Any | None:
 
 
 #: An interpolation that reads an environment variable (OmegaConf's ``oc.env``).
-READS_ENVIRONMENT = re.compile(r"\$\{\s*oc\.env\s*:")
+READS_ENVIRONMENT = re.compile(r"(?<!\\)\$\{\s*oc\.env\s*:")  # not an escaped \${
 #: Hydra's instantiation keys other than ``_target_``, which gaitlab's components never use.
 INSTANTIATION_KEYS = ("_args_", "_partial_", "_recursive_", "_convert_")
 

@@ -300,6 +300,7 @@ def test_a_component_value_never_reads_the_environment(tmp_path, monkeypatch, ca
         ["+experiment=from_environment"],  # a config dir's value that interpolates one
         ["-m", "seed=${oc.env:GAITLAB_PROBE_SEED},1"],  # a sweep's value
         ["-m", "seed=0,1", "++optimizer.pop_size=${oc.env:GAITLAB_PROBE_SEED}"],  # a sweep's key
+        ["-m", "+experiment=sweeper_params"],  # the sweeper's params: each job's overrides
     ],
 )
 def test_no_value_reads_the_environment_however_indirectly(tmp_path, monkeypatch, capsys, args):
@@ -308,6 +309,10 @@ def test_no_value_reads_the_environment_however_indirectly(tmp_path, monkeypatch
     (tmp_path / "extra" / "experiment" / "from_environment.yaml").write_text(
         "# @package _global_\nseed: ${oc.env:GAITLAB_PROBE_SEED}\nrobot:\n  name: r${seed}\n"
     )
+    (tmp_path / "extra" / "experiment" / "sweeper_params.yaml").write_text(
+        "# @package _global_\nhydra:\n  sweeper:\n    params:\n      seed: 0-1\n"
+        "      robot.name: ${oc.env:GAITLAB_PROBE_SEED}\n"
+    )
     line = cli_error(
         tmp_path, monkeypatch, capsys, "--config-dir", str(tmp_path / "extra"), "task=evaluate",
         *args,
@@ -315,6 +320,25 @@ def test_no_value_reads_the_environment_however_indirectly(tmp_path, monkeypatch
     assert "reads the environment" in line and "GAITLAB_PROBE_SEED" in line, line
     assert "731" not in line
     assert not (tmp_path / "outputs").exists() and not (tmp_path / "multirun").exists()
+
+
+def test_an_escaped_interpolation_in_a_sweep_is_text_not_an_environment_read(tmp_path, run_cli):
+    """``\\${oc.env:NAME}`` is Hydra's escape: the text itself (here a path that does not
+    exist, which is the job's to report), never the variable's value."""
+    proc = run_cli(tmp_path, "-m", "task=evaluate", "source=x\\${oc.env:HOME}", "seed=0,1")
+    assert "reads the environment" not in proc.stderr, proc.stderr
+    assert "source x${oc.env:HOME}: no such file" in proc.stderr, proc.stderr
+
+
+def test_a_mapping_value_for_a_hydra_mapping_is_one_line(tmp_path, monkeypatch, capsys):
+    """``hydra.sweeper.params={seed:0-1}`` merges into an empty mapping, which takes no new
+    keys that way (OmegaConf's struct mode): one line naming the way that adds one."""
+    line = cli_error(tmp_path, monkeypatch, capsys, "-m", "hydra.sweeper.params={seed:0-1}")
+    assert (
+        "'seed' is not a key of hydra.sweeper.params; allowed: +hydra.sweeper.params.seed" in line
+    )
+    line = cli_error(tmp_path, monkeypatch, capsys, "optimizer={FF:1}")
+    assert "'FF' is not a key of optimizer; allowed: a key of optimizer (pop_size" in line
 
 
 @pytest.mark.parametrize(

@@ -45,6 +45,7 @@ from gaitlab.components import (
     READS_ENVIRONMENT,
     build,
     build_components,
+    check_no_environment,
     component_keys,
     constructor_keys,
 )
@@ -193,11 +194,14 @@ def _sweep_overrides(config: DictConfig) -> tuple[list[str], list[Override]]:
 
 
 def check_sweep_line(config: DictConfig) -> None:
-    """The checks of the sweep's command line alone: no override reads the environment,
-    at most MAX_JOBS jobs."""
+    """The checks of the sweep's command line alone: no override (of the command line or
+    the sweeper's ``params``) reads the environment, at most MAX_JOBS jobs."""
     for text in OmegaConf.to_container(config.hydra.overrides.task, resolve=False):
         if not text.lstrip("+~").startswith("hydra") and READS_ENVIRONMENT.search(text):
             raise UserError(f"{text!r} reads the environment; allowed: {ENVIRONMENT_ALLOWED}")
+    sweeper = config.hydra.get("sweeper")
+    if OmegaConf.is_dict(sweeper) and "params" in sweeper:  # the jobs' overrides too
+        check_no_environment(sweeper, ["params"])
     check_sweep_size(_sweep_overrides(config)[1])
 
 
@@ -352,6 +356,13 @@ def composition_message(exc: BaseException, overrides: list[str] | None = None) 
             if OmegaConf.is_dict(parent)
             else ""
         )
+        inner = getattr(exc.__cause__, "key", None)
+        if inner is not None and str(inner) != key.rpartition(".")[2]:  # a key of the value
+            if key.startswith("hydra."):  # Hydra's mappings take new keys one by one
+                allowed = f"+{key}.{inner}=<value>, which adds it"
+            else:
+                allowed = f"a key of {key}{known}"
+            return f"cannot set {key}: {str(inner)!r} is not a key of {key}; allowed: {allowed}"
         return (
             f"cannot set {key}: the config as composed has no such key; allowed: a key of "
             f"{key.rpartition('.')[0] or 'the config'}{known}, or, when a sweep switches "

@@ -42,7 +42,7 @@ import os
 import warnings
 from collections.abc import Iterator, Sequence
 from contextlib import suppress
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple  # noqa: UP035 - OmegaConf needs typing's
 
@@ -76,7 +76,7 @@ log = logging.getLogger(__name__)
 class GaitlabSweeperConf:
     _target_: str = GAITLAB_SWEEPER
     max_batch_size: Optional[int] = None  # noqa: UP045 - null: chosen from the launcher
-    params: Optional[Dict[str, str]] = None  # noqa: UP006, UP045
+    params: Dict[str, str] = field(default_factory=dict)  # noqa: UP006 - (None fails merges)
 
 
 ConfigStore.instance().store(
