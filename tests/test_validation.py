@@ -330,6 +330,25 @@ def test_an_escaped_interpolation_in_a_sweep_is_text_not_an_environment_read(tmp
     assert "source x${oc.env:HOME}: no such file" in proc.stderr, proc.stderr
 
 
+@pytest.mark.parametrize(
+    "args, key",
+    [
+        (["task=simulate", "simulate.sweeps=['sw\udcff']"], "simulate.sweeps[0]"),
+        (["task=simulate", "simulate.source='sw\udcff'"], "simulate.source"),
+        (["task=analyze", "analyze.sweeps=['sw\udcff']"], "analyze.sweeps[0]"),
+        (["task=step_lengths", "step_lengths.base='sw\udcff/x'"], "step_lengths.base"),
+        (["task=evaluate", "source='sw\udcff'"], "source"),
+        (["-m", "task=evaluate", "source='sw\udcff'", "seed=0,1"], "source"),
+    ],
+)
+def test_a_value_that_is_no_utf8_text_is_one_line(tmp_path, monkeypatch, capsys, args, key):
+    """A command line's bytes that are not UTF-8 (a directory with a Latin-1 name) reach
+    Python as lone surrogates, which no file of the run can hold (pyarrow's traceback)."""
+    (tmp_path / os.fsdecode(b"sw\xff")).mkdir()
+    line = cli_error(tmp_path, monkeypatch, capsys, *args)
+    assert f"{key} = " in line and "is not UTF-8 text; allowed: UTF-8 text" in line, line
+
+
 def test_a_mapping_value_for_a_hydra_mapping_is_one_line(tmp_path, monkeypatch, capsys):
     """``hydra.sweeper.params={seed:0-1}`` merges into an empty mapping, which takes no new
     keys that way (OmegaConf's struct mode): one line naming the way that adds one."""

@@ -71,7 +71,8 @@ def check_config(cfg: DictConfig) -> None:
 
     Refuses unknown top-level keys (``+foo=1``), deleted ones (``~dt``), any value the
     schema's ``__post_init__`` checks refuse (type, finiteness, range; ``check_schema``) and
-    any value that reads the environment (``check_no_environment``) and any ``_target_``
+    any value that reads the environment (``check_no_environment``), any string that is
+    not UTF-8 text (``check_text_values``) and any ``_target_``
     that is not a registered component, built by the task or not (``check_config_targets``).
     """
     fields = {f.name: f for f in dataclasses.fields(GaitlabConfig)}
@@ -87,8 +88,38 @@ def check_config(cfg: DictConfig) -> None:
                     f"{name} was deleted (~{name}); set a value instead (default {spec.default!r})"
                 )
     check_no_environment(cfg, [key for key in cfg if key != "hydra"])
+    for key in cfg:
+        node = cfg._get_node(key)
+        if key != "hydra":
+            plain = OmegaConf.to_container(node) if OmegaConf.is_config(node) else node._value()
+            check_text_values({key: plain}, "")
     check_config_targets(cfg)
     check_schema(cfg)
+
+
+def check_text_values(node: Any, where: str) -> None:
+    """UserError naming the first string of the config ``node`` (a plain container) that is
+    not UTF-8 text: a command line's bytes that are not (a path with a Latin-1 name) reach
+    Python as lone surrogates, which no Parquet, YAML or log file of the run can hold."""
+    items = (
+        node.items()
+        if isinstance(node, dict)
+        else enumerate(node)
+        if isinstance(node, list)
+        else ()
+    )
+    for key, value in items:
+        name = f"{where}[{key}]" if isinstance(node, list) else f"{where}.{key}" if where else key
+        if isinstance(value, str):
+            try:
+                value.encode("utf-8")
+            except UnicodeEncodeError:
+                raise UserError(
+                    f"{name} = {ascii(value)} is not UTF-8 text; allowed: UTF-8 text (a "
+                    "run's values, paths too, go into its files)"
+                ) from None
+        else:
+            check_text_values(value, name)
 
 
 def reject_evaluate_keys(cfg: DictConfig, task: str, instead: dict[str, str]) -> None:
