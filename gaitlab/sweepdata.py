@@ -147,6 +147,20 @@ def _concat(tables: list[pa.Table]) -> pd.DataFrame:
     return union_tables(tables).to_pandas() if tables else pd.DataFrame()
 
 
+def _names_its_row(stem: str, key: str) -> bool:
+    """Whether a results file named ``stem`` holds the row of job ``key``: the same key,
+    but for a benchmark's row, whose generator is ``none`` where its file has the config's
+    choice."""
+    if stem == key:
+        return True
+    head, seed, tail = key.rpartition("-seed")
+    if not head.endswith("-none"):
+        return False
+    optimizer = head.removesuffix("-none")
+    generator = stem.removeprefix(f"{optimizer}-").removesuffix(f"{seed}{tail}")
+    return stem == f"{optimizer}-{generator}{seed}{tail}" and bool(generator)
+
+
 def _table_keys(path: Path, table: pa.Table) -> list[str]:
     """The run key of each row of a results/history table; null identity values are an
     AnalysisInputError naming the file."""
@@ -347,10 +361,8 @@ def load_sweep(sweep: str | Path) -> SweepData:
     sources = [str(p) for p, t in zip(result_files, tables, strict=True) for _ in range(t.num_rows)]
     keys = [k for p, t in zip(result_files, tables, strict=True) for k in _table_keys(p, t)]
     for path, key in zip((Path(s) for s in sources), keys, strict=True):
-        named = KEY.match(path.stem)
-        # (a benchmark's row has generator none where its file has the config's choice)
-        if named and not key.endswith(f"-seed{named['seed']}-{named['hash']}"):
-            raise AnalysisInputError(  # an edited seed or hash would count a job twice
+        if not _names_its_row(path.stem, key):  # an edited row would count a job twice
+            raise AnalysisInputError(
                 f"{path}: its row is job {key}, not {path.stem}; allowed: the results of "
                 "the job the file is named after"
             )

@@ -755,10 +755,13 @@ def test_a_table_of_more_rows_than_gaitlab_reads_is_refused(synthetic, tmp_path,
         load_sweeps([sweep])
 
 
-@pytest.mark.parametrize("column, value", [("seed", -1), ("config_hash", "deadbeef")])
+@pytest.mark.parametrize(
+    "column, value",
+    [("seed", -1), ("config_hash", "deadbeef"), ("generator", "original"), ("optimizer", "pso")],
+)
 def test_a_results_row_of_another_job_than_its_file_is_refused(synthetic, tmp_path, column, value):
-    """An edited seed or config hash would count the job twice (its row and its directory's
-    summary): one line naming the file."""
+    """An edited seed, config hash, generator or optimizer would count the job twice (its
+    row and its directory's summary): one line naming the file."""
     sweep, victim = _edited_copy(synthetic, tmp_path, "results", column, value)
     with pytest.raises(AnalysisInputError, match=f"{victim}: its row is job .*, not {victim.stem}"):
         load_sweeps([sweep])
