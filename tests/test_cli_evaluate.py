@@ -414,3 +414,18 @@ def test_torque_objective_records_and_prints_its_terms(run_cli, tmp_path, robot,
     paper = PaperObjective(robot, ModifiedCPG(), dt=0.01).evaluate(paper_modified[None, :])
     added = 10_000 * row["S_tau"] + 2 * row["energy_per_step"]
     assert row["score"] == pytest.approx(paper["score"][0] + added)
+
+
+def test_a_mapper_out_of_range_names_the_first_step_it_fails(run_cli, tmp_path) -> None:
+    """The message shows the R factors of the first step whose prediction leaves [0, 2],
+    not the first rows, which may be in range."""
+    from gaitlab.mappers import PAPER_TABLE4, FuzzyMapper
+
+    mapper = FuzzyMapper().fit(PAPER_TABLE4.step_lengths, PAPER_TABLE4.R)
+    consequents = mapper.consequents_.copy()
+    consequents[0, 4, :] = 50.0  # the longest steps' rule: in range at 0 and 0.01 m only
+    mapper.consequents_ = consequents
+    saved = mapper.save(tmp_path / "m.json")
+    steps = "walk.steps=[0.0,0.01,0.03]"
+    line = one_error_line(run_cli(tmp_path, "task=walk", f"walk.mapper_file={saved}", steps))
+    assert "for walk.steps[2] = 0.03 m; allowed: R factors in [0, 2]" in line, line

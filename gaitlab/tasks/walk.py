@@ -129,11 +129,17 @@ def prepare(cfg: DictConfig) -> WalkPlan:
     low, high = limits.R_RANGE
     with np.errstate(invalid="ignore"):  # (to rounding: the paper's FIS gives -3e-15 at 0 m)
         inside = (R_rows >= low - 1e-9) & (R_rows <= high + 1e-9)  # (and so finite)
-    if R_rows.shape != (steps.size, 4) or not np.all(inside):
-        shown = [[float(f"{v:.4g}") for v in row] for row in R_rows[:3].tolist()]
+    if R_rows.shape != (steps.size, 4):
         raise UserError(
-            f"the {source} predicts R factors {shown} for walk.steps; allowed: R factors in "
-            f"[{low:g}, {high:g}] (a mapper fitted by task=step_lengths)"
+            f"the {source} predicts R factors of shape {R_rows.shape} for {steps.size} steps; "
+            "allowed: 4 R factors a step (a mapper fitted by task=step_lengths)"
+        )
+    if not np.all(inside):
+        k = int(np.flatnonzero(~inside.all(axis=1))[0])  # the first step out of range
+        shown = [float(f"{v:.4g}") for v in R_rows[k]]
+        raise UserError(
+            f"the {source} predicts R factors {shown} for walk.steps[{k}] = {steps[k]:g} m; "
+            f"allowed: R factors in [{low:g}, {high:g}] (a mapper fitted by task=step_lengths)"
         )
     R_rows = np.clip(R_rows, low, high)  # (the rounding) as every R factor gaitlab reads back
     return WalkPlan(
