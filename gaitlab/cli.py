@@ -64,7 +64,7 @@ from gaitlab.errors import (
     interrupted_message,
     one_line,
 )
-from gaitlab.io import recording_writes, remove_written, write_atomic
+from gaitlab.io import recording_writes, remove_written, restore_held, write_atomic
 from gaitlab.layout import SweepPaths, config_job_key
 from gaitlab.tasks.validation import composition_message, prepare, task_module
 
@@ -308,13 +308,18 @@ def _main(user_traceback: bool) -> None:
         for entry in search_path_overrides(list(args.overrides)):
             check_search_path_entry(entry, checked)
         with composed_once(args.multirun):
-            _run_hydra(
-                args=args,
-                args_parser=parser,
-                task_function=job,
-                config_path=str(config_dir()),
-                config_name="config",
-            )
+            try:
+                _run_hydra(
+                    args=args,
+                    args_parser=parser,
+                    task_function=job,
+                    config_path=str(config_dir()),
+                    config_name="config",
+                )
+            except BaseException:
+                restore_held()  # Hydra's files of a run that ended before its job began
+                raise
+            restore_held(put_back=False)
     except KeyboardInterrupt as exc:
         signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
         done = getattr(exc, "done", None)

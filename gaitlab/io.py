@@ -35,7 +35,7 @@ import socket
 import stat as stat_mode
 import tempfile
 import time
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from contextlib import contextmanager, suppress
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -67,7 +67,8 @@ STALE_AFTER_S = 3600.0
 LINKED_WRITES = (".hydra", "multirun.yaml")
 #: The files Hydra writes into a run's, job's or sweep's directory (besides the log,
 #: ``<hydra.job.name>.log``): each must be a regular file where it exists.
-HYDRA_FILES = ("multirun.yaml", ".hydra/config.yaml", ".hydra/hydra.yaml", ".hydra/overrides.yaml")
+HYDRA_CONFIG_FILES = ("config.yaml", "hydra.yaml", "overrides.yaml")  # in .hydra/
+HYDRA_FILES = ("multirun.yaml", *(f".hydra/{name}" for name in HYDRA_CONFIG_FILES))
 #: Longest file or directory name (bytes) accepted: the limit of ext4, XFS, btrfs, tmpfs.
 NAME_MAX = 255
 
@@ -378,6 +379,7 @@ class WriteRecord:
     files: list[tuple[Path, int, int]] = field(default_factory=list)
     directories: list[Path] = field(default_factory=list)
     replaced: list[tuple[Path, Path]] = field(default_factory=list)
+    held: list[tuple[Path, Path]] = field(default_factory=list)  # hold_before_replacing's
 
     def wrote(self, path: Path) -> bool:
         """Whether the file now at ``path`` is one this block wrote."""
@@ -389,6 +391,9 @@ class WriteRecord:
 
 
 _RECORDS: list[WriteRecord] = []
+#: Files kept (path, kept link) before a writer other than gaitlab's replaces them, for the
+#: next ``recording_writes`` block to adopt (``hold_before_replacing``).
+_HELD: list[tuple[Path, Path]] = []
 
 
 @contextmanager
@@ -402,14 +407,43 @@ def recording_writes(*roots: Path) -> Iterator[WriteRecord]:
     is kept, linked under a hidden name beside it, until the block ends: ``remove_written``
     puts it back, and the end of the block removes the link.
     """
-    record = WriteRecord(tuple(Path(os.path.abspath(r)) for r in roots))
+    record = WriteRecord(tuple(Path(os.path.abspath(r)) for r in roots), held=_HELD[:])
+    _HELD.clear()
     _RECORDS.append(record)
     try:
         yield record
     finally:
         _RECORDS.remove(record)
-        for _, kept in record.replaced:
+        for _, kept in (*record.replaced, *record.held):
             kept.unlink(missing_ok=True)
+
+
+def hold_before_replacing(paths: Iterable[Path]) -> None:
+    """Move each file of ``paths`` that a writer other than gaitlab's is about to rewrite
+    (Hydra's ``.hydra/*.yaml`` of a run into an existing directory) to a hidden name: the
+    next ``recording_writes`` block (the run's job) adopts the links, and ``remove_written``
+    puts the files back; ``restore_held`` puts back those no block adopted (the command
+    ended before its job)."""
+    for path in paths:
+        kept = _kept_link(path, move=True)  # Hydra rewrites the file itself, not a new one
+        if kept is not None:
+            _HELD.append((path, kept))
+
+
+def restore_held(put_back: bool = True) -> None:
+    """Put back the files ``hold_before_replacing`` kept that no block adopted (with
+    ``put_back`` False, only drop their links: the command succeeded without a job)."""
+    if put_back:
+        _put_back(_HELD)
+    for _, kept in _HELD:
+        kept.unlink(missing_ok=True)
+    _HELD.clear()
+
+
+def _put_back(held: list[tuple[Path, Path]]) -> None:
+    for path, kept in reversed(held):
+        with suppress(OSError):
+            os.replace(kept, path)
 
 
 def remove_written(record: WriteRecord) -> None:
@@ -427,6 +461,7 @@ def remove_written(record: WriteRecord) -> None:
         if not path.exists() and not path.is_symlink():  # (our file, removed above)
             with suppress(OSError):
                 os.link(kept, path)
+    _put_back(record.held)
     for directory in reversed(record.directories):
         with suppress(OSError):  # only when empty: another process's files keep it
             directory.rmdir()
@@ -435,18 +470,28 @@ def remove_written(record: WriteRecord) -> None:
 def _keep_replaced(path: Path) -> None:
     """Before ``path`` is replaced: a hidden link to the file there (``recording_writes``),
     unless no block records writes, there is none, or the block wrote it itself."""
-    if not _RECORDS or not path.is_file() or path.is_symlink():
+    if not _RECORDS or all(record.wrote(path) for record in _RECORDS):
         return
-    if all(record.wrote(path) for record in _RECORDS):
+    kept = _kept_link(path)
+    if kept is None:
         return
-    kept = path.with_name(f".{path.name}.{_host()}.{os.getpid()}.{uuid4().hex[:8]}.kept")
-    try:
-        os.link(path, kept)
-    except OSError:
-        return  # (a file system without hard links: the file is replaced, as before)
     for record in _RECORDS:
         if not record.wrote(path):
             record.replaced.append((path, kept))
+
+
+def _kept_link(path: Path, move: bool = False) -> Path | None:
+    """A hidden hard link to the regular file at ``path``, or with ``move`` the file itself
+    moved to that name (None: no such file, or a file system without hard links, where the
+    file is replaced as before)."""
+    if not path.is_file() or path.is_symlink():
+        return None
+    kept = path.with_name(f".{path.name}.{_host()}.{os.getpid()}.{uuid4().hex[:8]}.kept")
+    try:
+        (os.rename if move else os.link)(path, kept)
+    except OSError:
+        return None
+    return kept
 
 
 def check_no_link(directory: Path) -> None:

@@ -277,6 +277,25 @@ def test_analyze_that_fails_leaves_the_users_files_in_its_run_dir(tmp_path, run_
     assert not [p for p in out.iterdir() if p.name.endswith(".kept")]
 
 
+def test_a_run_that_fails_puts_back_hydras_files_of_the_run_before(tmp_path, run_cli):
+    """Hydra rewrites a run directory's .hydra/*.yaml before the job starts: a run that then
+    fails puts back those of the run before, so that they still describe the results there;
+    one that succeeds keeps its own, with no hidden copies left."""
+    out = tmp_path / "a"
+    assert run_cli(tmp_path, "task=evaluate", f"hydra.run.dir={out}").returncode == 0
+    hydra = {p.name: p.read_text() for p in (out / ".hydra").iterdir()}
+    (out / "evaluation.parquet").unlink()
+    (out / "evaluation.parquet").mkdir()  # the second run cannot write its result
+    proc = run_cli(tmp_path, "task=evaluate", "generator=original", f"hydra.run.dir={out}")
+    assert proc.returncode != 0 and "Traceback" not in proc.stderr
+    assert {p.name: p.read_text() for p in (out / ".hydra").iterdir()} == hydra
+    (out / "evaluation.parquet").rmdir()
+    proc = run_cli(tmp_path, "task=evaluate", "generator=original", f"hydra.run.dir={out}")
+    assert proc.returncode == 0, proc.stderr
+    assert "generator=original" in (out / ".hydra" / "overrides.yaml").read_text()
+    assert sorted(p.name for p in (out / ".hydra").iterdir()) == sorted(hydra)
+
+
 @pytest.mark.parametrize("name", ["foo", "gaitlab"])
 def test_a_run_never_logs_through_a_link_named_as_its_log(tmp_path, run_cli, name):
     """The job's log is <hydra.job.name>.log: a link of that name in the run directory is

@@ -57,7 +57,7 @@ from gaitlab.config import (
     expand_integer_ranges,
 )
 from gaitlab.errors import UserError, one_line
-from gaitlab.io import check_output_dir
+from gaitlab.io import HYDRA_CONFIG_FILES, check_output_dir, hold_before_replacing
 from gaitlab.registry import ALL
 from gaitlab.tasks import TASKS
 
@@ -435,6 +435,9 @@ class Validation(Callback):
                 prepare(config),
             )
         )
+        # Hydra writes the run's .hydra files next: a run that fails puts the earlier ones back.
+        hydra_dir = Path(config.hydra.run.dir) / str(config.hydra.output_subdir or ".hydra")
+        hold_before_replacing(hydra_dir / name for name in HYDRA_CONFIG_FILES)
 
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
         name = kwargs.get("config_name")
