@@ -29,6 +29,7 @@ from gaitlab.analysis import (
     wilson_interval,
 )
 from gaitlab.best_known import BEST_KNOWN
+from gaitlab.errors import UserError
 from gaitlab.io import union_tables
 from gaitlab.layout import config_hash
 from gaitlab.sweepdata import AnalysisInputError, check_by, check_pooling, load_sweeps
@@ -803,3 +804,18 @@ def test_gap_to_best_known_only_for_its_setup() -> None:
         assert np.isnan(gap_to_best_known(frame.assign(generator="original"), -1190.0))
     assert np.isnan(gap_to_best_known(runs.assign(dt=0.005), -1190.0))  # no best known there
     assert np.isnan(gap_to_best_known(runs.assign(dt=[0.01, 0.001]), -1190.0))
+
+
+def test_a_sweep_named_with_an_escaped_interpolation_is_read_as_named(synthetic, tmp_path):
+    """``analyze.sweeps=[x\\${oc.env:NAME}]`` names the directory ``x${oc.env:NAME}`` (Hydra's
+    escape), as every other path key reads it, never a path with the backslash in it."""
+    named = tmp_path / "x${oc.env:HOME}"
+    shutil.copytree(synthetic, named)
+    escaped = str(named).replace("${", "\\${")
+    section = {"sweeps": [escaped], "by": BY, "baseline": None, "figures": False}
+    cfg = OmegaConf.create({"analyze": section})
+    plan = analyze.prepare(cfg)
+    assert len(plan.runs) and set(plan.data.runs["sweep"]) == {str(named)}
+    cfg.analyze.sweeps = [str(named)]  # as written, it would resolve (and is refused)
+    with pytest.raises(UserError, match="reads the environment variable HOME"):
+        analyze.prepare(cfg)

@@ -73,7 +73,7 @@ class AnalyzePlan:
 def _strings(value: Any, what: str) -> list[str] | None:
     if value is None:
         return None
-    items = OmegaConf.to_container(value) if OmegaConf.is_config(value) else value
+    items = OmegaConf.to_container(value, resolve=True) if OmegaConf.is_config(value) else value
     if isinstance(items, str) or not isinstance(items, (list, tuple)):
         raise UserError(f"{what} must be a list, e.g. {what}=[a, b]; got {items!r}")
     return [str(item) for item in items]
