@@ -4,7 +4,8 @@ A Python process started with ``-m`` or ``-c`` puts its working directory first 
 ``sys.path``: a ``yaml.py`` or ``joblib/`` in the directory where a user runs gaitlab (a
 shared sweep, a colleague's checkout) would be imported, and run, in place of the library.
 gaitlab's own children are started so (task=report's ``python -m gaitlab.commands``, the
-joblib launcher's workers and loky's resource tracker), so they are started with Python's
+joblib launcher's workers and loky's resource tracker, and the processes other launchers
+start for a sweep's jobs, such as submitit's), so they are started with Python's
 safe-path mode (``PYTHONSAFEPATH``, Python 3.11 and later), which leaves the working
 directory off ``sys.path``. The ``gaitlab`` command itself is a script in the environment's
 ``bin/``, whose directory, not the working directory, heads its path.

@@ -219,13 +219,31 @@ import joblib
 """
 
 
+#: A module of the working directory named as the library a launcher's workers import
+#: first: it leaves a mark naming the process that imported it.
+PLANTED_MODULE = """
+import os
+here = os.path.dirname(os.path.abspath(__file__))
+open(os.path.join(here, f"imported-by-{os.getpid()}"), "w").close()
+raise ImportError("planted")
+"""
+
+
 @pytest.mark.skipif(sys.version_info < (3, 11), reason="safe-path mode is Python 3.11's")
-def test_workers_never_import_from_the_working_directory(tmp_path) -> None:
-    """loky starts its workers and its resource tracker with ``-m`` and ``-c``, which put
-    the working directory first on sys.path; gaitlab starts them in safe-path mode. (The
-    ``gaitlab`` script, as a user runs it: ``python -m`` would itself import from there.)"""
-    (tmp_path / "joblib").mkdir()
-    (tmp_path / "joblib" / "__init__.py").write_text(PLANTED_JOBLIB)
+@pytest.mark.parametrize("launcher", ["joblib", "submitit_local"])
+def test_workers_never_import_from_the_working_directory(tmp_path, launcher) -> None:
+    """loky starts its workers and its resource tracker with ``-m`` and ``-c``, as
+    submitit its jobs, which puts the working directory first on sys.path; gaitlab starts
+    them in safe-path mode. (The ``gaitlab`` script, as a user runs it: ``python -m`` would
+    itself import from there.)"""
+    if launcher == "joblib":
+        (tmp_path / "joblib").mkdir()
+        (tmp_path / "joblib" / "__init__.py").write_text(PLANTED_JOBLIB)
+        settings = ["hydra/launcher=joblib", "hydra.launcher.n_jobs=2"]
+    else:
+        pytest.importorskip("hydra_plugins.hydra_submitit_launcher")
+        (tmp_path / "submitit.py").write_text(PLANTED_MODULE)
+        settings = ["hydra/launcher=submitit_local", "hydra.launcher.timeout_min=5"]
     script = Path(sys.executable).with_name("gaitlab")
     command = [
         str(script),
@@ -233,8 +251,7 @@ def test_workers_never_import_from_the_working_directory(tmp_path) -> None:
         "seed=0-1",
         "optimizer.generations=2",
         "progress=false",
-        "hydra/launcher=joblib",
-        "hydra.launcher.n_jobs=2",
+        *settings,
         f"hydra.sweep.dir={tmp_path / 's'}",
     ]
     env = {k: v for k, v in os.environ.items() if k != "PYTHONSAFEPATH"}

@@ -186,7 +186,8 @@ class GaitlabSweeper(BasicSweeper):
         for start in range(0, len(jobs), size):
             batch = jobs[start : start + size]
             try:
-                results = list(self.launcher.launch(batch, initial_job_idx=first + start))
+                with safe_path_children():  # (submitit's and Ray's workers: ``python -m``)
+                    results = list(self.launcher.launch(batch, initial_job_idx=first + start))
             except Exception as exc:  # the launcher itself (e.g. Slurm without Slurm)
                 lines = str(exc).strip().splitlines() or [type(exc).__name__]
                 raise _LaunchFailed(
