@@ -301,6 +301,7 @@ def test_a_component_value_never_reads_the_environment(tmp_path, monkeypatch, ca
         ["-m", "seed=${oc.env:GAITLAB_PROBE_SEED},1"],  # a sweep's value
         ["-m", "seed=0,1", "++optimizer.pop_size=${oc.env:GAITLAB_PROBE_SEED}"],  # a sweep's key
         ["-m", "+experiment=sweeper_params"],  # the sweeper's params: each job's overrides
+        ["-m", "seed=0,1", "+hydra.sweeper.params.source=\\${oc.env:GAITLAB_PROBE_SEED}"],
     ],
 )
 def test_no_value_reads_the_environment_however_indirectly(tmp_path, monkeypatch, capsys, args):

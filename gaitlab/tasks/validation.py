@@ -202,6 +202,13 @@ def check_sweep_line(config: DictConfig) -> None:
     sweeper = config.hydra.get("sweeper")
     if OmegaConf.is_dict(sweeper) and "params" in sweeper:  # the jobs' overrides too
         check_no_environment(sweeper, ["params"])
+        params = OmegaConf.to_container(sweeper.params, resolve=True) or {}
+        for key, value in params.items():  # each becomes an override, parsed again
+            if isinstance(value, str) and READS_ENVIRONMENT.search(value):
+                raise UserError(
+                    f"hydra.sweeper.params.{key} = {value!r} reads the environment once its "
+                    f"jobs' overrides are parsed; allowed: {ENVIRONMENT_ALLOWED}"
+                )
     check_sweep_size(_sweep_overrides(config)[1])
 
 
