@@ -379,7 +379,8 @@ class WriteRecord:
     files: list[tuple[Path, int, int]] = field(default_factory=list)
     directories: list[Path] = field(default_factory=list)
     replaced: list[tuple[Path, Path]] = field(default_factory=list)
-    held: list[tuple[Path, Path]] = field(default_factory=list)  # hold_before_replacing's
+    # hold_before_replacing's: (path, kept, the file at path when the block began)
+    held: list[tuple[Path, Path, tuple[int, int] | None]] = field(default_factory=list)
 
     def wrote(self, path: Path) -> bool:
         """Whether the file now at ``path`` is one this block wrote."""
@@ -407,14 +408,15 @@ def recording_writes(*roots: Path) -> Iterator[WriteRecord]:
     is kept, linked under a hidden name beside it, until the block ends: ``remove_written``
     puts it back, and the end of the block removes the link.
     """
-    record = WriteRecord(tuple(Path(os.path.abspath(r)) for r in roots), held=_HELD[:])
+    held = [(path, kept, file_identity(path)) for path, kept in _HELD]  # (Hydra's, now)
+    record = WriteRecord(tuple(Path(os.path.abspath(r)) for r in roots), held=held)
     _HELD.clear()
     _RECORDS.append(record)
     try:
         yield record
     finally:
         _RECORDS.remove(record)
-        for _, kept in (*record.replaced, *record.held):
+        for kept in [kept for _, kept in record.replaced] + [h[1] for h in record.held]:
             kept.unlink(missing_ok=True)
 
 
@@ -434,14 +436,34 @@ def restore_held(put_back: bool = True) -> None:
     """Put back the files ``hold_before_replacing`` kept that no block adopted (with
     ``put_back`` False, only drop their links: the command succeeded without a job)."""
     if put_back:
-        _put_back(_HELD)
+        for path, kept in reversed(_HELD):
+            put_back_kept(path, kept, file_identity(path))
     for _, kept in _HELD:
         kept.unlink(missing_ok=True)
     _HELD.clear()
 
 
-def _put_back(held: list[tuple[Path, Path]]) -> None:
-    for path, kept in reversed(held):
+def file_identity(path: Path) -> tuple[int, int] | None:
+    """(device, inode) of the file at ``path`` (None: none there)."""
+    try:
+        info = path.lstat()
+    except OSError:
+        return None
+    return info.st_dev, info.st_ino
+
+
+def keep_link(path: Path) -> Path | None:
+    """A hidden hard link to the regular file at ``path``, which a write to ``path`` by
+    ``write_atomic`` (a new file renamed into place) leaves as it was: ``put_back_kept``
+    puts it back (None: no file there, or no hard links on this file system)."""
+    return _kept_link(path)
+
+
+def put_back_kept(path: Path, kept: Path, written: tuple[int, int] | None) -> None:
+    """Put the file ``kept`` (``keep_link``) back at ``path``, unless ``path`` is no longer
+    the file ``written`` (``file_identity`` of what replaced it): another process's since,
+    which stays."""
+    if file_identity(path) == written:
         with suppress(OSError):
             os.replace(kept, path)
 
@@ -461,7 +483,8 @@ def remove_written(record: WriteRecord) -> None:
         if not path.exists() and not path.is_symlink():  # (our file, removed above)
             with suppress(OSError):
                 os.link(kept, path)
-    _put_back(record.held)
+    for path, kept, written in reversed(record.held):
+        put_back_kept(path, kept, written)
     for directory in reversed(record.directories):
         with suppress(OSError):  # only when empty: another process's files keep it
             directory.rmdir()
@@ -604,16 +627,22 @@ def check_no_linked_entries(
     for name in (*HYDRA_FILES, log_name):
         path = directory / name
         try:
-            mode = path.lstat().st_mode
+            info = path.lstat()
         except (FileNotFoundError, NotADirectoryError):
             continue
-        if stat_mode.S_ISLNK(mode):
+        if stat_mode.S_ISLNK(info.st_mode):
             raise _linked(directory, path)
-        if not stat_mode.S_ISREG(mode):
+        if not stat_mode.S_ISREG(info.st_mode):
             raise OutputError(
                 f"cannot write into {directory}: {path} is not a regular file; allowed: a "
                 f"regular file or nothing at {name} (Hydra writes it; a FIFO would hold the "
                 "run)"
+            )
+        if name == log_name and info.st_nlink > 1:  # appended to in place, all its names
+            raise OutputError(
+                f"cannot write into {directory}: {path} has {info.st_nlink} names (hard "
+                "links); allowed: a log of one name (the run appends to it, which would "
+                "change the file under its other names)"
             )
 
 

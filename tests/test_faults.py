@@ -296,6 +296,35 @@ def test_a_run_that_fails_puts_back_hydras_files_of_the_run_before(tmp_path, run
     assert sorted(p.name for p in (out / ".hydra").iterdir()) == sorted(hydra)
 
 
+def test_hard_links_out_of_the_directory_are_never_written_through(tmp_path, run_cli):
+    """Hydra appends to the log in place, and wrote multirun.yaml in place: a hard link to
+    a file outside would have changed it. The log is refused; multirun.yaml is replaced by
+    a new file (and an earlier sweep's is put back when a sweep fails)."""
+    outside = tmp_path / "outside.txt"
+    outside.write_text("precious")
+    run = tmp_path / "run"
+    run.mkdir()
+    os.link(outside, run / "gaitlab.log")
+    line = one_error_line(run_cli(tmp_path, "task=evaluate", f"hydra.run.dir={run}"))
+    assert f"{run / 'gaitlab.log'} has 2 names (hard links)" in line, line
+    sweep = tmp_path / "sweep"
+    sweep.mkdir()
+    os.link(outside, sweep / "multirun.yaml")
+    args = ("-m", "seed=0", "optimizer.generations=2", "progress=false")
+    assert run_cli(tmp_path, *args, f"hydra.sweep.dir={sweep}").returncode == 0
+    assert outside.read_text() == "precious"
+    assert "seed=0" in (sweep / "multirun.yaml").read_text()
+    # A sweep that fails (a job cannot write its result) puts the earlier one back.
+    before = (sweep / "multirun.yaml").read_text()
+    (job,) = [path for path in sweep.iterdir() if path.name.startswith("sade-")]
+    (sweep / "results" / f"{job.name}.parquet").unlink()
+    (sweep / "results" / f"{job.name}.parquet").mkdir()
+    proc = run_cli(tmp_path, *args, "hydra.sweeper.max_batch_size=1", f"hydra.sweep.dir={sweep}")
+    assert proc.returncode != 0 and "Traceback" not in proc.stderr
+    assert (sweep / "multirun.yaml").read_text() == before
+    assert not [p for p in sweep.iterdir() if p.name.endswith(".kept")]
+
+
 @pytest.mark.parametrize("name", ["foo", "gaitlab"])
 def test_a_run_never_logs_through_a_link_named_as_its_log(tmp_path, run_cli, name):
     """The job's log is <hydra.job.name>.log: a link of that name in the run directory is

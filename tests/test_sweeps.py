@@ -335,7 +335,8 @@ def test_rerun_of_a_complete_sweep_reads_no_result_table(tmp_path, monkeypatch) 
     )
     monkeypatch.setattr(Path, "glob", lambda self, p: listings.append(p) or glob(self, p))
     cli.main(command)
-    assert tables == [] and listings == []
+    # (one listing for the sweep's own file, multirun.yaml, written beside its temporaries)
+    assert tables == [] and listings == [".multirun.yaml.*.tmp"]
     # A result file whose footer does not tell (two rows) is read as a table.
     (results,) = (tmp_path / "s" / "results").glob("*seed0-*.parquet")
     row = read_parquet(results)

@@ -202,7 +202,8 @@ def check_sweep_line(config: DictConfig) -> None:
     sweeper = config.hydra.get("sweeper")
     if OmegaConf.is_dict(sweeper) and "params" in sweeper:  # the jobs' overrides too
         check_no_environment(sweeper, ["params"])
-        params = OmegaConf.to_container(sweeper.params, resolve=True) or {}
+        node = sweeper.params
+        params = OmegaConf.to_container(node, resolve=True) if OmegaConf.is_dict(node) else {}
         for key, value in params.items():  # each becomes an override, parsed again
             if isinstance(value, str) and READS_ENVIRONMENT.search(value):
                 raise UserError(

@@ -56,7 +56,7 @@ from omegaconf import OmegaConf
 from gaitlab.children import safe_path_children
 from gaitlab.config import GAITLAB_SWEEPER, expand_integer_ranges
 from gaitlab.errors import Interrupted, OutputError, SweepIncomplete, UserError
-from gaitlab.io import with_temporaries
+from gaitlab.io import file_identity, keep_link, put_back_kept, with_temporaries, write_atomic
 from gaitlab.layout import JobScore, SweepPaths, results_table
 from gaitlab.tasks.optimize import completed_score, skip_complete, write_results_table
 from gaitlab.tasks.validation import check_sweep_jobs, exit_on_rejection, sweeper_checks_jobs
@@ -265,12 +265,23 @@ class GaitlabSweeper(BasicSweeper):
         assert self.hydra_context is not None
         sweep_dir = Path(self.config.hydra.sweep.dir)
         jobs = self._plan(arguments, sweep_dir)
+        sweep_dir.mkdir(parents=True, exist_ok=True)
+        multirun = sweep_dir / "multirun.yaml"
+        kept = keep_link(multirun)  # an earlier sweep's, put back if this one fails
         try:
-            returns = self._sweep(jobs, sweep_dir)
-        except BaseException:
-            with suppress(UserError, OSError):  # what stopped the sweep is what to report
-                write_results_table(sweep_dir)
-            raise
+            write_atomic(multirun, lambda tmp: OmegaConf.save(self.config, tmp))
+            written = file_identity(multirun)
+            try:
+                returns = self._sweep(jobs, sweep_dir)
+            except BaseException:
+                if kept is not None:
+                    put_back_kept(multirun, kept, written)
+                with suppress(UserError, OSError):  # what stopped the sweep is what to report
+                    write_results_table(sweep_dir)
+                raise
+        finally:
+            if kept is not None:
+                kept.unlink(missing_ok=True)
         # A re-run that only skipped complete jobs leaves an existing table as it is.
         ran = any(self._status(result) != "skipped" for result in returns)
         if ran or not results_table(sweep_dir).exists():
@@ -302,9 +313,7 @@ class GaitlabSweeper(BasicSweeper):
         return jobs
 
     def _sweep(self, jobs: List[List[str]], sweep_dir: Path) -> List[JobReturn]:  # noqa: UP006
-        """Run the jobs; the results table is ``sweep``'s."""
-        sweep_dir.mkdir(parents=True, exist_ok=True)
-        OmegaConf.save(self.config, sweep_dir / "multirun.yaml")
+        """Run the jobs; ``multirun.yaml`` and the results table are ``sweep``'s."""
         total = self.total
         counts = self.counts = {"complete": 0, "skipped": 0, "failed": 0}
         self.done = 0
