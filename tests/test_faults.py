@@ -635,13 +635,16 @@ def test_a_command_started_with_sigint_ignored_keeps_ignoring_it(tmp_path):
     assert err.strip().splitlines()[-1:] == [ONE_JOB_INTERRUPTED]
 
 
-def test_sigint_during_start_up_is_the_interrupted_line(tmp_path):
-    """SIGINT while the command imports and composes (after the interpreter's own start):
-    the interrupted line and exit 130, no traceback, no directory."""
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+@pytest.mark.parametrize("delay", [0.3, 0.6])
+def test_a_stop_signal_during_start_up_is_the_interrupted_line(tmp_path, signum, delay):
+    """SIGINT or SIGTERM while the command imports and composes (after the interpreter's
+    own start): the interrupted line and exit 130 or 143, no traceback, no directory (a
+    SIGTERM during the imports ended the command without a word)."""
     proc = _gaitlab_process(tmp_path, "task=evaluate", "hydra.run.dir=run")
-    time.sleep(0.6)
-    proc.send_signal(signal.SIGINT)
+    time.sleep(delay)
+    proc.send_signal(signum)
     _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, err[-2000:]
+    assert proc.returncode == 128 + signum, err[-2000:]
     assert err.strip().splitlines() == [ONE_JOB_INTERRUPTED]
     assert not (tmp_path / "run").exists()
