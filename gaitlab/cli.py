@@ -202,6 +202,9 @@ def main(argv: list[str] | None = None) -> None:
     if "--version" in sys.argv[1:]:
         print(_version())
         return
+    for stream in (sys.stdout, sys.stderr):  # a path the terminal's encoding cannot show
+        with contextlib.suppress(AttributeError, ValueError):  # (a caller's stream)
+            stream.reconfigure(errors="backslashreplace")  # is escaped, not a logging error
     user_traceback = os.environ.get("HYDRA_FULL_ERROR") == "1"
     os.environ["HYDRA_FULL_ERROR"] = "1"  # let errors reach this function, which words them
     handlers = {signum: signal.getsignal(signum) for signum in STOP_SIGNALS}

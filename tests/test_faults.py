@@ -648,3 +648,17 @@ def test_a_stop_signal_during_start_up_is_the_interrupted_line(tmp_path, signum,
     assert proc.returncode == 128 + signum, err[-2000:]
     assert err.strip().splitlines() == [ONE_JOB_INTERRUPTED]
     assert not (tmp_path / "run").exists()
+
+
+def test_a_terminal_that_cannot_show_a_path_gets_it_escaped(tmp_path):
+    """With stdout and stderr in ASCII (PYTHONIOENCODING=ascii), a run into a non-ASCII
+    directory succeeds and shows the path escaped, with no logging error."""
+    env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
+    env["PYTHONIOENCODING"] = "ascii"
+    code = "from gaitlab.console import main; main()"
+    command = [sys.executable, "-c", code, "task=evaluate", 'hydra.run.dir="é_run"']
+    proc = subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "Logging error" not in proc.stderr and "Traceback" not in proc.stderr
+    assert (tmp_path / "é_run" / "evaluation.parquet").is_file()
+    assert "\\xe9_run" in proc.stdout + proc.stderr

@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import math
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -97,6 +98,15 @@ def check_config(cfg: DictConfig) -> None:
     check_schema(cfg)
 
 
+def _decoded_as() -> str:
+    """Where Python decodes the command line other than as UTF-8 (a C locale with
+    PYTHONUTF8=0), a word on it: UTF-8 bytes then arrive as lone surrogates too."""
+    encoding = sys.getfilesystemencoding()
+    if encoding.lower().replace("-", "") == "utf8":
+        return ""
+    return f" as this process reads its command line ({encoding}; PYTHONUTF8=1 reads UTF-8)"
+
+
 def check_text_values(node: Any, where: str) -> None:
     """UserError naming the first string of the config ``node`` (a plain container) that is
     not UTF-8 text: a command line's bytes that are not (a path with a Latin-1 name) reach
@@ -115,8 +125,8 @@ def check_text_values(node: Any, where: str) -> None:
                 value.encode("utf-8")
             except UnicodeEncodeError:
                 raise UserError(
-                    f"{name} = {ascii(value)} is not UTF-8 text; allowed: UTF-8 text (a "
-                    "run's values, paths too, go into its files)"
+                    f"{name} = {ascii(value)} is not UTF-8 text{_decoded_as()}; allowed: UTF-8 "
+                    "text (a run's values, paths too, go into its files)"
                 ) from None
         else:
             check_text_values(value, name)
