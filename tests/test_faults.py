@@ -339,6 +339,8 @@ def test_a_run_never_logs_through_a_link_named_as_its_log(tmp_path, run_cli, nam
     assert victim.stat().st_size == 0
     line = one_error_line(run_cli(tmp_path, "task=evaluate", "hydra.job.name=../evil"))
     assert "hydra.job.name = '../evil'; allowed: a plain file name" in line, line
+    line = one_error_line(run_cli(tmp_path, "task=evaluate", "hydra.job.name='caf\udce9'"))
+    assert "hydra.job.name = 'caf\\udce9' is not UTF-8 text" in line, line
 
 
 @pytest.mark.parametrize("name", ["gaitlab.log", ".hydra/config.yaml"])

@@ -462,6 +462,13 @@ def job_name(config: DictConfig) -> str:
     """``hydra.job.name``, the name of the job's log file in its directory: a plain file
     name, or a UserError (``../x`` would put the log outside the directory)."""
     name = str(config.hydra.job.name)
+    try:
+        name.encode("utf-8")
+    except UnicodeEncodeError:
+        raise UserError(
+            f"hydra.job.name = {ascii(name)} is not UTF-8 text; allowed: a plain file name of "
+            "UTF-8 text (the job's log is <name>.log in its directory)"
+        ) from None
     if not name or "/" in name or name in (".", "..") or "\0" in name:
         raise UserError(
             f"hydra.job.name = {name!r}; allowed: a plain file name (the job's log is "
