@@ -268,6 +268,11 @@ def _load_job_identity(job: _Job) -> None:
     config_path = hydra_dir / "config.yaml"
     if summary_path.is_file() and summary_path.stat().st_mtime_ns > config_path.stat().st_mtime_ns:
         job.key = _table_keys(summary_path, read_table(summary_path, RESULT_COLUMNS, IDENTITY))[0]
+        if KEY.match(job.name) and not _names_its_row(job.name, job.key):  # another's
+            raise AnalysisInputError(
+                f"{summary_path}: its row is job {job.key}, not {job.name} (its directory); "
+                "allowed: the summary of the job that ran there"
+            )
         job.has_summary = True
         return
     job.config = _job_config(job.path)
@@ -325,10 +330,22 @@ def _failed_job_row(job: _Job, status: str, error: str | None) -> dict[str, Any]
 
 
 def _failure_message(path: Path) -> str | None:
+    """The error of the ``failed/<key>.json`` record at ``path`` (None: unreadable); a
+    record naming another job than its file (its ``key``, where it has one) or of another
+    status than failed is an AnalysisInputError (it would count a job that never ran as
+    failed)."""
     try:
-        return str(json.loads(read_text(path)).get("error"))
+        record = json.loads(read_text(path))
     except Exception:  # RecursionError (JSON nested too deeply) included
         return None
+    if not isinstance(record, dict):
+        return None
+    if record.get("key", path.stem) != path.stem or record.get("status") != "failed":
+        raise AnalysisInputError(
+            f"{path}: a record of job {record.get('key')!r} with status "
+            f"{record.get('status')!r}; allowed: a failed record of the job it is named after"
+        )
+    return str(record.get("error"))
 
 
 def _blank_outcomes(row: dict[str, Any]) -> dict[str, Any]:
@@ -368,7 +385,12 @@ def load_sweep(sweep: str | Path) -> SweepData:
             )
     histories = [read_table(p, HISTORY_COLUMNS) for p in history_files]
     for path, table in zip(history_files, histories, strict=True):
-        _table_keys(path, table)
+        for key in set(_table_keys(path, table)):
+            if not _names_its_row(path.stem, key):  # another job's: counted twice
+                raise AnalysisInputError(
+                    f"{path}: its rows are job {key}'s, not {path.stem}'s; allowed: the "
+                    "history of the job the file is named after"
+                )
     results = _concat(tables)
     if len(results):
         results["source"] = sources

@@ -819,3 +819,54 @@ def test_a_sweep_named_with_an_escaped_interpolation_is_read_as_named(synthetic,
     cfg.analyze.sweeps = [str(named)]  # as written, it would resolve (and is refused)
     with pytest.raises(UserError, match="reads the environment variable HOME"):
         analyze.prepare(cfg)
+
+
+def test_a_history_of_another_job_than_its_file_is_refused(synthetic, tmp_path):
+    """A history/ file holding another job's rows would count that job's convergence twice
+    and this one's not at all."""
+    sweep, victim = _edited_copy(synthetic, tmp_path, "history", "seed", 77)
+    with pytest.raises(AnalysisInputError, match=f"{victim}: its rows are job .*seed77"):
+        load_sweeps([sweep])
+
+
+def test_a_failed_record_of_another_job_or_status_is_refused(synthetic, tmp_path):
+    """A failed/ record whose key or status is not its file's would count a job that never
+    ran as failed (a phantom group, which could become the baseline)."""
+    sweep = tmp_path / "sweep"
+    shutil.copytree(synthetic, sweep)
+    planted = sweep / "failed" / "de-original-seed7-0123456789abcdef.json"
+    planted.write_text('{"status": "failed", "key": "sade-modified-seed0-1", "error": "boom"}')
+    with pytest.raises(AnalysisInputError, match=f"{planted}: a record of job 'sade-modified"):
+        load_sweeps([sweep])
+    planted.write_text(f'{{"status": "complete", "key": "{planted.stem}"}}')
+    with pytest.raises(AnalysisInputError, match="with status 'complete'"):
+        load_sweeps([sweep])
+
+
+def test_a_summary_of_another_job_than_its_directorys_is_refused(real_sweep, tmp_path):
+    """A job directory's summary.parquet stands in for a missing results file: one of
+    another job would count that job twice and make this one vanish."""
+    sweep = tmp_path / "sweep"
+    shutil.copytree(real_sweep, sweep)
+    first, second = sorted(p for p in sweep.iterdir() if (p / "summary.parquet").is_file())[:2]
+    (sweep / "results" / f"{second.name}.parquet").unlink()
+    shutil.copyfile(first / "summary.parquet", second / "summary.parquet")
+    with pytest.raises(AnalysisInputError, match=f"its row is job {first.name}, not"):
+        load_sweeps([sweep])
+
+
+def test_a_simulation_of_another_job_or_without_its_columns_is_refused(tmp_path):
+    """simulation/<key>.parquet of another job would give that job this one's walk; one
+    without the columns the analysis reads gave a KeyError's traceback."""
+    from gaitlab.sim.results import SIMULATION_COLUMNS, load_simulations, simulation_path
+
+    row = {"key": ["de-modified-seed0-00"], "fell": [False], "distance": [0.3]}
+    path = simulation_path(tmp_path, "de-modified-seed1-00")
+    path.parent.mkdir()
+    pd.DataFrame({**row, "distance_ratio": [0.9]}).to_parquet(path)
+    with pytest.raises(UserError, match=f"{path}: its row is job de-modified-seed0-00, not"):
+        load_simulations([tmp_path])
+    pd.DataFrame({**row, "key": ["de-modified-seed1-00"]}).to_parquet(path)
+    with pytest.raises(UserError, match="distance_ratio"):
+        load_simulations([tmp_path])
+    assert "distance_ratio" in SIMULATION_COLUMNS

@@ -16,9 +16,12 @@ from pathlib import Path
 
 import pandas as pd
 
+from gaitlab.errors import UserError
 from gaitlab.io import read_table
 
 SIMULATION_DIR = "simulation"
+#: The columns of a sweep's simulation file that the analysis reads.
+SIMULATION_COLUMNS = ("key", "fell", "distance", "distance_ratio")
 
 
 def simulation_path(sweep: str | Path, key: str) -> Path:
@@ -27,11 +30,24 @@ def simulation_path(sweep: str | Path, key: str) -> Path:
 
 
 def load_simulations(sweeps: Sequence[str | Path]) -> pd.DataFrame:
-    """Every DIR/simulation/*.parquet of the sweeps as one frame (one row per job)."""
+    """Every DIR/simulation/*.parquet of the sweeps as one frame (one row per job), read
+    back checked: each file with the columns the analysis reads (``SIMULATION_COLUMNS``)
+    and rows of the job it is named after (another's would count that job twice and this
+    one not at all), else a one-line UserError."""
     files = [f for s in sweeps for f in sorted((Path(s) / SIMULATION_DIR).glob("*.parquet"))]
     if not files:
         return pd.DataFrame(columns=["key"])
-    return pd.concat([read_table(f).to_pandas() for f in files], ignore_index=True)
+    frames = []
+    for path in files:
+        frame = read_table(path, SIMULATION_COLUMNS).to_pandas()
+        others = sorted({str(key) for key in frame["key"]} - {path.stem})
+        if others:
+            raise UserError(
+                f"{path}: its row is job {others[0]}, not {path.stem}; allowed: the "
+                "simulation of the job the file is named after"
+            )
+        frames.append(frame)
+    return pd.concat(frames, ignore_index=True)
 
 
 def attach_simulations(runs: pd.DataFrame, sweeps: Sequence[str | Path]) -> pd.DataFrame:
