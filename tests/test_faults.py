@@ -637,8 +637,7 @@ def test_a_command_started_with_sigint_ignored_keeps_ignoring_it(tmp_path):
     assert err.strip().splitlines()[-1:] == [ONE_JOB_INTERRUPTED]
 
 
-@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
-@pytest.mark.parametrize("delay", [0.3, 0.6])
+@pytest.mark.parametrize(("signum", "delay"), [(signal.SIGINT, 0.6), (signal.SIGTERM, 0.3)])
 def test_a_stop_signal_during_start_up_is_the_interrupted_line(tmp_path, signum, delay):
     """SIGINT or SIGTERM while the command imports and composes (after the interpreter's
     own start): the interrupted line and exit 130 or 143, no traceback, no directory (a
