@@ -367,6 +367,10 @@ def test_rerun_of_a_complete_sweep_builds_no_component_and_a_job_to_run_is_check
     prepared.clear()
     cli.main(command)
     assert prepared == []  # every job complete: nothing to check, nothing built
+    with pytest.raises(SystemExit) as stop:  # but values outside the hash are still checked
+        cli.main([*command, "progress_every=-1"])
+    assert stop.value.code == 2 and prepared == []
+    assert "progress_every = -1; allowed:" in capsys.readouterr().err
     multirun = (tmp_path / "s" / "multirun.yaml").stat().st_mtime_ns
     with pytest.raises(SystemExit) as stop:
         cli.main([*command[:1], "seed=0,1,2,-1", *command[2:]])

@@ -350,6 +350,15 @@ def test_a_value_that_is_no_utf8_text_is_one_line(tmp_path, monkeypatch, capsys,
     assert f"{key} = " in line and "is not UTF-8 text; allowed: UTF-8 text" in line, line
 
 
+def test_a_sweepers_params_are_checked_as_the_command_lines_values(tmp_path, monkeypatch, capsys):
+    """The sweeper's params make jobs as the command line's values do: a bad one stops the
+    sweep before any job runs (the good jobs had run and written their results)."""
+    args = ["-m", "+hydra.sweeper.params.seed=0-1", "+hydra.sweeper.params.dt='0.01,nan'"]
+    line = cli_error(tmp_path, monkeypatch, capsys, *args)
+    assert "dt = nan; allowed: a finite number in (0, 0.5] s" in line, line
+    assert not (tmp_path / "multirun").exists()
+
+
 def test_a_mapping_value_for_a_hydra_mapping_is_one_line(tmp_path, monkeypatch, capsys):
     """``hydra.sweeper.params={seed:0-1}`` merges into an empty mapping, which takes no new
     keys that way (OmegaConf's struct mode): one line naming the way that adds one."""

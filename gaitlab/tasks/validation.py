@@ -60,6 +60,7 @@ from gaitlab.errors import UserError, one_line
 from gaitlab.io import HYDRA_CONFIG_FILES, check_output_dir, hold_before_replacing
 from gaitlab.registry import ALL
 from gaitlab.tasks import TASKS
+from gaitlab.tasks.common import check_config
 
 #: Above this many combinations of swept group choices, each choice is checked on its own.
 MAX_CONTEXTS = 16
@@ -186,10 +187,15 @@ def check_sweep(config: DictConfig, config_name: str | None) -> None:
 
 
 def _sweep_overrides(config: DictConfig) -> tuple[list[str], list[Override]]:
-    """The sweep's command line as typed (a ListConfig's strings would resolve, and
-    ${oc.env:NAME} with them), its integer ranges expanded, and parsed."""
+    """The sweep's overrides, as its sweeper makes its jobs of them: the sweeper's
+    ``params`` (resolved, as the sweeper reads them) then the command line as typed (a
+    ListConfig's strings would resolve, and ${oc.env:NAME} with them), integer ranges
+    expanded, and parsed."""
     typed = OmegaConf.to_container(config.hydra.overrides.task, resolve=False)
-    overrides = expand_integer_ranges(typed)
+    sweeper = config.hydra.get("sweeper")
+    node = sweeper.get("params") if OmegaConf.is_dict(sweeper) else None
+    params = OmegaConf.to_container(node, resolve=True) if OmegaConf.is_dict(node) else {}
+    overrides = expand_integer_ranges([f"{k}={v}" for k, v in params.items()] + typed)
     return overrides, OverridesParser.create().parse_overrides(overrides)
 
 
@@ -220,9 +226,14 @@ def sweeper_checks_jobs(config: DictConfig) -> bool:
     return OmegaConf.select(config, "hydra.sweeper._target_") == GAITLAB_SWEEPER
 
 
-def check_sweep_jobs(config: DictConfig, config_name: str | None) -> None:
+def check_sweep_jobs(config: DictConfig, config_name: str | None, build: bool = True) -> None:
     """The checks of the sweep's jobs: each combination of swept group choices composed and
-    prepared, each distinct swept value checked against them (see the module docstring)."""
+    prepared, each distinct swept value checked against them (see the module docstring).
+
+    ``build=False`` (a sweep whose every job is complete) builds no component: the configs
+    are only checked against the schema (``check_config``) and so are the swept values of
+    keys outside the components (``progress_every``, which no job's config hash holds);
+    every component value is in the hash, so each was checked when its job ran."""
     overrides, parsed = _sweep_overrides(config)
     loader = GlobalHydra.instance().config_loader()
     fixed: list[str] = []
@@ -258,7 +269,10 @@ def check_sweep_jobs(config: DictConfig, config_name: str | None) -> None:
                 del cfg["hydra"]
         for override, value in firsts:
             _set(cfg, override, value)
-        prepare(cfg)
+        if build:
+            prepare(cfg)
+        else:
+            check_config(cfg)
         return cfg
 
     combos = list(itertools.product(*(values for _, values in group_sweeps)))
@@ -284,6 +298,8 @@ def check_sweep_jobs(config: DictConfig, config_name: str | None) -> None:
         raise errors[0]
     for override, values in value_sweeps:
         key = override.get_key_element().lstrip("+~")
+        if not build and _section(key) in (*COMPONENT_GROUPS, "dt"):
+            continue
         checks = [cheap_check(cfg, key) for cfg in contexts]
         for value in values[1:]:
             error = _error_in_every(contexts, checks, override, value)

@@ -290,8 +290,8 @@ class GaitlabSweeper(BasicSweeper):
 
     def _plan(self, arguments: List[str], sweep_dir: Path) -> List[List[str]]:  # noqa: UP006
         """The sweep's jobs (each a command line), checked before anything is written: the
-        jobs' part of gaitlab's validation (``check_sweep_jobs``) runs here, and only when
-        a job is to run."""
+        jobs' part of gaitlab's validation (``check_sweep_jobs``) runs here, building
+        components only when a job is to run."""
         params = [f"{k}={v}" for k, v in (self.params or {}).items()]
         parser = OverridesParser.create(config_loader=self.hydra_context.config_loader)
         overrides = parser.parse_overrides(expand_integer_ranges(params + list(arguments)))
@@ -307,9 +307,9 @@ class GaitlabSweeper(BasicSweeper):
         self.templated: Dict[int, SweepJob] = {}  # noqa: UP006
         self.complete: Dict[int, bool] = {}  # noqa: UP006
         callbacks = self.config.hydra.callbacks or {}
-        if "gaitlab" in callbacks and sweeper_checks_jobs(self.config) and self._a_job_to_run(jobs):
-            name = self.config.hydra.job.config_name
-            exit_on_rejection(lambda: check_sweep_jobs(self.config, name))
+        if "gaitlab" in callbacks and sweeper_checks_jobs(self.config):
+            name, build = self.config.hydra.job.config_name, self._a_job_to_run(jobs)
+            exit_on_rejection(lambda: check_sweep_jobs(self.config, name, build=build))
         return jobs
 
     def _sweep(self, jobs: List[List[str]], sweep_dir: Path) -> List[JobReturn]:  # noqa: UP006
