@@ -315,6 +315,12 @@ def _failed_job_row(job: _Job, status: str, error: str | None) -> dict[str, Any]
         "config_hash": match["hash"] if match else None,
         "setup_hash": setup_hash(cfg),
     }
+    for name in ("seed", "dt", "pop_size"):  # group columns the analysis computes with
+        value = row[name]
+        if value is not None and (isinstance(value, bool) or not isinstance(value, int | float)):
+            raise AnalysisInputError(
+                f"{job.path / '.hydra' / 'config.yaml'}: {name} = {value!r}; allowed: a number"
+            )
     overrides_path = job.path / ".hydra" / "overrides.yaml"
     overrides = _yaml(overrides_path) if overrides_path.is_file() else []
     for text in overrides or []:

@@ -870,3 +870,20 @@ def test_a_simulation_of_another_job_or_without_its_columns_is_refused(tmp_path)
     with pytest.raises(UserError, match="distance_ratio"):
         load_simulations([tmp_path])
     assert "distance_ratio" in SIMULATION_COLUMNS
+
+
+@pytest.mark.parametrize("value", ["abc", "${oc.env:HOME}", "true"])
+def test_a_stored_number_that_is_no_number_is_refused(synthetic, tmp_path, value):
+    """A failed job's group values come from its stored config; a dt that is no number
+    (edited, or an interpolation shown as written) is one line naming the file, where the
+    analysis by dt computed with it and gave a ValueError's traceback."""
+    sweep = tmp_path / "sweep"
+    shutil.copytree(synthetic, sweep)
+    config = sweep / "30" / ".hydra" / "config.yaml"
+    text = config.read_text()
+    assert "\ndt: " in text
+    config.write_text(
+        re.sub(r"\ndt: .*", f"\ndt: '{value}'" if value != "true" else "\ndt: true", text)
+    )
+    with pytest.raises(AnalysisInputError, match=f"{config}: dt = "):
+        load_sweeps([sweep])
