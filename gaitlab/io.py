@@ -427,7 +427,7 @@ def hold_before_replacing(paths: Iterable[Path]) -> None:
     puts the files back; ``restore_held`` puts back those no block adopted (the command
     ended before its job)."""
     for path in paths:
-        kept = _kept_link(path, move=True)  # Hydra rewrites the file itself, not a new one
+        kept = keep_link(path, move=True)  # Hydra rewrites the file itself, not a new one
         if kept is not None:
             _HELD.append((path, kept))
 
@@ -450,13 +450,6 @@ def file_identity(path: Path) -> tuple[int, int] | None:
     except OSError:
         return None
     return info.st_dev, info.st_ino
-
-
-def keep_link(path: Path) -> Path | None:
-    """A hidden hard link to the regular file at ``path``, which a write to ``path`` by
-    ``write_atomic`` (a new file renamed into place) leaves as it was: ``put_back_kept``
-    puts it back (None: no file there, or no hard links on this file system)."""
-    return _kept_link(path)
 
 
 def put_back_kept(path: Path, kept: Path, written: tuple[int, int] | None) -> None:
@@ -495,7 +488,7 @@ def _keep_replaced(path: Path) -> None:
     unless no block records writes, there is none, or the block wrote it itself."""
     if not _RECORDS or all(record.wrote(path) for record in _RECORDS):
         return
-    kept = _kept_link(path)
+    kept = keep_link(path)
     if kept is None:
         return
     for record in _RECORDS:
@@ -503,10 +496,12 @@ def _keep_replaced(path: Path) -> None:
             record.replaced.append((path, kept))
 
 
-def _kept_link(path: Path, move: bool = False) -> Path | None:
-    """A hidden hard link to the regular file at ``path``, or with ``move`` the file itself
-    moved to that name (None: no such file, or a file system without hard links, where the
-    file is replaced as before)."""
+def keep_link(path: Path, move: bool = False) -> Path | None:
+    """A hidden hard link to the regular file at ``path``, which a write to ``path`` by
+    ``write_atomic`` (a new file renamed into place) leaves as it was, or with ``move`` the
+    file itself moved to that name, for a writer that rewrites the file in place;
+    ``put_back_kept`` puts it back (None: no such file, or a file system without hard
+    links, where the file is replaced as before)."""
     if not path.is_file() or path.is_symlink():
         return None
     kept = path.with_name(f".{path.name}.{_host()}.{os.getpid()}.{uuid4().hex[:8]}.kept")

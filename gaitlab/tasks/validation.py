@@ -7,8 +7,8 @@
   the components and config groups here and ends the run without a directory.
 * ``on_multirun_start`` (any sweeper): the command line's own checks (no override reads
   the environment, at most ``MAX_JOBS`` jobs), then the jobs' checks, here or, with
-  gaitlab's sweeper, by the sweeper once it has found a job to run
-  (``sweeper_checks_jobs``): the job configs that differ in their config-group choices
+  gaitlab's sweeper, by the sweeper, which builds components only when some job is not
+  complete (``sweeper_checks_jobs``): the job configs that differ in their config-group choices
   (``optimizer=sade,de``) are composed and prepared once each, and every distinct value of
   every other swept key is checked cheaply against them (the schema's ``__post_init__``
   checks and the constructor of the component the key belongs to). A value (or choice)
@@ -220,9 +220,9 @@ def check_sweep_line(config: DictConfig) -> None:
 
 
 def sweeper_checks_jobs(config: DictConfig) -> bool:
-    """Whether the sweep's sweeper is gaitlab's, which runs ``check_sweep_jobs`` itself once
-    it has found a job that is not complete, before it writes anything: a re-run of a
-    complete sweep then builds no component (each job's config was checked when it ran)."""
+    """Whether the sweep's sweeper is gaitlab's, which runs ``check_sweep_jobs`` itself,
+    before it writes anything, building components only when some job is not complete (a
+    re-run of a complete sweep: each job's components were checked when it ran)."""
     return OmegaConf.select(config, "hydra.sweeper._target_") == GAITLAB_SWEEPER
 
 

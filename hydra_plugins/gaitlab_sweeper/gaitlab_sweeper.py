@@ -8,8 +8,8 @@ uses it unless another sweeper is chosen). Against Hydra's basic sweeper it
   in swept values share one composition (``_jobs.SweepConfigs``), so a 1,000-job sweep
   starts at once;
 * runs the jobs' part of gaitlab's validation (``gaitlab.tasks.validation.check_sweep_jobs``:
-  every distinct swept value checked) itself, before it writes anything, once it has found
-  a job that is not complete: a re-run of a complete sweep builds no component;
+  every distinct swept value checked) itself, before it writes anything, building
+  components only when some job is not complete: a re-run of a complete sweep builds none;
 * skips the jobs whose complete result is in the sweep directory before launching any;
 * runs task=optimize jobs itself on the basic launcher (one after another in this process)
   and on joblib (the whole sweep handed to joblib at once, so no worker waits for another),
