@@ -9,6 +9,7 @@ written atomically through ``gaitlab.io.save_figure``.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -550,32 +551,45 @@ def gait_figures(
     safety_factor: float | None = None,
     animation: bool = False,
     desired_step: float | None = None,
+    names: Iterable[str] | None = None,
 ) -> list[Path]:
     """Write the figures of one gait cycle into ``out_dir``; returns the written paths.
 
     ``{prefix}stick_figure.png`` (Fig. 6/16), ``landing.png`` (7/17),
     ``swing_foot_height.png`` (8/18), ``joint_trajectories.png`` (9/19), ``hip_phase.png``
     (10/20), ``knee_phase.png`` (11/21), ``trunk_velocity.png`` (12/22), ``zmp.png`` (13/23)
-    and, if ``animation``, ``gait.gif``. ``half_foot`` is half the sole length (the support
-    polygon, m); ``safety_factor`` (m), if given, draws S1's limit; ``desired_step`` (m), if
-    given, is written beside the achieved step on the landing figure.
+    (only those of ``names``, keys of ``GAIT_FIGURES``, if given) and, if ``animation``,
+    ``gait.gif``. ``half_foot`` is half the sole length (the support polygon, m);
+    ``safety_factor`` (m), if given, draws S1's limit; ``desired_step`` (m), if given, is
+    written beside the achieved step on the landing figure.
     """
     out_dir = Path(out_dir)
     trajectory = trajectory.reset_index(drop=True)
+    chosen = GAIT_FIGURES if names is None else list(names)
+    unknown = set(chosen) - set(GAIT_FIGURES)
+    if unknown:
+        raise ValueError(f"no gait figure {sorted(unknown)}; the figures: {list(GAIT_FIGURES)}")
 
     def name(stem: str, suffix: str = ".png") -> Path:
         return out_dir / f"{prefix}{stem}{suffix}"
 
-    written = [
-        stick_figure(trajectory, robot, name("stick_figure"), half_foot=half_foot),
-        landing_figure(trajectory, robot, name("landing"), half_foot, desired_step),
-        swing_foot_height(trajectory, name("swing_foot_height")),
-        joint_trajectories(trajectory, name("joint_trajectories")),
-        phase_portrait(trajectory, name("hip_phase"), "hs"),
-        phase_portrait(trajectory, name("knee_phase"), "ks"),
-        trunk_velocity(trajectory, name("trunk_velocity")),
-        zmp(trajectory, name("zmp"), half_foot=half_foot, safety_factor=safety_factor),
-    ]
+    drawers = {
+        "stick_figure": lambda: stick_figure(
+            trajectory, robot, name("stick_figure"), half_foot=half_foot
+        ),
+        "landing": lambda: landing_figure(
+            trajectory, robot, name("landing"), half_foot, desired_step
+        ),
+        "swing_foot_height": lambda: swing_foot_height(trajectory, name("swing_foot_height")),
+        "joint_trajectories": lambda: joint_trajectories(trajectory, name("joint_trajectories")),
+        "hip_phase": lambda: phase_portrait(trajectory, name("hip_phase"), "hs"),
+        "knee_phase": lambda: phase_portrait(trajectory, name("knee_phase"), "ks"),
+        "trunk_velocity": lambda: trunk_velocity(trajectory, name("trunk_velocity")),
+        "zmp": lambda: zmp(
+            trajectory, name("zmp"), half_foot=half_foot, safety_factor=safety_factor
+        ),
+    }
+    written = [drawers[figure]() for figure in GAIT_FIGURES if figure in chosen]
     if animation:
         written.append(gait_animation(trajectory, robot, name("gait", ".gif"), half_foot))
     return written

@@ -321,6 +321,10 @@ def best_run(results: pd.DataFrame, sweep: Path, optimizer: str, generator: str)
     raise UserError(f"the grid has no job directory for the best {optimizer}/{generator} run")
 
 
+#: The figures of gaitlab's best SaDE gait that the report shows, with their captions.
+BEST_GAIT_FIGURES = {"stick_figure": "stick figure (cf. Figs 6-7, 16-17)", "zmp": "ZMP_y"}
+
+
 def gait_section(plan: ReportPlan, generator: str, evaluation: Path, sweep: Path) -> str:
     """Sections 6.1-6.5 for one generator: the paper's vector and gaitlab's search."""
     from gaitlab.plots import gait_figures, optimization_figures
@@ -353,7 +357,9 @@ def gait_section(plan: ReportPlan, generator: str, evaluation: Path, sweep: Path
     optimization_figures(history, figures, prefix=f"{generator}_best_")
     robot = load_robot()
     best_trajectory = _part_table(job / "best_trajectory.parquet")
-    gait_figures(best_trajectory, robot, figures, prefix=f"{generator}_best_")
+    gait_figures(
+        best_trajectory, robot, figures, prefix=f"{generator}_best_", names=BEST_GAIT_FIGURES
+    )
     trajectory = _part_table(evaluation / "trajectory.parquet")
     column = GENERATORS.index(generator)  # the paper's figure numbers differ per generator
     best_figures = figures / f"{generator}_best_"
@@ -388,10 +394,7 @@ def gait_section(plan: ReportPlan, generator: str, evaluation: Path, sweep: Path
             f"gaitlab's best SaDE gait: {title}",
             gait_figure_numbers(f"{name}.png", best_trajectory),
         )
-        for name, title in (
-            ("stick_figure", "stick figure (cf. Figs 6-7, 16-17)"),
-            ("zmp", "ZMP_y"),
-        )
+        for name, title in BEST_GAIT_FIGURES.items()
     ]
     section = "6.1-6.4" if generator == "modified" else "6.5"
     text = [
