@@ -27,12 +27,13 @@ inputs then give exactly numpy's outputs.
 from __future__ import annotations
 
 import math
+import os
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
-import numba
 import numpy as np
 from llvmlite import ir as llvm_ir
-from numba import njit, prange, types
+from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
@@ -251,7 +252,7 @@ def _scale_profile(f0, f1, f2, support, swing, profile, offset) -> None:
         f2[j] = r2 * a + 2.0 * r1 * a1 + r * a2
 
 
-#: Columns of the kernel's torque output (``evaluate_serial`` given torque constants).
+#: Columns of the kernel's torque output (``evaluate_rows`` given torque constants).
 TORQUE_OUTPUTS = ("peak_tau_hip", "peak_tau_knee", "peak_tau_ankle", "energy_per_step")
 
 # The torque constants: gaitlab.dynamics' chain coefficients, then dt.
@@ -691,9 +692,10 @@ def _window_ends(p, m, h, k0, k1, first, last) -> tuple[float, int, int]:
     return low, w0, w1
 
 
-@_inner(inline="always")
-def _candidate(
-    c,
+@njit(cache=True, error_model="numpy", nogil=True)
+def evaluate_rows(
+    start,
+    stop,
     hip_coef,
     X,
     R,
@@ -713,170 +715,97 @@ def _candidate(
     continuous_out,
     out,
 ) -> None:
-    """Every raw term of candidate c into ``out[c]``; where ``torque`` (the chain coefficients
-    and dt) is not None, also its ``TORQUE_OUTPUTS`` into ``torque_out[c]``; where
-    ``continuous`` (``CONTINUOUS_INPUTS``) is not None, its ``CONTINUOUS_OUTPUTS`` into
-    ``continuous_out[c]``.
-
-    Inlined into its callers (numba's IR inlining; the same flags, so the same code): as a
-    function of its own, its code was optimised and compiled once for itself and again inside
-    each caller, about 1.5 s of a first compile."""
+    """Raw terms of candidates ``start`` to ``stop - 1`` into their rows of ``out`` (P x
+    ``OUTPUTS``); with torque constants (else None for both) also the torque terms into
+    ``torque_out`` (P x ``TORQUE_OUTPUTS``), with continuous-time inputs (else None for both,
+    ``CONTINUOUS_INPUTS``) the continuous-time terms into ``continuous_out`` (P x
+    ``CONTINUOUS_OUTPUTS``). Releases the GIL, so that ``evaluate`` runs row ranges on
+    threads of its own."""
     T2 = hip_side.size
+    # Work arrays, each of whose rows a candidate writes before it reads them.
     legs = np.empty((3, 3, T2))
+    trig = np.empty((2, 2, T2))
+    kin = np.empty((6, T2 // 2))
     hb, hr, hn = hip_segments
     kb, kr, kn = knee_segments
-    thigh = legs[0, _THIGH_ROW], legs[1, _THIGH_ROW], legs[2, _THIGH_ROW]
-    knee = legs[0, _KNEE_ROW], legs[1, _KNEE_ROW], legs[2, _KNEE_ROW]
-    knee_coef = X[c, 6:9].copy()
-    # The steady R schedule where the candidate's support and swing factors differ.
-    if R[c, 0] != R[c, 2] or R[c, 1] != R[c, 3]:
-        _series(hip_coef[c], hip_basis, hb, hr, hn, *thigh, 1.0, 0.0)
-        _series(knee_coef, knee_basis, kb, kr, kn, *knee, 1.0, 0.0)
-        _scale_profile(*thigh, R[c, 0], R[c, 2], profile[0], X[c, 9])
-        _scale_profile(*knee, R[c, 1], R[c, 3], profile[1], X[c, 10])
-    else:
-        _series(hip_coef[c], hip_basis, hb, hr, hn, *thigh, R[c, 0], X[c, 9])
-        _series(knee_coef, knee_basis, kb, kr, kn, *knee, R[c, 1], X[c, 10])
-    for d in range(3):
-        thigh, knee, shank = legs[d, _THIGH_ROW], legs[d, _KNEE_ROW], legs[d, _SHANK_ROW]
-        for j in range(T2):
-            shank[j] = thigh[j] + knee[j]
-    trig = np.empty((2, 2, T2))
-    over = sincos(legs[0, _THIGH_ROW], trig[0, 0], trig[1, 0])
-    over += sincos(legs[0, _SHANK_ROW], trig[0, 1], trig[1, 1])
-    kin = np.empty((6, T2 // 2))
-    peaks = _kinematics(legs, trig, robot, torque, continuous, kin)
-    band_max = np.nan
-    if continuous is not None:
-        _between_samples(legs, kin, continuous, continuous_out[c])
-        band_max = continuous_out[c, 0]
-    if torque is not None:
-        energy = _total(kin[4])
-        torque_out[c, 0], torque_out[c, 1], torque_out[c, 2] = peaks
-        torque_out[c, 3] = energy * torque[_T_DT]
-    _reduce(
-        legs,
-        trig,
-        kin,
-        X[c, 9],
-        hip_side,
-        robot,
-        limit,
-        upper,
-        targets[0, c],
-        targets[1, c],
-        targets[2, c],
-        band_max,
-        out[c],
-    )
-    inputs = 0.0
-    for v in hip_coef[c]:
-        inputs += v
-    for v in X[c]:
-        inputs += v
-    for v in R[c]:
-        inputs += v
-    if torque is not None:
-        inputs += energy
-    if over or not np.isfinite(inputs):
-        out[c, -1] = 1.0
-
-
-@njit(cache=True, error_model="numpy")
-def evaluate_serial(
-    hip_coef,
-    X,
-    R,
-    hip_basis,
-    hip_segments,
-    knee_basis,
-    knee_segments,
-    profile,
-    hip_side,
-    robot,
-    limit,
-    upper,
-    targets,
-    torque,
-    torque_out,
-    continuous,
-    continuous_out,
-    out,
-) -> None:
-    """Raw terms of every candidate, one after the other (``out``: P x ``OUTPUTS``), with
-    torque constants (else None for both) the torque terms (``torque_out``: P x
-    ``TORQUE_OUTPUTS``) and with continuous-time inputs (else None for both) the
-    continuous-time terms (``continuous_out``: P x ``CONTINUOUS_OUTPUTS``)."""
-    for c in range(X.shape[0]):
-        _candidate(
-            c,
-            hip_coef,
-            X,
-            R,
-            hip_basis,
-            hip_segments,
-            knee_basis,
-            knee_segments,
-            profile,
+    for c in range(start, stop):
+        thigh = legs[0, _THIGH_ROW], legs[1, _THIGH_ROW], legs[2, _THIGH_ROW]
+        knee = legs[0, _KNEE_ROW], legs[1, _KNEE_ROW], legs[2, _KNEE_ROW]
+        knee_coef = X[c, 6:9].copy()
+        # The steady R schedule where the candidate's support and swing factors differ.
+        if R[c, 0] != R[c, 2] or R[c, 1] != R[c, 3]:
+            _series(hip_coef[c], hip_basis, hb, hr, hn, *thigh, 1.0, 0.0)
+            _series(knee_coef, knee_basis, kb, kr, kn, *knee, 1.0, 0.0)
+            _scale_profile(*thigh, R[c, 0], R[c, 2], profile[0], X[c, 9])
+            _scale_profile(*knee, R[c, 1], R[c, 3], profile[1], X[c, 10])
+        else:
+            _series(hip_coef[c], hip_basis, hb, hr, hn, *thigh, R[c, 0], X[c, 9])
+            _series(knee_coef, knee_basis, kb, kr, kn, *knee, R[c, 1], X[c, 10])
+        for d in range(3):
+            thigh, knee, shank = legs[d, _THIGH_ROW], legs[d, _KNEE_ROW], legs[d, _SHANK_ROW]
+            for j in range(T2):
+                shank[j] = thigh[j] + knee[j]
+        over = sincos(legs[0, _THIGH_ROW], trig[0, 0], trig[1, 0])
+        over += sincos(legs[0, _SHANK_ROW], trig[0, 1], trig[1, 1])
+        peaks = _kinematics(legs, trig, robot, torque, continuous, kin)
+        band_max = np.nan
+        if continuous is not None:
+            _between_samples(legs, kin, continuous, continuous_out[c])
+            band_max = continuous_out[c, 0]
+        if torque is not None:
+            energy = _total(kin[4])
+            torque_out[c, 0], torque_out[c, 1], torque_out[c, 2] = peaks
+            torque_out[c, 3] = energy * torque[_T_DT]
+        _reduce(
+            legs,
+            trig,
+            kin,
+            X[c, 9],
             hip_side,
             robot,
             limit,
             upper,
-            targets,
-            torque,
-            torque_out,
-            continuous,
-            continuous_out,
-            out,
+            targets[0, c],
+            targets[1, c],
+            targets[2, c],
+            band_max,
+            out[c],
         )
+        inputs = 0.0
+        for v in hip_coef[c]:
+            inputs += v
+        for v in X[c]:
+            inputs += v
+        for v in R[c]:
+            inputs += v
+        if torque is not None:
+            inputs += energy
+        if over or not np.isfinite(inputs):
+            out[c, -1] = 1.0
 
 
-@njit(cache=True, error_model="numpy", parallel=True)
-def evaluate_parallel(
-    hip_coef,
-    X,
-    R,
-    hip_basis,
-    hip_segments,
-    knee_basis,
-    knee_segments,
-    profile,
-    hip_side,
-    robot,
-    limit,
-    upper,
-    targets,
-    torque,
-    torque_out,
-    continuous,
-    continuous_out,
-    out,
-) -> None:
-    """As ``evaluate_serial``, candidates spread over numba's threads."""
-    for c in prange(X.shape[0]):
-        _candidate(
-            c,
-            hip_coef,
-            X,
-            R,
-            hip_basis,
-            hip_segments,
-            knee_basis,
-            knee_segments,
-            profile,
-            hip_side,
-            robot,
-            limit,
-            upper,
-            targets,
-            torque,
-            torque_out,
-            continuous,
-            continuous_out,
-            out,
-        )
+#: Thread pools of ``evaluate``, by their number of threads (made when first needed).
+_POOLS: dict[int, ThreadPoolExecutor] = {}
 
 
-def set_threads(threads: int) -> None:
-    """Use ``threads`` of numba's threads (at most its pool) for ``evaluate_parallel``."""
-    numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
+def evaluate(threads: int, *arrays: Any) -> None:
+    """``evaluate_rows`` over every candidate (``arrays``: its arguments after ``start`` and
+    ``stop``), in ``threads`` ranges of rows at once (at most one a core): one range in
+    this thread, the others on a pool's threads. Each candidate's terms are computed by the
+    same compiled code on any number of threads, so they are bit-identical to one thread's.
+    """
+    count = arrays[1].shape[0]
+    ranges = min(threads, os.cpu_count() or 1, count)
+    if ranges <= 1:
+        evaluate_rows(0, count, *arrays)
+        return
+    pool = _POOLS.get(ranges)
+    if pool is None:
+        pool = _POOLS[ranges] = ThreadPoolExecutor(ranges - 1, "gaitlab-kernel")
+    bounds = np.linspace(0, count, ranges + 1).astype(np.int64)
+    others = [
+        pool.submit(evaluate_rows, bounds[k], bounds[k + 1], *arrays) for k in range(1, ranges)
+    ]
+    evaluate_rows(bounds[0], bounds[1], *arrays)
+    for other in others:
+        other.result()

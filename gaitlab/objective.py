@@ -746,12 +746,8 @@ class PaperObjective:
         if self.continuous_time:
             continuous = self._continuous_inputs()
             continuous_out = np.empty((P, len(kernel.CONTINUOUS_OUTPUTS)))
-        if self.threads > 1:
-            kernel.set_threads(self.threads)
-            run = kernel.evaluate_parallel
-        else:
-            run = kernel.evaluate_serial
-        run(
+        kernel.evaluate(
+            self.threads,
             hip_coef,
             X,
             factors,
