@@ -79,6 +79,14 @@ def test_gait_figures(tmp_path, robot, trajectory):
     assert len(list(tmp_path.iterdir())) == 2 * len(GAIT_FILES)
 
 
+def test_gait_figures_draws_only_the_named_ones(tmp_path, robot, trajectory):
+    written = gait_figures(trajectory, robot, tmp_path, names=["zmp", "stick_figure"])
+    assert_pngs(written, [tmp_path / "stick_figure.png", tmp_path / "zmp.png"])
+    assert sorted(path.name for path in tmp_path.iterdir()) == ["stick_figure.png", "zmp.png"]
+    with pytest.raises(ValueError, match=r"no gait figure \['knee'\]; the figures: \["):
+        gait_figures(trajectory, robot, tmp_path, names=["knee"])
+
+
 def test_world_frame_steps_forward(robot, trajectory):
     """Support switches at t2 and t5; the figure's support foot advances by one step each
     time, and the hip moves continuously (the paper's gait lands within 0.01 mm)."""
