@@ -10,6 +10,9 @@ from gaitlab import doctables
 
 ROOT = Path(__file__).resolve().parents[1]
 DETERMINISTIC = [t for t in doctables.TABLES.values() if t.deterministic]
+#: One pytest-xdist worker runs this module (``--dist loadgroup``): its tables are generated
+#: once, not once per worker.
+pytestmark = pytest.mark.xdist_group("doctables")
 
 
 @pytest.fixture(scope="module")

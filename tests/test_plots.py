@@ -73,16 +73,15 @@ def assert_no_temporaries(directory: Path) -> None:
 def test_gait_figures(tmp_path, robot, trajectory):
     written = gait_figures(trajectory, robot, tmp_path)
     assert_pngs(written, [tmp_path / f"{name}.png" for name in GAIT_FILES])
-    written = gait_figures(trajectory, robot, tmp_path, prefix="best_", safety_factor=0.01)
-    assert_pngs(written, [tmp_path / f"best_{name}.png" for name in GAIT_FILES])
     assert_no_temporaries(tmp_path)
-    assert len(list(tmp_path.iterdir())) == 2 * len(GAIT_FILES)
+    assert len(list(tmp_path.iterdir())) == len(GAIT_FILES)
 
 
 def test_gait_figures_draws_only_the_named_ones(tmp_path, robot, trajectory):
-    written = gait_figures(trajectory, robot, tmp_path, names=["zmp", "stick_figure"])
-    assert_pngs(written, [tmp_path / "stick_figure.png", tmp_path / "zmp.png"])
-    assert sorted(path.name for path in tmp_path.iterdir()) == ["stick_figure.png", "zmp.png"]
+    names = ["zmp", "stick_figure"]
+    written = gait_figures(trajectory, robot, tmp_path, "best_", safety_factor=0.01, names=names)
+    assert_pngs(written, [tmp_path / "best_stick_figure.png", tmp_path / "best_zmp.png"])
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["best_stick_figure.png", "best_zmp.png"]
     with pytest.raises(ValueError, match=r"no gait figure \['knee'\]; the figures: \["):
         gait_figures(trajectory, robot, tmp_path, names=["knee"])
 

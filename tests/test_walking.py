@@ -190,6 +190,11 @@ def test_premature_landing_definition():
 # -- task=step_lengths ----------------------------------------------------------------------------
 
 
+#: The tests of one task=step_lengths run share a pytest-xdist worker, which runs it once.
+STEP_LENGTHS_RUN = pytest.mark.xdist_group("step_lengths_run")
+
+
+@STEP_LENGTHS_RUN
 def test_step_lengths_cli_finds_table4(step_lengths_run, robot, generator):
     table = pd.read_parquet(step_lengths_run / "step_lengths.parquet")
     assert table["desired_step_length"].tolist() == [0.05, 0.04, 0.03, 0.02, 0.01, 0.0]
@@ -226,6 +231,7 @@ def test_step_lengths_cli_finds_table4(step_lengths_run, robot, generator):
     assert (step_lengths_run / "r_factors.png").stat().st_size > 5_000
 
 
+@STEP_LENGTHS_RUN
 def test_saved_mapper_reproduces_the_searched_table(step_lengths_run):
     table = pd.read_parquet(step_lengths_run / "step_lengths.parquet")
     mapper = load_mapper(step_lengths_run / "mapper.json")
@@ -255,6 +261,7 @@ def test_fis_on_paper_table4_walks_fig28(robot, generator, X, paper_fis):
     assert walk.max_abs_zmp < 0.061
 
 
+@STEP_LENGTHS_RUN
 def test_fis_on_gaitlab_table_walks_fig28(robot, generator, X, step_lengths_run):
     mapper = load_mapper(step_lengths_run / "mapper.json")
     _check_fig28(simulate_walk(robot, generator, X, FIG28, mapper, 0.01))
