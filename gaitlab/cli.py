@@ -66,7 +66,7 @@ from gaitlab.errors import (
 )
 from gaitlab.io import recording_writes, remove_written, restore_held, write_atomic
 from gaitlab.layout import SweepPaths, config_job_key
-from gaitlab.tasks.validation import composition_message, prepare, task_module
+from gaitlab.tasks.validation import composition_message, prepare, prepared, task_module
 
 log = logging.getLogger("gaitlab")
 
@@ -120,7 +120,7 @@ def job(cfg: DictConfig) -> Any:
     out_dir = Path(hydra_cfg.runtime.output_dir)
     multirun = hydra_cfg.mode == RunMode.MULTIRUN
     return run_guarded(
-        lambda: task_module(cfg).run(prepare(cfg), out_dir),
+        lambda: task_module(cfg).run(prepare(cfg) if multirun else prepared(cfg), out_dir),
         [out_dir, Path(hydra_cfg.sweep.dir)] if multirun else [out_dir],
         multirun,
         lambda: job_label(cfg),

@@ -674,3 +674,18 @@ def test_sweep_with_a_bad_last_value_is_refused_before_any_job(
     line = cli_error(tmp_path, monkeypatch, capsys, "-m", sweep, "hydra.sweep.dir=sweep")
     assert words in line, line
     assert not (tmp_path / "sweep").exists()
+
+
+def test_a_single_run_prepares_its_task_once_as_its_job_would(tmp_path, monkeypatch) -> None:
+    """The callback's checks build the components and hand them to the job: one prepare a
+    run, under the run's own Hydra config (its overrides name the record's columns)."""
+    from gaitlab.tasks import optimize
+
+    calls = []
+    original = optimize.prepare
+    monkeypatch.setattr(optimize, "prepare", lambda cfg: calls.append(cfg) or original(cfg))
+    code, _, err = cli.run_captured(tmp_path, ["optimizer.generations=2", "hydra.run.dir=run"])
+    assert code == 0, err
+    assert len(calls) == 1
+    summary = pd.read_parquet(tmp_path / "run" / "summary.parquet")
+    assert summary["optimizer.generations"].tolist() == [2]

@@ -32,6 +32,7 @@ from typing import Any
 
 from hydra import compose
 from hydra.core.global_hydra import GlobalHydra
+from hydra.core.hydra_config import HydraConfig
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.core.override_parser.types import ChoiceSweep, Override, RangeSweep
 from hydra.errors import HydraException
@@ -79,6 +80,43 @@ def prepare(cfg: DictConfig) -> Any:
     """The task's ``prepare``: the schema's checks (``check_config``), then the components
     are built (no files)."""
     return task_module(cfg).prepare(cfg)
+
+
+#: The plan ``Validation.on_run_start`` prepared for a single run, with the command that
+#: composed its config (``_command``), until the run's job takes it (``prepared``).
+_handed_over: dict[str, Any] = {}
+
+
+def _command(hydra_cfg: DictConfig) -> tuple[Any, ...]:
+    """What composed a single run's config: the working directory and the overrides."""
+    overrides = hydra_cfg.overrides
+    return os.getcwd(), list(overrides.task), list(overrides.hydra)
+
+
+def prepare_single_run(config: DictConfig) -> None:
+    """``prepare`` a single run's config as its job would (with Hydra's config of the run
+    set, as the job has it), and keep the plan for the job (``prepared``)."""
+    _handed_over.clear()
+    instance = HydraConfig.instance()
+    before = instance.cfg
+    instance.set_config(config)
+    try:
+        plan = prepare(config)
+    finally:
+        instance.cfg = before
+    _handed_over.update(command=_command(config.hydra), plan=plan)
+
+
+def prepared(cfg: DictConfig) -> Any:
+    """The plan of a single run's job: the one its callback prepared
+    (``prepare_single_run``) from the same command, else ``prepare(cfg)``; so a run builds
+    its components once. (Hydra's only change to the config between the two, the run's
+    ``hydra.runtime.output_dir``, is read by no task's ``prepare``.)"""
+    held = dict(_handed_over)
+    _handed_over.clear()
+    if held and held["command"] == _command(HydraConfig.get()):
+        return held["plan"]
+    return prepare(cfg)
 
 
 def group_options(group: str) -> list[str]:
@@ -456,7 +494,7 @@ class Validation(Callback):
         exit_on_rejection(
             lambda: (
                 check_output_dir(Path(config.hydra.run.dir), job_name(config)),
-                prepare(config),
+                prepare_single_run(config),
             )
         )
         # Hydra writes the run's .hydra files next: a run that fails puts the earlier ones back.
