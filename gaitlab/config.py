@@ -241,7 +241,8 @@ def register_configs() -> None:
                 entry.name, group, entry.obj
             )
             _STORED[(group, entry.name)] = entry.obj
-    store.store(name="gaitlab_schema", node=GaitlabConfig)
+    if "gaitlab_schema.yaml" not in store.repo:  # making its structured config took ~20 ms
+        store.store(name="gaitlab_schema", node=GaitlabConfig)
     ConfigStore.__deepcopy__ = _the_same_store
     _expose_sweeper_plugin()
 
