@@ -786,16 +786,30 @@ def evaluate_rows(
 
 #: Thread pools of ``evaluate``, by their number of threads (made when first needed).
 _POOLS: dict[int, ThreadPoolExecutor] = {}
+#: The least work (candidates x samples of a cycle) ``evaluate`` gives a range: about 0.3 ms
+#: of the kernel's, some six times what handing a range to a thread costs (so a population of
+#: 30 on the 10 ms grid, 6,000, runs in one range whatever ``threads``).
+MIN_RANGE_WORK = 20_000
 
 
-def evaluate(threads: int, *arrays: Any) -> None:
-    """``evaluate_rows`` over every candidate (``arrays``: its arguments after ``start`` and
-    ``stop``), in ``threads`` ranges of rows at once (at most one a core): one range in
-    this thread, the others on a pool's threads. Each candidate's terms are computed by the
-    same compiled code on any number of threads, so they are bit-identical to one thread's.
+def evaluate(
+    threads: int,
+    hip_coef: np.ndarray,
+    X: np.ndarray,
+    R: np.ndarray,
+    hip_basis: np.ndarray,
+    *rest: Any,
+) -> None:
+    """``evaluate_rows`` over every candidate (the arguments: its own after ``start`` and
+    ``stop``), in up to ``threads`` ranges of rows at once (at most one a core, each of at
+    least ``MIN_RANGE_WORK``): one range in this thread, the others on a pool's threads.
+    Each candidate's terms are computed by the same compiled code on any number of threads,
+    so they are bit-identical to one thread's.
     """
-    count = arrays[1].shape[0]
-    ranges = min(threads, os.cpu_count() or 1, count)
+    arrays = (hip_coef, X, R, hip_basis, *rest)
+    count = X.shape[0]
+    work = count * hip_basis.shape[2]  # the basis: 3 x rows x samples
+    ranges = min(threads, os.cpu_count() or 1, count, max(1, work // MIN_RANGE_WORK))
     if ranges <= 1:
         evaluate_rows(0, count, *arrays)
         return

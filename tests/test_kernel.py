@@ -119,11 +119,29 @@ def test_non_finite_and_huge_inputs_give_numpys_outputs(robot, paper_modified):
 def test_threads_give_the_serial_results(robot):
     serial, _ = pair(robot, "modified", 0.001)
     threaded = PaperObjective(robot, ModifiedCPG(), dt=0.001, threads=2)
-    X = np.random.default_rng(3).uniform(-1, 1, (9, 11))
-    R = np.random.default_rng(4).uniform(0.5, 1, (9, 4))
+    X = np.random.default_rng(3).uniform(-1, 1, (30, 11))  # 30 x 2,000 samples: two ranges
+    R = np.random.default_rng(4).uniform(0.5, 1, (30, 4))
     one, two = serial.evaluate(X, R), threaded.evaluate(X, R)
     for key in (*KEYS, "feasible"):
         np.testing.assert_array_equal(one[key], two[key], err_msg=key)
+
+
+def test_threads_take_ranges_of_at_least_the_least_work(monkeypatch):
+    from gaitlab import kernel
+
+    ranges = []
+    monkeypatch.setattr(
+        kernel, "evaluate_rows", lambda start, stop, *_: ranges.append((start, stop))
+    )
+    X = np.zeros((30, 11))
+    kernel.evaluate(2, None, X, None, np.zeros((3, 8, 2000)))  # the 1 ms grid: 60,000
+    assert sorted(ranges) == ([(0, 15), (15, 30)] if os.cpu_count() > 1 else [(0, 30)])
+    ranges.clear()
+    kernel.evaluate(2, None, X, None, np.zeros((3, 8, 200)))  # the 10 ms grid: 6,000
+    assert ranges == [(0, 30)]
+    ranges.clear()
+    kernel.evaluate(8, None, X[:3], None, np.zeros((3, 8, 20_000)))  # no more than a core
+    assert len(ranges) == min(3, os.cpu_count())
 
 
 #: The torque objective's kernel terms, serial and threaded, as one digest (a script, so
