@@ -731,7 +731,7 @@ def evaluate_rows(
     for c in range(start, stop):
         thigh = legs[0, _THIGH_ROW], legs[1, _THIGH_ROW], legs[2, _THIGH_ROW]
         knee = legs[0, _KNEE_ROW], legs[1, _KNEE_ROW], legs[2, _KNEE_ROW]
-        knee_coef = X[c, 6:9].copy()
+        knee_coef = X[c, 6:9]
         # The steady R schedule where the candidate's support and swing factors differ.
         if R[c, 0] != R[c, 2] or R[c, 1] != R[c, 3]:
             _series(hip_coef[c], hip_basis, hb, hr, hn, *thigh, 1.0, 0.0)
