@@ -5,14 +5,17 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from conftest import COMPILES
 
 from gaitlab import doctables
 
 ROOT = Path(__file__).resolve().parents[1]
 DETERMINISTIC = [t for t in doctables.TABLES.values() if t.deterministic]
-#: One pytest-xdist worker runs this module (``--dist loadgroup``): its tables are generated
-#: once, not once per worker.
-pytestmark = pytest.mark.xdist_group("doctables")
+#: The worker of the tests that compile numba code runs this module (``--dist loadgroup``):
+#: its tables are generated once, not once per worker, and those at dt = 0.001 s use the
+#: kernel that worker compiles (compiling it on the other worker at the same time cost as
+#: much as generating every table).
+pytestmark = COMPILES
 
 
 @pytest.fixture(scope="module")
