@@ -151,7 +151,10 @@ def cheap_check(cfg: DictConfig, key: str) -> Callable[[DictConfig], None]:
     that differ from ``cfg`` only there: called on each, it raises a UserError. What does
     not depend on that value is read once, here (``SchemaCheck``)."""
     section = _section(key)
-    if section in ("robot", "generator", "objective", "dt"):
+    if section == "dt":  # the schema's range first: the components' estimates divide by dt
+        schema = SchemaCheck(cfg, key)
+        return lambda changed: (schema(changed), build_components(changed))
+    if section in ("robot", "generator", "objective"):
         return build_components
     if section in COMPONENT_GROUPS:
         return lambda changed: build(changed[section])
