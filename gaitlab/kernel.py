@@ -784,8 +784,9 @@ def evaluate_rows(
             out[c, -1] = 1.0
 
 
-#: Thread pools of ``evaluate``, by their number of threads (made when first needed).
-_POOLS: dict[int, ThreadPoolExecutor] = {}
+#: Thread pools of ``evaluate``, by process and number of threads, made when first needed (a
+#: process forked from one with a pool has none of its threads).
+_POOLS: dict[tuple[int, int], ThreadPoolExecutor] = {}
 #: The least work (candidates x samples of a cycle) ``evaluate`` gives a range: about 0.3 ms
 #: of the kernel's, some six times what handing a range to a thread costs (so a population of
 #: 30 on the 10 ms grid, 6,000, runs in one range whatever ``threads``).
@@ -813,9 +814,10 @@ def evaluate(
     if ranges <= 1:
         evaluate_rows(0, count, *arrays)
         return
-    pool = _POOLS.get(ranges)
+    key = (os.getpid(), ranges)
+    pool = _POOLS.get(key)
     if pool is None:
-        pool = _POOLS[ranges] = ThreadPoolExecutor(ranges - 1, "gaitlab-kernel")
+        pool = _POOLS[key] = ThreadPoolExecutor(ranges - 1, "gaitlab-kernel")
     bounds = np.linspace(0, count, ranges + 1).astype(np.int64)
     others = [
         pool.submit(evaluate_rows, bounds[k], bounds[k + 1], *arrays) for k in range(1, ranges)

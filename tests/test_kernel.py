@@ -144,6 +144,30 @@ def test_threads_take_ranges_of_at_least_the_least_work(monkeypatch):
     assert len(ranges) == min(3, os.cpu_count())
 
 
+def _threaded_scores(objective, X, queue) -> None:
+    queue.put(objective.evaluate(X)["score"])
+
+
+def test_threads_work_in_a_process_forked_after_they_ran(robot):
+    """A forked process has none of its parent's pool threads: it makes a pool of its own
+    (the parent's would take the ranges and never run them)."""
+    import multiprocessing
+
+    threaded = PaperObjective(robot, ModifiedCPG(), dt=0.001, threads=2)
+    X = np.random.default_rng(5).uniform(-0.3, 0.3, (30, 11))
+    here = threaded.evaluate(X)["score"]
+    context = multiprocessing.get_context("fork")
+    queue = context.Queue()
+    child = context.Process(target=_threaded_scores, args=(threaded, X, queue))
+    child.start()
+    child.join(60)
+    if child.is_alive():  # hung on a pool without threads
+        child.kill()
+        child.join()
+    assert child.exitcode == 0
+    np.testing.assert_array_equal(queue.get(timeout=5), here)
+
+
 #: The torque objective's kernel terms, serial and threaded, as one digest (a script, so
 #: that another process computes them from numba's cache).
 CACHED_TERMS_SCRIPT = """
