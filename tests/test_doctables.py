@@ -13,8 +13,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DETERMINISTIC = [t for t in doctables.TABLES.values() if t.deterministic]
 #: The worker of the tests that compile numba code runs this module (``--dist loadgroup``):
 #: its tables are generated once, not once per worker, and those at dt = 0.001 s use the
-#: kernel that worker compiles (compiling it on the other worker at the same time cost as
-#: much as generating every table).
+#: kernel that worker compiles, which is then compiled once.
 pytestmark = COMPILES
 
 

@@ -362,7 +362,7 @@ def test_a_sweepers_params_are_checked_as_the_command_lines_values(tmp_path, mon
 @pytest.mark.parametrize("value", ["0", "-1", "nan"])
 def test_a_swept_dt_out_of_range_is_named_by_the_schema(tmp_path, monkeypatch, capsys, value):
     """A sweep's second dt is held to dt's range before the components' estimates, which
-    divide by it (``dt=0.01,0`` was a ZeroDivisionError's line)."""
+    divide by it."""
     line = cli_error(tmp_path, monkeypatch, capsys, "-m", f"dt=0.01,{value}")
     assert f"dt = {float(value)}; allowed: a finite number in (0, 0.5] s" in line, line
     assert not (tmp_path / "multirun").exists()
