@@ -62,6 +62,7 @@ from gaitlab.errors import (
     SweepIncomplete,
     UserError,
     interrupted_message,
+    is_sweep_command,
     one_line,
 )
 from gaitlab.io import recording_writes, remove_written, restore_held, write_atomic
@@ -186,11 +187,16 @@ def _version() -> str:
     return f"gaitlab {gaitlab.__version__} (Hydra {hydra.__version__})"
 
 
+def _interrupted(done: int | None = None, total: int | None = None) -> str:
+    """``interrupted_message`` for this command (a sweep by its command line)."""
+    return interrupted_message(done, total, is_sweep_command(sys.argv[1:]))
+
+
 def _fail(message: str, code: int) -> None:
     if _RECEIVED and code != 128 + _RECEIVED[0]:
         # An exception raised while the interrupt unwound (a library's clean-up failing
         # half-way, as OmegaConf's node construction can) hides it: still the interrupted line.
-        message, code = interrupted_message(), 128 + _RECEIVED[0]
+        message, code = _interrupted(), 128 + _RECEIVED[0]
     print(f"gaitlab: {message}", file=sys.stderr, flush=True)
     raise SystemExit(code)
 
@@ -220,7 +226,7 @@ def main(argv: list[str] | None = None) -> None:
     except Exception:
         if user_traceback or not _RECEIVED:
             raise
-        _fail(interrupted_message(), 128 + _RECEIVED[0])  # as in _fail
+        _fail(_interrupted(), 128 + _RECEIVED[0])  # as in _fail
     finally:
         if not user_traceback:
             os.environ.pop("HYDRA_FULL_ERROR", None)
@@ -327,7 +333,7 @@ def _main(user_traceback: bool) -> None:
         signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
         done = getattr(exc, "done", None)
         total = getattr(exc, "total", None)
-        _fail(interrupted_message(done, total), 128 + signum)
+        _fail(_interrupted(done, total), 128 + signum)
     except SweepIncomplete as exc:
         _fail(f"error: {exc}", 2 if exc.bad_input else 1)
     except (UserError, FileNotFoundError, YAMLError) as exc:

@@ -9,7 +9,7 @@ import signal
 import sys
 from typing import Any
 
-from gaitlab.errors import Interrupted, interrupted_message
+from gaitlab.errors import Interrupted, interrupted_message, is_sweep_command
 
 
 def _interrupt(signum: int, frame: Any) -> None:
@@ -27,6 +27,7 @@ def main() -> None:
         from gaitlab import cli
     except KeyboardInterrupt as exc:
         signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
-        print(f"gaitlab: {interrupted_message()}", file=sys.stderr, flush=True)
+        line = interrupted_message(sweep=is_sweep_command(sys.argv[1:]))
+        print(f"gaitlab: {line}", file=sys.stderr, flush=True)
         raise SystemExit(128 + signum) from None
     cli.main()  # (which installs its own handlers, in place of this one)

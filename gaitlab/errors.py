@@ -35,10 +35,25 @@ class Interrupted(KeyboardInterrupt):
         self.total = total
 
 
-def interrupted_message(done: int | None = None, total: int | None = None) -> str:
-    """The line a run or sweep ended by SIGINT or SIGTERM prints (after ``gaitlab: ``)."""
-    counts = f"{done or 0} of {total} jobs" if total is not None else "0 of 1 jobs"
-    return f"interrupted; {counts} complete, rerun the same command to resume"
+def interrupted_message(
+    done: int | None = None, total: int | None = None, sweep: bool = False
+) -> str:
+    """The line a run or sweep ended by SIGINT or SIGTERM prints (after ``gaitlab: ``): the
+    count of the sweep's complete jobs where known, for a sweep stopped before it counted
+    them that it was, else a single run's."""
+    if total is not None:
+        counts = f"{done or 0} of {total} jobs complete"
+    elif sweep:
+        counts = "the sweep stopped before it counted its jobs"
+    else:
+        counts = "0 of 1 jobs complete"
+    return f"interrupted; {counts}, rerun the same command to resume"
+
+
+def is_sweep_command(argv: list[str]) -> bool:
+    """Whether the command line ``argv`` (without the program) asks for a sweep: Hydra's
+    ``-m`` or ``--multirun``, which argparse also takes abbreviated (``--multi``)."""
+    return any(arg == "-m" or (len(arg) > 2 and "--multirun".startswith(arg)) for arg in argv)
 
 
 class SweepIncomplete(Exception):

@@ -20,7 +20,7 @@ import pytest
 from conftest import one_error_line
 
 from gaitlab import limits
-from gaitlab.errors import OutputError
+from gaitlab.errors import OutputError, interrupted_message, is_sweep_command
 from gaitlab.io import (
     STALE_AFTER_S,
     _host,
@@ -649,6 +649,38 @@ def test_a_stop_signal_during_start_up_is_the_interrupted_line(tmp_path, signum,
     assert proc.returncode == 128 + signum, err[-2000:]
     assert err.strip().splitlines() == [ONE_JOB_INTERRUPTED]
     assert not (tmp_path / "run").exists()
+
+
+def test_a_sweep_stopped_during_start_up_does_not_count_one_job(tmp_path):
+    """A sweep stopped while it starts (before gaitlab's sweeper counted its jobs) says so,
+    not "0 of 1 jobs" (a single run's count); once counted, its jobs are counted."""
+    proc = _gaitlab_process(tmp_path, "-m", "seed=0,1", "optimizer.generations=2")
+    time.sleep(0.6)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err[-2000:]
+    assert err.strip().splitlines()[-1] in (
+        f"gaitlab: {interrupted_message(sweep=True)}",
+        f"gaitlab: {interrupted_message(0, 2)}",
+    ), err[-2000:]
+
+
+@pytest.mark.parametrize(
+    ("argv", "sweep"),
+    [
+        (["-m", "seed=0-1"], True),
+        (["seed=0-1", "--multirun"], True),
+        (["--multi", "seed=0-1"], True),
+        (["seed=0"], False),
+        (["hydra.job.name=-m", "--cfg", "job"], False),
+    ],
+)
+def test_a_sweep_command_is_known_by_its_flag(argv, sweep):
+    assert is_sweep_command(argv) is sweep
+    line = interrupted_message(sweep=sweep)
+    assert ("0 of 1 jobs" in line) is not sweep and line.endswith(
+        "rerun the same command to resume"
+    )
 
 
 def test_a_terminal_that_cannot_show_a_path_gets_it_escaped(tmp_path):
